@@ -1,0 +1,23 @@
+//! The built-in demo scene, embedded so `penumbra render` works from any folder.
+
+use anyhow::{Context, Result};
+use penumbra_scene::Scene;
+
+const SCENE: &str = include_str!("../../../examples/scenes/demo.scene.toml");
+const MODEL: &str = include_str!("../../../assets/models/demo_model.gltf");
+const MODEL_ALBEDO: &[u8] = include_bytes!("../../../assets/models/demo_model_albedo.png");
+
+/// Writes the demo's files to a cache folder (the scene refers to them by relative path, as
+/// in the repository) and loads the scene from there.
+pub fn load() -> Result<Scene> {
+    let dir = std::env::temp_dir().join(format!("penumbra-demo-{}", env!("CARGO_PKG_VERSION")));
+    let models = dir.join("assets/models");
+    std::fs::create_dir_all(&models).with_context(|| format!("creating {}", models.display()))?;
+    let scenes = dir.join("examples/scenes");
+    std::fs::create_dir_all(&scenes).with_context(|| format!("creating {}", scenes.display()))?;
+    std::fs::write(models.join("demo_model.gltf"), MODEL)?;
+    std::fs::write(models.join("demo_model_albedo.png"), MODEL_ALBEDO)?;
+    let path = scenes.join("demo.scene.toml");
+    std::fs::write(&path, SCENE)?;
+    Ok(Scene::parse(SCENE, Some(&path))?)
+}

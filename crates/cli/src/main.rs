@@ -1,0 +1,264 @@
+//! `penumbra`: render scenes, inspect shader variants, and benchmark frames.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use penumbra_render::{write_image, DebugView, GpuContext, OutputKind, RenderError, RenderOptions, SceneRenderer};
+use penumbra_scene::Scene;
+use penumbra_shader::{ShaderAsset, ShaderCompiler, VariantKey};
+
+mod demo;
+
+/// Penumbra: stylized real-time rendering with shader graphs and URP-style shaders, on wgpu.
+#[derive(Parser)]
+#[command(name = "penumbra", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene (or the built-in demo) to a PNG or EXR file.
+    Render(RenderArgs),
+    /// Inspect shader assets.
+    #[command(subcommand)]
+    Shader(ShaderCommand),
+    /// Render frames repeatedly and report median and p95 frame times.
+    Bench(BenchArgs),
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// The `.scene.toml` file; the built-in demo scene when omitted.
+    scene: Option<PathBuf>,
+    /// Output file: `.png` (8-bit sRGB) or `.exr` (exact linear float RGBA).
+    #[arg(long, default_value = "penumbra.png")]
+    out: PathBuf,
+    /// Output width in pixels (default: the scene's, 1280).
+    #[arg(long)]
+    width: Option<u32>,
+    /// Output height in pixels (default: the scene's, 720).
+    #[arg(long)]
+    height: Option<u32>,
+    /// MSAA samples, 1 or 4 (default: the scene's).
+    #[arg(long)]
+    msaa: Option<u32>,
+    /// A debug visualisation instead of the lit image.
+    #[arg(long, value_enum, default_value = "none")]
+    debug_view: DebugViewArg,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum DebugViewArg {
+    /// Normal rendering.
+    None,
+    /// Colour each pixel by its shadow cascade.
+    Cascades,
+}
+
+#[derive(Subcommand)]
+enum ShaderCommand {
+    /// List a shader's variants: one line per variant (pass and sorted keywords), then `N variants`.
+    Variants(VariantsArgs),
+}
+
+#[derive(Args)]
+struct VariantsArgs {
+    /// A `.shader.toml` file or a built-in shader name (`lit`).
+    shader: String,
+    /// Only this pass.
+    #[arg(long)]
+    pass: Option<String>,
+    /// Only the variants this scene's materials and pipeline settings use.
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// Compile each listed variant (naga_oil + naga validation) and report its time.
+    #[arg(long)]
+    compile: bool,
+}
+
+#[derive(Args)]
+struct BenchArgs {
+    /// The `.scene.toml` file; the built-in demo scene when omitted.
+    scene: Option<PathBuf>,
+    /// Frames to time.
+    #[arg(long, default_value_t = 60)]
+    frames: u32,
+    /// Untimed frames first.
+    #[arg(long, default_value_t = 5)]
+    warmup: u32,
+}
+
+fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()))
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(args) => render(args),
+        Command::Shader(ShaderCommand::Variants(args)) => variants(args),
+        Command::Bench(args) => bench(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("error: {error:#}");
+            if matches!(error.downcast_ref::<RenderError>(), Some(RenderError::NoAdapter { .. })) {
+                ExitCode::from(2)
+            } else {
+                ExitCode::from(1)
+            }
+        }
+    }
+}
+
+fn load_scene(path: Option<&Path>) -> Result<Scene> {
+    match path {
+        Some(path) => Ok(Scene::load(path)?),
+        None => demo::load(),
+    }
+}
+
+fn output_kind(path: &Path) -> Result<OutputKind> {
+    match path.extension().and_then(|e| e.to_str()).map(str::to_lowercase).as_deref() {
+        Some("png") => Ok(OutputKind::Png),
+        Some("exr") => Ok(OutputKind::Exr),
+        _ => bail!("{}: the output must end in .png (8-bit sRGB) or .exr (linear float RGBA)", path.display()),
+    }
+}
+
+fn render(args: RenderArgs) -> Result<()> {
+    let start = Instant::now();
+    let kind = output_kind(&args.out)?;
+    let scene = load_scene(args.scene.as_deref())?;
+    let mut options = RenderOptions::from_scene(&scene, kind);
+    options.width = args.width.unwrap_or(options.width);
+    options.height = args.height.unwrap_or(options.height);
+    options.msaa = args.msaa.unwrap_or(options.msaa);
+    options.debug_view = match args.debug_view {
+        DebugViewArg::None => DebugView::None,
+        DebugViewArg::Cascades => DebugView::Cascades,
+    };
+    let ctx = GpuContext::new()?;
+    let mut renderer = SceneRenderer::new(&ctx, scene, options)?;
+    renderer.render(&ctx);
+    let image = renderer.read_output(&ctx)?;
+    write_image(&image, &args.out)?;
+    println!("wrote {}", args.out.display());
+    println!("adapter: {}", ctx.adapter_description());
+    println!("time: {:.1} ms", start.elapsed().as_secs_f64() * 1000.0);
+    Ok(())
+}
+
+fn load_shader_arg(name: &str) -> Result<ShaderAsset> {
+    if name.ends_with(".toml") || Path::new(name).exists() {
+        Ok(ShaderAsset::load(Path::new(name))?)
+    } else {
+        Ok(ShaderAsset::builtin(name)?)
+    }
+}
+
+fn variants(args: VariantsArgs) -> Result<()> {
+    let asset = load_shader_arg(&args.shader)?;
+    if let Some(pass) = &args.pass {
+        if !asset.passes.iter().any(|p| &p.name == pass) {
+            let names: Vec<&str> = asset.passes.iter().map(|p| p.name.as_str()).collect();
+            bail!("shader `{}` has no pass `{pass}`; its passes are: {}", asset.name, names.join(", "));
+        }
+    }
+    let scene = args.scene.as_deref().map(Scene::load).transpose()?;
+    let mut listed: Vec<(usize, VariantKey)> = Vec::new();
+    for (index, pass) in asset.passes.iter().enumerate() {
+        if args.pass.as_ref().is_some_and(|p| p != &pass.name) {
+            continue;
+        }
+        match &scene {
+            None => listed.extend(pass.declared_variants().into_iter().map(|v| (index, v))),
+            Some(scene) => {
+                let used = used_variants(scene, &asset, index)?;
+                listed.extend(used.into_iter().map(|v| (index, v)));
+            }
+        }
+    }
+    let mut compiler = if args.compile { Some(ShaderCompiler::new()?) } else { None };
+    let progress = args.compile.then(|| indicatif::ProgressBar::new(listed.len() as u64));
+    let mut failures = 0;
+    for (index, key) in &listed {
+        let pass = &asset.passes[*index];
+        match compiler.as_mut() {
+            None => println!("{} {}", pass.name, key),
+            Some(compiler) => {
+                let start = Instant::now();
+                let result = compiler.compile(&asset, pass, key, &[]);
+                let ms = start.elapsed().as_secs_f64() * 1000.0;
+                match result {
+                    Ok(_) => progress.as_ref().unwrap().println(format!("{} {}  ({ms:.1} ms)", pass.name, key)),
+                    Err(e) => {
+                        failures += 1;
+                        progress.as_ref().unwrap().println(format!("{} {}  FAILED: {e}", pass.name, key));
+                    }
+                }
+                progress.as_ref().unwrap().inc(1);
+            }
+        }
+    }
+    if let Some(p) = progress {
+        p.finish_and_clear();
+    }
+    println!("{} variants", listed.len());
+    if failures > 0 {
+        bail!("{failures} of {} variants failed to compile", listed.len());
+    }
+    Ok(())
+}
+
+/// The variants of one pass that a scene's materials using this shader draw with.
+fn used_variants(scene: &Scene, asset: &ShaderAsset, pass: usize) -> Result<Vec<VariantKey>> {
+    let keywords = penumbra_render::renderer::pipeline_keywords(scene);
+    let scene_file = scene.source.as_ref().map(|p| p.display().to_string()).unwrap_or_default();
+    let mut used = std::collections::BTreeSet::new();
+    for desc in &scene.materials {
+        let shader = penumbra_render::renderer::load_shader(&desc.shader)?;
+        if shader != *asset {
+            continue;
+        }
+        let material = penumbra_render::Material::from_desc(desc, std::sync::Arc::new(shader), &scene_file)?;
+        let mut enabled = material.keywords().clone();
+        enabled.extend(keywords.iter().cloned());
+        used.insert(asset.passes[pass].select_variant(&enabled));
+    }
+    Ok(used.into_iter().collect())
+}
+
+fn bench(args: BenchArgs) -> Result<()> {
+    let scene = load_scene(args.scene.as_deref())?;
+    let options = RenderOptions::from_scene(&scene, OutputKind::Png);
+    let ctx = GpuContext::new()?;
+    let mut renderer = SceneRenderer::new(&ctx, scene, options).context("preparing the scene")?;
+    for _ in 0..args.warmup {
+        renderer.render(&ctx);
+        ctx.wait_idle()?;
+    }
+    let progress = indicatif::ProgressBar::new(args.frames as u64);
+    let mut times = Vec::with_capacity(args.frames as usize);
+    for _ in 0..args.frames.max(1) {
+        let start = Instant::now();
+        renderer.render(&ctx);
+        ctx.wait_idle()?;
+        times.push(start.elapsed().as_secs_f64() * 1000.0);
+        progress.inc(1);
+    }
+    progress.finish_and_clear();
+    times.sort_by(f64::total_cmp);
+    let percentile = |p: f64| times[((times.len() - 1) as f64 * p).round() as usize];
+    println!("adapter: {}", ctx.adapter_description());
+    println!("frames: {} at {}x{}, msaa {}", times.len(), options.width, options.height, options.msaa);
+    println!("median: {:.2} ms", percentile(0.5));
+    println!("p95: {:.2} ms", percentile(0.95));
+    Ok(())
+}

@@ -1,0 +1,17 @@
+//! Penumbra's wgpu renderer: the headless device, GPU resources for a scene, the shadow-caster
+//! and forward passes, tonemapping and readback.
+
+pub mod cascades;
+pub mod device;
+pub mod error;
+pub mod material;
+pub mod mesh;
+pub mod pipeline;
+pub mod renderer;
+pub mod texture;
+pub mod uniforms;
+
+pub use device::GpuContext;
+pub use error::RenderError;
+pub use material::{Material, MaterialValue};
+pub use renderer::{write_image, DebugView, OutputImage, OutputKind, RenderOptions, SceneRenderer};

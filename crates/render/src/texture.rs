@@ -1,0 +1,268 @@
+//! Texture upload with CPU-generated mipmaps, Unity's default textures, and samplers.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use penumbra_scene::ImageData;
+use penumbra_shader::{SamplerFilter, SamplerWrap};
+
+use crate::error::RenderError;
+
+/// Unity's built-in default textures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum DefaultTexture {
+    /// (1, 1, 1, 1).
+    White,
+    /// (0, 0, 0, 0), as Unity's "black".
+    Black,
+    /// sRGB (0.5, 0.5, 0.5, 0.5), as Unity's "grey".
+    Grey,
+    /// Flat tangent-space normal (0.5, 0.5, 1, 1), always linear.
+    Bump,
+}
+
+impl DefaultTexture {
+    /// Parses `white`, `black`, `grey`/`gray`, `bump`.
+    pub fn from_name(name: &str) -> Option<DefaultTexture> {
+        match name {
+            "white" => Some(DefaultTexture::White),
+            "black" => Some(DefaultTexture::Black),
+            "grey" | "gray" => Some(DefaultTexture::Grey),
+            "bump" => Some(DefaultTexture::Bump),
+            _ => None,
+        }
+    }
+
+    fn texel(self) -> [u8; 4] {
+        match self {
+            DefaultTexture::White => [255, 255, 255, 255],
+            DefaultTexture::Black => [0, 0, 0, 0],
+            DefaultTexture::Grey => [128, 128, 128, 128],
+            DefaultTexture::Bump => [128, 128, 255, 255],
+        }
+    }
+}
+
+/// Loads and caches textures: files by (path, sRGB), defaults by (kind, sRGB).
+#[derive(Default)]
+pub struct TextureCache {
+    files: HashMap<(PathBuf, bool), wgpu::TextureView>,
+    defaults: HashMap<(DefaultTexture, bool), wgpu::TextureView>,
+    embedded: Vec<wgpu::TextureView>,
+    samplers: HashMap<(SamplerFilter, SamplerWrap), wgpu::Sampler>,
+}
+
+impl TextureCache {
+    /// A default texture. `Bump` is always linear whatever `srgb` says.
+    pub fn default_texture(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        kind: DefaultTexture,
+        srgb: bool,
+    ) -> wgpu::TextureView {
+        let srgb = srgb && kind != DefaultTexture::Bump;
+        self.defaults
+            .entry((kind, srgb))
+            .or_insert_with(|| {
+                let image = ImageData {
+                    width: 1,
+                    height: 1,
+                    rgba8: kind.texel().to_vec(),
+                };
+                upload(device, queue, &image, srgb, &format!("default {kind:?}"))
+            })
+            .clone()
+    }
+
+    /// An image file, decoded as sRGB colour or linear data.
+    pub fn file(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        path: &Path,
+        srgb: bool,
+    ) -> Result<wgpu::TextureView, RenderError> {
+        if let Some(view) = self.files.get(&(path.to_path_buf(), srgb)) {
+            return Ok(view.clone());
+        }
+        let image = load_image(path)?;
+        let view = upload(device, queue, &image, srgb, &path.display().to_string());
+        self.files.insert((path.to_path_buf(), srgb), view.clone());
+        Ok(view)
+    }
+
+    /// An image already in memory (a glTF texture); not shared.
+    pub fn image(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        image: &ImageData,
+        srgb: bool,
+        label: &str,
+    ) -> wgpu::TextureView {
+        let view = upload(device, queue, image, srgb, label);
+        self.embedded.push(view.clone());
+        view
+    }
+
+    /// A sampler with this filter and wrap (anisotropy off; trilinear when linear).
+    pub fn sampler(
+        &mut self,
+        device: &wgpu::Device,
+        filter: SamplerFilter,
+        wrap: SamplerWrap,
+    ) -> wgpu::Sampler {
+        self.samplers
+            .entry((filter, wrap))
+            .or_insert_with(|| {
+                let address = match wrap {
+                    SamplerWrap::Repeat => wgpu::AddressMode::Repeat,
+                    SamplerWrap::Clamp => wgpu::AddressMode::ClampToEdge,
+                    SamplerWrap::Mirror => wgpu::AddressMode::MirrorRepeat,
+                };
+                let (mag, mip) = match filter {
+                    SamplerFilter::Point => {
+                        (wgpu::FilterMode::Nearest, wgpu::MipmapFilterMode::Nearest)
+                    }
+                    SamplerFilter::Linear => {
+                        (wgpu::FilterMode::Linear, wgpu::MipmapFilterMode::Linear)
+                    }
+                };
+                device.create_sampler(&wgpu::SamplerDescriptor {
+                    label: Some("material sampler"),
+                    address_mode_u: address,
+                    address_mode_v: address,
+                    address_mode_w: address,
+                    mag_filter: mag,
+                    min_filter: mag,
+                    mipmap_filter: mip,
+                    ..Default::default()
+                })
+            })
+            .clone()
+    }
+}
+
+/// Decodes an image file to RGBA8; errors name the file.
+pub fn load_image(path: &Path) -> Result<ImageData, RenderError> {
+    let bytes = std::fs::read(path)
+        .map_err(|e| RenderError::Scene(penumbra_scene::SceneError::io(path, e)))?;
+    let decoded = image::load_from_memory(&bytes).map_err(|e| {
+        RenderError::Scene(penumbra_scene::SceneError::invalid(
+            path,
+            None,
+            format!("cannot decode the image: {e}. Use a PNG (or another format the `image` crate reads) file."),
+        ))
+    })?;
+    let rgba = decoded.to_rgba8();
+    Ok(ImageData {
+        width: rgba.width(),
+        height: rgba.height(),
+        rgba8: rgba.into_raw(),
+    })
+}
+
+fn srgb_to_linear(c: f32) -> f32 {
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+fn linear_to_srgb(c: f32) -> f32 {
+    if c <= 0.0031308 {
+        c * 12.92
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// Halves an image with a 2x2 box filter; colour channels of sRGB images are averaged in
+/// linear light so mips do not darken.
+fn downsample(src: &ImageData, srgb: bool) -> ImageData {
+    let width = (src.width / 2).max(1);
+    let height = (src.height / 2).max(1);
+    let mut out = vec![0u8; (width * height * 4) as usize];
+    for y in 0..height {
+        for x in 0..width {
+            for c in 0..4 {
+                let mut sum = 0.0;
+                for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                    let sx = (x * 2 + dx).min(src.width - 1);
+                    let sy = (y * 2 + dy).min(src.height - 1);
+                    let v = src.rgba8[((sy * src.width + sx) * 4 + c) as usize] as f32 / 255.0;
+                    sum += if srgb && c < 3 { srgb_to_linear(v) } else { v };
+                }
+                let mean = sum / 4.0;
+                let encoded = if srgb && c < 3 {
+                    linear_to_srgb(mean)
+                } else {
+                    mean
+                };
+                out[((y * width + x) * 4 + c) as usize] = (encoded * 255.0).round() as u8;
+            }
+        }
+    }
+    ImageData {
+        width,
+        height,
+        rgba8: out,
+    }
+}
+
+fn upload(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    image: &ImageData,
+    srgb: bool,
+    label: &str,
+) -> wgpu::TextureView {
+    let mip_count = 32 - image.width.max(image.height).max(1).leading_zeros();
+    let format = if srgb {
+        wgpu::TextureFormat::Rgba8UnormSrgb
+    } else {
+        wgpu::TextureFormat::Rgba8Unorm
+    };
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width: image.width,
+            height: image.height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: mip_count,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    let mut level_image = image.clone();
+    for level in 0..mip_count {
+        if level > 0 {
+            level_image = downsample(&level_image, srgb);
+        }
+        queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &texture,
+                mip_level: level,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            &level_image.rgba8,
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(level_image.width * 4),
+                rows_per_image: Some(level_image.height),
+            },
+            wgpu::Extent3d {
+                width: level_image.width,
+                height: level_image.height,
+                depth_or_array_layers: 1,
+            },
+        );
+    }
+    texture.create_view(&wgpu::TextureViewDescriptor::default())
+}

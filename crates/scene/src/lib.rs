@@ -1,0 +1,21 @@
+//! Penumbra scenes: the `.scene.toml` format, procedural meshes, glTF import and cameras.
+//!
+//! Everything here runs on the CPU; the renderer (`penumbra-render`) turns these values into GPU
+//! resources. Conventions (see DESIGN.md): right-handed, +Y up, cameras look down -Z, metres;
+//! colours in scene files are linear unless a field says otherwise.
+
+#![warn(missing_docs)]
+
+pub mod camera;
+pub mod error;
+pub mod gltf_import;
+pub mod mesh;
+mod parse;
+pub mod scene;
+mod tangents;
+
+pub use camera::{Camera, Projection};
+pub use error::SceneError;
+pub use gltf_import::{load_gltf, GltfMaterial, GltfPrimitive, GltfSelection};
+pub use mesh::{Aabb, BuiltinMesh, ImageData, MeshData};
+pub use scene::*;

@@ -1,0 +1,425 @@
+//! The scene model. The `.scene.toml` parser behind [`Scene::parse`] lives in `crate::parse`;
+//! docs/scene-format.md documents the format.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use glam::{EulerRot, Quat, Vec3, Vec4};
+
+use crate::camera::Camera;
+use crate::error::SceneError;
+use crate::mesh::BuiltinMesh;
+
+/// A whole scene: what `penumbra render SCENE` draws.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// The file this scene came from, if any; relative paths inside it resolve against its folder.
+    pub source: Option<PathBuf>,
+    /// The camera the frame is rendered from.
+    pub camera: Camera,
+    /// The main directional light.
+    pub main_light: DirectionalLight,
+    /// Ambient light in Unity's gradient form (a flat colour sets all three).
+    pub ambient: Ambient,
+    /// Materials by name, in file order.
+    pub materials: Vec<MaterialDesc>,
+    /// Objects in file order.
+    pub objects: Vec<ObjectDesc>,
+    /// Output and pipeline settings.
+    pub settings: Settings,
+    /// Main-light shadow settings (`[shadows]`).
+    pub shadows: ShadowSettings,
+}
+
+/// The main directional light.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DirectionalLight {
+    /// The direction the light travels (normalized, world space). The shader library's
+    /// `Light.direction` is the opposite: it points towards the light, as in URP.
+    pub direction: Vec3,
+    /// Linear RGB colour.
+    pub color: Vec3,
+    /// Multiplies `color`.
+    pub intensity: f32,
+    /// Whether this light casts shadows.
+    pub shadows: bool,
+    /// Shadow strength, 0 (no darkening) to 1 (full), as URP's light shadow strength.
+    pub shadow_strength: f32,
+    /// Depth bias in shadow-map texels (URP's "Depth Bias"), pushing casters away from the light.
+    pub depth_bias: f32,
+    /// Normal bias in shadow-map texels (URP's "Normal Bias"), moving casters in along their normal.
+    pub normal_bias: f32,
+    /// Distance (m) the shadow volume extends towards the light beyond each cascade's sphere;
+    /// casters nearer the light than this are clamped ("pancaked") onto the near plane.
+    pub shadow_near_plane: f32,
+}
+
+/// Ambient light as Unity's "Gradient" environment lighting mode, linear RGB.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ambient {
+    /// Colour from above (normal +Y).
+    pub sky: Vec3,
+    /// Colour from the horizon.
+    pub equator: Vec3,
+    /// Colour from below (normal -Y).
+    pub ground: Vec3,
+}
+
+/// Which shader a material uses.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ShaderRef {
+    /// A built-in shader by name (`lit`, ...).
+    Builtin(String),
+    /// A `.shader.toml` file (path already resolved against the scene file's folder).
+    File(PathBuf),
+    /// A `.graph.json` shader graph (path already resolved).
+    Graph(PathBuf),
+}
+
+/// A value for a material property, as written in the scene file.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PropertyValue {
+    /// A single number (`_Smoothness = 0.5`).
+    Float(f32),
+    /// 2 to 4 numbers (`_ColorTint = [1, 0.5, 0.2, 1]`).
+    Vector(Vec<f32>),
+    /// A texture file (path resolved against the scene file's folder) or a default texture name
+    /// (`white`, `black`, `grey`, `bump`), kept as written when it names a default.
+    Texture(TextureRef),
+}
+
+/// A texture a property refers to.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TextureRef {
+    /// One of Unity's default textures: `white`, `black`, `grey`, `bump`.
+    Default(String),
+    /// An image file (resolved path).
+    File(PathBuf),
+}
+
+/// A material: a shader, property values and enabled keywords.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MaterialDesc {
+    /// The name objects refer to.
+    pub name: String,
+    /// The shader.
+    pub shader: ShaderRef,
+    /// Property values by reference name (`_ColorTint`), sorted by name (the map type does not
+    /// keep file order; shaders look properties up by name, so order carries no meaning).
+    pub properties: BTreeMap<String, PropertyValue>,
+    /// Keywords the material enables (for `shader_feature` / material-level keywords).
+    pub keywords: Vec<String>,
+    /// Keywords the material explicitly disables (overriding a keyword's default).
+    pub disabled_keywords: Vec<String>,
+    /// Where in the scene file this material is declared (1-based line), for error messages.
+    pub line: usize,
+}
+
+/// What mesh an object draws.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MeshRef {
+    /// A procedural built-in mesh.
+    Builtin(BuiltinMesh),
+    /// A glTF file (resolved path), optionally only one node or mesh of it by name.
+    Gltf {
+        /// The `.gltf` / `.glb` file.
+        path: PathBuf,
+        /// Only this node (and its children), by name.
+        node: Option<String>,
+        /// Only this mesh, by name.
+        mesh: Option<String>,
+    },
+}
+
+/// A placed object.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObjectDesc {
+    /// Unique name (used in captures and errors).
+    pub name: String,
+    /// The mesh.
+    pub mesh: MeshRef,
+    /// Translation in metres.
+    pub position: Vec3,
+    /// Rotation (from Euler degrees in the file, applied as Unity does: Z, then X, then Y).
+    pub rotation: Quat,
+    /// Non-uniform scale.
+    pub scale: Vec3,
+    /// The material's name; `None` means the glTF file's own materials (drawn with `lit`).
+    pub material: Option<String>,
+    /// Whether the object is drawn into the shadow map.
+    pub cast_shadows: bool,
+    /// Whether the object's lit pass samples the shadow map.
+    pub receive_shadows: bool,
+    /// 1-based line of the object's table in the scene file, for error messages.
+    pub line: usize,
+}
+
+/// Colour output mapping.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Tonemapping {
+    /// Clamp only (URP's default), keeps cel bands crisp.
+    None,
+    /// The ACES filmic curve (Narkowicz fit).
+    Aces,
+}
+
+/// Output and pipeline settings (`[settings]`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settings {
+    /// Linear RGBA clear colour.
+    pub clear_color: Vec4,
+    /// Render into a linear HDR target and tonemap; off renders straight into 8-bit sRGB.
+    pub hdr: bool,
+    /// Tonemapping for HDR output.
+    pub tonemapping: Tonemapping,
+    /// Multisample count, 1 or 4.
+    pub msaa: u32,
+    /// Output width in pixels.
+    pub width: u32,
+    /// Output height in pixels.
+    pub height: u32,
+}
+
+/// Shadow filtering quality.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ShadowFilter {
+    /// One hardware 2x2 comparison tap.
+    Hard,
+    /// Soft: 4 taps.
+    Low,
+    /// Soft: 5x5 tent, 9 taps (default).
+    Medium,
+    /// Soft: 7x7 tent, 16 taps.
+    High,
+}
+
+/// Main-light shadow settings (`[shadows]`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShadowSettings {
+    /// Shadow map size in texels, 256 to 4096 (default 2048).
+    pub resolution: u32,
+    /// Number of cascades, 1 to 4 (default 4).
+    pub cascade_count: u32,
+    /// Cascade far bounds as fractions of `distance` (`cascade_count - 1` values, increasing).
+    pub splits: Vec<f32>,
+    /// Width of the blend band between neighbouring cascades, as a fraction of each cascade (0 = off).
+    pub blend: f32,
+    /// Shadow distance in metres (default 50).
+    pub distance: f32,
+    /// Fraction of `distance` over which shadows fade out at its end.
+    pub fade: f32,
+    /// Filtering.
+    pub filter: ShadowFilter,
+}
+
+impl Default for DirectionalLight {
+    /// White light travelling along (-1, -1, -1), intensity 1, shadows on at full strength, URP's
+    /// default biases (1 texel each) and shadow near plane (0.2 m).
+    fn default() -> Self {
+        DirectionalLight {
+            direction: Vec3::splat(-1.0).normalize(),
+            color: Vec3::ONE,
+            intensity: 1.0,
+            shadows: true,
+            shadow_strength: 1.0,
+            depth_bias: 1.0,
+            normal_bias: 1.0,
+            shadow_near_plane: 0.2,
+        }
+    }
+}
+
+impl Ambient {
+    /// One colour from every direction (Unity's "Color" environment lighting mode).
+    pub fn flat(color: Vec3) -> Self {
+        Ambient {
+            sky: color,
+            equator: color,
+            ground: color,
+        }
+    }
+}
+
+impl Default for Ambient {
+    /// Flat grey 0.2.
+    fn default() -> Self {
+        Ambient::flat(Vec3::splat(0.2))
+    }
+}
+
+impl Default for Settings {
+    /// 1280 x 720, HDR on, no tonemapping, no MSAA, a linear sky-blue clear colour.
+    fn default() -> Self {
+        Settings {
+            clear_color: Vec4::new(0.32, 0.45, 0.62, 1.0),
+            hdr: true,
+            tonemapping: Tonemapping::None,
+            msaa: 1,
+            width: 1280,
+            height: 720,
+        }
+    }
+}
+
+impl Default for ShadowSettings {
+    /// URP's defaults: 2048 texels, 4 cascades at URP's splits, 50 m, 10 % fade and blend,
+    /// medium soft filtering.
+    fn default() -> Self {
+        ShadowSettings {
+            resolution: 2048,
+            cascade_count: 4,
+            splits: ShadowSettings::default_splits(4),
+            blend: 0.1,
+            distance: 50.0,
+            fade: 0.1,
+            filter: ShadowFilter::Medium,
+        }
+    }
+}
+
+impl ShadowSettings {
+    /// URP's default split fractions for a cascade count (1 to 4).
+    pub fn default_splits(cascade_count: u32) -> Vec<f32> {
+        match cascade_count {
+            2 => vec![0.25],
+            3 => vec![0.067, 0.2],
+            4 => vec![0.067, 0.2, 0.467],
+            _ => vec![],
+        }
+    }
+}
+
+impl Scene {
+    /// Reads and parses a scene file; relative paths resolve against its folder.
+    pub fn load(path: &Path) -> Result<Scene, SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError::io(path, e))?;
+        Scene::parse(&text, Some(path))
+    }
+
+    /// Parses scene text. `source` names the file in errors and anchors relative paths
+    /// (the current folder when `None`). Every section is optional; an empty text is the
+    /// [`Scene::default`] scene.
+    pub fn parse(text: &str, source: Option<&Path>) -> Result<Scene, SceneError> {
+        crate::parse::parse_scene(text, source)
+    }
+
+    /// The scene file's folder, against which relative paths resolve (`.` for a scene without a
+    /// file or a file name without a folder).
+    pub fn base_dir(&self) -> PathBuf {
+        base_dir_of(self.source.as_deref())
+    }
+
+    /// The path errors name for this scene: its file, or `<scene text>` when it has none.
+    pub fn display_path(&self) -> PathBuf {
+        self.source
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(INLINE_SCENE_NAME))
+    }
+
+    /// Looks a material up by name.
+    pub fn material(&self, name: &str) -> Option<&MaterialDesc> {
+        self.materials.iter().find(|m| m.name == name)
+    }
+
+    /// Checks what the parser checks across objects, for scenes built or edited in code: object
+    /// names are unique and every object's `material` names a material of the scene. Errors point
+    /// at the object's line.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        let path = self.display_path();
+        let mut seen: Vec<&ObjectDesc> = Vec::new();
+        for object in &self.objects {
+            if let Some(first) = seen.iter().find(|o| o.name == object.name) {
+                return Err(SceneError::invalid(
+                    &path,
+                    Some((object.line, 1)),
+                    duplicate_object_message(&object.name, first.line, object.line),
+                ));
+            }
+            seen.push(object);
+            if let Some(material) = &object.material {
+                if self.material(material).is_none() {
+                    return Err(SceneError::invalid(
+                        &path,
+                        Some((object.line, 1)),
+                        unknown_material_message(
+                            &object.name,
+                            material,
+                            self.materials.iter().map(|m| m.name.as_str()),
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Default for Scene {
+    /// The scene an empty file describes: the default camera, light, ambient and settings, no
+    /// materials and no objects.
+    fn default() -> Self {
+        Scene {
+            source: None,
+            camera: Camera::default(),
+            main_light: DirectionalLight::default(),
+            ambient: Ambient::default(),
+            materials: Vec::new(),
+            objects: Vec::new(),
+            settings: Settings::default(),
+            shadows: ShadowSettings::default(),
+        }
+    }
+}
+
+/// Converts Euler angles in degrees to a rotation applied in Unity's order: about Z first, then
+/// X, then Y (`Quat::from_euler(EulerRot::YXZ, y, x, z)`). Angles are right-handed
+/// (counter-clockwise looking from the positive axis towards the origin); Unity's left-handed
+/// angles about X and Y keep their sign only because a Unity importer also flips Z.
+pub fn rotation_from_euler_degrees(degrees: Vec3) -> Quat {
+    Quat::from_euler(
+        EulerRot::YXZ,
+        degrees.y.to_radians(),
+        degrees.x.to_radians(),
+        degrees.z.to_radians(),
+    )
+}
+
+/// What errors call a scene parsed from text without a file.
+pub(crate) const INLINE_SCENE_NAME: &str = "<scene text>";
+
+pub(crate) fn base_dir_of(source: Option<&Path>) -> PathBuf {
+    match source.and_then(Path::parent) {
+        Some(parent) if !parent.as_os_str().is_empty() => parent.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+pub(crate) fn duplicate_object_message(
+    name: &str,
+    first_line: usize,
+    second_line: usize,
+) -> String {
+    format!(
+        "object name `{name}` is used twice, on line {first_line} and line {second_line}; \
+         names identify objects in captures and errors, so give each object a unique `name`"
+    )
+}
+
+pub(crate) fn unknown_material_message<'a>(
+    object: &str,
+    material: &str,
+    valid: impl Iterator<Item = &'a str>,
+) -> String {
+    let valid: Vec<String> = valid.map(|name| format!("`{name}`")).collect();
+    let fix = if valid.is_empty() {
+        "the scene defines no materials: add a `[materials.NAME]` table, or remove `material` to \
+         draw the object with its glTF materials (or the default `lit`)"
+            .to_string()
+    } else {
+        format!(
+            "use one of {}, or add a `[materials.{material}]` table",
+            valid.join(", ")
+        )
+    };
+    format!("object `{object}` uses material `{material}`, which is not defined; {fix}")
+}

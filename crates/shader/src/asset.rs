@@ -1,0 +1,369 @@
+//! The shader asset model (what a `.shader.toml` or a compiled graph describes) and its parser.
+//!
+//! The file format is documented in `docs/shader-format.md`; the parser lives in `parse.rs`.
+
+use std::path::{Path, PathBuf};
+
+use crate::error::ShaderError;
+
+/// A shader: properties and passes. Graphs compile to the same type.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShaderAsset {
+    /// Display name (`name` in the file, else the file stem).
+    pub name: String,
+    /// The `.shader.toml` file, or `None` for built-in and generated shaders.
+    pub source: Option<PathBuf>,
+    /// Properties in declaration order.
+    pub properties: Vec<PropertyDesc>,
+    /// Passes in declaration order.
+    pub passes: Vec<PassDesc>,
+}
+
+/// One material property.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PropertyDesc {
+    /// Name shown to users ("Color Tint").
+    pub display_name: String,
+    /// The identifier shaders use (`_ColorTint`).
+    pub reference: String,
+    /// Type and default.
+    pub kind: PropertyKind,
+}
+
+/// A property's type and default value.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PropertyKind {
+    /// RGBA colour; default is linear. `hdr` allows values above 1.
+    Color {
+        /// Whether values above 1 are meaningful.
+        hdr: bool,
+        /// Default linear RGBA.
+        default: [f32; 4],
+    },
+    /// A float, optionally with a range (shown as a slider when `slider`).
+    Float {
+        /// Default value.
+        default: f32,
+        /// Allowed range, inclusive.
+        range: Option<(f32, f32)>,
+        /// Shown as a slider in editors.
+        slider: bool,
+    },
+    /// A 2-, 3- or 4-component vector.
+    Vector {
+        /// 2, 3 or 4.
+        components: u8,
+        /// Default (unused components 0).
+        default: [f32; 4],
+    },
+    /// A 2D texture with its default.
+    Texture2D {
+        /// Default texture.
+        default: TextureDefault,
+        /// Whether a file assigned to it is sRGB-decoded (colour) or read linearly (data, normals).
+        srgb: bool,
+    },
+    /// A sampler state.
+    Sampler {
+        /// Filtering.
+        filter: SamplerFilter,
+        /// Address mode.
+        wrap: SamplerWrap,
+    },
+}
+
+/// A texture property's default.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TextureDefault {
+    /// (1, 1, 1, 1).
+    White,
+    /// (0, 0, 0, 1)... Unity's black is (0, 0, 0, 0).
+    Black,
+    /// (0.5, 0.5, 0.5, 0.5) in sRGB, as Unity's grey.
+    Grey,
+    /// A flat tangent-space normal (0.5, 0.5, 1, 1), linear.
+    Bump,
+    /// An image file (resolved path).
+    File(PathBuf),
+}
+
+/// Sampler filtering.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SamplerFilter {
+    /// Nearest texel, no mip blending.
+    Point,
+    /// Bilinear with linear mip blending (trilinear).
+    Linear,
+}
+
+/// Sampler address mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SamplerWrap {
+    /// Repeat.
+    Repeat,
+    /// Clamp to edge.
+    Clamp,
+    /// Mirrored repeat.
+    Mirror,
+}
+
+/// A pass's light-mode tag: which renderer pass draws it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum LightMode {
+    /// The main lit forward pass.
+    ForwardLit,
+    /// Depth-only pass into the main light's shadow map.
+    ShadowCaster,
+    /// Depth-only pass into the camera depth (prepass).
+    DepthOnly,
+    /// Unlit forward pass.
+    Unlit,
+}
+
+impl LightMode {
+    /// The tag as written in files (`ForwardLit`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            LightMode::ForwardLit => "ForwardLit",
+            LightMode::ShadowCaster => "ShadowCaster",
+            LightMode::DepthOnly => "DepthOnly",
+            LightMode::Unlit => "Unlit",
+        }
+    }
+}
+
+/// Face culling.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum CullMode {
+    /// Cull back faces (default).
+    Back,
+    /// Cull front faces.
+    Front,
+    /// Draw both sides.
+    Off,
+}
+
+/// Depth comparison. With reversed Z, `LessEqual` in a Unity shader means `GreaterEqual` here;
+/// values in files are the Unity names and the renderer flips them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum DepthTest {
+    /// Unity `ZTest LEqual` (default): nearer or equal passes.
+    LessEqual,
+    /// Unity `ZTest Less`.
+    Less,
+    /// Unity `ZTest Equal`.
+    Equal,
+    /// Unity `ZTest Always`.
+    Always,
+    /// Unity `ZTest GEqual`.
+    GreaterEqual,
+    /// Unity `ZTest Greater`.
+    Greater,
+}
+
+/// Colour blending.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum BlendMode {
+    /// No blending (default).
+    Off,
+    /// Straight alpha: src * a + dst * (1 - a).
+    Alpha,
+    /// Premultiplied alpha: src + dst * (1 - a).
+    Premultiplied,
+    /// Additive: src + dst.
+    Additive,
+    /// Multiply: src * dst.
+    Multiply,
+}
+
+/// Which colour channels a pass writes (`"RGBA"`, `"RGB"`, `"0"` for none).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ColorMask {
+    /// Write red.
+    pub r: bool,
+    /// Write green.
+    pub g: bool,
+    /// Write blue.
+    pub b: bool,
+    /// Write alpha.
+    pub a: bool,
+}
+
+impl ColorMask {
+    /// All channels.
+    pub const ALL: ColorMask = ColorMask {
+        r: true,
+        g: true,
+        b: true,
+        a: true,
+    };
+    /// No channels (`ColorMask 0`).
+    pub const NONE: ColorMask = ColorMask {
+        r: false,
+        g: false,
+        b: false,
+        a: false,
+    };
+
+    /// Whether no channel is written.
+    pub fn is_none(self) -> bool {
+        self == ColorMask::NONE
+    }
+}
+
+/// Fixed-function state of a pass.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct RenderState {
+    /// Face culling.
+    pub cull: CullMode,
+    /// Whether depth is written (`ZWrite On`).
+    pub depth_write: bool,
+    /// Depth comparison (Unity's names).
+    pub depth_test: DepthTest,
+    /// Colour write mask.
+    pub color_mask: ColorMask,
+    /// Blending.
+    pub blend: BlendMode,
+}
+
+impl Default for RenderState {
+    fn default() -> Self {
+        RenderState {
+            cull: CullMode::Back,
+            depth_write: true,
+            depth_test: DepthTest::LessEqual,
+            color_mask: ColorMask::ALL,
+            blend: BlendMode::Off,
+        }
+    }
+}
+
+/// Keyword declarations of a pass. Each set lists mutually exclusive keywords; `_` means
+/// "none of these". A single-keyword `shader_feature` set means `["_", KEYWORD]`, as in Unity.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct KeywordDecls {
+    /// `multi_compile`: every entry of every set is compiled (both stages).
+    pub multi_compile: Vec<Vec<String>>,
+    /// `multi_compile_fragment`: as `multi_compile`, affecting the fragment stage only.
+    pub multi_compile_fragment: Vec<Vec<String>>,
+    /// `shader_feature`: only the entries materials enable are compiled.
+    pub shader_feature: Vec<Vec<String>>,
+    /// Always-defined names (`#define _SPECULAR_COLOR`).
+    pub defines: Vec<String>,
+}
+
+/// One pass of a shader.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PassDesc {
+    /// Pass name (`ForwardLit`).
+    pub name: String,
+    /// Light-mode tag.
+    pub light_mode: LightMode,
+    /// The WGSL file the pass's source came from (for error messages); `None` for generated code.
+    pub source_path: Option<PathBuf>,
+    /// The WGSL source (may `#import penumbra::...` and use `#ifdef` on keywords).
+    pub source: String,
+    /// Vertex entry point.
+    pub vertex_entry: String,
+    /// Fragment entry point; `None` for a depth-only pass with no fragment stage.
+    pub fragment_entry: Option<String>,
+    /// Fixed-function state.
+    pub state: RenderState,
+    /// Keyword declarations.
+    pub keywords: KeywordDecls,
+}
+
+/// The built-in `lit` shader: `examples/shaders/my_lit`, embedded so it works without the files.
+const BUILTIN_LIT_TOML: &str = include_str!("../../../examples/shaders/my_lit/my_lit.shader.toml");
+/// ForwardLit source of the built-in `lit` shader.
+const BUILTIN_LIT_FORWARD: &str =
+    include_str!("../../../examples/shaders/my_lit/my_lit_forward.wgsl");
+/// ShadowCaster source of the built-in `lit` shader.
+const BUILTIN_LIT_SHADOW_CASTER: &str =
+    include_str!("../../../examples/shaders/my_lit/my_lit_shadow_caster.wgsl");
+/// Where the built-in `lit` shader's files live in the repository; errors name these paths.
+const BUILTIN_LIT_DIR: &str = "examples/shaders/my_lit";
+
+impl ShaderAsset {
+    /// Reads a `.shader.toml` and the WGSL files it names (relative to it).
+    pub fn load(path: &Path) -> Result<ShaderAsset, ShaderError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ShaderError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        ShaderAsset::parse(&text, path)
+    }
+
+    /// Parses shader TOML text; `path` names it in errors and anchors relative WGSL paths.
+    ///
+    /// The WGSL files named by the passes are read from disk (relative to `path`'s folder);
+    /// a missing one is a [`ShaderError::Io`] naming it. Texture defaults that are file paths
+    /// must exist too. The returned asset's `source` is `path`.
+    pub fn parse(text: &str, path: &Path) -> Result<ShaderAsset, ShaderError> {
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let mut asset = crate::parse::parse_shader(text, path, &dir, &mut |wgsl: &Path| {
+            std::fs::read_to_string(wgsl).map_err(|source| ShaderError::Io {
+                path: wgsl.to_path_buf(),
+                source,
+            })
+        })?;
+        asset.source = Some(path.to_path_buf());
+        Ok(asset)
+    }
+
+    /// A built-in shader by name (`lit` is `examples/shaders/my_lit`).
+    ///
+    /// Built-in shaders are embedded in the library, so they need no files at run time; their
+    /// `source` is `None`, but each pass's `source_path` names the repository file it was
+    /// embedded from, so error messages point at something a user can open.
+    pub fn builtin(name: &str) -> Result<ShaderAsset, ShaderError> {
+        match name {
+            "lit" => {
+                let dir = PathBuf::from(BUILTIN_LIT_DIR);
+                let toml_path = dir.join("my_lit.shader.toml");
+                crate::parse::parse_shader(
+                    BUILTIN_LIT_TOML,
+                    &toml_path,
+                    &dir,
+                    &mut |wgsl: &Path| match wgsl.file_name().and_then(|f| f.to_str()) {
+                        Some("my_lit_forward.wgsl") => Ok(BUILTIN_LIT_FORWARD.to_string()),
+                        Some("my_lit_shadow_caster.wgsl") => {
+                            Ok(BUILTIN_LIT_SHADOW_CASTER.to_string())
+                        }
+                        _ => Err(ShaderError::Io {
+                            path: wgsl.to_path_buf(),
+                            source: std::io::Error::new(
+                                std::io::ErrorKind::NotFound,
+                                "not embedded in the built-in `lit` shader",
+                            ),
+                        }),
+                    },
+                )
+            }
+            other => Err(ShaderError::Invalid {
+                path: PathBuf::from(format!("builtin:{other}")),
+                location: None,
+                message: format!(
+                    "there is no built-in shader `{other}`; the built-in shaders are: {}. \
+                     Use one of these names, or the path of a `.shader.toml` file.",
+                    ShaderAsset::builtin_names().join(", ")
+                ),
+            }),
+        }
+    }
+
+    /// Names `builtin` accepts.
+    pub fn builtin_names() -> &'static [&'static str] {
+        &["lit"]
+    }
+
+    /// The first pass with this light mode.
+    pub fn pass(&self, light_mode: LightMode) -> Option<&PassDesc> {
+        self.passes.iter().find(|p| p.light_mode == light_mode)
+    }
+
+    /// The property with this reference.
+    pub fn property(&self, reference: &str) -> Option<&PropertyDesc> {
+        self.properties.iter().find(|p| p.reference == reference)
+    }
+}

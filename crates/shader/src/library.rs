@@ -1,0 +1,50 @@
+//! The WGSL shader library (`crates/shader/wgsl/*.wgsl`), one module per concern, each starting
+//! with `#define_import_path penumbra::<name>`. docs/shader-library.md documents every function.
+//!
+//! | module | concern |
+//! |---|---|
+//! | `penumbra::globals` | frame (group 0) and object (group 1) uniforms, shadow map bindings |
+//! | `penumbra::transforms` | object / world / view / clip transforms, view direction |
+//! | `penumbra::shadows` | main-light cascades, shadow sampling and filtering, caster bias |
+//! | `penumbra::lighting` | `InputData`, `SurfaceData`, `Light`, Lambert, Blinn-Phong, ambient |
+
+/// (file name, source) of every library module, in dependency order: a module only imports
+/// modules listed before it (naga_oil requires imports to be registered first).
+pub const MODULES: &[(&str, &str)] = &[
+    ("globals.wgsl", include_str!("../wgsl/globals.wgsl")),
+    ("transforms.wgsl", include_str!("../wgsl/transforms.wgsl")),
+    ("shadows.wgsl", include_str!("../wgsl/shadows.wgsl")),
+    ("lighting.wgsl", include_str!("../wgsl/lighting.wgsl")),
+];
+
+/// The repository path of a library file, as error messages name it.
+pub fn module_path(file_name: &str) -> String {
+    format!("crates/shader/wgsl/{file_name}")
+}
+
+/// The import path a module declares (`penumbra::lighting` for lighting.wgsl), read from its
+/// `#define_import_path` line.
+pub fn import_path(source: &str) -> Option<&str> {
+    source.lines().find_map(|line| {
+        line.trim()
+            .strip_prefix("#define_import_path")
+            .map(str::trim)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_module_declares_its_penumbra_path() {
+        for (file, source) in MODULES {
+            let stem = file.strip_suffix(".wgsl").unwrap();
+            assert_eq!(
+                import_path(source),
+                Some(format!("penumbra::{stem}").as_str()),
+                "{file}"
+            );
+        }
+    }
+}

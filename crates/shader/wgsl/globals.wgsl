@@ -1,0 +1,61 @@
+#define_import_path penumbra::globals
+
+// Per-frame (and per-shadow-cascade) values. The renderer writes one slot of this struct for the
+// forward pass and one per shadow cascade, selected with a dynamic offset; the layout must match
+// `FrameUniforms` in crates/render/src/uniforms.rs.
+struct FrameUniforms {
+    // World to view.
+    view: mat4x4<f32>,
+    // View to clip, reversed Z (near plane at depth 1).
+    projection: mat4x4<f32>,
+    // World to clip. In a shadow-caster pass: world to the cascade's light clip space.
+    view_projection: mat4x4<f32>,
+    // xyz: camera position, world space.
+    camera_position_ws: vec4<f32>,
+    // xyz: direction towards the main light (URP's _MainLightPosition for a directional light).
+    main_light_direction: vec4<f32>,
+    // rgb: main light colour x intensity, linear.
+    main_light_color: vec4<f32>,
+    // rgb: ambient gradient colours, linear (Unity's unity_AmbientSky/Equator/Ground).
+    ambient_sky: vec4<f32>,
+    ambient_equator: vec4<f32>,
+    ambient_ground: vec4<f32>,
+    // x: seconds since start; y: sin(x); z: cos(x); w: delta time.
+    time: vec4<f32>,
+    // (width, height, 1 / width, 1 / height) of the render target.
+    screen_size: vec4<f32>,
+    // Shadow caster pass: xyz towards the light (URP's _LightDirection).
+    shadow_light_direction: vec4<f32>,
+    // Shadow caster pass: x depth bias, y normal bias, world units, both >= 0 (URP's _ShadowBias
+    // negated); z: 1 when the pipeline clamps casters onto the near plane in the vertex stage.
+    shadow_bias: vec4<f32>,
+    // World to shadow-map texture space (uv in xy, reversed-Z depth in z) per cascade.
+    world_to_shadow: array<mat4x4<f32>, 4>,
+    // Cascade culling spheres: xyz centre, w radius squared (URP's _CascadeShadowSplitSpheres).
+    cascade_spheres: array<vec4<f32>, 4>,
+    // x: shadow strength; y: soft filter quality (0 hard, 1 low, 2 medium, 3 high);
+    // z: cascade count (0 when the main light casts no shadows); w: shadow-map texel size (1 / resolution).
+    shadow_params: vec4<f32>,
+    // x: fade scale, y: fade bias (fade = saturate(distance^2 * x + y), as URP's _MainLightShadowParams.zw);
+    // z: cascade blend band as a fraction of each cascade's radius; w: shadow-map resolution in texels.
+    shadow_fade: vec4<f32>,
+    // x: debug view (0 off, 1 cascades).
+    debug: vec4<f32>,
+}
+
+@group(0) @binding(0) var<uniform> frame: FrameUniforms;
+// One layer per cascade, reversed-Z depth. A 1x1 dummy while the shadow map itself is rendered.
+@group(0) @binding(1) var main_light_shadow_map: texture_depth_2d_array;
+// Comparison sampler (GreaterEqual: reversed Z), linear filtering for the 2x2 hardware tap.
+@group(0) @binding(2) var main_light_shadow_sampler: sampler_comparison;
+
+// Per-object values, one 256-byte slot per object in a single buffer with dynamic offsets.
+struct ObjectUniforms {
+    object_to_world: mat4x4<f32>,
+    // Inverse of object_to_world; normals transform by its transpose.
+    world_to_object: mat4x4<f32>,
+    // x: 1 when the object receives shadows, else 0.
+    params: vec4<f32>,
+}
+
+@group(1) @binding(0) var<uniform> object: ObjectUniforms;

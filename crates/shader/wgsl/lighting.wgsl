@@ -1,0 +1,183 @@
+#define_import_path penumbra::lighting
+
+// Simple (Blinn-Phong) lighting, after URP's Lighting.hlsl / RealtimeLights.hlsl, so URP shaders
+// translate line by line: InputData, SurfaceData, Light, GetMainLight, LightingLambert,
+// LightingSpecular, UniversalFragmentBlinnPhong become the snake_case names below.
+//
+// Light.direction points TOWARDS the light (as URP's Light.direction and _MainLightPosition),
+// the opposite of a scene file's directional-light `direction` (the way the light travels).
+//
+// Defines: _SPECULAR_COLOR (add Blinn-Phong specular), MAIN_LIGHT_SHADOWS_ANY (defined by the
+// compiler when _MAIN_LIGHT_SHADOWS or _MAIN_LIGHT_SHADOWS_CASCADE is on: the main light is
+// shadowed).
+
+#import penumbra::globals::frame
+#import penumbra::shadows::{main_light_realtime_shadow, main_light_shadow, cascade_debug_color}
+
+/// What the lighting functions need to know about the shaded point (URP InputData).
+struct InputData {
+    /// World-space position.
+    position_ws: vec3<f32>,
+    /// Normalized world-space normal.
+    normal_ws: vec3<f32>,
+    /// Normalized direction from the point towards the camera (world_space_view_direction).
+    view_direction_ws: vec3<f32>,
+    /// transform_world_to_shadow_coord(position_ws).
+    shadow_coord: vec4<f32>,
+}
+
+/// The material at the shaded point (URP SurfaceData).
+struct SurfaceData {
+    /// Diffuse colour, linear.
+    albedo: vec3<f32>,
+    /// Specular colour, linear (used with _SPECULAR_COLOR).
+    specular: vec3<f32>,
+    /// Metalness 0..1 (unused by Blinn-Phong; kept for URP parity and future PBR).
+    metallic: f32,
+    /// Perceptual smoothness 0..1; Blinn-Phong maps it to an exponent (see lighting_specular).
+    smoothness: f32,
+    /// Tangent-space normal (0, 0, 1 = unperturbed).
+    normal_ts: vec3<f32>,
+    /// Emitted colour, linear, added after lighting.
+    emission: vec3<f32>,
+    /// Ambient occlusion 0..1 (1 = none), scales the ambient term.
+    occlusion: f32,
+    /// Output alpha.
+    alpha: f32,
+}
+
+/// A SurfaceData to fill in: white albedo, no specular, metallic 0, smoothness 0.5, flat
+/// normal, no emission, occlusion 1, alpha 1. (URP zero-initialises SurfaceData; zero occlusion
+/// and alpha would silently black out ambient and alpha here, hence these neutral values.)
+fn default_surface_data() -> SurfaceData {
+    var s: SurfaceData;
+    s.albedo = vec3<f32>(1.0);
+    s.specular = vec3<f32>(0.0);
+    s.metallic = 0.0;
+    s.smoothness = 0.5;
+    s.normal_ts = vec3<f32>(0.0, 0.0, 1.0);
+    s.emission = vec3<f32>(0.0);
+    s.occlusion = 1.0;
+    s.alpha = 1.0;
+    return s;
+}
+
+/// A light as the lighting functions see it (URP Light).
+struct Light {
+    /// Normalized direction from the surface TOWARDS the light.
+    direction: vec3<f32>,
+    /// Colour x intensity, linear.
+    color: vec3<f32>,
+    /// Distance (range/cone) attenuation; 1 for the directional main light.
+    distance_attenuation: f32,
+    /// Shadow attenuation: 1 lit, 0 fully shadowed.
+    shadow_attenuation: f32,
+}
+
+/// v / |v|, or 0 for a zero vector instead of NaN (URP SafeNormalize).
+fn safe_normalize(v: vec3<f32>) -> vec3<f32> {
+    return v * inverseSqrt(max(dot(v, v), 1.175494351e-38));
+}
+
+/// URP GetMainLight(): the main directional light without shadows. direction =
+/// frame.main_light_direction.xyz (towards the light), color = frame.main_light_color.rgb.
+fn get_main_light_unshadowed() -> Light {
+    var light: Light;
+    light.direction = frame.main_light_direction.xyz;
+    light.color = frame.main_light_color.rgb;
+    light.distance_attenuation = 1.0;
+    light.shadow_attenuation = 1.0;
+    return light;
+}
+
+/// URP GetMainLight(shadowCoord): the main light with its realtime shadow at shadow_coord
+/// (main_light_realtime_shadow: strength and receive-shadows, no cascade blend or distance
+/// fade). Shadowed only when MAIN_LIGHT_SHADOWS_ANY is defined, else shadow_attenuation = 1.
+fn get_main_light(shadow_coord: vec4<f32>) -> Light {
+    var light = get_main_light_unshadowed();
+#ifdef MAIN_LIGHT_SHADOWS_ANY
+    light.shadow_attenuation = main_light_realtime_shadow(shadow_coord);
+#endif
+    return light;
+}
+
+/// URP GetMainLight(shadowCoord, positionWS, shadowMask): the main light with the complete
+/// shadow term at a world position (main_light_shadow: cascade blend band and distance fade).
+/// Shadowed only when MAIN_LIGHT_SHADOWS_ANY is defined. fragment_blinn_phong uses this one.
+fn get_main_light_at(shadow_coord: vec4<f32>, position_ws: vec3<f32>) -> Light {
+    var light = get_main_light_unshadowed();
+#ifdef MAIN_LIGHT_SHADOWS_ANY
+    light.shadow_attenuation = main_light_shadow(shadow_coord, position_ws);
+#endif
+    return light;
+}
+
+/// URP LightingLambert: light_color * saturate(dot(normal, light_direction)).
+/// light_direction points towards the light.
+fn lighting_lambert(light_color: vec3<f32>, light_direction: vec3<f32>, normal: vec3<f32>) -> vec3<f32> {
+    return light_color * saturate(dot(normal, light_direction));
+}
+
+/// URP's smoothness-to-Blinn-Phong-exponent mapping (UniversalFragmentBlinnPhong):
+/// exp2(10 * smoothness + 1), so smoothness 0 gives exponent 2 and 1 gives 2048.
+fn smoothness_to_specular_exponent(smoothness: f32) -> f32 {
+    return exp2(10.0 * smoothness + 1.0);
+}
+
+/// URP LightingSpecular (Blinn-Phong): H = normalize(L + V),
+/// light_color * specular.rgb * pow(saturate(dot(N, H)), exp2(10 * smoothness + 1)).
+/// `smoothness` is the 0..1 perceptual smoothness: unlike URP's LightingSpecular, whose caller
+/// passes the exponent already mapped, the mapping happens here. specular.a is unused (URP keeps
+/// the gloss there). L points towards the light, V towards the camera.
+fn lighting_specular(
+    light_color: vec3<f32>,
+    light_direction: vec3<f32>,
+    normal: vec3<f32>,
+    view_direction: vec3<f32>,
+    specular: vec4<f32>,
+    smoothness: f32,
+) -> vec3<f32> {
+    let half_vector = safe_normalize(light_direction + view_direction);
+    let n_dot_h = saturate(dot(normal, half_vector));
+    let modifier = pow(n_dot_h, smoothness_to_specular_exponent(smoothness));
+    return light_color * specular.rgb * modifier;
+}
+
+/// Unity's gradient ambient (unity_AmbientSky / Equator / Ground): with t = N.y,
+/// mix(equator, sky, t) for t >= 0, else mix(equator, ground, -t).
+fn ambient_gradient(normal_ws: vec3<f32>) -> vec3<f32> {
+    let t = clamp(normal_ws.y, -1.0, 1.0);
+    let upper = mix(frame.ambient_equator.rgb, frame.ambient_sky.rgb, t);
+    let lower = mix(frame.ambient_equator.rgb, frame.ambient_ground.rgb, -t);
+    return select(lower, upper, t >= 0.0);
+}
+
+/// URP UniversalFragmentBlinnPhong for the main light:
+///   light = get_main_light_at(shadow_coord, position_ws)
+///   c = light.color * light.distance_attenuation * light.shadow_attenuation
+///   rgb = ambient_gradient(N) * albedo * occlusion + lighting_lambert(c, L, N) * albedo
+///       + lighting_specular(c, L, N, V, vec4(specular, 1), smoothness)   (with _SPECULAR_COLOR)
+///       + emission
+///   alpha = surface.alpha
+/// With frame.debug.x == 1 (cascade debug view) rgb is multiplied by cascade_debug_color.
+fn fragment_blinn_phong(input: InputData, surface: SurfaceData) -> vec4<f32> {
+    let light = get_main_light_at(input.shadow_coord, input.position_ws);
+    let attenuated_color = light.color * (light.distance_attenuation * light.shadow_attenuation);
+    let ambient = ambient_gradient(input.normal_ws) * surface.albedo * surface.occlusion;
+    let diffuse = lighting_lambert(attenuated_color, light.direction, input.normal_ws) * surface.albedo;
+    var color = ambient + diffuse + surface.emission;
+#ifdef _SPECULAR_COLOR
+    color += lighting_specular(
+        attenuated_color,
+        light.direction,
+        input.normal_ws,
+        input.view_direction_ws,
+        vec4<f32>(surface.specular, 1.0),
+        surface.smoothness,
+    );
+#endif
+    if frame.debug.x == 1.0 {
+        color *= cascade_debug_color(input.position_ws);
+    }
+    return vec4<f32>(color, surface.alpha);
+}
