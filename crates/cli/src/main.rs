@@ -6,7 +6,9 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use penumbra_render::{write_image, DebugView, GpuContext, OutputKind, RenderError, RenderOptions, SceneRenderer};
+use penumbra_render::{
+    write_image, DebugView, GpuContext, OutputKind, RenderError, RenderOptions, SceneRenderer,
+};
 use penumbra_scene::Scene;
 use penumbra_shader::{ShaderAsset, ShaderCompiler, VariantKey};
 
@@ -95,7 +97,9 @@ struct BenchArgs {
 
 fn main() -> ExitCode {
     tracing_subscriber::fmt()
-        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()))
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()),
+        )
         .with_writer(std::io::stderr)
         .init();
     let cli = Cli::parse();
@@ -108,7 +112,10 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
             eprintln!("error: {error:#}");
-            if matches!(error.downcast_ref::<RenderError>(), Some(RenderError::NoAdapter { .. })) {
+            if matches!(
+                error.downcast_ref::<RenderError>(),
+                Some(RenderError::NoAdapter { .. })
+            ) {
                 ExitCode::from(2)
             } else {
                 ExitCode::from(1)
@@ -125,10 +132,18 @@ fn load_scene(path: Option<&Path>) -> Result<Scene> {
 }
 
 fn output_kind(path: &Path) -> Result<OutputKind> {
-    match path.extension().and_then(|e| e.to_str()).map(str::to_lowercase).as_deref() {
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_lowercase)
+        .as_deref()
+    {
         Some("png") => Ok(OutputKind::Png),
         Some("exr") => Ok(OutputKind::Exr),
-        _ => bail!("{}: the output must end in .png (8-bit sRGB) or .exr (linear float RGBA)", path.display()),
+        _ => bail!(
+            "{}: the output must end in .png (8-bit sRGB) or .exr (linear float RGBA)",
+            path.display()
+        ),
     }
 }
 
@@ -168,7 +183,11 @@ fn variants(args: VariantsArgs) -> Result<()> {
     if let Some(pass) = &args.pass {
         if !asset.passes.iter().any(|p| &p.name == pass) {
             let names: Vec<&str> = asset.passes.iter().map(|p| p.name.as_str()).collect();
-            bail!("shader `{}` has no pass `{pass}`; its passes are: {}", asset.name, names.join(", "));
+            bail!(
+                "shader `{}` has no pass `{pass}`; its passes are: {}",
+                asset.name,
+                names.join(", ")
+            );
         }
     }
     let scene = args.scene.as_deref().map(Scene::load).transpose()?;
@@ -185,8 +204,14 @@ fn variants(args: VariantsArgs) -> Result<()> {
             }
         }
     }
-    let mut compiler = if args.compile { Some(ShaderCompiler::new()?) } else { None };
-    let progress = args.compile.then(|| indicatif::ProgressBar::new(listed.len() as u64));
+    let mut compiler = if args.compile {
+        Some(ShaderCompiler::new()?)
+    } else {
+        None
+    };
+    let progress = args
+        .compile
+        .then(|| indicatif::ProgressBar::new(listed.len() as u64));
     let mut failures = 0;
     for (index, key) in &listed {
         let pass = &asset.passes[*index];
@@ -197,10 +222,16 @@ fn variants(args: VariantsArgs) -> Result<()> {
                 let result = compiler.compile(&asset, pass, key, &[]);
                 let ms = start.elapsed().as_secs_f64() * 1000.0;
                 match result {
-                    Ok(_) => progress.as_ref().unwrap().println(format!("{} {}  ({ms:.1} ms)", pass.name, key)),
+                    Ok(_) => progress
+                        .as_ref()
+                        .unwrap()
+                        .println(format!("{} {}  ({ms:.1} ms)", pass.name, key)),
                     Err(e) => {
                         failures += 1;
-                        progress.as_ref().unwrap().println(format!("{} {}  FAILED: {e}", pass.name, key));
+                        progress
+                            .as_ref()
+                            .unwrap()
+                            .println(format!("{} {}  FAILED: {e}", pass.name, key));
                     }
                 }
                 progress.as_ref().unwrap().inc(1);
@@ -220,14 +251,19 @@ fn variants(args: VariantsArgs) -> Result<()> {
 /// The variants of one pass that a scene's materials using this shader draw with.
 fn used_variants(scene: &Scene, asset: &ShaderAsset, pass: usize) -> Result<Vec<VariantKey>> {
     let keywords = penumbra_render::renderer::pipeline_keywords(scene);
-    let scene_file = scene.source.as_ref().map(|p| p.display().to_string()).unwrap_or_default();
+    let scene_file = scene
+        .source
+        .as_ref()
+        .map(|p| p.display().to_string())
+        .unwrap_or_default();
     let mut used = std::collections::BTreeSet::new();
     for desc in &scene.materials {
         let shader = penumbra_render::renderer::load_shader(&desc.shader)?;
         if shader != *asset {
             continue;
         }
-        let material = penumbra_render::Material::from_desc(desc, std::sync::Arc::new(shader), &scene_file)?;
+        let material =
+            penumbra_render::Material::from_desc(desc, std::sync::Arc::new(shader), &scene_file)?;
         let mut enabled = material.keywords().clone();
         enabled.extend(keywords.iter().cloned());
         used.insert(asset.passes[pass].select_variant(&enabled));
@@ -257,7 +293,13 @@ fn bench(args: BenchArgs) -> Result<()> {
     times.sort_by(f64::total_cmp);
     let percentile = |p: f64| times[((times.len() - 1) as f64 * p).round() as usize];
     println!("adapter: {}", ctx.adapter_description());
-    println!("frames: {} at {}x{}, msaa {}", times.len(), options.width, options.height, options.msaa);
+    println!(
+        "frames: {} at {}x{}, msaa {}",
+        times.len(),
+        options.width,
+        options.height,
+        options.msaa
+    );
     println!("median: {:.2} ms", percentile(0.5));
     println!("p95: {:.2} ms", percentile(0.95));
     Ok(())

@@ -21,7 +21,11 @@ fn temp_dir(name: &str) -> PathBuf {
 }
 
 fn text(output: &Output) -> String {
-    format!("{}{}", String::from_utf8_lossy(&output.stdout), String::from_utf8_lossy(&output.stderr))
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    )
 }
 
 fn assert_gpu_ok(output: &Output) {
@@ -37,7 +41,12 @@ fn version_and_help() {
     let out = penumbra().arg("--version").output().unwrap();
     assert!(out.status.success());
     assert!(text(&out).contains(env!("CARGO_PKG_VERSION")));
-    for args in [&["--help"][..], &["render", "--help"], &["shader", "variants", "--help"], &["bench", "--help"]] {
+    for args in [
+        &["--help"][..],
+        &["render", "--help"],
+        &["shader", "variants", "--help"],
+        &["bench", "--help"],
+    ] {
         let out = penumbra().args(args).output().unwrap();
         assert!(out.status.success(), "{args:?}: {}", text(&out));
         assert!(text(&out).contains("Usage"), "{args:?}");
@@ -47,7 +56,12 @@ fn version_and_help() {
 #[test]
 fn my_lit_variants_listed() {
     let shader = repo().join("examples/shaders/my_lit/my_lit.shader.toml");
-    let out = penumbra().args(["shader", "variants"]).arg(&shader).args(["--pass", "ForwardLit"]).output().unwrap();
+    let out = penumbra()
+        .args(["shader", "variants"])
+        .arg(&shader)
+        .args(["--pass", "ForwardLit"])
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", text(&out));
     let stdout = String::from_utf8_lossy(&out.stdout);
     let lines: Vec<&str> = stdout.lines().collect();
@@ -59,12 +73,24 @@ fn my_lit_variants_listed() {
         "ForwardLit _MAIN_LIGHT_SHADOWS_CASCADE _SHADOWS_SOFT",
         "ForwardLit _SHADOWS_SOFT",
     ] {
-        assert!(lines.contains(&expected), "missing `{expected}` in\n{stdout}");
+        assert!(
+            lines.contains(&expected),
+            "missing `{expected}` in\n{stdout}"
+        );
     }
     // The built-in name works as well, and --compile compiles every variant of every pass.
-    let out = penumbra().args(["shader", "variants", "lit", "--compile"]).output().unwrap();
+    let out = penumbra()
+        .args(["shader", "variants", "lit", "--compile"])
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", text(&out));
-    assert!(String::from_utf8_lossy(&out.stdout).trim_end().ends_with("7 variants"), "{}", text(&out));
+    assert!(
+        String::from_utf8_lossy(&out.stdout)
+            .trim_end()
+            .ends_with("7 variants"),
+        "{}",
+        text(&out)
+    );
 }
 
 #[test]
@@ -76,9 +102,23 @@ fn variants_used_by_a_scene() {
         "[shadows]\ncascades = 1\nfilter = \"hard\"\n[materials.m]\nshader = \"lit\"\n[[objects]]\nname = \"a\"\nmesh = \"cube\"\nmaterial = \"m\"\n",
     )
     .unwrap();
-    let out = penumbra().args(["shader", "variants", "lit", "--pass", "ForwardLit", "--scene"]).arg(&scene).output().unwrap();
+    let out = penumbra()
+        .args([
+            "shader",
+            "variants",
+            "lit",
+            "--pass",
+            "ForwardLit",
+            "--scene",
+        ])
+        .arg(&scene)
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", text(&out));
-    assert_eq!(String::from_utf8_lossy(&out.stdout), "ForwardLit _MAIN_LIGHT_SHADOWS\n1 variants\n");
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout),
+        "ForwardLit _MAIN_LIGHT_SHADOWS\n1 variants\n"
+    );
 }
 
 /// Runs `penumbra render SCENE --out OUT` on bad input and checks the error and that no
@@ -88,21 +128,49 @@ fn assert_render_fails(name: &str, scene_text: &str, expected: &[&str]) {
     let scene = dir.join("bad.scene.toml");
     std::fs::write(&scene, scene_text).unwrap();
     let out_file = dir.join("out.png");
-    let out = penumbra().arg("render").arg(&scene).arg("--out").arg(&out_file).output().unwrap();
+    let out = penumbra()
+        .arg("render")
+        .arg(&scene)
+        .arg("--out")
+        .arg(&out_file)
+        .output()
+        .unwrap();
     let message = text(&out);
-    assert_eq!(out.status.code(), Some(1), "{name}: expected exit code 1, got {:?}:\n{message}", out.status.code());
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{name}: expected exit code 1, got {:?}:\n{message}",
+        out.status.code()
+    );
     for e in expected {
-        assert!(message.contains(e), "{name}: message lacks `{e}`:\n{message}");
+        assert!(
+            message.contains(e),
+            "{name}: message lacks `{e}`:\n{message}"
+        );
     }
-    assert!(!message.contains("panicked"), "{name}: panicked:\n{message}");
-    let leftovers: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).filter(|f| f != "bad.scene.toml").collect();
-    assert!(leftovers.is_empty(), "{name}: left files behind: {leftovers:?}");
+    assert!(
+        !message.contains("panicked"),
+        "{name}: panicked:\n{message}"
+    );
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .filter(|f| f != "bad.scene.toml")
+        .collect();
+    assert!(
+        leftovers.is_empty(),
+        "{name}: left files behind: {leftovers:?}"
+    );
 }
 
 #[test]
 fn bad_input_is_reported_with_place_and_fix() {
     assert_render_fails("malformed", "[camera]\nfov = = 3\n", &["bad.scene.toml:2:"]);
-    assert_render_fails("unknown-mesh", "[[objects]]\nname = \"a\"\nmesh = \"teapot\"\n", &["bad.scene.toml", "teapot", "sphere"]);
+    assert_render_fails(
+        "unknown-mesh",
+        "[[objects]]\nname = \"a\"\nmesh = \"teapot\"\n",
+        &["bad.scene.toml", "teapot", "sphere"],
+    );
     assert_render_fails(
         "unknown-shader",
         "[materials.m]\nshader = \"toon\"\n[[objects]]\nname = \"a\"\nmesh = \"cube\"\nmaterial = \"m\"\n",
@@ -128,13 +196,23 @@ fn bad_input_is_reported_with_place_and_fix() {
         "[[objects]]\nname = \"a\"\nmesh = \"cube\"\nmaterial = \"nope\"\n",
         &["bad.scene.toml", "nope"],
     );
-    assert_render_fails("missing-gltf", "[[objects]]\nname = \"a\"\nmesh = \"missing.glb\"\n", &["missing.glb"]);
+    assert_render_fails(
+        "missing-gltf",
+        "[[objects]]\nname = \"a\"\nmesh = \"missing.glb\"\n",
+        &["missing.glb"],
+    );
 }
 
 #[test]
 fn missing_scene_file_names_it() {
     let dir = temp_dir("missing-scene");
-    let out = penumbra().arg("render").arg(dir.join("nope.scene.toml")).arg("--out").arg(dir.join("x.png")).output().unwrap();
+    let out = penumbra()
+        .arg("render")
+        .arg(dir.join("nope.scene.toml"))
+        .arg("--out")
+        .arg(dir.join("x.png"))
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(1));
     assert!(text(&out).contains("nope.scene.toml"), "{}", text(&out));
     assert!(!dir.join("x.png").exists());
@@ -144,8 +222,18 @@ fn missing_scene_file_names_it() {
 fn bad_gltf_and_bad_wgsl_are_reported() {
     let dir = temp_dir("bad-assets");
     std::fs::write(dir.join("broken.gltf"), "{ not json").unwrap();
-    std::fs::write(dir.join("a.scene.toml"), "[[objects]]\nname = \"a\"\nmesh = \"broken.gltf\"\n").unwrap();
-    let out = penumbra().arg("render").arg(dir.join("a.scene.toml")).arg("--out").arg(dir.join("a.png")).output().unwrap();
+    std::fs::write(
+        dir.join("a.scene.toml"),
+        "[[objects]]\nname = \"a\"\nmesh = \"broken.gltf\"\n",
+    )
+    .unwrap();
+    let out = penumbra()
+        .arg("render")
+        .arg(dir.join("a.scene.toml"))
+        .arg("--out")
+        .arg(dir.join("a.png"))
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(1), "{}", text(&out));
     assert!(text(&out).contains("broken.gltf"), "{}", text(&out));
     assert!(!dir.join("a.png").exists());
@@ -165,7 +253,13 @@ fn bad_gltf_and_bad_wgsl_are_reported() {
         "[materials.m]\nshader = \"bad.shader.toml\"\n[[objects]]\nname = \"a\"\nmesh = \"cube\"\nmaterial = \"m\"\n",
     )
     .unwrap();
-    let out = penumbra().arg("render").arg(dir.join("b.scene.toml")).arg("--out").arg(dir.join("b.png")).output().unwrap();
+    let out = penumbra()
+        .arg("render")
+        .arg(dir.join("b.scene.toml"))
+        .arg("--out")
+        .arg(dir.join("b.png"))
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(1), "{}", text(&out));
     assert!(text(&out).contains("bad.wgsl:7:"), "{}", text(&out));
     assert!(!dir.join("b.png").exists());
@@ -182,7 +276,10 @@ fn no_matching_adapter_exits_2_and_lists_adapters() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2), "{}", text(&out));
     let message = text(&out);
-    assert!(message.contains("no such adapter 1234") && message.contains("mesa-vulkan-drivers"), "{message}");
+    assert!(
+        message.contains("no such adapter 1234") && message.contains("mesa-vulkan-drivers"),
+        "{message}"
+    );
     assert!(!dir.join("x.png").exists());
 }
 
@@ -190,18 +287,35 @@ fn no_matching_adapter_exits_2_and_lists_adapters() {
 fn renders_the_demo_png_and_exr() {
     let dir = temp_dir("demo");
     let png = dir.join("demo.png");
-    let out = penumbra().args(["render", "--width", "320", "--height", "180", "--out"]).arg(&png).output().unwrap();
+    let out = penumbra()
+        .args(["render", "--width", "320", "--height", "180", "--out"])
+        .arg(&png)
+        .output()
+        .unwrap();
     assert_gpu_ok(&out);
     let message = text(&out);
-    assert!(message.contains("adapter:") && message.contains("time:"), "{message}");
+    assert!(
+        message.contains("adapter:") && message.contains("time:"),
+        "{message}"
+    );
     let image = image::open(&png).unwrap().to_rgba8();
     assert_eq!(image.dimensions(), (320, 180));
     // Not a blank frame: the sky, the ground and lit objects give many distinct colours.
     let distinct: std::collections::HashSet<[u8; 4]> = image.pixels().map(|p| p.0).collect();
-    assert!(distinct.len() > 200, "only {} distinct colours", distinct.len());
+    assert!(
+        distinct.len() > 200,
+        "only {} distinct colours",
+        distinct.len()
+    );
 
     let exr = dir.join("demo.exr");
-    let out = penumbra().args(["render", "--width", "160", "--height", "90", "--msaa", "1", "--out"]).arg(&exr).output().unwrap();
+    let out = penumbra()
+        .args([
+            "render", "--width", "160", "--height", "90", "--msaa", "1", "--out",
+        ])
+        .arg(&exr)
+        .output()
+        .unwrap();
     assert_gpu_ok(&out);
     let image = image::open(&exr).unwrap().to_rgba32f();
     assert_eq!(image.dimensions(), (160, 90));

@@ -29,14 +29,27 @@ impl GpuContext {
     /// Adapters are enumerated here rather than with wgpu's env helper, which panics when no
     /// adapter matches the name.
     pub fn new() -> Result<GpuContext, RenderError> {
-        let backends =
-            wgpu::Backends::from_env().unwrap_or(wgpu::Backends::VULKAN | wgpu::Backends::GL);
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
-            backends,
-            flags: wgpu::InstanceFlags::empty(),
-            ..wgpu::InstanceDescriptor::new_without_display_handle()
-        });
-        let adapters = pollster::block_on(instance.enumerate_adapters(backends));
+        // Without WGPU_BACKEND, try Vulkan (and Metal, DX12) first and GL only when none has an
+        // adapter: probing GL (EGL) on a headless machine prints warnings even when Vulkan serves.
+        let tries = match wgpu::Backends::from_env() {
+            Some(requested) => vec![requested],
+            None => vec![
+                wgpu::Backends::VULKAN | wgpu::Backends::METAL | wgpu::Backends::DX12,
+                wgpu::Backends::GL,
+            ],
+        };
+        let mut adapters = Vec::new();
+        for backends in tries {
+            let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+                backends,
+                flags: wgpu::InstanceFlags::empty(),
+                ..wgpu::InstanceDescriptor::new_without_display_handle()
+            });
+            adapters = pollster::block_on(instance.enumerate_adapters(backends));
+            if !adapters.is_empty() {
+                break;
+            }
+        }
         let name_filter = std::env::var("WGPU_ADAPTER_NAME")
             .ok()
             .filter(|s| !s.is_empty());

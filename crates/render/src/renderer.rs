@@ -561,13 +561,20 @@ impl SceneRenderer {
         // Shadow map.
         let shadows_on = scene.main_light.shadows;
         let cascade_count = scene.shadows.cascade_count.clamp(1, MAX_CASCADES as u32);
+        // GL infers a view's dimension from the layer count, so array textures there need at
+        // least two layers to be sampled as arrays.
+        let min_layers = if ctx.info.backend == wgpu::Backend::Gl {
+            2
+        } else {
+            1
+        };
         let shadow_map = shadows_on.then(|| {
             let texture = device.create_texture(&wgpu::TextureDescriptor {
                 label: Some("main light shadow map"),
                 size: wgpu::Extent3d {
                     width: scene.shadows.resolution,
                     height: scene.shadows.resolution,
-                    depth_or_array_layers: cascade_count,
+                    depth_or_array_layers: cascade_count.max(min_layers),
                 },
                 mip_level_count: 1,
                 sample_count: 1,
@@ -601,7 +608,7 @@ impl SceneRenderer {
             size: wgpu::Extent3d {
                 width: 1,
                 height: 1,
-                depth_or_array_layers: 1,
+                depth_or_array_layers: min_layers,
             },
             mip_level_count: 1,
             sample_count: 1,

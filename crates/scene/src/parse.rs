@@ -1111,6 +1111,7 @@ impl Parser<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::Mat4;
 
     const FILE: &str = "scenes/test.scene.toml";
 
@@ -1743,5 +1744,58 @@ mesh = "models/demo.gltf"
         assert!(matches!(missing, SceneError::Io { .. }));
         assert!(missing.to_string().contains("missing.scene.toml"));
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// The scenes the repository ships must parse, and the models they name must load: this
+    /// catches drift between the format and its examples.
+    #[test]
+    fn repository_example_scenes_parse() {
+        let folder = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenes");
+        let Ok(entries) = std::fs::read_dir(&folder) else {
+            return;
+        };
+        for entry in entries {
+            let path = entry.unwrap().path();
+            if !path.to_string_lossy().ends_with(".scene.toml") {
+                continue;
+            }
+            let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+            scene.validate().unwrap();
+            for object in &scene.objects {
+                if let MeshRef::Gltf { path, node, mesh } = &object.mesh {
+                    let selection = crate::GltfSelection {
+                        node: node.clone(),
+                        mesh: mesh.clone(),
+                    };
+                    crate::load_gltf(path, &selection).unwrap_or_else(|e| panic!("{e}"));
+                }
+            }
+        }
+    }
+
+    /// The complete example in docs/scene-format.md must parse, so the documentation cannot
+    /// drift from the parser.
+    #[test]
+    fn documented_example_parses() {
+        let doc = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/scene-format.md"),
+        )
+        .unwrap();
+        let after = doc
+            .split("## A complete example")
+            .nth(1)
+            .expect("the example section");
+        let block = after
+            .split("```toml\n")
+            .nth(1)
+            .and_then(|b| b.split("```").next())
+            .expect("a toml block");
+        let scene = Scene::parse(block, Some(Path::new("docs/example.scene.toml")))
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(scene.objects.len(), 5);
+        assert_eq!(scene.materials.len(), 3);
+        let ball = &scene.objects[1];
+        let expected = Mat4::from_translation(Vec3::new(0.0, 0.5, 0.0));
+        assert!(ball.transform().abs_diff_eq(expected, 1e-6));
     }
 }

@@ -4,7 +4,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use glam::{EulerRot, Quat, Vec3, Vec4};
+use glam::{EulerRot, Mat4, Quat, Vec3, Vec4};
 
 use crate::camera::Camera;
 use crate::error::SceneError;
@@ -152,6 +152,13 @@ pub struct ObjectDesc {
     pub receive_shadows: bool,
     /// 1-based line of the object's table in the scene file, for error messages.
     pub line: usize,
+}
+
+impl ObjectDesc {
+    /// Object-to-world matrix: scale, then rotation, then translation.
+    pub fn transform(&self) -> Mat4 {
+        Mat4::from_scale_rotation_translation(self.scale, self.rotation, self.position)
+    }
 }
 
 /// Colour output mapping.

@@ -367,3 +367,72 @@ impl ShaderAsset {
         self.properties.iter().find(|p| p.reference == reference)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builtin_lit_matches_the_example_files() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/shaders/my_lit");
+        let loaded = ShaderAsset::load(&dir.join("my_lit.shader.toml")).unwrap();
+        let builtin = ShaderAsset::builtin("lit").unwrap();
+        assert_eq!(builtin.source, None);
+        assert!(loaded.source.is_some());
+        assert_eq!(loaded.name, "MyLit");
+        assert_eq!(loaded.properties, builtin.properties);
+        assert_eq!(loaded.passes.len(), 2);
+        for (a, b) in loaded.passes.iter().zip(&builtin.passes) {
+            assert_eq!(
+                (&a.name, a.light_mode, &a.source),
+                (&b.name, b.light_mode, &b.source)
+            );
+            assert_eq!((&a.state, &a.keywords), (&b.state, &b.keywords));
+            assert_eq!(
+                a.source_path.as_ref().unwrap().file_name(),
+                b.source_path.as_ref().unwrap().file_name()
+            );
+        }
+        let forward = builtin.pass(LightMode::ForwardLit).unwrap();
+        assert_eq!(
+            forward.source_path.as_deref(),
+            Some(Path::new("examples/shaders/my_lit/my_lit_forward.wgsl"))
+        );
+        let caster = builtin.pass(LightMode::ShadowCaster).unwrap();
+        assert_eq!(caster.fragment_entry, None);
+        assert!(caster.state.color_mask.is_none());
+        assert_eq!(
+            builtin.property("_Smoothness").unwrap().kind,
+            PropertyKind::Float {
+                default: 0.5,
+                range: Some((0.0, 1.0)),
+                slider: true
+            }
+        );
+        assert_eq!(
+            builtin.property("_ColorMap").unwrap().kind,
+            PropertyKind::Texture2D {
+                default: TextureDefault::White,
+                srgb: true
+            }
+        );
+    }
+
+    #[test]
+    fn unknown_builtin_lists_the_names() {
+        match ShaderAsset::builtin("toon") {
+            Err(ShaderError::Invalid { message, .. }) => {
+                assert!(message.contains("lit"), "{message}")
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn load_missing_file_is_io() {
+        assert!(matches!(
+            ShaderAsset::load(Path::new("/nonexistent/x.shader.toml")),
+            Err(ShaderError::Io { .. })
+        ));
+    }
+}

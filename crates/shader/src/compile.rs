@@ -958,12 +958,13 @@ fn fragment(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
         let mut compiler = ShaderCompiler::new().unwrap();
         let (file, location, _, message) =
             wgsl_err(compiler.compile(&asset, &pass, &VariantKey::default(), &[]));
-        // naga reports the redefinition at one of the two; either way the file must match the line.
-        if file.contains("generated material declarations") {
-            assert_eq!(location.map(|l| l.0), Some(2), "{message}");
-        } else {
-            assert!(file.ends_with("my_lit_shadow_caster.wgsl"), "{file}");
-        }
+        // naga reports the second definition, which is the generated one (line 2 of the block).
+        assert!(
+            file.contains("generated material declarations"),
+            "{file}: {message}"
+        );
+        assert_eq!(location.map(|l| l.0), Some(2), "{message}");
+        assert!(message.contains("MaterialProperties"), "{message}");
     }
 
     #[test]
@@ -986,40 +987,35 @@ fn fragment(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     }
 
     #[test]
-    fn print_error_messages() {
-        // Not an assertion: `cargo test -p penumbra-shader print_error_messages -- --nocapture`
-        // shows what users see for typical mistakes.
-        let asset = lit();
-        let mut compiler = ShaderCompiler::new().unwrap();
-        let forward = asset.pass(LightMode::ForwardLit).unwrap();
+    fn typical_mistakes_point_at_the_edited_line() {
+        // (original text, broken text, expected column of the error on that line)
         let cases = [
-            ("material._Smoothness;", "material._Smoothnes;"),
+            ("material._Smoothness;", "material._Smoothnes;", 35),
             (
                 "normalize(input.normal_ws)",
                 "normalize(input.normal_ws, 1.0)",
+                28,
             ),
-            ("let color_sample =", "let color_sample: f32 ="),
+            ("let color_sample =", "let color_sample: f32 =", 9),
             (
-                "return fragment_blinn_phong(input_data, surface);",
-                "return fragment_blinn_phong(input_data, surface)",
-            ),
-            (
-                "#import penumbra::shadows::transform_world_to_shadow_coord",
-                "#import penumbra::shadows::transform_world_to_shadow_coords",
+                "transform_world_to_shadow_coord(input",
+                "transform_world_to_shadow_coords(input",
+                31,
             ),
         ];
-        for (from, to) in cases {
+        let asset = lit();
+        let mut compiler = ShaderCompiler::new().unwrap();
+        let forward = asset.pass(LightMode::ForwardLit).unwrap();
+        let key = VariantKey::new(["_MAIN_LIGHT_SHADOWS_CASCADE"]);
+        for (from, to, column) in cases {
             let mut pass = forward.clone();
+            let line = pass.source.lines().position(|l| l.contains(from)).unwrap() + 1;
             pass.source = pass.source.replacen(from, to, 1);
-            match compiler.compile(
-                &asset,
-                &pass,
-                &VariantKey::new(["_MAIN_LIGHT_SHADOWS_CASCADE"]),
-                &[],
-            ) {
-                Err(e) => println!("{from:?} -> {to:?}:\n  {e}\n"),
-                Ok(_) => println!("{from:?} -> {to:?}: compiled\n"),
-            }
+            let (file, location, keywords, message) =
+                wgsl_err(compiler.compile(&asset, &pass, &key, &[]));
+            assert!(file.ends_with("my_lit_forward.wgsl"), "{to}: {file}");
+            assert_eq!(location, Some((line, column)), "{to}: {message}");
+            assert_eq!(keywords, "_MAIN_LIGHT_SHADOWS_CASCADE");
         }
     }
 

@@ -5,6 +5,8 @@
 //! Everything here runs on the CPU; compiled variants are naga modules that the renderer hands
 //! to wgpu.
 
+#![warn(missing_docs)]
+
 pub mod asset;
 pub mod compile;
 pub mod error;
