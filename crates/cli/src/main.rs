@@ -93,6 +93,30 @@ struct BenchArgs {
     /// Untimed frames first.
     #[arg(long, default_value_t = 5)]
     warmup: u32,
+    /// Override the scene's shadows: off, or on with this filter.
+    #[arg(long, value_enum)]
+    shadows: Option<ShadowsArg>,
+    /// Override the scene's cascade count (1 to 4).
+    #[arg(long)]
+    cascades: Option<u32>,
+    /// Also measure, over a few extra frames, each pass's GPU time (timestamp queries) and the
+    /// forward pass's shaded samples per pixel (occlusion queries).
+    #[arg(long)]
+    stats: bool,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ShadowsArg {
+    /// The main light casts no shadows.
+    Off,
+    /// One hardware 2x2 comparison tap.
+    Hard,
+    /// Soft, 4 taps.
+    Low,
+    /// Soft, 5x5 tent (9 taps).
+    Medium,
+    /// Soft, 7x7 tent (16 taps).
+    High,
 }
 
 fn main() -> ExitCode {
@@ -272,7 +296,27 @@ fn used_variants(scene: &Scene, asset: &ShaderAsset, pass: usize) -> Result<Vec<
 }
 
 fn bench(args: BenchArgs) -> Result<()> {
-    let scene = load_scene(args.scene.as_deref())?;
+    use penumbra_scene::ShadowFilter;
+    let mut scene = load_scene(args.scene.as_deref())?;
+    if let Some(shadows) = args.shadows {
+        scene.main_light.shadows = !matches!(shadows, ShadowsArg::Off);
+        scene.shadows.filter = match shadows {
+            ShadowsArg::Off | ShadowsArg::Hard => ShadowFilter::Hard,
+            ShadowsArg::Low => ShadowFilter::Low,
+            ShadowsArg::Medium => ShadowFilter::Medium,
+            ShadowsArg::High => ShadowFilter::High,
+        };
+    }
+    if let Some(cascades) = args.cascades {
+        if !(1..=4).contains(&cascades) {
+            bail!("--cascades must be 1 to 4, not {cascades}");
+        }
+        scene.shadows.cascade_count = cascades;
+        // Keep the scene's far bounds where they fit, else URP's defaults for the count.
+        if scene.shadows.splits.len() + 1 != cascades as usize {
+            scene.shadows.splits = penumbra_scene::ShadowSettings::default_splits(cascades);
+        }
+    }
     let options = RenderOptions::from_scene(&scene, OutputKind::Png);
     let ctx = GpuContext::new()?;
     let mut renderer = SceneRenderer::new(&ctx, scene, options).context("preparing the scene")?;
@@ -292,15 +336,57 @@ fn bench(args: BenchArgs) -> Result<()> {
     progress.finish_and_clear();
     times.sort_by(f64::total_cmp);
     let percentile = |p: f64| times[((times.len() - 1) as f64 * p).round() as usize];
+    let shadows = &renderer.scene.shadows;
     println!("adapter: {}", ctx.adapter_description());
     println!(
-        "frames: {} at {}x{}, msaa {}",
+        "frames: {} at {}x{}, msaa {}, shadows {}",
         times.len(),
         options.width,
         options.height,
-        options.msaa
+        options.msaa,
+        if renderer.scene.main_light.shadows {
+            format!(
+                "{:?} x{} cascades at {}",
+                shadows.filter, shadows.cascade_count, shadows.resolution
+            )
+            .to_lowercase()
+        } else {
+            "off".into()
+        }
     );
     println!("median: {:.2} ms", percentile(0.5));
     println!("p95: {:.2} ms", percentile(0.95));
+    if args.stats {
+        let mut runs = Vec::new();
+        for _ in 0..7 {
+            runs.push(renderer.render_with_stats(&ctx)?);
+        }
+        let median = |f: &dyn Fn(&penumbra_render::renderer::FrameStats) -> f64| {
+            let mut v: Vec<f64> = runs.iter().map(f).collect();
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        if runs[0].pass_ms.is_empty() {
+            println!("pass times: unavailable (the adapter has no timestamp queries)");
+        } else {
+            for (i, (pass, _)) in runs[0].pass_ms.iter().enumerate() {
+                println!(
+                    "gpu {}: {:.2} ms",
+                    pass.label(),
+                    median(&|s| s.pass_ms[i].1)
+                );
+            }
+            let shadow = median(&|s| s.shadow_ms());
+            let total = median(&|s| s.total_ms());
+            println!(
+                "shadow passes: {shadow:.2} ms of {total:.2} ms GPU ({:.0}%)",
+                100.0 * shadow / total.max(1e-9)
+            );
+        }
+        println!(
+            "shaded samples per pixel (forward): {:.3}",
+            runs[0].samples_per_pixel()
+        );
+    }
     Ok(())
 }

@@ -14,4 +14,7 @@ pub mod uniforms;
 pub use device::GpuContext;
 pub use error::RenderError;
 pub use material::{Material, MaterialValue};
-pub use renderer::{write_image, DebugView, OutputImage, OutputKind, RenderOptions, SceneRenderer};
+pub use renderer::{
+    write_image, DebugView, FramePass, FrameStats, OutputImage, OutputKind, RenderOptions,
+    SceneRenderer,
+};

@@ -177,6 +177,8 @@ pub struct SceneRenderer {
     tonemap: Option<Tonemap>,
     frame_uniforms: Vec<FrameUniforms>,
     time: f32,
+    passes: Vec<FramePass>,
+    profiler: Option<Profiler>,
 }
 
 /// The pipeline's shadow keywords for a scene, as URP sets them: `_MAIN_LIGHT_SHADOWS` with one
@@ -742,6 +744,16 @@ impl SceneRenderer {
         });
 
         let draw_count = draws.len();
+        let mut passes: Vec<FramePass> = match &shadow_map {
+            Some(map) => (0..map.layer_views.len() as u32)
+                .map(FramePass::ShadowCascade)
+                .collect(),
+            None => Vec::new(),
+        };
+        passes.push(FramePass::Forward);
+        if tonemap.is_some() {
+            passes.push(FramePass::Tonemap);
+        }
         Ok(SceneRenderer {
             scene,
             options,
@@ -766,6 +778,8 @@ impl SceneRenderer {
             tonemap,
             frame_uniforms: vec![FrameUniforms::zeroed(); 1 + MAX_CASCADES],
             time: 0.0,
+            passes,
+            profiler: None,
         })
     }
 
@@ -950,19 +964,208 @@ impl SceneRenderer {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("frame"),
             });
-        self.encode(&mut encoder);
+        for &pass in &self.passes {
+            self.encode_pass(&mut encoder, pass, &PassRecording::default());
+        }
         ctx.queue.submit([encoder.finish()]);
     }
 
-    fn draw_list<'a>(&'a self, pass: &mut wgpu::RenderPass<'a>, order: &[u32], caster: bool) {
+    /// Records and submits one frame with GPU timestamps around each pass and an occlusion
+    /// query around each forward draw, then reads them back.
+    pub fn render_with_stats(&mut self, ctx: &GpuContext) -> Result<FrameStats, RenderError> {
+        if self.profiler.is_none() {
+            self.profiler = Some(Profiler::new(
+                ctx,
+                self.passes.len() as u32,
+                self.draws.len() as u32,
+            ));
+        }
+        self.prepare_frame(&ctx.queue);
+        let profiler = self.profiler.as_ref().expect("created above");
+        let mut encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("frame (stats)"),
+            });
+        for (i, &pass) in self.passes.iter().enumerate() {
+            let recording = PassRecording {
+                timestamps: profiler.timestamps.as_ref().map(|q| (q, 2 * i as u32)),
+                occlusion: Some(&profiler.occlusion),
+                ..Default::default()
+            };
+            self.encode_pass(&mut encoder, pass, &recording);
+        }
+        profiler.resolve(&mut encoder);
+        ctx.queue.submit([encoder.finish()]);
+        let (ticks, samples) = profiler.read(ctx)?;
+        let period_ms = ctx.queue.get_timestamp_period() as f64 / 1e6;
+        let pass_ms: Vec<(FramePass, f64)> = match ticks {
+            Some(ticks) => self
+                .passes
+                .iter()
+                .enumerate()
+                .map(|(i, &p)| {
+                    (
+                        p,
+                        ticks[2 * i + 1].saturating_sub(ticks[2 * i]) as f64 * period_ms,
+                    )
+                })
+                .collect(),
+            None => Vec::new(),
+        };
+        let samples_shaded: u64 = self
+            .forward_order
+            .iter()
+            .map(|&d| samples[d as usize])
+            .sum();
+        Ok(FrameStats {
+            pass_ms,
+            samples_shaded,
+            pixels: self.options.width as u64
+                * self.options.height as u64
+                * self.options.msaa as u64,
+            samples_per_draw: samples,
+        })
+    }
+
+    /// The passes of a frame, in order.
+    pub fn frame_passes(&self) -> &[FramePass] {
+        &self.passes
+    }
+
+    /// Records one pass into `encoder`. Draws beyond `recording.draw_limit` are left out (for
+    /// stepping through a frame).
+    pub fn encode_pass(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        pass: FramePass,
+        recording: &PassRecording,
+    ) {
+        let timestamp_writes =
+            recording
+                .timestamps
+                .map(|(query_set, index)| wgpu::RenderPassTimestampWrites {
+                    query_set,
+                    beginning_of_pass_write_index: Some(index),
+                    end_of_pass_write_index: Some(index + 1),
+                });
+        match pass {
+            FramePass::ShadowCascade(i) => {
+                let Some(shadow_map) = &self.shadow_map else {
+                    return;
+                };
+                let i = i as usize;
+                if i == 0 {
+                    encoder.push_debug_group("shadow passes");
+                }
+                let mut render_pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some(SHADOW_PASS_LABELS[i]),
+                    color_attachments: &[],
+                    depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                        view: &shadow_map.layer_views[i],
+                        depth_ops: Some(wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(0.0),
+                            store: wgpu::StoreOp::Store,
+                        }),
+                        stencil_ops: None,
+                    }),
+                    timestamp_writes,
+                    ..Default::default()
+                });
+                render_pass.set_bind_group(
+                    0,
+                    &self.caster_frame_bind_group,
+                    &[((1 + i) as u64 * self.frame_slot) as u32],
+                );
+                self.draw_list(&mut render_pass, &self.cascade_draws[i], true, recording);
+                drop(render_pass);
+                if i + 1 == shadow_map.layer_views.len() {
+                    encoder.pop_debug_group();
+                }
+            }
+            FramePass::Forward => {
+                encoder.push_debug_group("forward rendering pass");
+                let c = self.scene.settings.clear_color;
+                let mut render_pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("forward opaque"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: &self.targets.color,
+                        depth_slice: None,
+                        resolve_target: self.targets.resolve.as_ref(),
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(wgpu::Color {
+                                r: c.x as f64,
+                                g: c.y as f64,
+                                b: c.z as f64,
+                                a: c.w as f64,
+                            }),
+                            store: wgpu::StoreOp::Store,
+                        },
+                    })],
+                    depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                        view: &self.targets.depth,
+                        depth_ops: Some(wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(0.0),
+                            store: wgpu::StoreOp::Store,
+                        }),
+                        stencil_ops: None,
+                    }),
+                    timestamp_writes,
+                    occlusion_query_set: recording.occlusion,
+                    ..Default::default()
+                });
+                render_pass.set_bind_group(0, &self.frame_bind_group, &[0]);
+                self.draw_list(&mut render_pass, &self.forward_order, false, recording);
+                drop(render_pass);
+                encoder.pop_debug_group();
+            }
+            FramePass::Tonemap => {
+                let Some(tonemap) = &self.tonemap else { return };
+                encoder.push_debug_group("tonemap");
+                let mut render_pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("tonemap"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: &self.targets.output_view,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                            store: wgpu::StoreOp::Store,
+                        },
+                    })],
+                    timestamp_writes,
+                    ..Default::default()
+                });
+                if recording.draw_limit != Some(0) {
+                    render_pass.set_pipeline(&tonemap.pipeline);
+                    render_pass.set_bind_group(0, &tonemap.bind_group, &[]);
+                    render_pass.draw(0..3, 0..1);
+                }
+                drop(render_pass);
+                encoder.pop_debug_group();
+            }
+        }
+    }
+
+    fn draw_list<'a>(
+        &'a self,
+        pass: &mut wgpu::RenderPass<'a>,
+        order: &[u32],
+        caster: bool,
+        recording: &PassRecording,
+    ) {
         let mut bound_pipeline = usize::MAX;
         let mut bound_material = usize::MAX;
         let mut bound_mesh = usize::MAX;
-        for &d in order {
+        let limit = recording.draw_limit.unwrap_or(usize::MAX);
+        for &d in order.iter().take(limit) {
             let draw = &self.draws[d as usize];
             let Some((_, pipeline)) = (if caster { draw.caster } else { draw.forward }) else {
                 continue;
             };
+            if recording.labels {
+                pass.push_debug_group(&draw.name);
+            }
             if pipeline != bound_pipeline {
                 pass.set_pipeline(&self.pipelines.pipelines[pipeline]);
                 bound_pipeline = pipeline;
@@ -978,91 +1181,17 @@ impl SceneRenderer {
                 bound_mesh = draw.mesh;
             }
             pass.set_bind_group(1, &self.object_bind_group, &[draw.object_offset]);
-            pass.draw_indexed(0..mesh.index_count, 0, 0..1);
-        }
-    }
-
-    fn encode(&self, encoder: &mut wgpu::CommandEncoder) {
-        if let Some(shadow_map) = &self.shadow_map {
-            encoder.push_debug_group("shadow passes");
-            for (i, view) in shadow_map.layer_views.iter().enumerate() {
-                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some(&format!("shadow cascade {i}")),
-                    color_attachments: &[],
-                    depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                        view,
-                        depth_ops: Some(wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(0.0),
-                            store: wgpu::StoreOp::Store,
-                        }),
-                        stencil_ops: None,
-                    }),
-                    ..Default::default()
-                });
-                pass.set_bind_group(
-                    0,
-                    &self.caster_frame_bind_group,
-                    &[((1 + i) as u64 * self.frame_slot) as u32],
-                );
-                self.draw_list(&mut pass, &self.cascade_draws[i], true);
+            let query = recording.occlusion.is_some() && !caster;
+            if query {
+                pass.begin_occlusion_query(d);
             }
-            encoder.pop_debug_group();
-        }
-
-        encoder.push_debug_group("forward rendering pass");
-        {
-            let c = self.scene.settings.clear_color;
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("forward opaque"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &self.targets.color,
-                    depth_slice: None,
-                    resolve_target: self.targets.resolve.as_ref(),
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color {
-                            r: c.x as f64,
-                            g: c.y as f64,
-                            b: c.z as f64,
-                            a: c.w as f64,
-                        }),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.targets.depth,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(0.0),
-                        store: wgpu::StoreOp::Store,
-                    }),
-                    stencil_ops: None,
-                }),
-                ..Default::default()
-            });
-            pass.set_bind_group(0, &self.frame_bind_group, &[0]);
-            self.draw_list(&mut pass, &self.forward_order, false);
-        }
-        encoder.pop_debug_group();
-
-        if let Some(tonemap) = &self.tonemap {
-            encoder.push_debug_group("tonemap");
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("tonemap"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &self.targets.output_view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                ..Default::default()
-            });
-            pass.set_pipeline(&tonemap.pipeline);
-            pass.set_bind_group(0, &tonemap.bind_group, &[]);
-            pass.draw(0..3, 0..1);
-            drop(pass);
-            encoder.pop_debug_group();
+            pass.draw_indexed(0..mesh.index_count, 0, 0..1);
+            if query {
+                pass.end_occlusion_query();
+            }
+            if recording.labels {
+                pass.pop_debug_group();
+            }
         }
     }
 
@@ -1117,6 +1246,163 @@ pub enum OutputImage {
         /// Row-major RGBA32F.
         rgba: Vec<f32>,
     },
+}
+
+/// One pass of a frame, in recording order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FramePass {
+    /// The ShadowCaster pass into one cascade's layer of the shadow map.
+    ShadowCascade(u32),
+    /// The ForwardLit (and Unlit) pass into the camera targets.
+    Forward,
+    /// Tonemapping of the HDR scene colour into the 8-bit output.
+    Tonemap,
+}
+
+const SHADOW_PASS_LABELS: [&str; MAX_CASCADES] = [
+    "shadow cascade 0",
+    "shadow cascade 1",
+    "shadow cascade 2",
+    "shadow cascade 3",
+];
+
+impl FramePass {
+    /// The pass's label, as in debug groups and captures.
+    pub fn label(self) -> &'static str {
+        match self {
+            FramePass::ShadowCascade(i) => SHADOW_PASS_LABELS[i as usize],
+            FramePass::Forward => "forward opaque",
+            FramePass::Tonemap => "tonemap",
+        }
+    }
+}
+
+/// Options for recording one pass.
+#[derive(Default)]
+pub struct PassRecording<'a> {
+    /// Record only this many draws (`None`: all).
+    pub draw_limit: Option<usize>,
+    /// Write begin/end timestamps at these query indices.
+    pub timestamps: Option<(&'a wgpu::QuerySet, u32)>,
+    /// Count samples passing the depth test per forward draw (query index = draw index).
+    pub occlusion: Option<&'a wgpu::QuerySet>,
+    /// Wrap each draw in a debug group named after its object (for GPU debuggers and captures).
+    pub labels: bool,
+}
+
+/// GPU measurements of one frame.
+#[derive(Debug, Clone)]
+pub struct FrameStats {
+    /// GPU time of each pass in milliseconds (empty when the adapter has no timestamp queries).
+    pub pass_ms: Vec<(FramePass, f64)>,
+    /// Samples that passed the depth test in the forward pass (each is shaded once).
+    pub samples_shaded: u64,
+    /// Pixels x MSAA samples of the target.
+    pub pixels: u64,
+    /// Samples passing per draw (index = draw), forward pass.
+    pub samples_per_draw: Vec<u64>,
+}
+
+impl FrameStats {
+    /// Shaded samples per pixel in the forward pass (1.0 = every covered pixel shaded once).
+    pub fn samples_per_pixel(&self) -> f64 {
+        self.samples_shaded as f64 / self.pixels.max(1) as f64
+    }
+
+    /// Total GPU time of the shadow passes.
+    pub fn shadow_ms(&self) -> f64 {
+        self.pass_ms
+            .iter()
+            .filter(|(p, _)| matches!(p, FramePass::ShadowCascade(_)))
+            .map(|(_, ms)| ms)
+            .sum()
+    }
+
+    /// Total GPU time of all passes.
+    pub fn total_ms(&self) -> f64 {
+        self.pass_ms.iter().map(|(_, ms)| ms).sum()
+    }
+}
+
+/// Query sets and buffers for [`FrameStats`], created on first use.
+struct Profiler {
+    timestamps: Option<wgpu::QuerySet>,
+    timestamp_count: u32,
+    occlusion: wgpu::QuerySet,
+    occlusion_count: u32,
+    resolve: wgpu::Buffer,
+    readback: wgpu::Buffer,
+}
+
+impl Profiler {
+    fn new(ctx: &GpuContext, passes: u32, draws: u32) -> Profiler {
+        let device = &ctx.device;
+        let timestamp_count = 2 * passes;
+        let occlusion_count = draws.max(1);
+        let timestamps = ctx.timestamps.then(|| {
+            device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("pass timestamps"),
+                ty: wgpu::QueryType::Timestamp,
+                count: timestamp_count,
+            })
+        });
+        let occlusion = device.create_query_set(&wgpu::QuerySetDescriptor {
+            label: Some("draw occlusion"),
+            ty: wgpu::QueryType::Occlusion,
+            count: occlusion_count,
+        });
+        let size = align_to(8 * occlusion_count as u64, 256) + 8 * timestamp_count as u64;
+        let resolve = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("query resolve"),
+            size: align_to(size, 256),
+            usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("query readback"),
+            size: align_to(size, 256),
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        Profiler {
+            timestamps,
+            timestamp_count,
+            occlusion,
+            occlusion_count,
+            resolve,
+            readback,
+        }
+    }
+
+    fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
+        // Occlusion results first (offset 0), timestamps after them (offsets must be 256-aligned).
+        encoder.resolve_query_set(&self.occlusion, 0..self.occlusion_count, &self.resolve, 0);
+        if let Some(timestamps) = &self.timestamps {
+            let offset = align_to(8 * self.occlusion_count as u64, 256);
+            encoder.resolve_query_set(timestamps, 0..self.timestamp_count, &self.resolve, offset);
+        }
+        encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, 0, self.resolve.size());
+    }
+
+    fn read(&self, ctx: &GpuContext) -> Result<(Option<Vec<u64>>, Vec<u64>), RenderError> {
+        let slice = self.readback.slice(..);
+        slice.map_async(wgpu::MapMode::Read, |_| {});
+        ctx.wait_idle()?;
+        let data = slice
+            .get_mapped_range()
+            .map_err(|e| RenderError::Device(format!("reading GPU queries failed: {e}")))?;
+        let values: &[u64] = bytemuck::cast_slice(&data);
+        let samples = values[..self.occlusion_count as usize].to_vec();
+        let offset = (align_to(8 * self.occlusion_count as u64, 256) / 8) as usize;
+        let ticks = self
+            .timestamps
+            .as_ref()
+            .filter(|_| offset + self.timestamp_count as usize <= values.len())
+            .map(|_| values[offset..offset + self.timestamp_count as usize].to_vec());
+        drop(data);
+        self.readback.unmap();
+        Ok((ticks, samples))
+    }
 }
 
 /// Copies one layer of a texture (mip 0) to the CPU, rows packed tightly.

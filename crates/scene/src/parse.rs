@@ -422,8 +422,20 @@ pub(crate) fn parse_scene(text: &str, source: Option<&Path>) -> Result<Scene, Sc
 
 impl Parser<'_> {
     fn camera(&self, raw: RawCamera) -> Result<Camera, SceneError> {
-        let near = self.number(&raw.near, "camera.near", 0.1, |_| true, "")?;
-        let far = self.number(&raw.far, "camera.far", 100.0, |_| true, "")?;
+        let near = self.number(
+            &raw.near,
+            "camera.near",
+            0.1,
+            |_| true,
+            "a finite distance in metres",
+        )?;
+        let far = self.number(
+            &raw.far,
+            "camera.far",
+            100.0,
+            |_| true,
+            "a finite distance in metres",
+        )?;
         let projection = match raw.projection.unwrap_or(RawProjection::Perspective) {
             RawProjection::Perspective => {
                 let fov_y_degrees = self.number(
