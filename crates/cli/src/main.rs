@@ -52,6 +52,16 @@ struct RenderArgs {
     /// A debug visualisation instead of the lit image.
     #[arg(long, value_enum, default_value = "none")]
     debug_view: DebugViewArg,
+    /// Also capture the frame into this folder: events.json, every target as PNG and EXR, and
+    /// index.html to browse them (see docs/frame-capture.md).
+    #[arg(long)]
+    capture: Option<PathBuf>,
+    /// With --capture: stop the frame after this event id and write the targets as they stood.
+    #[arg(long, requires = "capture")]
+    until: Option<usize>,
+    /// With --capture: replace a capture folder that is not empty.
+    #[arg(long, requires = "capture")]
+    force: bool,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -185,6 +195,25 @@ fn render(args: RenderArgs) -> Result<()> {
     };
     let ctx = GpuContext::new()?;
     let mut renderer = SceneRenderer::new(&ctx, scene, options)?;
+    if let Some(dir) = &args.capture {
+        let capture = penumbra_render::CaptureOptions {
+            dir: dir.clone(),
+            until: args.until,
+            force: args.force,
+        };
+        let summary = penumbra_render::capture_frame(&ctx, &mut renderer, &capture)?;
+        println!(
+            "captured {}: {} passes, {} draws, {} triangles, {} pipelines, {} of {} declared variants in use ({} events in the frame)",
+            dir.display(),
+            summary.passes,
+            summary.draws,
+            summary.triangles,
+            summary.pipelines,
+            summary.variants_used,
+            summary.variants_declared,
+            summary.events
+        );
+    }
     renderer.render(&ctx);
     let image = renderer.read_output(&ctx)?;
     write_image(&image, &args.out)?;

@@ -121,16 +121,20 @@ pub struct MaterialEntry {
     pub gpu: GpuMaterial,
 }
 
-struct Targets {
+pub(crate) struct Targets {
+    /// The single-sampled scene colour (the MSAA resolve target when MSAA is on).
+    pub(crate) scene_color: wgpu::Texture,
+    /// The camera depth texture (multisampled with MSAA).
+    pub(crate) depth_texture: wgpu::Texture,
     /// Where the forward pass renders (multisampled when MSAA is on).
     color: wgpu::TextureView,
     /// MSAA resolve target (single-sampled scene colour) when MSAA is on.
     resolve: Option<wgpu::TextureView>,
     depth: wgpu::TextureView,
     /// The image read back: the scene colour, or the tonemapped LDR image.
-    output: wgpu::Texture,
+    pub(crate) output: wgpu::Texture,
     output_view: wgpu::TextureView,
-    scene_format: wgpu::TextureFormat,
+    pub(crate) scene_format: wgpu::TextureFormat,
 }
 
 struct ShadowMap {
@@ -172,7 +176,7 @@ pub struct SceneRenderer {
     frame_bind_group: wgpu::BindGroup,
     caster_frame_bind_group: wgpu::BindGroup,
     object_bind_group: wgpu::BindGroup,
-    targets: Targets,
+    pub(crate) targets: Targets,
     shadow_map: Option<ShadowMap>,
     tonemap: Option<Tonemap>,
     frame_uniforms: Vec<FrameUniforms>,
@@ -794,7 +798,7 @@ impl SceneRenderer {
     }
 
     /// Recomputes the frame's uniforms, cascades, caster lists and draw order.
-    fn prepare_frame(&mut self, queue: &wgpu::Queue) {
+    pub(crate) fn prepare_frame(&mut self, queue: &wgpu::Queue) {
         let scene = &self.scene;
         let aspect = self.options.width as f32 / self.options.height as f32;
         let view = scene.camera.view_matrix();
@@ -1055,7 +1059,7 @@ impl SceneRenderer {
                     return;
                 };
                 let i = i as usize;
-                if i == 0 {
+                if i == 0 || recording.standalone {
                     encoder.push_debug_group("shadow passes");
                 }
                 let mut render_pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -1079,7 +1083,7 @@ impl SceneRenderer {
                 );
                 self.draw_list(&mut render_pass, &self.cascade_draws[i], true, recording);
                 drop(render_pass);
-                if i + 1 == shadow_map.layer_views.len() {
+                if i + 1 == shadow_map.layer_views.len() || recording.standalone {
                     encoder.pop_debug_group();
                 }
             }
@@ -1288,6 +1292,9 @@ pub struct PassRecording<'a> {
     pub occlusion: Option<&'a wgpu::QuerySet>,
     /// Wrap each draw in a debug group named after its object (for GPU debuggers and captures).
     pub labels: bool,
+    /// The pass is recorded alone in its encoder, so it opens and closes the debug group it
+    /// belongs to ("shadow passes") itself.
+    pub standalone: bool,
 }
 
 /// GPU measurements of one frame.
@@ -1538,27 +1545,25 @@ fn create_targets(
     } else {
         (scene_color.create_view(&Default::default()), None)
     };
+    // Readable for frame captures: copied directly, or (multisampled) loaded by a shader.
     let depth = make(
         "camera depth",
         DEPTH_FORMAT,
         options.msaa,
-        attach
-            | if options.msaa == 1 {
-                wgpu::TextureUsages::COPY_SRC
-            } else {
-                wgpu::TextureUsages::empty()
-            },
+        attach | wgpu::TextureUsages::COPY_SRC | wgpu::TextureUsages::TEXTURE_BINDING,
     );
     let output = if tonemapped {
         make("tonemapped output", LDR_FORMAT, 1, readable)
     } else {
-        scene_color
+        scene_color.clone()
     };
     let output_view = output.create_view(&Default::default());
     Targets {
         color,
         resolve,
         depth: depth.create_view(&Default::default()),
+        depth_texture: depth,
+        scene_color,
         output,
         output_view,
         scene_format,

@@ -1,0 +1,363 @@
+//! Frame capture tests (`penumbra render --capture`): event order and keywords, shadow-map
+//! images, stepping with --until, bad input, and the offline page in headless Chromium.
+//! Rendering tests need a GPU adapter (lavapipe on CPU-only machines); the page test needs
+//! Chromium (Debian package `chromium`, which scripts/test.sh installs). Both fail without them.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn penumbra() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_penumbra"))
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("penumbra-capture-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn text(output: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    )
+}
+
+/// Captures `scene` (None: the demo) into `dir/capture` and returns events.json.
+fn capture(dir: &Path, scene: Option<&Path>, extra: &[&str]) -> Value {
+    let mut cmd = penumbra();
+    cmd.arg("render");
+    if let Some(scene) = scene {
+        cmd.arg(scene);
+    }
+    let out = cmd
+        .args(["--width", "320", "--height", "180", "--capture"])
+        .arg(dir.join("capture"))
+        .arg("--out")
+        .arg(dir.join("frame.png"))
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "capture failed (GPU tests need an adapter: apt-get install mesa-vulkan-drivers):\n{}",
+        text(&out)
+    );
+    assert!(text(&out).contains("captured"), "{}", text(&out));
+    serde_json::from_str(&std::fs::read_to_string(dir.join("capture/events.json")).unwrap())
+        .unwrap()
+}
+
+fn passes(events: &Value) -> &Vec<Value> {
+    events["passes"].as_array().unwrap()
+}
+
+fn keywords(draw: &Value) -> Vec<&str> {
+    draw["keywords"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|k| k.as_str().unwrap())
+        .collect()
+}
+
+fn load_rgba(path: &Path) -> image::RgbaImage {
+    image::open(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .to_rgba8()
+}
+
+#[test]
+fn demo_capture_orders_shadow_passes_first_with_pipeline_keywords() {
+    let dir = temp_dir("demo");
+    let events = capture(&dir, None, &[]);
+    let passes = passes(&events);
+    let shadow: Vec<&Value> = passes
+        .iter()
+        .filter(|p| p["light_mode"] == "ShadowCaster")
+        .collect();
+    assert_eq!(shadow.len(), 4, "one shadow pass per cascade");
+    let first_forward_draw = passes
+        .iter()
+        .flat_map(|p| p["draws"].as_array().unwrap())
+        .filter(|d| d["light_mode"] == "ForwardLit")
+        .map(|d| d["id"].as_u64().unwrap())
+        .min()
+        .expect("forward draws");
+    let mut caster_draws = 0;
+    for pass in &shadow {
+        assert!(pass["id"].as_u64().unwrap() < first_forward_draw);
+        for d in pass["draws"].as_array().unwrap() {
+            assert_eq!(d["light_mode"], "ShadowCaster");
+            assert_eq!(d["render_state"]["color_mask"], "0");
+            assert!(d["id"].as_u64().unwrap() < first_forward_draw);
+            caster_draws += 1;
+        }
+    }
+    assert!(caster_draws > 4);
+    let forward = passes
+        .iter()
+        .find(|p| p["light_mode"] == "ForwardLit")
+        .unwrap();
+    for d in forward["draws"].as_array().unwrap() {
+        let k = keywords(d);
+        assert!(
+            k.contains(&"_MAIN_LIGHT_SHADOWS_CASCADE") && k.contains(&"_SHADOWS_SOFT"),
+            "{}: {k:?}",
+            d["object"]
+        );
+        assert!(
+            d["shader"].is_string()
+                && d["material"].is_string()
+                && d["mesh"]["vertices"].as_u64().unwrap() > 0
+        );
+    }
+    // Shadow-map layers with casters are not uniform.
+    for pass in &shadow[1..] {
+        let png = dir
+            .join("capture")
+            .join(pass["targets"][0]["images"]["png"].as_str().unwrap());
+        let image = load_rgba(&png);
+        let first = image.get_pixel(0, 0);
+        assert!(
+            image.pixels().any(|p| p != first),
+            "{} is uniform",
+            png.display()
+        );
+        assert!(dir
+            .join("capture")
+            .join(pass["targets"][0]["images"]["exr"].as_str().unwrap())
+            .exists());
+    }
+    let s = &events["summary"];
+    assert_eq!(s["passes"], 6);
+    assert!(s["draws"].as_u64().unwrap() > 8 && s["triangles"].as_u64().unwrap() > 1000);
+    assert!(
+        s["variants_used"].as_u64().unwrap() >= 2 && s["variants_declared"].as_u64().unwrap() >= 7
+    );
+}
+
+fn write_scene(dir: &Path, shadows: bool, casters: bool) -> PathBuf {
+    let path = dir.join("cubes.scene.toml");
+    let mut text = format!(
+        "[camera]\nprojection = \"orthographic\"\nsize = 2.0\nnear = 0.1\nfar = 40.0\nposition = [0.0, 10.0, 0.0]\nrotation = [-90.0, 0.0, 0.0]\n\
+         [light]\ndirection = [-0.3, -1.0, -0.2]\nshadows = {shadows}\n[settings]\nclear_color = [0.0, 0.0, 0.0, 1.0]\nhdr = false\nmsaa = 1\n\
+         [shadows]\ncascades = 2\nfilter = \"hard\"\nresolution = 512\n\
+         [materials.red]\nproperties = {{ _ColorTint = [1.0, 0.0, 0.0, 1.0] }}\n"
+    );
+    // Three cubes at different heights, so front-to-back order is known: highest first.
+    for (name, x, y, z) in [
+        ("high", -1.0, 3.0, -1.0),
+        ("middle", 1.0, 2.0, -1.0),
+        ("low", 0.0, 1.0, 1.0),
+    ] {
+        text += &format!(
+            "[[objects]]\nname = \"{name}\"\nmesh = \"cube\"\nposition = [{x}, {y}, {z}]\nscale = 0.8\nmaterial = \"red\"\ncast_shadows = {casters}\n"
+        );
+    }
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn shadows_off_draws_no_shadow_keywords_and_no_casters_give_uniform_maps() {
+    let dir = temp_dir("no-shadows");
+    let events = capture(&dir, Some(&write_scene(&dir, false, true)), &[]);
+    assert!(passes(&events)
+        .iter()
+        .all(|p| p["light_mode"] != "ShadowCaster"));
+    for pass in passes(&events) {
+        for d in pass["draws"].as_array().unwrap() {
+            assert!(keywords(d).is_empty(), "shadows off: {:?}", keywords(d));
+        }
+    }
+
+    let dir = temp_dir("no-casters");
+    let events = capture(&dir, Some(&write_scene(&dir, true, false)), &[]);
+    let shadow: Vec<&Value> = passes(&events)
+        .iter()
+        .filter(|p| p["light_mode"] == "ShadowCaster")
+        .collect();
+    assert_eq!(shadow.len(), 2);
+    for pass in shadow {
+        assert!(pass["draws"].as_array().unwrap().is_empty());
+        let image = load_rgba(
+            &dir.join("capture")
+                .join(pass["targets"][0]["images"]["png"].as_str().unwrap()),
+        );
+        let first = image.get_pixel(0, 0);
+        assert!(
+            image.pixels().all(|p| p == first),
+            "a shadow map without casters is uniform"
+        );
+    }
+}
+
+#[test]
+fn until_stops_after_a_draw() {
+    let dir = temp_dir("until");
+    let scene = write_scene(&dir, false, true);
+    let full = capture(&dir, Some(&scene), &[]);
+    let forward = passes(&full)
+        .iter()
+        .find(|p| p["light_mode"] == "ForwardLit")
+        .unwrap()
+        .clone();
+    let draws = forward["draws"].as_array().unwrap();
+    assert_eq!(
+        draws
+            .iter()
+            .map(|d| d["object"].as_str().unwrap())
+            .collect::<Vec<_>>(),
+        ["high", "middle", "low"]
+    );
+    let first_draw = draws[0]["id"].as_u64().unwrap();
+
+    let dir2 = temp_dir("until-step");
+    let events = capture(&dir2, Some(&scene), &["--until", &first_draw.to_string()]);
+    assert_eq!(events["until"], first_draw);
+    let forward = passes(&events)
+        .iter()
+        .find(|p| p["light_mode"] == "ForwardLit")
+        .unwrap();
+    let colour = forward["targets"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|t| t["name"] == "scene colour")
+        .unwrap();
+    let image = load_rgba(
+        &dir2
+            .join("capture")
+            .join(colour["images"]["png"].as_str().unwrap()),
+    );
+    // Pixel under each cube's centre (orthographic, 4 m across, screen up = -z).
+    let pixel = |x: f32, z: f32| {
+        let (w, h) = image.dimensions();
+        let aspect = w as f32 / h as f32;
+        let px = ((x / (2.0 * aspect) + 1.0) * 0.5 * w as f32) as u32;
+        let py = ((z / 2.0 + 1.0) * 0.5 * h as f32) as u32;
+        image.get_pixel(px, py).0
+    };
+    let clear = [0u8, 0, 0, 255];
+    assert_ne!(pixel(-1.0, -1.0), clear, "the first draw is in the target");
+    assert_eq!(pixel(1.0, -1.0), clear, "the second draw is not");
+    assert_eq!(pixel(0.0, 1.0), clear, "the third draw is not");
+    // Later passes did not run.
+    assert!(passes(&events)
+        .iter()
+        .filter(|p| p["id"].as_u64().unwrap() > first_draw)
+        .all(|p| p["executed"] == false));
+}
+
+#[test]
+fn bad_capture_requests_are_refused() {
+    let dir = temp_dir("bad");
+    let scene = write_scene(&dir, false, true);
+    std::fs::create_dir_all(dir.join("capture")).unwrap();
+    std::fs::write(dir.join("capture/keep.txt"), "user data").unwrap();
+    let out = penumbra()
+        .arg("render")
+        .arg(&scene)
+        .arg("--capture")
+        .arg(dir.join("capture"))
+        .arg("--out")
+        .arg(dir.join("f.png"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    assert!(text(&out).contains("--force"), "{}", text(&out));
+    assert!(dir.join("capture/keep.txt").exists() && !dir.join("f.png").exists());
+
+    let out = penumbra()
+        .arg("render")
+        .arg(&scene)
+        .arg("--capture")
+        .arg(dir.join("other"))
+        .args(["--until", "999", "--out"])
+        .arg(dir.join("f.png"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    assert!(text(&out).contains("has 4 events"), "{}", text(&out));
+    assert!(!dir.join("other").exists() && !dir.join("f.png").exists());
+
+    // --force replaces the folder.
+    let out = penumbra()
+        .arg("render")
+        .arg(&scene)
+        .arg("--capture")
+        .arg(dir.join("capture"))
+        .arg("--force")
+        .arg("--out")
+        .arg(dir.join("f.png"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", text(&out));
+    assert!(!dir.join("capture/keep.txt").exists() && dir.join("capture/events.json").exists());
+}
+
+#[test]
+fn page_opens_in_headless_chromium_and_lists_every_event() {
+    let dir = temp_dir("page");
+    let events = capture(&dir, None, &[]);
+    let page = dir.join("capture/index.html");
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(
+        !html.contains("http://") && !html.contains("https://"),
+        "the page must not reach the network"
+    );
+    let chromium = ["chromium", "chromium-browser", "google-chrome"]
+        .into_iter()
+        .find(|c| Command::new(c).arg("--version").output().is_ok_and(|o| o.status.success()))
+        .expect("this test needs Chromium: on Debian `apt-get install chromium` (scripts/test.sh installs it)");
+    let profile = dir.join("chromium-profile");
+    let out = Command::new(chromium)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--enable-logging=stderr",
+            "--v=0",
+            "--allow-file-access-from-files",
+            "--dump-dom",
+        ])
+        .arg(format!("--user-data-dir={}", profile.display()))
+        .arg(format!("file://{}", page.display()))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let console: Vec<&str> = stderr.lines().filter(|l| l.contains(":CONSOLE")).collect();
+    assert!(console.is_empty(), "console messages: {console:#?}");
+    let dom = String::from_utf8_lossy(&out.stdout);
+    let mut ids = Vec::new();
+    for pass in passes(&events) {
+        ids.push(pass["id"].as_u64().unwrap());
+        ids.extend(
+            pass["draws"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|d| d["id"].as_u64().unwrap()),
+        );
+    }
+    assert_eq!(
+        ids.len() as u64,
+        events["summary"]["events"].as_u64().unwrap()
+    );
+    for id in ids {
+        assert!(
+            dom.contains(&format!("data-event-id=\"{id}\"")),
+            "event {id} is not listed in the page"
+        );
+    }
+}

@@ -1,0 +1,560 @@
+//! The node library: each node type is a small declarative description (ports with types and
+//! defaults, settings, a WGSL template and a CPU reference of its formula).
+//!
+//! Node and port names are Unity Shader Graph's (without spaces); docs/nodes.md lists every node
+//! with its formula and edge cases.
+
+mod library;
+
+use std::sync::Arc;
+
+use crate::eval::EvalContext;
+use crate::types::{Value, ValueType};
+
+pub use library::{library, node_def, NodeDef};
+
+/// Node categories, as Unity's node menu groups them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Category {
+    /// Constants, geometry, properties, lights, textures.
+    Input,
+    /// Arithmetic and range functions.
+    Math,
+    /// Vector operations, transforms, normals, channels.
+    Vector,
+    /// Colour conversions and adjustments.
+    Colour,
+    /// Keywords, branches, custom functions, sub graphs.
+    Utility,
+}
+
+impl Category {
+    /// Display name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Category::Input => "Input",
+            Category::Math => "Math",
+            Category::Vector => "Vector",
+            Category::Colour => "Colour",
+            Category::Utility => "Utility",
+        }
+    }
+}
+
+/// How a port's type is decided.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PortType {
+    /// Always this type; connections convert (promote/truncate) into it.
+    Fixed(ValueType),
+    /// A dynamic vector: every `Dynamic` port of the node resolves to one float/vector type.
+    Dynamic,
+    /// Multiply's ports: a vector or a matrix, resolved by Multiply's rules.
+    DynamicMatrix,
+    /// Any type, passed through (Redirect): the output has the input's type.
+    Any,
+}
+
+/// What an unconnected input port uses.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PortDefault {
+    /// A constant (converted to the port's resolved type).
+    Value(Value),
+    /// A mesh or camera value, as Unity's port bindings (UV0, world normal, ...).
+    Binding(Binding),
+    /// The input must be connected.
+    Required,
+    /// A Sampler port: the sampler of the node's `Texture` input.
+    TextureSampler,
+}
+
+/// Port bindings: values an unconnected port reads from the mesh or camera.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Binding {
+    /// UV0 (vector2).
+    Uv0,
+    /// Object-space position (vector3).
+    PositionOS,
+    /// Object-space normal.
+    NormalOS,
+    /// Object-space tangent.
+    TangentOS,
+    /// World-space position.
+    PositionWS,
+    /// World-space normal (normalized).
+    NormalWS,
+    /// World-space view direction (normalized, towards the camera).
+    ViewDirWS,
+}
+
+impl Binding {
+    /// The binding's type.
+    pub fn ty(self) -> ValueType {
+        match self {
+            Binding::Uv0 => ValueType::Vector2,
+            _ => ValueType::Vector3,
+        }
+    }
+
+    /// Name for docs ("UV0", "World Space Normal").
+    pub fn name(self) -> &'static str {
+        match self {
+            Binding::Uv0 => "UV0",
+            Binding::PositionOS => "Object Space Position",
+            Binding::NormalOS => "Object Space Normal",
+            Binding::TangentOS => "Object Space Tangent",
+            Binding::PositionWS => "World Space Position",
+            Binding::NormalWS => "World Space Normal",
+            Binding::ViewDirWS => "World Space View Direction",
+        }
+    }
+}
+
+/// One port.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PortSpec {
+    /// Unity's port name (`A`, `UV`, `Out`, `RGBA`).
+    pub name: String,
+    /// Type rule.
+    pub ty: PortType,
+    /// Default when unconnected (inputs only).
+    pub default: PortDefault,
+}
+
+impl PortSpec {
+    /// An input or output port.
+    pub fn new(name: &str, ty: PortType, default: PortDefault) -> PortSpec {
+        PortSpec {
+            name: name.to_string(),
+            ty,
+            default,
+        }
+    }
+}
+
+/// Fields of the per-stage `GraphInputs` struct that nodes read (`IN.uv0`, `IN.position_ws`).
+/// The compiler fills only the fields a stage's nodes need, and passes only the interpolators
+/// those fields need from the vertex to the fragment stage.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Field {
+    /// Object-space position.
+    PositionOS,
+    /// World-space position.
+    PositionWS,
+    /// View-space position.
+    PositionVS,
+    /// Object-space normal.
+    NormalOS,
+    /// World-space normal (normalized).
+    NormalWS,
+    /// View-space normal.
+    NormalVS,
+    /// Object-space tangent.
+    TangentOS,
+    /// World-space tangent.
+    TangentWS,
+    /// View-space tangent.
+    TangentVS,
+    /// Object-space bitangent.
+    BitangentOS,
+    /// World-space bitangent.
+    BitangentWS,
+    /// View-space bitangent.
+    BitangentVS,
+    /// Object-space view direction.
+    ViewDirOS,
+    /// World-space view direction (normalized, towards the camera).
+    ViewDirWS,
+    /// View-space view direction.
+    ViewDirVS,
+    /// Tangent-space view direction.
+    ViewDirTS,
+    /// UV0 as a vector4 (u, v, 0, 0).
+    Uv0,
+    /// Raw screen position (clip xy remapped to [0, w], y down; z; w).
+    ScreenPosition,
+}
+
+impl Field {
+    /// The struct member name.
+    pub fn member(self) -> &'static str {
+        match self {
+            Field::PositionOS => "position_os",
+            Field::PositionWS => "position_ws",
+            Field::PositionVS => "position_vs",
+            Field::NormalOS => "normal_os",
+            Field::NormalWS => "normal_ws",
+            Field::NormalVS => "normal_vs",
+            Field::TangentOS => "tangent_os",
+            Field::TangentWS => "tangent_ws",
+            Field::TangentVS => "tangent_vs",
+            Field::BitangentOS => "bitangent_os",
+            Field::BitangentWS => "bitangent_ws",
+            Field::BitangentVS => "bitangent_vs",
+            Field::ViewDirOS => "view_dir_os",
+            Field::ViewDirWS => "view_dir_ws",
+            Field::ViewDirVS => "view_dir_vs",
+            Field::ViewDirTS => "view_dir_ts",
+            Field::Uv0 => "uv0",
+            Field::ScreenPosition => "screen_position",
+        }
+    }
+
+    /// The member's type.
+    pub fn ty(self) -> ValueType {
+        match self {
+            Field::Uv0 | Field::ScreenPosition => ValueType::Vector4,
+            _ => ValueType::Vector3,
+        }
+    }
+}
+
+/// A WGSL generator: given the node's resolved dynamic type, the code (or why it cannot be
+/// generated for that type).
+pub type CodeFn = Arc<dyn Fn(ValueType) -> Result<String, String> + Send + Sync>;
+/// A multi-output expression generator.
+pub type ExprsFn = Arc<dyn Fn(ValueType) -> Result<Vec<String>, String> + Send + Sync>;
+
+/// How a node's WGSL is written.
+///
+/// Templates substitute `{Port}` with the input port's expression (converted to the port's
+/// resolved type), `{T}` with the resolved dynamic type (`vec3<f32>`), `{@Port}` with an output
+/// variable's name and `{$}` with a prefix for the node's temporaries; `{{` and `}}` are braces.
+#[derive(Clone)]
+pub enum Code {
+    /// One expression per output, each bound to a `let`.
+    Exprs(ExprsFn),
+    /// Statements that define every output with `let {@Port} = ...;`.
+    Lines(CodeFn),
+    /// A handle (texture or sampler) expression with the texture's own sampler; no `let`.
+    Handle {
+        /// The texture or sampler expression.
+        expr: String,
+        /// For a texture, its own sampler.
+        sampler: Option<String>,
+    },
+    /// Redirect: the output is the input.
+    PassThrough,
+    /// A Keyword node: `#ifdef KEYWORD` picks `On`, else `Off`.
+    Keyword(String),
+    /// A Custom Function node (see `custom.rs`).
+    Custom(Arc<crate::custom::CustomFunction>),
+    /// A Sub Graph node.
+    SubGraph(Arc<crate::subgraph::SubGraphFunction>),
+}
+
+impl std::fmt::Debug for Code {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Code::Exprs(_) => f.write_str("Exprs"),
+            Code::Lines(_) => f.write_str("Lines"),
+            Code::Handle { expr, .. } => write!(f, "Handle({expr})"),
+            Code::PassThrough => f.write_str("PassThrough"),
+            Code::Keyword(k) => write!(f, "Keyword({k})"),
+            Code::Custom(c) => write!(f, "Custom({})", c.function),
+            Code::SubGraph(s) => write!(f, "SubGraph({})", s.function),
+        }
+    }
+}
+
+impl Code {
+    /// Fixed expressions.
+    pub fn exprs(exprs: &[&str]) -> Code {
+        let exprs: Vec<String> = exprs.iter().map(|s| s.to_string()).collect();
+        Code::Exprs(Arc::new(move |_| Ok(exprs.clone())))
+    }
+
+    /// One fixed expression.
+    pub fn expr(expr: &str) -> Code {
+        Code::exprs(&[expr])
+    }
+
+    /// Fixed statements.
+    pub fn lines(lines: &str) -> Code {
+        let lines = lines.to_string();
+        Code::Lines(Arc::new(move |_| Ok(lines.clone())))
+    }
+}
+
+/// Arguments of a CPU reference evaluation.
+pub struct EvalArgs<'a> {
+    /// Input values, in port order, converted to each port's resolved type.
+    pub inputs: &'a [Value],
+    /// The resolved dynamic type (float when the node has no dynamic ports).
+    pub ty: ValueType,
+    /// Mesh, camera and light values for input nodes.
+    pub ctx: &'a EvalContext,
+}
+
+/// A CPU reference of a node's formula: output values in port order.
+pub type EvalFn = Arc<dyn Fn(&EvalArgs<'_>) -> Result<Vec<Value>, String> + Send + Sync>;
+
+/// A node's description for one set of settings.
+#[derive(Clone)]
+pub struct NodeSpec {
+    /// Input ports in order.
+    pub inputs: Vec<PortSpec>,
+    /// Output ports in order (the first is what a preview shows).
+    pub outputs: Vec<PortSpec>,
+    /// WGSL generation.
+    pub code: Code,
+    /// The CPU reference, `None` for nodes that sample textures or call user code.
+    pub eval: Option<EvalFn>,
+    /// Why the node is fragment-only (implicit-LOD sampling, derivatives), if it is.
+    pub fragment_only: Option<&'static str>,
+    /// `GraphInputs` fields the node reads.
+    pub requires: Vec<Field>,
+    /// WGSL helper functions the code calls (see `helpers.rs`).
+    pub helpers: Vec<&'static str>,
+    /// A sampler state the node needs declared (SamplerState node): (filter, wrap) names.
+    pub sampler_state: Option<(String, String)>,
+}
+
+impl std::fmt::Debug for NodeSpec {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("NodeSpec")
+            .field("inputs", &self.inputs)
+            .field("outputs", &self.outputs)
+            .field("code", &self.code)
+            .finish()
+    }
+}
+
+impl NodeSpec {
+    /// A spec with these ports and code, no CPU reference and no requirements.
+    pub fn new(inputs: Vec<PortSpec>, outputs: Vec<PortSpec>, code: Code) -> NodeSpec {
+        NodeSpec {
+            inputs,
+            outputs,
+            code,
+            eval: None,
+            fragment_only: None,
+            requires: Vec::new(),
+            helpers: Vec::new(),
+            sampler_state: None,
+        }
+    }
+
+    /// Adds a CPU reference.
+    pub fn eval(
+        mut self,
+        f: impl Fn(&EvalArgs<'_>) -> Result<Vec<Value>, String> + Send + Sync + 'static,
+    ) -> NodeSpec {
+        self.eval = Some(Arc::new(f));
+        self
+    }
+
+    /// Adds required fields.
+    pub fn requires(mut self, fields: &[Field]) -> NodeSpec {
+        self.requires.extend_from_slice(fields);
+        self
+    }
+
+    /// Adds helper functions.
+    pub fn helpers(mut self, names: &[&'static str]) -> NodeSpec {
+        self.helpers.extend_from_slice(names);
+        self
+    }
+
+    /// Marks the node fragment-only.
+    pub fn fragment_only(mut self, why: &'static str) -> NodeSpec {
+        self.fragment_only = Some(why);
+        self
+    }
+
+    /// The input port with this name.
+    pub fn input(&self, name: &str) -> Option<usize> {
+        self.inputs.iter().position(|p| p.name == name)
+    }
+
+    /// The output port with this name.
+    pub fn output(&self, name: &str) -> Option<usize> {
+        self.outputs.iter().position(|p| p.name == name)
+    }
+
+    /// Whether any port is dynamic.
+    pub fn has_dynamic(&self) -> bool {
+        self.inputs
+            .iter()
+            .chain(&self.outputs)
+            .any(|p| matches!(p.ty, PortType::Dynamic | PortType::DynamicMatrix))
+    }
+}
+
+/// A node's settings (the plain fields of its JSON object besides `id`, `type`, `inputs`).
+pub struct Settings<'a> {
+    map: &'a serde_json::Map<String, serde_json::Value>,
+}
+
+impl<'a> Settings<'a> {
+    /// Wraps a JSON object's settings.
+    pub fn new(map: &'a serde_json::Map<String, serde_json::Value>) -> Self {
+        Settings { map }
+    }
+
+    /// The raw value of a setting.
+    pub fn get(&self, key: &str) -> Option<&'a serde_json::Value> {
+        self.map.get(key)
+    }
+
+    /// The setting keys present.
+    pub fn keys(&self) -> impl Iterator<Item = &'a String> {
+        self.map.keys()
+    }
+
+    /// A string setting, `None` when absent.
+    pub fn string(&self, key: &str) -> Result<Option<&'a str>, String> {
+        match self.map.get(key) {
+            None => Ok(None),
+            Some(serde_json::Value::String(s)) => Ok(Some(s)),
+            Some(other) => Err(format!(
+                "setting `{key}` must be a string, found {}",
+                crate::types::json_kind(other)
+            )),
+        }
+    }
+
+    /// A required string setting.
+    pub fn required_string(&self, key: &str, what: &str) -> Result<&'a str, String> {
+        self.string(key)?
+            .ok_or_else(|| format!("setting `{key}` is missing; add `\"{key}\": {what}`"))
+    }
+
+    /// One of `options` (case-insensitive; `_`, `-` and spaces ignored), returned as written in
+    /// `options`; `default` when absent.
+    pub fn choice(
+        &self,
+        key: &str,
+        options: &[&'static str],
+        default: &'static str,
+    ) -> Result<&'static str, String> {
+        let Some(text) = self.string(key)? else {
+            return Ok(default);
+        };
+        let norm = |s: &str| {
+            s.chars()
+                .filter(|c| !matches!(c, '_' | '-' | ' '))
+                .collect::<String>()
+                .to_lowercase()
+        };
+        options
+            .iter()
+            .find(|o| norm(o) == norm(text))
+            .copied()
+            .ok_or_else(|| {
+                format!(
+                    "setting `{key}` is `{text}`; expected one of {}.{}",
+                    options
+                        .iter()
+                        .map(|o| format!("`{o}`"))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    crate::error::suggest(text, options.iter().copied())
+                )
+            })
+    }
+
+    /// A boolean setting.
+    pub fn boolean(&self, key: &str, default: bool) -> Result<bool, String> {
+        match self.map.get(key) {
+            None => Ok(default),
+            Some(serde_json::Value::Bool(b)) => Ok(*b),
+            Some(other) => Err(format!(
+                "setting `{key}` must be true or false, found {}",
+                crate::types::json_kind(other)
+            )),
+        }
+    }
+
+    /// A constant setting of type `ty`.
+    pub fn value(&self, key: &str, ty: ValueType, default: Value) -> Result<Value, String> {
+        match self.map.get(key) {
+            None => Ok(default),
+            Some(v) => Value::from_json(v, ty).map_err(|e| format!("setting `{key}`: {e}")),
+        }
+    }
+}
+
+/// Substitutes a template: `{Port}` from `inputs`, `{@Port}` from `outputs`, `{T}`, `{$}`.
+/// `Err` names an unknown placeholder (a library bug).
+pub fn substitute(
+    template: &str,
+    inputs: &dyn Fn(&str) -> Option<String>,
+    outputs: &dyn Fn(&str) -> Option<String>,
+    ty: ValueType,
+    temp_prefix: &str,
+) -> Result<String, String> {
+    let mut out = String::with_capacity(template.len() + 32);
+    let mut chars = template.char_indices().peekable();
+    while let Some((i, c)) = chars.next() {
+        match c {
+            '{' if template[i + 1..].starts_with('{') => {
+                chars.next();
+                out.push('{');
+            }
+            '}' if template[i + 1..].starts_with('}') => {
+                chars.next();
+                out.push('}');
+            }
+            '{' => {
+                let rest = &template[i + 1..];
+                let end = rest
+                    .find('}')
+                    .ok_or_else(|| format!("unclosed placeholder in `{template}`"))?;
+                let name = &rest[..end];
+                let text = match name {
+                    "T" => ty.wgsl().to_string(),
+                    "$" => temp_prefix.to_string(),
+                    _ if name.starts_with('@') => outputs(&name[1..])
+                        .ok_or_else(|| format!("unknown output `{name}` in `{template}`"))?,
+                    _ => inputs(name)
+                        .ok_or_else(|| format!("unknown input `{name}` in `{template}`"))?,
+                };
+                out.push_str(&text);
+                for _ in 0..=end {
+                    chars.next();
+                }
+            }
+            _ => out.push(c),
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn substitution() {
+        let inputs = |p: &str| match p {
+            "A" => Some("a_Out".to_string()),
+            "B" => Some("b_Out".to_string()),
+            _ => None,
+        };
+        let outputs = |p: &str| (p == "Out").then(|| "n_Out".to_string());
+        let s = substitute(
+            "let {$}t = {A} + {B};\nlet {@Out} = {T}({$}t);{{}}",
+            &inputs,
+            &outputs,
+            ValueType::Vector3,
+            "n__",
+        )
+        .unwrap();
+        assert_eq!(s, "let n__t = a_Out + b_Out;\nlet n_Out = vec3<f32>(n__t);{}");
+        assert!(substitute("{C}", &inputs, &outputs, ValueType::Float, "").is_err());
+    }
+
+    #[test]
+    fn choice_is_forgiving_about_case_and_separators() {
+        let map: serde_json::Map<String, serde_json::Value> =
+            serde_json::from_str(r#"{"space": "Absolute World", "bad": "wrld"}"#).unwrap();
+        let s = Settings::new(&map);
+        assert_eq!(
+            s.choice("space", &["object", "world", "absolute_world"], "world"),
+            Ok("absolute_world")
+        );
+        let e = s.choice("bad", &["object", "world"], "world").unwrap_err();
+        assert!(e.contains("Did you mean `world`"), "{e}");
+        assert_eq!(s.choice("missing", &["a"], "a"), Ok("a"));
+    }
+}

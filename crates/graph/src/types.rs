@@ -1,0 +1,578 @@
+//! The graph's data types, constant values, and Shader Graph's conversion rules.
+//!
+//! Rules (Unity Shader Graph's "Data Types" page and `AdaptNodeOutput`):
+//!
+//! - **Truncation**: a wider vector into a narrower port keeps its first channels (vector4 to
+//!   vector3 takes xyz; any vector to float takes x).
+//! - **Promotion**: a float into a vector port fills every channel; a narrower vector is padded
+//!   with the missing channels of (0, 0, 0, 1): vector2 to vector3 is (x, y, 0), vector2 to vector4
+//!   is (x, y, 0, 1), vector3 to vector4 is (x, y, z, 1).
+//! - **Dynamic vectors**: all dynamic-vector ports of a node take one type: the *lowest* dimension
+//!   among the connected inputs, ignoring floats (which promote), so vector4 and vector3 inputs
+//!   resolve to vector3 and the vector4 is truncated; only floats (or nothing) resolve to float.
+//!   Unconnected inputs with an explicit constant count like a connection of the constant's width.
+//! - Matrices convert between sizes (matrix4 to matrix3 takes the upper-left 3x3; matrix3 to
+//!   matrix4 pads with the identity); booleans, textures and samplers only connect to their own
+//!   type.
+
+use std::fmt;
+
+/// A port or value type.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ValueType {
+    /// `f32` (Unity's Float / Vector 1).
+    Float,
+    /// `vec2<f32>`.
+    Vector2,
+    /// `vec3<f32>`.
+    Vector3,
+    /// `vec4<f32>`.
+    Vector4,
+    /// `mat3x3<f32>`.
+    Matrix3,
+    /// `mat4x4<f32>`.
+    Matrix4,
+    /// `bool`.
+    Boolean,
+    /// `texture_2d<f32>` (carries its own sampler, `sampler` + reference, as a default).
+    Texture2D,
+    /// `sampler`.
+    Sampler,
+}
+
+impl ValueType {
+    /// Every type, in file-name order.
+    pub const ALL: [ValueType; 9] = [
+        ValueType::Float,
+        ValueType::Vector2,
+        ValueType::Vector3,
+        ValueType::Vector4,
+        ValueType::Matrix3,
+        ValueType::Matrix4,
+        ValueType::Boolean,
+        ValueType::Texture2D,
+        ValueType::Sampler,
+    ];
+
+    /// The name used in graph files (`vector3`).
+    pub fn name(self) -> &'static str {
+        match self {
+            ValueType::Float => "float",
+            ValueType::Vector2 => "vector2",
+            ValueType::Vector3 => "vector3",
+            ValueType::Vector4 => "vector4",
+            ValueType::Matrix3 => "matrix3",
+            ValueType::Matrix4 => "matrix4",
+            ValueType::Boolean => "boolean",
+            ValueType::Texture2D => "texture2d",
+            ValueType::Sampler => "sampler",
+        }
+    }
+
+    /// Parses a file name (`vector3`; `vector1` is accepted for float, `color` for vector4).
+    pub fn parse(name: &str) -> Option<ValueType> {
+        Some(match name {
+            "float" | "vector1" => ValueType::Float,
+            "vector2" => ValueType::Vector2,
+            "vector3" => ValueType::Vector3,
+            "vector4" | "color" => ValueType::Vector4,
+            "matrix3" => ValueType::Matrix3,
+            "matrix4" => ValueType::Matrix4,
+            "boolean" | "bool" => ValueType::Boolean,
+            "texture2d" => ValueType::Texture2D,
+            "sampler" => ValueType::Sampler,
+            _ => return None,
+        })
+    }
+
+    /// The WGSL type.
+    pub fn wgsl(self) -> &'static str {
+        match self {
+            ValueType::Float => "f32",
+            ValueType::Vector2 => "vec2<f32>",
+            ValueType::Vector3 => "vec3<f32>",
+            ValueType::Vector4 => "vec4<f32>",
+            ValueType::Matrix3 => "mat3x3<f32>",
+            ValueType::Matrix4 => "mat4x4<f32>",
+            ValueType::Boolean => "bool",
+            ValueType::Texture2D => "texture_2d<f32>",
+            ValueType::Sampler => "sampler",
+        }
+    }
+
+    /// Channel count of a float or vector, else `None`.
+    pub fn width(self) -> Option<usize> {
+        match self {
+            ValueType::Float => Some(1),
+            ValueType::Vector2 => Some(2),
+            ValueType::Vector3 => Some(3),
+            ValueType::Vector4 => Some(4),
+            _ => None,
+        }
+    }
+
+    /// The float or vector type with `width` channels (1 to 4).
+    pub fn vector(width: usize) -> ValueType {
+        match width {
+            1 => ValueType::Float,
+            2 => ValueType::Vector2,
+            3 => ValueType::Vector3,
+            _ => ValueType::Vector4,
+        }
+    }
+
+    /// Float or vector.
+    pub fn is_vector(self) -> bool {
+        self.width().is_some()
+    }
+
+    /// Matrix3 or Matrix4.
+    pub fn is_matrix(self) -> bool {
+        matches!(self, ValueType::Matrix3 | ValueType::Matrix4)
+    }
+
+    /// Texture or sampler: handle types, which WGSL cannot store in `let`s.
+    pub fn is_handle(self) -> bool {
+        matches!(self, ValueType::Texture2D | ValueType::Sampler)
+    }
+
+    /// Whether a value of type `self` may connect to a port of type `to`.
+    pub fn converts_to(self, to: ValueType) -> bool {
+        self == to
+            || (self.is_vector() && to.is_vector())
+            || (self.is_matrix() && to.is_matrix())
+    }
+}
+
+impl fmt::Display for ValueType {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Converts the WGSL expression `expr` of type `from` to type `to` (see the module docs).
+/// `None` when the types do not convert.
+pub fn convert_expr(expr: &str, from: ValueType, to: ValueType) -> Option<String> {
+    use ValueType::*;
+    if from == to {
+        return Some(expr.to_string());
+    }
+    Some(match (from, to) {
+        (Float, Vector2 | Vector3 | Vector4) => format!("{}({expr})", to.wgsl()),
+        (Vector2 | Vector3 | Vector4, Float) => format!("({expr}).x"),
+        (Vector3 | Vector4, Vector2) => format!("({expr}).xy"),
+        (Vector4, Vector3) => format!("({expr}).xyz"),
+        (Vector2, Vector3) => format!("vec3<f32>({expr}, 0.0)"),
+        (Vector2, Vector4) => format!("vec4<f32>({expr}, 0.0, 1.0)"),
+        (Vector3, Vector4) => format!("vec4<f32>({expr}, 1.0)"),
+        (Matrix4, Matrix3) => {
+            format!("mat3x3<f32>(({expr})[0].xyz, ({expr})[1].xyz, ({expr})[2].xyz)")
+        }
+        (Matrix3, Matrix4) => format!(
+            "mat4x4<f32>(vec4<f32>(({expr})[0], 0.0), vec4<f32>(({expr})[1], 0.0), vec4<f32>(({expr})[2], 0.0), vec4<f32>(0.0, 0.0, 0.0, 1.0))"
+        ),
+        _ => return None,
+    })
+}
+
+/// Shader Graph's dynamic-vector resolution: the lowest width among `inputs` that is not a float,
+/// or float when every input is a float or there are none. `Err` names the first input that
+/// is not a float or vector.
+pub fn resolve_dynamic_vector(inputs: &[ValueType]) -> Result<ValueType, ValueType> {
+    if let Some(bad) = inputs.iter().find(|t| !t.is_vector()) {
+        return Err(*bad);
+    }
+    Ok(inputs
+        .iter()
+        .filter_map(|t| t.width())
+        .filter(|w| *w > 1)
+        .min()
+        .map(ValueType::vector)
+        .unwrap_or(ValueType::Float))
+}
+
+/// A constant value. Matrices are stored as columns (WGSL's layout); graph files write them as
+/// rows, as Unity's matrix fields show them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Value {
+    /// A float.
+    Float(f32),
+    /// A vector2.
+    Vector2([f32; 2]),
+    /// A vector3.
+    Vector3([f32; 3]),
+    /// A vector4.
+    Vector4([f32; 4]),
+    /// A 3x3 matrix, as three columns.
+    Matrix3([[f32; 3]; 3]),
+    /// A 4x4 matrix, as four columns.
+    Matrix4([[f32; 4]; 4]),
+    /// A boolean.
+    Boolean(bool),
+}
+
+impl Value {
+    /// Its type.
+    pub fn ty(&self) -> ValueType {
+        match self {
+            Value::Float(_) => ValueType::Float,
+            Value::Vector2(_) => ValueType::Vector2,
+            Value::Vector3(_) => ValueType::Vector3,
+            Value::Vector4(_) => ValueType::Vector4,
+            Value::Matrix3(_) => ValueType::Matrix3,
+            Value::Matrix4(_) => ValueType::Matrix4,
+            Value::Boolean(_) => ValueType::Boolean,
+        }
+    }
+
+    /// A float or vector from 1 to 4 channels.
+    pub fn vector(channels: &[f32]) -> Value {
+        match channels.len() {
+            1 => Value::Float(channels[0]),
+            2 => Value::Vector2([channels[0], channels[1]]),
+            3 => Value::Vector3([channels[0], channels[1], channels[2]]),
+            _ => Value::Vector4([channels[0], channels[1], channels[2], channels[3]]),
+        }
+    }
+
+    /// A float or vector of type `ty` with every channel `x`.
+    pub fn splat(ty: ValueType, x: f32) -> Value {
+        Value::vector(&vec![x; ty.width().unwrap_or(1)])
+    }
+
+    /// The channels of a float or vector; a matrix's columns flattened; a boolean as 0 or 1.
+    pub fn channels(&self) -> Vec<f32> {
+        match self {
+            Value::Float(x) => vec![*x],
+            Value::Vector2(v) => v.to_vec(),
+            Value::Vector3(v) => v.to_vec(),
+            Value::Vector4(v) => v.to_vec(),
+            Value::Matrix3(m) => m.iter().flatten().copied().collect(),
+            Value::Matrix4(m) => m.iter().flatten().copied().collect(),
+            Value::Boolean(b) => vec![f32::from(u8::from(*b))],
+        }
+    }
+
+    /// The first channel (x) of a float or vector; 0/1 for a boolean.
+    pub fn x(&self) -> f32 {
+        self.channels()[0]
+    }
+
+    /// The boolean, or whether the first channel is non-zero.
+    pub fn as_bool(&self) -> bool {
+        match self {
+            Value::Boolean(b) => *b,
+            other => other.x() != 0.0,
+        }
+    }
+
+    /// Converts with the graph's rules (module docs); `None` when the types do not convert.
+    pub fn convert(&self, to: ValueType) -> Option<Value> {
+        let from = self.ty();
+        if from == to {
+            return Some(*self);
+        }
+        if from.is_vector() && to.is_vector() {
+            let c = self.channels();
+            let w = to.width().unwrap();
+            if c.len() == 1 {
+                return Some(Value::splat(to, c[0]));
+            }
+            let pad = [0.0, 0.0, 0.0, 1.0];
+            let out: Vec<f32> = (0..w).map(|i| c.get(i).copied().unwrap_or(pad[i])).collect();
+            return Some(Value::vector(&out));
+        }
+        match (self, to) {
+            (Value::Matrix4(m), ValueType::Matrix3) => Some(Value::Matrix3([
+                [m[0][0], m[0][1], m[0][2]],
+                [m[1][0], m[1][1], m[1][2]],
+                [m[2][0], m[2][1], m[2][2]],
+            ])),
+            (Value::Matrix3(m), ValueType::Matrix4) => Some(Value::Matrix4([
+                [m[0][0], m[0][1], m[0][2], 0.0],
+                [m[1][0], m[1][1], m[1][2], 0.0],
+                [m[2][0], m[2][1], m[2][2], 0.0],
+                [0.0, 0.0, 0.0, 1.0],
+            ])),
+            _ => None,
+        }
+    }
+
+    /// The value as a WGSL constructor (`vec3<f32>(1.0, 0.5, 0.0)`).
+    pub fn wgsl(&self) -> String {
+        let list = |c: &[f32]| c.iter().map(|x| float_literal(*x)).collect::<Vec<_>>().join(", ");
+        match self {
+            Value::Float(x) => float_literal(*x),
+            Value::Vector2(v) => format!("vec2<f32>({})", list(v)),
+            Value::Vector3(v) => format!("vec3<f32>({})", list(v)),
+            Value::Vector4(v) => format!("vec4<f32>({})", list(v)),
+            Value::Matrix3(m) => format!(
+                "mat3x3<f32>({})",
+                m.iter()
+                    .map(|c| format!("vec3<f32>({})", list(c)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            Value::Matrix4(m) => format!(
+                "mat4x4<f32>({})",
+                m.iter()
+                    .map(|c| format!("vec4<f32>({})", list(c)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            Value::Boolean(b) => b.to_string(),
+        }
+    }
+
+    /// Parses a JSON constant as a value of type `ty` (numbers and arrays convert with the
+    /// graph's rules, so `1` fills a vector and `[1, 0, 0, 1]` truncates into a vector3).
+    /// Matrices are arrays of rows. `Err` says what was expected.
+    pub fn from_json(json: &serde_json::Value, ty: ValueType) -> Result<Value, String> {
+        let value = Value::parse_json(json)?;
+        value.convert(ty).ok_or_else(|| {
+            format!(
+                "a {} constant cannot feed a {ty} port; write {}",
+                value.ty(),
+                example(ty)
+            )
+        })
+    }
+
+    /// Parses a JSON constant by its shape: number (float), array of 2-4 numbers (vector), array
+    /// of 3 or 4 arrays of as many numbers (matrix rows), boolean.
+    pub fn parse_json(json: &serde_json::Value) -> Result<Value, String> {
+        use serde_json::Value as J;
+        match json {
+            J::Number(n) => Ok(Value::Float(n.as_f64().unwrap_or(0.0) as f32)),
+            J::Bool(b) => Ok(Value::Boolean(*b)),
+            J::Array(items) if items.iter().all(|i| i.is_number()) => {
+                if !(1..=4).contains(&items.len()) {
+                    return Err(format!(
+                        "a vector constant has 1 to 4 numbers, this one has {}",
+                        items.len()
+                    ));
+                }
+                let c: Vec<f32> = items.iter().map(|i| i.as_f64().unwrap() as f32).collect();
+                Ok(Value::vector(&c))
+            }
+            J::Array(rows) if rows.iter().all(|r| r.is_array()) => {
+                let n = rows.len();
+                let parsed: Option<Vec<Vec<f32>>> = rows
+                    .iter()
+                    .map(|r| {
+                        r.as_array()
+                            .unwrap()
+                            .iter()
+                            .map(|x| x.as_f64().map(|x| x as f32))
+                            .collect()
+                    })
+                    .collect();
+                match parsed {
+                    Some(rows) if (n == 3 || n == 4) && rows.iter().all(|r| r.len() == n) => {
+                        if n == 3 {
+                            let mut m = [[0.0; 3]; 3];
+                            for (r, row) in rows.iter().enumerate() {
+                                for (c, x) in row.iter().enumerate() {
+                                    m[c][r] = *x;
+                                }
+                            }
+                            Ok(Value::Matrix3(m))
+                        } else {
+                            let mut m = [[0.0; 4]; 4];
+                            for (r, row) in rows.iter().enumerate() {
+                                for (c, x) in row.iter().enumerate() {
+                                    m[c][r] = *x;
+                                }
+                            }
+                            Ok(Value::Matrix4(m))
+                        }
+                    }
+                    _ => Err("a matrix constant is 3 rows of 3 numbers or 4 rows of 4".into()),
+                }
+            }
+            other => Err(format!(
+                "expected a number, an array of 2 to 4 numbers, an array of matrix rows or a boolean, found {}",
+                json_kind(other)
+            )),
+        }
+    }
+}
+
+/// "a string", "an object", ... for messages.
+pub(crate) fn json_kind(v: &serde_json::Value) -> &'static str {
+    use serde_json::Value as J;
+    match v {
+        J::Null => "null",
+        J::Bool(_) => "a boolean",
+        J::Number(_) => "a number",
+        J::String(_) => "a string",
+        J::Array(_) => "an array",
+        J::Object(_) => "an object",
+    }
+}
+
+/// An example constant of a type, for messages.
+pub(crate) fn example(ty: ValueType) -> &'static str {
+    match ty {
+        ValueType::Float => "a number such as `0.5`",
+        ValueType::Vector2 => "`[x, y]`",
+        ValueType::Vector3 => "`[x, y, z]`",
+        ValueType::Vector4 => "`[x, y, z, w]`",
+        ValueType::Matrix3 => "3 rows of 3 numbers",
+        ValueType::Matrix4 => "4 rows of 4 numbers",
+        ValueType::Boolean => "`true` or `false`",
+        ValueType::Texture2D => "an edge from a texture Property node",
+        ValueType::Sampler => "an edge from a sampler Property or SamplerState node",
+    }
+}
+
+/// A WGSL float literal that round-trips `x` (always with a `.` or exponent; never inf/NaN,
+/// which JSON cannot hold either: those become the largest finite value or 0).
+pub fn float_literal(x: f32) -> String {
+    let x = if x.is_nan() {
+        0.0
+    } else if x.is_infinite() {
+        f32::MAX.copysign(x)
+    } else {
+        x
+    };
+    let s = format!("{x:?}");
+    if s.contains('.') || s.contains('e') {
+        s
+    } else {
+        format!("{s}.0")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ValueType::*;
+
+    #[test]
+    fn promotion_fills_floats_and_pads_vectors_with_0001() {
+        assert_eq!(
+            Value::Float(2.0).convert(Vector3),
+            Some(Value::Vector3([2.0; 3]))
+        );
+        assert_eq!(
+            Value::Vector2([1.0, 2.0]).convert(Vector3),
+            Some(Value::Vector3([1.0, 2.0, 0.0]))
+        );
+        assert_eq!(
+            Value::Vector2([1.0, 2.0]).convert(Vector4),
+            Some(Value::Vector4([1.0, 2.0, 0.0, 1.0]))
+        );
+        assert_eq!(
+            Value::Vector3([1.0, 2.0, 3.0]).convert(Vector4),
+            Some(Value::Vector4([1.0, 2.0, 3.0, 1.0]))
+        );
+        assert_eq!(convert_expr("a", Float, Vector4).unwrap(), "vec4<f32>(a)");
+        assert_eq!(
+            convert_expr("a", Vector2, Vector4).unwrap(),
+            "vec4<f32>(a, 0.0, 1.0)"
+        );
+        assert_eq!(
+            convert_expr("a", Vector3, Vector4).unwrap(),
+            "vec4<f32>(a, 1.0)"
+        );
+        assert_eq!(
+            convert_expr("a", Vector2, Vector3).unwrap(),
+            "vec3<f32>(a, 0.0)"
+        );
+    }
+
+    #[test]
+    fn truncation_keeps_the_first_channels() {
+        assert_eq!(
+            Value::Vector4([1.0, 2.0, 3.0, 4.0]).convert(Vector3),
+            Some(Value::Vector3([1.0, 2.0, 3.0]))
+        );
+        assert_eq!(
+            Value::Vector4([1.0, 2.0, 3.0, 4.0]).convert(Float),
+            Some(Value::Float(1.0))
+        );
+        assert_eq!(
+            Value::Vector3([1.0, 2.0, 3.0]).convert(Vector2),
+            Some(Value::Vector2([1.0, 2.0]))
+        );
+        assert_eq!(convert_expr("a", Vector4, Vector3).unwrap(), "(a).xyz");
+        assert_eq!(convert_expr("a", Vector3, Float).unwrap(), "(a).x");
+        assert_eq!(convert_expr("a", Vector4, Vector2).unwrap(), "(a).xy");
+    }
+
+    #[test]
+    fn dynamic_vectors_take_the_lowest_non_float_width() {
+        assert_eq!(resolve_dynamic_vector(&[]), Ok(Float));
+        assert_eq!(resolve_dynamic_vector(&[Float, Float]), Ok(Float));
+        assert_eq!(resolve_dynamic_vector(&[Float, Vector3]), Ok(Vector3));
+        assert_eq!(resolve_dynamic_vector(&[Vector4, Vector3]), Ok(Vector3));
+        assert_eq!(
+            resolve_dynamic_vector(&[Vector4, Float, Vector2, Vector3]),
+            Ok(Vector2)
+        );
+        assert_eq!(resolve_dynamic_vector(&[Vector4]), Ok(Vector4));
+        assert_eq!(resolve_dynamic_vector(&[Vector4, Texture2D]), Err(Texture2D));
+        assert_eq!(resolve_dynamic_vector(&[Matrix3]), Err(Matrix3));
+    }
+
+    #[test]
+    fn handles_and_booleans_do_not_convert() {
+        assert!(!Boolean.converts_to(Float));
+        assert!(!Float.converts_to(Boolean));
+        assert!(!Texture2D.converts_to(Vector4));
+        assert!(!Sampler.converts_to(Texture2D));
+        assert!(!Vector4.converts_to(Matrix4));
+        assert!(Matrix4.converts_to(Matrix3));
+        assert_eq!(Value::Boolean(true).convert(Float), None);
+        assert_eq!(convert_expr("t", Texture2D, Vector4), None);
+    }
+
+    #[test]
+    fn matrices_convert_between_sizes() {
+        let m4 = Value::Matrix4([
+            [1.0, 2.0, 3.0, 4.0],
+            [5.0, 6.0, 7.0, 8.0],
+            [9.0, 10.0, 11.0, 12.0],
+            [13.0, 14.0, 15.0, 16.0],
+        ]);
+        let m3 = m4.convert(Matrix3).unwrap();
+        assert_eq!(
+            m3,
+            Value::Matrix3([[1.0, 2.0, 3.0], [5.0, 6.0, 7.0], [9.0, 10.0, 11.0]])
+        );
+        let back = m3.convert(Matrix4).unwrap();
+        assert_eq!(back.channels()[12..], [0.0, 0.0, 0.0, 1.0]);
+    }
+
+    #[test]
+    fn json_constants() {
+        let j = |s: &str| serde_json::from_str::<serde_json::Value>(s).unwrap();
+        assert_eq!(
+            Value::from_json(&j("1"), Vector3),
+            Ok(Value::Vector3([1.0; 3]))
+        );
+        assert_eq!(
+            Value::from_json(&j("[1, 0, 0, 1]"), Vector3),
+            Ok(Value::Vector3([1.0, 0.0, 0.0]))
+        );
+        // Rows in the file, columns in memory.
+        let m = Value::from_json(&j("[[1, 2, 3], [4, 5, 6], [7, 8, 9]]"), Matrix3).unwrap();
+        assert_eq!(
+            m,
+            Value::Matrix3([[1.0, 4.0, 7.0], [2.0, 5.0, 8.0], [3.0, 6.0, 9.0]])
+        );
+        assert!(Value::from_json(&j("true"), Float).is_err());
+        assert!(Value::from_json(&j("\"x\""), Float).is_err());
+        assert!(Value::from_json(&j("[1, 2, 3, 4, 5]"), Vector4).is_err());
+    }
+
+    #[test]
+    fn float_literals_are_wgsl() {
+        assert_eq!(float_literal(1.0), "1.0");
+        assert_eq!(float_literal(-2.0), "-2.0");
+        assert_eq!(float_literal(0.001), "0.001");
+        assert_eq!(float_literal(1e-10), "1e-10");
+        assert_eq!(float_literal(f32::INFINITY), format!("{:?}", f32::MAX));
+    }
+}
