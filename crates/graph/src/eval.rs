@@ -292,7 +292,11 @@ pub fn rgb_to_hsv(c: Vec3, e: f32) -> Vec3 {
         step(p.x, c.x),
     );
     let d = q.x - q.w.min(q.y);
-    Vec3::new((q.z + (q.w - q.y) / (6.0 * d + e)).abs(), d / (q.x + e), q.x)
+    Vec3::new(
+        (q.z + (q.w - q.y) / (6.0 * d + e)).abs(),
+        d / (q.x + e),
+        q.x,
+    )
 }
 
 /// Unity's HSV to RGB.

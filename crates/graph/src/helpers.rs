@@ -93,6 +93,8 @@ fn sg_view_to_world_position(p: vec3<f32>) -> vec3<f32> {
 ];
 
 /// The source of a helper.
-pub fn helper(name: &str) -> Option<&'static (&'static str, &'static [&'static str], &'static str)> {
+pub fn helper(
+    name: &str,
+) -> Option<&'static (&'static str, &'static [&'static str], &'static str)> {
     HELPERS.iter().find(|(n, _, _)| *n == name)
 }

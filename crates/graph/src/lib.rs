@@ -1,32 +1,281 @@
-//! scratch
-#[cfg(test)]
-mod scratch {
-    use penumbra_shader::*;
-    fn try_compile(src: &str, key: VariantKey) {
-        let mut a = ShaderAsset::builtin("lit").unwrap();
-        a.passes.truncate(1);
-        a.passes[0].source = src.to_string();
-        a.passes[0].source_path = None;
-        let mut c = ShaderCompiler::new().unwrap();
-        match c.compile(&a, &a.passes[0], &key, &[]) {
-            Ok(v) => println!(
-                "OK {}",
-                v.module
-                    .functions
-                    .iter()
-                    .map(|(_, f)| f.name.clone().unwrap_or_default())
-                    .collect::<Vec<_>>()
-                    .join(",")
-            ),
-            Err(e) => println!("ERR {e}"),
+//! Penumbra shader graphs: the `.graph.json` format (docs/graph-format.md), the node library
+//! with Unity Shader Graph's names and math (docs/nodes.md), type resolution, and WGSL
+//! generation to the same `penumbra_shader::ShaderAsset` a `.shader.toml` describes.
+//!
+//! ```no_run
+//! let compiled = penumbra_graph::compile_file("examples/graphs/cel/cel.graph.json".as_ref())?;
+//! let asset = &compiled.asset; // passes ForwardLit + ShadowCaster, keywords, WGSL
+//! # Ok::<(), penumbra_graph::GraphErrors>(())
+//! ```
+//!
+//! Everything runs on the CPU. Previews of single nodes ([`compile_preview`]) are ordinary
+//! `Unlit` shader assets that the renderer draws like any other.
+
+#![warn(missing_docs)]
+
+pub mod codegen;
+pub mod compile;
+pub mod custom;
+pub mod error;
+pub mod eval;
+pub mod export;
+pub mod format;
+pub mod helpers;
+pub mod master;
+pub mod nodes;
+pub mod resolve;
+pub mod subgraph;
+pub mod types;
+
+use std::path::{Component, Path, PathBuf};
+use std::sync::Arc;
+
+pub use compile::{
+    check, compile_variant, CheckReport, CompileOptions, CompiledGraph, PreviewOptions,
+};
+pub use error::{ErrorKind, GraphError, GraphErrors};
+pub use eval::EvalContext;
+pub use export::{ExportTarget, ExportedFile};
+pub use format::{GraphDocument, GraphKind};
+pub use resolve::ResolvedGraph;
+pub use types::{Value, ValueType};
+
+/// Where graph, sub-graph, custom-function and texture files are read from (the file system,
+/// or an editor's unsaved buffers).
+pub trait FileSource {
+    /// Reads a text file.
+    fn read(&self, path: &Path) -> std::io::Result<String>;
+    /// Whether a file exists (texture defaults).
+    fn exists(&self, path: &Path) -> bool;
+}
+
+/// The file system.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FsFiles;
+
+impl FileSource for FsFiles {
+    fn read(&self, path: &Path) -> std::io::Result<String> {
+        std::fs::read_to_string(path)
+    }
+    fn exists(&self, path: &Path) -> bool {
+        path.exists()
+    }
+}
+
+/// In-memory files (tests, editors): path to contents. Paths are compared after
+/// [`normalize_path`].
+impl FileSource for std::collections::HashMap<PathBuf, String> {
+    fn read(&self, path: &Path) -> std::io::Result<String> {
+        let path = normalize_path(path);
+        self.iter()
+            .find(|(p, _)| normalize_path(p) == path)
+            .map(|(_, t)| t.clone())
+            .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"))
+    }
+    fn exists(&self, path: &Path) -> bool {
+        let path = normalize_path(path);
+        self.keys().any(|p| normalize_path(p) == path)
+    }
+}
+
+/// Removes `.` and resolves `..` lexically (no file-system access).
+pub fn normalize_path(path: &Path) -> PathBuf {
+    let mut out = PathBuf::new();
+    for c in path.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir => {
+                if !out.pop() {
+                    out.push("..");
+                }
+            }
+            other => out.push(other.as_os_str()),
         }
     }
-    #[test]
-    fn experiments() {
-        let src = "#import penumbra::globals\n#import penumbra::lighting\n#import penumbra::transforms\n#import penumbra::shadows\n@vertex fn vertex(@location(0) p: vec3<f32>) -> @builtin(position) vec4<f32> { return transforms::object_to_clip(p) * globals::frame.time.x; }\nfn f() -> f32 {\n#ifdef FOO\n    let a = 1.0;\n#else\n    let a = 2.0;\n#endif\n    return a;\n}\n@fragment fn fragment() -> @location(0) vec4<f32> { var d: lighting::InputData; d.position_ws = globals::object.params.xyz; var s = lighting::default_surface_data(); let l = lighting::get_main_light_at(shadows::transform_world_to_shadow_coord(d.position_ws), d.position_ws); return lighting::fragment_blinn_phong(d, s) * f() + vec4(l.color, 1.0); }\n";
-        try_compile(src, VariantKey::default());
-        try_compile(src, VariantKey::new(["_MAIN_LIGHT_SHADOWS"]));
-        // fragment with no outputs + discard
-        try_compile("#import penumbra::transforms\n@vertex fn vertex(@location(0) p: vec3<f32>) -> @builtin(position) vec4<f32> { return transforms::object_to_clip(p); }\n@fragment fn fragment(@builtin(position) p: vec4<f32>) { if p.x < 0.5 { discard; } }\n", VariantKey::default());
+    out
+}
+
+/// Parses and resolves graph text (`path` names it and anchors relative paths); sub graphs and
+/// custom-function files are read through `files`. Returns every error at once.
+pub fn parse(
+    text: &str,
+    path: &Path,
+    files: &dyn FileSource,
+) -> Result<Arc<ResolvedGraph>, GraphErrors> {
+    let doc = GraphDocument::parse(text, path)?;
+    let mut loader = resolve::Loader::new(files);
+    let (graph, errors) = resolve::resolve(doc, &mut loader);
+    if errors.is_empty() {
+        Ok(Arc::new(graph))
+    } else {
+        Err(GraphErrors(errors))
     }
+}
+
+/// Loads and resolves a graph file through `files`.
+pub fn load_with(path: &Path, files: &dyn FileSource) -> Result<Arc<ResolvedGraph>, GraphErrors> {
+    let text = files.read(path).map_err(|e| {
+        GraphError::new(
+            ErrorKind::Io,
+            path,
+            format!("cannot read the graph ({e}); check that the path exists"),
+        )
+    })?;
+    parse(&text, path, files)
+}
+
+/// Loads and resolves a graph file from disk.
+pub fn load(path: &Path) -> Result<Arc<ResolvedGraph>, GraphErrors> {
+    load_with(path, &FsFiles)
+}
+
+/// Compiles a resolved lit or unlit graph to a shader asset.
+pub fn compile(graph: &Arc<ResolvedGraph>) -> Result<CompiledGraph, GraphErrors> {
+    compile::compile_with(graph, CompileOptions::default())
+}
+
+/// Compiles with options (e.g. the editor's main preview with `SHADERGRAPH_PREVIEW`).
+pub fn compile_with(
+    graph: &Arc<ResolvedGraph>,
+    options: CompileOptions,
+) -> Result<CompiledGraph, GraphErrors> {
+    compile::compile_with(graph, options)
+}
+
+/// **The renderer's entry point**: a `.graph.json` path to a shader asset (plus the keywords
+/// its materials start with). Every error of the graph is in the `Err`.
+pub fn compile_file(path: &Path) -> Result<CompiledGraph, GraphErrors> {
+    compile(&load(path)?)
+}
+
+/// A preview of node `node`'s first output: an `Unlit` pass that outputs the value as Shader
+/// Graph's preview colour (float grey, vector2 red-green, vector3/4 colour), with
+/// `SHADERGRAPH_PREVIEW` defined. See [`compile_preview_with`] for a port or exact alpha.
+pub fn compile_preview(
+    graph: &Arc<ResolvedGraph>,
+    node: &str,
+) -> Result<CompiledGraph, GraphErrors> {
+    compile::compile_preview_with(
+        graph,
+        PreviewOptions {
+            node,
+            port: None,
+            keep_alpha: false,
+        },
+    )
+}
+
+/// A preview with options.
+pub fn compile_preview_with(
+    graph: &Arc<ResolvedGraph>,
+    options: PreviewOptions<'_>,
+) -> Result<CompiledGraph, GraphErrors> {
+    compile::compile_preview_with(graph, options)
+}
+
+/// The main preview: the whole graph with `SHADERGRAPH_PREVIEW` defined.
+pub fn compile_main_preview(graph: &Arc<ResolvedGraph>) -> Result<CompiledGraph, GraphErrors> {
+    compile::compile_with(graph, CompileOptions { preview: true })
+}
+
+/// Loads, compiles and validates every variant of a graph file (`penumbra graph check`).
+pub fn check_file(path: &Path) -> Result<(CompiledGraph, CheckReport), GraphErrors> {
+    let compiled = compile_file(path)?;
+    let mut compiler = penumbra_shader::ShaderCompiler::new()
+        .map_err(|e| GraphErrors::from(GraphError::new(ErrorKind::Wgsl, path, e.to_string())))?;
+    let report = check(&compiled, &mut compiler)?;
+    Ok((compiled, report))
+}
+
+/// Exports the variant of `pass` selected by `keywords` with a naga backend.
+pub fn export(
+    compiled: &CompiledGraph,
+    pass: &str,
+    keywords: &[String],
+    target: ExportTarget,
+    compiler: &mut penumbra_shader::ShaderCompiler,
+) -> Result<Vec<ExportedFile>, GraphErrors> {
+    let g = &compiled.graph;
+    let Some(pass_desc) = compiled.asset.passes.iter().find(|p| p.name == pass) else {
+        let names: Vec<&str> = compiled
+            .asset
+            .passes
+            .iter()
+            .map(|p| p.name.as_str())
+            .collect();
+        return Err(GraphError::new(
+            ErrorKind::Invalid,
+            &g.doc.path,
+            format!(
+                "the graph has no pass `{pass}`; its passes are {}",
+                names.join(", ")
+            ),
+        )
+        .into());
+    };
+    let declared = pass_desc.declared_keywords();
+    if let Some(bad) = keywords.iter().find(|k| !declared.contains(*k)) {
+        return Err(GraphError::new(
+            ErrorKind::Invalid,
+            &g.doc.path,
+            format!(
+                "pass `{pass}` declares no keyword `{bad}`; its keywords are {}",
+                if declared.is_empty() {
+                    "none".to_string()
+                } else {
+                    declared.iter().cloned().collect::<Vec<_>>().join(", ")
+                }
+            ),
+        )
+        .into());
+    }
+    let enabled = keywords.iter().cloned().collect();
+    let (_, variant) = compile_variant(compiled, pass_desc, &enabled, compiler)?;
+    let mut entries = vec![(naga::ShaderStage::Vertex, pass_desc.vertex_entry.clone())];
+    if let Some(f) = &pass_desc.fragment_entry {
+        entries.push((naga::ShaderStage::Fragment, f.clone()));
+    }
+    export::export_module(&variant.module, &entries, target).map_err(|m| {
+        GraphError::new(ErrorKind::Wgsl, &g.doc.path, format!("pass `{pass}`: {m}")).into()
+    })
+}
+
+/// A one-node unlit graph (node id `node`) with constant inputs, for testing a node's formula:
+/// compile it with [`compile_preview_with`] (`keep_alpha: true` for exact vector4 readback) and
+/// compare the rendered value with [`ResolvedGraph::evaluate`]`("node", port, ctx)`.
+///
+/// `settings` are the node's plain fields (`{"mode": "Overlay"}`); `inputs` are constants by
+/// port name. Nodes that need a texture get a white texture property `_Texture` connected to
+/// their `Texture` port.
+pub fn single_node_graph(
+    node_type: &str,
+    settings: serde_json::Map<String, serde_json::Value>,
+    inputs: &[(&str, Value)],
+) -> Result<Arc<ResolvedGraph>, GraphErrors> {
+    let mut node = settings;
+    node.insert("id".into(), "node".into());
+    node.insert("type".into(), node_type.into());
+    let constants: serde_json::Map<String, serde_json::Value> = inputs
+        .iter()
+        .map(|(p, v)| (p.to_string(), v.to_json()))
+        .collect();
+    node.insert("inputs".into(), serde_json::Value::Object(constants));
+    let needs_texture = matches!(node_type, "SampleTexture2D" | "SampleTexture2DLOD");
+    let mut nodes = vec![serde_json::Value::Object(node)];
+    let mut edges = Vec::new();
+    if needs_texture {
+        nodes
+            .push(serde_json::json!({"id": "texture", "type": "Property", "property": "_Texture"}));
+        edges.push(serde_json::json!({"from": "texture.Out", "to": "node.Texture"}));
+    }
+    let doc = serde_json::json!({
+        "format": 1,
+        "kind": "unlit",
+        "name": format!("{node_type} test"),
+        "properties": [{"name": "Texture", "reference": "_Texture", "type": "texture2d", "default": "white"}],
+        "nodes": nodes,
+        "edges": edges,
+    });
+    let text = serde_json::to_string_pretty(&doc).expect("JSON");
+    parse(&text, Path::new("single_node.graph.json"), &FsFiles)
 }

@@ -138,9 +138,7 @@ impl ValueType {
 
     /// Whether a value of type `self` may connect to a port of type `to`.
     pub fn converts_to(self, to: ValueType) -> bool {
-        self == to
-            || (self.is_vector() && to.is_vector())
-            || (self.is_matrix() && to.is_matrix())
+        self == to || (self.is_vector() && to.is_vector()) || (self.is_matrix() && to.is_matrix())
     }
 }
 
@@ -279,7 +277,9 @@ impl Value {
                 return Some(Value::splat(to, c[0]));
             }
             let pad = [0.0, 0.0, 0.0, 1.0];
-            let out: Vec<f32> = (0..w).map(|i| c.get(i).copied().unwrap_or(pad[i])).collect();
+            let out: Vec<f32> = (0..w)
+                .map(|i| c.get(i).copied().unwrap_or(pad[i]))
+                .collect();
             return Some(Value::vector(&out));
         }
         match (self, to) {
@@ -300,7 +300,12 @@ impl Value {
 
     /// The value as a WGSL constructor (`vec3<f32>(1.0, 0.5, 0.0)`).
     pub fn wgsl(&self) -> String {
-        let list = |c: &[f32]| c.iter().map(|x| float_literal(*x)).collect::<Vec<_>>().join(", ");
+        let list = |c: &[f32]| {
+            c.iter()
+                .map(|x| float_literal(*x))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
         match self {
             Value::Float(x) => float_literal(*x),
             Value::Vector2(v) => format!("vec2<f32>({})", list(v)),
@@ -321,6 +326,31 @@ impl Value {
                     .join(", ")
             ),
             Value::Boolean(b) => b.to_string(),
+        }
+    }
+
+    /// The value as a graph-file constant (matrices as rows). Non-finite channels, which JSON
+    /// cannot hold, become `null`.
+    pub fn to_json(&self) -> serde_json::Value {
+        use serde_json::json;
+        let num = |x: f32| {
+            serde_json::Number::from_f64(f64::from(x))
+                .map(serde_json::Value::Number)
+                .unwrap_or(serde_json::Value::Null)
+        };
+        let list = |c: &[f32]| serde_json::Value::Array(c.iter().map(|x| num(*x)).collect());
+        match self {
+            Value::Float(x) => num(*x),
+            Value::Vector2(v) => list(v),
+            Value::Vector3(v) => list(v),
+            Value::Vector4(v) => list(v),
+            Value::Matrix3(m) => json!((0..3)
+                .map(|r| list(&[m[0][r], m[1][r], m[2][r]]))
+                .collect::<Vec<_>>()),
+            Value::Matrix4(m) => json!((0..4)
+                .map(|r| list(&[m[0][r], m[1][r], m[2][r], m[3][r]]))
+                .collect::<Vec<_>>()),
+            Value::Boolean(b) => json!(b),
         }
     }
 
@@ -512,7 +542,10 @@ mod tests {
             Ok(Vector2)
         );
         assert_eq!(resolve_dynamic_vector(&[Vector4]), Ok(Vector4));
-        assert_eq!(resolve_dynamic_vector(&[Vector4, Texture2D]), Err(Texture2D));
+        assert_eq!(
+            resolve_dynamic_vector(&[Vector4, Texture2D]),
+            Err(Texture2D)
+        );
         assert_eq!(resolve_dynamic_vector(&[Matrix3]), Err(Matrix3));
     }
 

@@ -216,10 +216,10 @@ mod tests {
             vec![5.0, 12.0, 25.0, 50.0]
         );
         // The shadow distance is clamped to the camera's far plane.
-        assert_eq!(
-            cascade_far_distances(&settings(), 20.0),
-            vec![2.0, 4.8, 10.0, 20.0]
-        );
+        let clamped = cascade_far_distances(&settings(), 20.0);
+        for (got, want) in clamped.iter().zip([2.0, 4.8, 10.0, 20.0]) {
+            assert!((got - want).abs() < 1e-5, "{clamped:?}");
+        }
     }
 
     #[test]

@@ -40,6 +40,9 @@ pub struct PipelineKey {
 /// Compiled variants and pipelines.
 pub struct PipelineCache {
     compiler: ShaderCompiler,
+    /// Pipeline-level defines every variant of this cache is compiled with (soft shadow
+    /// quality, debug view): fixed per renderer, so they need not be part of the keys.
+    defines: Vec<&'static str>,
     modules: HashMap<(usize, usize, VariantKey), wgpu::ShaderModule>,
     index: HashMap<PipelineKey, usize>,
     /// Pipelines by index.
@@ -51,10 +54,11 @@ pub struct PipelineCache {
 }
 
 impl PipelineCache {
-    /// An empty cache with the shader library loaded.
-    pub fn new() -> Result<PipelineCache, RenderError> {
+    /// An empty cache with the shader library loaded, compiling with `defines` on.
+    pub fn new(defines: Vec<&'static str>) -> Result<PipelineCache, RenderError> {
         Ok(PipelineCache {
             compiler: ShaderCompiler::new()?,
+            defines,
             modules: HashMap::new(),
             index: HashMap::new(),
             pipelines: Vec::new(),
@@ -83,7 +87,9 @@ impl PipelineCache {
         let module_key = (key.shader, key.pass, key.variant.clone());
         if !self.modules.contains_key(&module_key) {
             let start = Instant::now();
-            let compiled = self.compiler.compile(asset, pass, &key.variant, &[])?;
+            let compiled = self
+                .compiler
+                .compile(asset, pass, &key.variant, &self.defines)?;
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some(&format!("{} / {} [{}]", asset.name, pass.name, key.variant)),
                 source: wgpu::ShaderSource::Naga(std::borrow::Cow::Owned(compiled.module)),

@@ -206,6 +206,25 @@ pub fn pipeline_keywords(scene: &Scene) -> BTreeSet<String> {
     keywords
 }
 
+/// Defines the pipeline sets on every variant from the scene and view: the soft shadow quality
+/// (`SOFT_SHADOW_QUALITY_LOW`, `_MEDIUM`, `_HIGH`) and `DEBUG_VIEW_CASCADES`. They are defines, not
+/// uniforms branched on, because lavapipe recompiles a shader whose control flow depends on a
+/// uniform alone on every draw (docs/benchmarks.md); and not keywords, so materials' variant
+/// keys stay URP's.
+pub fn pipeline_defines(scene: &Scene, debug_view: DebugView) -> Vec<&'static str> {
+    let mut defines = Vec::new();
+    match scene.shadows.filter {
+        ShadowFilter::Hard => {}
+        ShadowFilter::Low => defines.push("SOFT_SHADOW_QUALITY_LOW"),
+        ShadowFilter::Medium => defines.push("SOFT_SHADOW_QUALITY_MEDIUM"),
+        ShadowFilter::High => defines.push("SOFT_SHADOW_QUALITY_HIGH"),
+    }
+    if debug_view == DebugView::Cascades {
+        defines.push("DEBUG_VIEW_CASCADES");
+    }
+    defines
+}
+
 /// The soft filter's reach in texels, by which URP widens the caster bias.
 fn filter_radius_texels(filter: ShadowFilter) -> f32 {
     match filter {
@@ -675,7 +694,7 @@ impl SceneRenderer {
 
         // Pipelines: every variant the scene uses is compiled now, not mid-frame.
         let keywords = pipeline_keywords(&scene);
-        let mut pipelines = PipelineCache::new()?;
+        let mut pipelines = PipelineCache::new(pipeline_defines(&scene, options.debug_view))?;
         let forward_targets = TargetFormats {
             color: Some(targets.scene_format),
             depth: DEPTH_FORMAT,

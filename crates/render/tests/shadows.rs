@@ -5,9 +5,9 @@
 
 mod common;
 
-use common::{gpu, render, shadow_amount, Frame};
+use common::{gpu, render, render_with, shadow_amount, Frame};
 use glam::Vec3;
-use penumbra_render::GpuContext;
+use penumbra_render::{DebugView, GpuContext};
 
 /// Light travel direction from elevation and azimuth in degrees.
 fn light_from(elevation: f32, azimuth: f32) -> Vec3 {
@@ -467,4 +467,56 @@ fn shadow_edge_holds_still_while_the_camera_moves() {
             }
         }
     }
+}
+
+#[test]
+fn cascade_debug_view_tints_each_cascade() {
+    let ctx = gpu();
+    let scene = ShadowScene {
+        camera: "[camera]\nfov = 50.0\nnear = 0.1\nfar = 100.0\nposition = [0.0, 2.0, 0.0]\ntarget = [0.0, 0.0, -12.0]\n".into(),
+        light: Vec3::new(0.0, -1.0, 0.0),
+        filter: "hard",
+        cascades: 4,
+        resolution: 1024,
+        distance: 50.0,
+        objects: String::new(),
+    };
+    let frame = render_with(&ctx, &scene.text(true), 96, 160, DebugView::Cascades);
+    let cascades = frame.renderer.cascades.clone();
+    assert_eq!(cascades.len(), 4);
+    // Walk up the centre column (near to far): the tint must follow cascades 0, 1, 2, 3 as
+    // red, green, blue, yellow, each where the cascade spheres say.
+    let mut seen = Vec::new();
+    for y in (0..frame.height).rev() {
+        let Some(p) = frame.ground_point(frame.width / 2, y, 0.0) else {
+            continue;
+        };
+        let i = ((y * frame.width + frame.width / 2) * 4) as usize;
+        let (r, g, b) = (frame.rgba[i], frame.rgba[i + 1], frame.rgba[i + 2]);
+        let tint = if r > 2.0 * b && g > 2.0 * b {
+            3
+        } else if r > 2.0 * g && r > 2.0 * b {
+            0
+        } else if g > 2.0 * r && g > 2.0 * b {
+            1
+        } else if b > 2.0 * r && b > 2.0 * g {
+            2
+        } else {
+            continue;
+        };
+        let expected = cascades
+            .iter()
+            .position(|c| p.distance_squared(c.center) <= c.selection_radius * c.selection_radius);
+        if let Some(expected) = expected {
+            // Away from the boundaries, where rounding of the pixel's ground point could go either way.
+            let c = &cascades[expected];
+            if (p.distance(c.center) - c.selection_radius).abs() > 0.05 * c.selection_radius {
+                assert_eq!(tint, expected, "pixel row {y} at {p}");
+            }
+        }
+        if seen.last() != Some(&tint) {
+            seen.push(tint);
+        }
+    }
+    assert_eq!(seen, vec![0, 1, 2, 3], "tints from near to far");
 }

@@ -159,7 +159,8 @@ fn ambient_gradient(normal_ws: vec3<f32>) -> vec3<f32> {
 ///       + lighting_specular(c, L, N, V, vec4(specular, 1), smoothness)   (with _SPECULAR_COLOR)
 ///       + emission
 ///   alpha = surface.alpha
-/// With frame.debug.x == 1 (cascade debug view) rgb is multiplied by cascade_debug_color.
+/// With DEBUG_VIEW_CASCADES defined (the pipeline's cascade debug view) rgb is multiplied by
+/// cascade_debug_color.
 fn fragment_blinn_phong(input: InputData, surface: SurfaceData) -> vec4<f32> {
     let light = get_main_light_at(input.shadow_coord, input.position_ws);
     let attenuated_color = light.color * (light.distance_attenuation * light.shadow_attenuation);
@@ -176,8 +177,8 @@ fn fragment_blinn_phong(input: InputData, surface: SurfaceData) -> vec4<f32> {
         surface.smoothness,
     );
 #endif
-    if frame.debug.x == 1.0 {
-        color *= cascade_debug_color(input.position_ws);
-    }
+#ifdef DEBUG_VIEW_CASCADES
+    color *= cascade_debug_color(input.position_ws);
+#endif
     return vec4<f32>(color, surface.alpha);
 }

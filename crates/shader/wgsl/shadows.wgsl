@@ -13,7 +13,8 @@
 //   safe in non-uniform control flow.
 //
 // Defines: _MAIN_LIGHT_SHADOWS (one cascade), _MAIN_LIGHT_SHADOWS_CASCADE (cascade selection and
-// blending), _SHADOWS_SOFT (filtered sampling; quality from frame.shadow_params.y).
+// blending), _SHADOWS_SOFT (filtered sampling; quality from the pipeline define SOFT_SHADOW_QUALITY_LOW,
+// _MEDIUM or _HIGH, medium when none).
 
 #import penumbra::globals::{frame, object, main_light_shadow_map, main_light_shadow_sampler}
 
@@ -27,14 +28,16 @@ fn main_light_cascade_count() -> u32 {
 /// point lies outside all of them.
 fn compute_cascade_index(position_ws: vec3<f32>) -> u32 {
     let count = main_light_cascade_count();
-    for (var i = 0u; i < count; i++) {
+    var index = count;
+    // A fixed trip count, last cascade to first so the first containing sphere wins, and
+    // select() instead of a loop bound or branch on the uniform count (see sample_shadowmap).
+    for (var k = 0u; k < 4u; k++) {
+        let i = 3u - k;
         let sphere = frame.cascade_spheres[i];
         let from_center = position_ws - sphere.xyz;
-        if dot(from_center, from_center) < sphere.w {
-            return i;
-        }
+        index = select(index, i, i < count && dot(from_center, from_center) < sphere.w);
     }
-    return count;
+    return index;
 }
 
 /// The cascade a receiver uses: compute_cascade_index with _MAIN_LIGHT_SHADOWS_CASCADE, else 0
@@ -52,11 +55,9 @@ fn main_light_cascade_index(position_ws: vec3<f32>) -> u32 {
 /// map (attenuation 1), as URP's out-of-range cascade does. Directional lights only: the
 /// matrices are orthographic, so there is no division by w.
 fn shadow_coord_for_cascade(position_ws: vec3<f32>, cascade: u32) -> vec4<f32> {
-    if cascade >= main_light_cascade_count() {
-        return vec4<f32>(-1.0, -1.0, 0.0, f32(cascade));
-    }
-    let coord = frame.world_to_shadow[cascade] * vec4<f32>(position_ws, 1.0);
-    return vec4<f32>(coord.xyz, f32(cascade));
+    let coord = frame.world_to_shadow[min(cascade, 3u)] * vec4<f32>(position_ws, 1.0);
+    let outside = vec4<f32>(-1.0, -1.0, 0.0, f32(cascade));
+    return select(outside, vec4<f32>(coord.xyz, f32(cascade)), cascade < main_light_cascade_count());
 }
 
 /// URP TransformWorldToShadowCoord: the receiver's shadow coordinate in the cascade
@@ -72,21 +73,18 @@ fn transform_world_to_shadow_coord(position_ws: vec3<f32>) -> vec4<f32> {
 /// the last cascade, and where the next cascade's sphere does not contain the point.
 fn main_light_cascade_blend(position_ws: vec3<f32>, cascade: u32) -> f32 {
 #ifdef _MAIN_LIGHT_SHADOWS_CASCADE
+    // Written without branches on uniform values alone: lavapipe specializes a shader on the
+    // uniforms its control flow depends on and recompiles it on every draw (docs/benchmarks.md).
     let band = frame.shadow_fade.z;
-    let next = cascade + 1u;
-    if band <= 0.0 || next >= main_light_cascade_count() {
-        return 0.0;
-    }
+    let next = min(cascade + 1u, 3u);
     let next_sphere = frame.cascade_spheres[next];
     let from_next = position_ws - next_sphere.xyz;
-    if dot(from_next, from_next) >= next_sphere.w {
-        return 0.0;
-    }
-    let sphere = frame.cascade_spheres[cascade];
+    let usable = band > 0.0 && cascade + 1u < main_light_cascade_count() && dot(from_next, from_next) < next_sphere.w;
+    let sphere = frame.cascade_spheres[min(cascade, 3u)];
     let from_center = position_ws - sphere.xyz;
     let relative = sqrt(dot(from_center, from_center) / max(sphere.w, 1e-12));
-    let t = saturate((relative - (1.0 - band)) / band);
-    return smoothstep(0.0, 1.0, t);
+    let t = saturate((relative - (1.0 - band)) / max(band, 1e-6));
+    return select(0.0, smoothstep(0.0, 1.0, t), usable);
 #else
     return 0.0;
 #endif
@@ -238,21 +236,24 @@ fn sample_shadowmap_filtered_high(shadow_coord: vec4<f32>) -> f32 {
 }
 
 /// Filtered attenuation of one shadow coordinate, before strength: hard, or with _SHADOWS_SOFT
-/// the quality in frame.shadow_params.y (1 low, 2 medium, 3 high; 0 hard).
+/// the soft quality the pipeline defines from the scene: SOFT_SHADOW_QUALITY_LOW, _MEDIUM or
+/// _HIGH (frame.shadow_params.y holds the same level, 1 to 3, for shaders that want the value).
+/// The level is a pipeline define rather than a branch on the uniform because lavapipe
+/// recompiles shaders whose control flow depends on a uniform alone on every draw.
 fn sample_shadowmap(shadow_coord: vec4<f32>) -> f32 {
 #ifdef _SHADOWS_SOFT
-    let quality = frame.shadow_params.y;
-    if quality >= 2.5 {
-        return sample_shadowmap_filtered_high(shadow_coord);
-    }
-    if quality >= 1.5 {
-        return sample_shadowmap_filtered_medium(shadow_coord);
-    }
-    if quality >= 0.5 {
-        return sample_shadowmap_filtered_low(shadow_coord);
-    }
+#ifdef SOFT_SHADOW_QUALITY_HIGH
+    return sample_shadowmap_filtered_high(shadow_coord);
+#else
+#ifdef SOFT_SHADOW_QUALITY_LOW
+    return sample_shadowmap_filtered_low(shadow_coord);
+#else
+    return sample_shadowmap_filtered_medium(shadow_coord);
 #endif
+#endif
+#else
     return sample_shadowmap_hard(shadow_coord);
+#endif
 }
 
 /// URP MainLightRealtimeShadow: the main light's shadow attenuation (1 lit, 0 shadowed) at a
@@ -262,14 +263,12 @@ fn sample_shadowmap(shadow_coord: vec4<f32>) -> f32 {
 /// mix(1, attenuation, frame.shadow_params.x). No cascade blend and no distance fade: see
 /// main_light_shadow.
 fn main_light_realtime_shadow(shadow_coord: vec4<f32>) -> f32 {
-    if frame.shadow_params.z == 0.0 || object.params.x == 0.0 {
-        return 1.0;
-    }
+    // Arithmetic rather than early returns on the uniforms (see sample_shadowmap).
     let c = shadow_coord.xyz;
-    if any(c < vec3<f32>(0.0)) || any(c > vec3<f32>(1.0)) {
-        return 1.0;
-    }
-    return mix(1.0, sample_shadowmap(shadow_coord), frame.shadow_params.x);
+    let inside = all(c >= vec3<f32>(0.0)) && all(c <= vec3<f32>(1.0));
+    let receives = frame.shadow_params.z != 0.0 && object.params.x != 0.0;
+    let attenuation = mix(1.0, sample_shadowmap(shadow_coord), frame.shadow_params.x);
+    return select(1.0, attenuation, inside && receives);
 }
 
 /// URP GetMainLightShadowFade: how far shadows have faded out at this distance from the camera,
@@ -317,9 +316,8 @@ fn apply_shadow_bias(position_ws: vec3<f32>, normal_ws: vec3<f32>, light_directi
 fn shadow_caster_clip_position(position_ws: vec3<f32>, normal_ws: vec3<f32>) -> vec4<f32> {
     let biased = apply_shadow_bias(position_ws, normal_ws, frame.shadow_light_direction.xyz);
     var clip = frame.view_projection * vec4<f32>(biased, 1.0);
-    if frame.shadow_bias.z == 1.0 {
-        clip.z = min(clip.z, clip.w);
-    }
+    // mix, not a branch on the uniform (see sample_shadowmap).
+    clip.z = mix(clip.z, min(clip.z, clip.w), frame.shadow_bias.z);
     return clip;
 }
 
@@ -334,8 +332,5 @@ fn cascade_debug_color(position_ws: vec3<f32>) -> vec3<f32> {
         vec3<f32>(0.25, 0.25, 1.0),
         vec3<f32>(1.0, 1.0, 0.25),
     );
-    if cascade >= main_light_cascade_count() {
-        return vec3<f32>(1.0);
-    }
-    return colors[cascade];
+    return select(vec3<f32>(1.0), colors[min(cascade, 3u)], cascade < main_light_cascade_count());
 }

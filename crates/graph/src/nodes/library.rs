@@ -9,8 +9,8 @@ use super::{
     Binding, Category, Code, EvalArgs, Field, NodeSpec, PortDefault, PortSpec, PortType, Settings,
 };
 use crate::eval::{
-    fract, hsv_to_rgb, linear_to_srgb, map1, map2, map3, pow_gpu, rgb_to_hsv, saturate,
-    smoothstep, srgb_to_linear, step, v3, val3,
+    fract, hsv_to_rgb, linear_to_srgb, map1, map2, map3, pow_gpu, rgb_to_hsv, saturate, smoothstep,
+    srgb_to_linear, step, v3, val3,
 };
 use crate::types::{Value, ValueType};
 
@@ -83,11 +83,7 @@ fn binary(a: (&str, f32), b: (&str, f32), expr: &str, f: fn(f32, f32) -> f32) ->
     .eval(move |a| Ok(vec![map2(&a.inputs[0], &a.inputs[1], f)]))
 }
 
-fn ternary(
-    ports: [(&str, f32); 3],
-    expr: &str,
-    f: fn(f32, f32, f32) -> f32,
-) -> NodeSpec {
+fn ternary(ports: [(&str, f32); 3], expr: &str, f: fn(f32, f32, f32) -> f32) -> NodeSpec {
     NodeSpec::new(
         ports.iter().map(|(n, d)| dynv(n, *d)).collect(),
         vec![dout("Out")],
@@ -153,8 +149,16 @@ fn space_expr(vector: &str, space: &str) -> (&'static str, Option<Field>) {
 }
 
 fn geometry_node(vector: &'static str, s: &Settings<'_>) -> Result<NodeSpec, String> {
-    let spaces = if vector == "position" { SPACES } else { SPACES3 };
-    let space = s.choice("space", spaces, if vector == "view" { "world" } else { "world" })?;
+    let spaces = if vector == "position" {
+        SPACES
+    } else {
+        SPACES3
+    };
+    let space = s.choice(
+        "space",
+        spaces,
+        if vector == "view" { "world" } else { "world" },
+    )?;
     let (expr, field) = space_expr(vector, space);
     let fields: Vec<Field> = field.into_iter().collect();
     let constant = match expr {
@@ -164,11 +168,13 @@ fn geometry_node(vector: &'static str, s: &Settings<'_>) -> Result<NodeSpec, Str
         "vec3<f32>(0.0, 1.0, 0.0)" => Some(Value::Vector3([0.0, 1.0, 0.0])),
         _ => None,
     };
-    Ok(input_node(vec![out("Out", V3)], &[expr], &fields).eval(move |a| match (field, constant) {
-        (Some(f), _) => Ok(vec![a.ctx.field(f)]),
-        (None, Some(c)) => Ok(vec![c]),
-        _ => Err("no value".into()),
-    }))
+    Ok(
+        input_node(vec![out("Out", V3)], &[expr], &fields).eval(move |a| match (field, constant) {
+            (Some(f), _) => Ok(vec![a.ctx.field(f)]),
+            (None, Some(c)) => Ok(vec![c]),
+            _ => Err("no value".into()),
+        }),
+    )
 }
 
 /// The Transform node: via world space. Positions are affine, directions use the 3x3 part and
@@ -177,7 +183,11 @@ fn geometry_node(vector: &'static str, s: &Settings<'_>) -> Result<NodeSpec, Str
 fn transform_node(s: &Settings<'_>) -> Result<NodeSpec, String> {
     let from = s.choice("from", SPACES, "object")?;
     let to = s.choice("to", SPACES, "world")?;
-    let conversion = s.choice("conversion", &["position", "direction", "normal"], "position")?;
+    let conversion = s.choice(
+        "conversion",
+        &["position", "direction", "normal"],
+        "position",
+    )?;
     let normalize = s.boolean("normalize", true)?;
     let canon = |sp: &'static str| if sp == "absolute_world" { "world" } else { sp };
     let (from, to) = (canon(from), canon(to));
@@ -224,7 +234,9 @@ fn transform_node(s: &Settings<'_>) -> Result<NodeSpec, String> {
         let w = format!("{{{}w}}", "$");
         let from_world = match (to, conversion) {
             ("world", _) => w.clone(),
-            ("object", "position") => format!("(globals::object.world_to_object * vec4<f32>({w}, 1.0)).xyz"),
+            ("object", "position") => {
+                format!("(globals::object.world_to_object * vec4<f32>({w}, 1.0)).xyz")
+            }
             ("object", "direction") => {
                 helpers.push("sg_mat3");
                 format!("sg_mat3(globals::object.world_to_object) * {w}")
@@ -254,56 +266,69 @@ fn transform_node(s: &Settings<'_>) -> Result<NodeSpec, String> {
             from_world
         }
     };
-    let lines = format!("let {{$}}w = {to_world};\nlet {{@Out}} = {};", expr.replace("{$w}", "{$}w"));
+    let lines = format!(
+        "let {{$}}w = {to_world};\nlet {{@Out}} = {};",
+        expr.replace("{$w}", "{$}w")
+    );
     fields.sort();
     fields.dedup();
     helpers.dedup();
-    Ok(
-        NodeSpec::new(vec![vec3p("In", [0.0; 3])], vec![out("Out", V3)], Code::lines(&lines))
-            .requires(&fields)
-            .helpers(&helpers)
-            .eval(move |a| {
-                let x = v3(&a.inputs[0]);
-                let c = a.ctx;
-                let m3 = Mat3::from_mat4;
-                let world = if from == to || from == "world" {
-                    x
-                } else {
-                    match (from, conversion) {
-                        ("object", "position") => c.object_to_world.transform_point3(x),
-                        ("object", "direction") => m3(c.object_to_world) * x,
-                        ("object", _) => m3(c.world_to_object()).transpose() * x,
-                        ("view", "position") => c.view.inverse().transform_point3(x),
-                        ("view", _) => m3(c.view).transpose() * x,
-                        (_, conv) => {
-                            let v = x.x * c.tangent_ws() + x.y * c.bitangent_ws() + x.z * c.normal_ws();
-                            if conv == "position" {
-                                v + c.position_ws()
-                            } else {
-                                v
-                            }
-                        }
-                    }
-                };
-                if from == to {
-                    return Ok(vec![val3(x)]);
-                }
-                let r = match (to, conversion) {
-                    ("world", _) => world,
-                    ("object", "position") => c.world_to_object().transform_point3(world),
-                    ("object", "direction") => m3(c.world_to_object()) * world,
-                    ("object", _) => m3(c.object_to_world).transpose() * world,
-                    ("view", "position") => c.view.transform_point3(world),
-                    ("view", _) => m3(c.view) * world,
-                    (_, conv) => {
-                        let v = if conv == "position" { world - c.position_ws() } else { world };
-                        c.to_tangent(v)
-                    }
-                };
-                let r = if conversion != "position" && normalize { r.normalize() } else { r };
-                Ok(vec![val3(r)])
-            }),
+    Ok(NodeSpec::new(
+        vec![vec3p("In", [0.0; 3])],
+        vec![out("Out", V3)],
+        Code::lines(&lines),
     )
+    .requires(&fields)
+    .helpers(&helpers)
+    .eval(move |a| {
+        let x = v3(&a.inputs[0]);
+        let c = a.ctx;
+        let m3 = Mat3::from_mat4;
+        let world = if from == to || from == "world" {
+            x
+        } else {
+            match (from, conversion) {
+                ("object", "position") => c.object_to_world.transform_point3(x),
+                ("object", "direction") => m3(c.object_to_world) * x,
+                ("object", _) => m3(c.world_to_object()).transpose() * x,
+                ("view", "position") => c.view.inverse().transform_point3(x),
+                ("view", _) => m3(c.view).transpose() * x,
+                (_, conv) => {
+                    let v = x.x * c.tangent_ws() + x.y * c.bitangent_ws() + x.z * c.normal_ws();
+                    if conv == "position" {
+                        v + c.position_ws()
+                    } else {
+                        v
+                    }
+                }
+            }
+        };
+        if from == to {
+            return Ok(vec![val3(x)]);
+        }
+        let r = match (to, conversion) {
+            ("world", _) => world,
+            ("object", "position") => c.world_to_object().transform_point3(world),
+            ("object", "direction") => m3(c.world_to_object()) * world,
+            ("object", _) => m3(c.object_to_world).transpose() * world,
+            ("view", "position") => c.view.transform_point3(world),
+            ("view", _) => m3(c.view) * world,
+            (_, conv) => {
+                let v = if conv == "position" {
+                    world - c.position_ws()
+                } else {
+                    world
+                };
+                c.to_tangent(v)
+            }
+        };
+        let r = if conversion != "position" && normalize {
+            r.normalize()
+        } else {
+            r
+        };
+        Ok(vec![val3(r)])
+    }))
 }
 
 // ---- colour -----------------------------------------------------------------------------------
@@ -327,24 +352,26 @@ fn colorspace_node(s: &Settings<'_>) -> Result<NodeSpec, String> {
             &["sg_srgb_to_linear", "sg_hsv_to_rgb"],
         ),
     };
-    Ok(
-        NodeSpec::new(vec![vec3p("In", [0.0; 3])], vec![out("Out", V3)], Code::expr(expr))
-            .helpers(helpers)
-            .eval(move |a| {
-                let c = v3(&a.inputs[0]);
-                let per = |v: Vec3, f: fn(f32) -> f32| Vec3::new(f(v.x), f(v.y), f(v.z));
-                let r = match (from, to) {
-                    (a, b) if a == b => c,
-                    ("rgb", "linear") => per(c, srgb_to_linear),
-                    ("rgb", _) => rgb_to_hsv(c, 1e-10),
-                    ("linear", "rgb") => per(c, linear_to_srgb),
-                    ("linear", _) => rgb_to_hsv(per(c, linear_to_srgb), 1e-10),
-                    (_, "rgb") => hsv_to_rgb(c),
-                    _ => per(hsv_to_rgb(c), srgb_to_linear),
-                };
-                Ok(vec![val3(r)])
-            }),
+    Ok(NodeSpec::new(
+        vec![vec3p("In", [0.0; 3])],
+        vec![out("Out", V3)],
+        Code::expr(expr),
     )
+    .helpers(helpers)
+    .eval(move |a| {
+        let c = v3(&a.inputs[0]);
+        let per = |v: Vec3, f: fn(f32) -> f32| Vec3::new(f(v.x), f(v.y), f(v.z));
+        let r = match (from, to) {
+            (a, b) if a == b => c,
+            ("rgb", "linear") => per(c, srgb_to_linear),
+            ("rgb", _) => rgb_to_hsv(c, 1e-10),
+            ("linear", "rgb") => per(c, linear_to_srgb),
+            ("linear", _) => rgb_to_hsv(per(c, linear_to_srgb), 1e-10),
+            (_, "rgb") => hsv_to_rgb(c),
+            _ => per(hsv_to_rgb(c), srgb_to_linear),
+        };
+        Ok(vec![val3(r)])
+    }))
 }
 
 const BLEND_MODES: &[&str] = &[
@@ -516,7 +543,10 @@ static LIBRARY: &[NodeDef] = &[
         vec![out("Out", V2)],
         Code::expr("vec2<f32>({X}, {Y})")
     )
-    .eval(|a| Ok(vec![Value::Vector2([a.inputs[0].x(), a.inputs[1].x()])])))),
+    .eval(|a| Ok(vec![Value::Vector2([
+        a.inputs[0].x(),
+        a.inputs[1].x()
+    ])])))),
     node!("Vector3", Input, [], |_| Ok(NodeSpec::new(
         vec![float("X", 0.0), float("Y", 0.0), float("Z", 0.0)],
         vec![out("Out", V3)],
@@ -528,7 +558,12 @@ static LIBRARY: &[NodeDef] = &[
         a.inputs[2].x()
     ])])))),
     node!("Vector4", Input, [], |_| Ok(NodeSpec::new(
-        vec![float("X", 0.0), float("Y", 0.0), float("Z", 0.0), float("W", 0.0)],
+        vec![
+            float("X", 0.0),
+            float("Y", 0.0),
+            float("Z", 0.0),
+            float("W", 0.0)
+        ],
         vec![out("Out", V4)],
         Code::expr("vec4<f32>({X}, {Y}, {Z}, {W})")
     )
@@ -541,8 +576,10 @@ static LIBRARY: &[NodeDef] = &[
     node!("Color", Input, ["value", "mode"], |s| {
         let v = s.value("value", V4, Value::Vector4([1.0; 4]))?;
         s.choice("mode", &["default", "hdr"], "default")?;
-        Ok(NodeSpec::new(vec![], vec![out("Out", V4)], Code::expr(&v.wgsl()))
-            .eval(move |_| Ok(vec![v])))
+        Ok(
+            NodeSpec::new(vec![], vec![out("Out", V4)], Code::expr(&v.wgsl()))
+                .eval(move |_| Ok(vec![v])),
+        )
     }),
     node!("Boolean", Input, ["value"], |s| {
         let v = s.boolean("value", false)?;
@@ -559,8 +596,12 @@ static LIBRARY: &[NodeDef] = &[
             ValueType::Matrix3,
             Value::Matrix3([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]),
         )?;
-        Ok(NodeSpec::new(vec![], vec![out("Out", ValueType::Matrix3)], Code::expr(&v.wgsl()))
-            .eval(move |_| Ok(vec![v])))
+        Ok(NodeSpec::new(
+            vec![],
+            vec![out("Out", ValueType::Matrix3)],
+            Code::expr(&v.wgsl()),
+        )
+        .eval(move |_| Ok(vec![v])))
     }),
     node!("Matrix4x4", Input, ["value"], |s| {
         let v = s.value(
@@ -568,13 +609,23 @@ static LIBRARY: &[NodeDef] = &[
             ValueType::Matrix4,
             Value::Matrix4(Mat4::IDENTITY.to_cols_array_2d()),
         )?;
-        Ok(NodeSpec::new(vec![], vec![out("Out", ValueType::Matrix4)], Code::expr(&v.wgsl()))
-            .eval(move |_| Ok(vec![v])))
+        Ok(NodeSpec::new(
+            vec![],
+            vec![out("Out", ValueType::Matrix4)],
+            Code::expr(&v.wgsl()),
+        )
+        .eval(move |_| Ok(vec![v])))
     }),
     node!("TransformationMatrix", Input, ["matrix"], |s| {
         let m = s.choice(
             "matrix",
-            &["model", "inverse_model", "view", "projection", "view_projection"],
+            &[
+                "model",
+                "inverse_model",
+                "view",
+                "projection",
+                "view_projection",
+            ],
             "model",
         )?;
         let expr = match m {
@@ -584,19 +635,22 @@ static LIBRARY: &[NodeDef] = &[
             "projection" => "globals::frame.projection",
             _ => "globals::frame.view_projection",
         };
-        Ok(NodeSpec::new(vec![], vec![out("Out", ValueType::Matrix4)], Code::expr(expr)).eval(
-            move |a| {
-                let c = a.ctx;
-                let mat = match m {
-                    "model" => c.object_to_world,
-                    "inverse_model" => c.world_to_object(),
-                    "view" => c.view,
-                    "projection" => c.projection,
-                    _ => c.projection * c.view,
-                };
-                Ok(vec![Value::Matrix4(mat.to_cols_array_2d())])
-            },
-        ))
+        Ok(NodeSpec::new(
+            vec![],
+            vec![out("Out", ValueType::Matrix4)],
+            Code::expr(expr),
+        )
+        .eval(move |a| {
+            let c = a.ctx;
+            let mat = match m {
+                "model" => c.object_to_world,
+                "inverse_model" => c.world_to_object(),
+                "view" => c.view,
+                "projection" => c.projection,
+                _ => c.projection * c.view,
+            };
+            Ok(vec![Value::Matrix4(mat.to_cols_array_2d())])
+        }))
     }),
     // ---- Input: graph data
     node!("Property", Input, ["property"], special),
@@ -619,18 +673,32 @@ static LIBRARY: &[NodeDef] = &[
     )
     .eval(|a| {
         let t = a.ctx.time;
-        Ok([t.x, t.y, t.z, t.w, t.w].into_iter().map(Value::Float).collect())
+        Ok([t.x, t.y, t.z, t.w, t.w]
+            .into_iter()
+            .map(Value::Float)
+            .collect())
     }))),
     node!("UV", Input, ["channel"], |s| {
         s.choice("channel", &["UV0"], "UV0")?;
         Ok(input_node(vec![out("Out", V4)], &["IN.uv0"], &[Field::Uv0])
             .eval(field_eval(Field::Uv0)))
     }),
-    node!("Position", Input, ["space"], |s| geometry_node("position", s)),
-    node!("NormalVector", Input, ["space"], |s| geometry_node("normal", s)),
-    node!("TangentVector", Input, ["space"], |s| geometry_node("tangent", s)),
-    node!("BitangentVector", Input, ["space"], |s| geometry_node("bitangent", s)),
-    node!("ViewDirection", Input, ["space"], |s| geometry_node("view", s)),
+    node!("Position", Input, ["space"], |s| geometry_node(
+        "position", s
+    )),
+    node!("NormalVector", Input, ["space"], |s| geometry_node(
+        "normal", s
+    )),
+    node!("TangentVector", Input, ["space"], |s| geometry_node(
+        "tangent", s
+    )),
+    node!("BitangentVector", Input, ["space"], |s| geometry_node(
+        "bitangent",
+        s
+    )),
+    node!("ViewDirection", Input, ["space"], |s| geometry_node(
+        "view", s
+    )),
     node!("ScreenPosition", Input, ["mode"], |s| {
         let mode = s.choice("mode", &["default", "raw", "center", "tiled"], "default")?;
         let lines = match mode {
@@ -639,27 +707,29 @@ static LIBRARY: &[NodeDef] = &[
             "center" => "let {@Out} = vec4<f32>(IN.screen_position.xy / IN.screen_position.w * 2.0 - 1.0, 0.0, 0.0);",
             _ => "let {$}t = fract(IN.screen_position.xy / IN.screen_position.w * 2.0 - 1.0);\nlet {@Out} = vec4<f32>({$}t.x * globals::frame.screen_size.x / globals::frame.screen_size.y, {$}t.y, 0.0, 0.0);",
         };
-        Ok(NodeSpec::new(vec![], vec![out("Out", V4)], Code::lines(lines))
-            .requires(&[Field::ScreenPosition])
-            .eval(move |a| {
-                let r = a.ctx.screen_position();
-                let (x, y) = (r.x / r.w, r.y / r.w);
-                let v = match mode {
-                    "default" => Vec4::new(x, y, 0.0, 0.0),
-                    "raw" => r,
-                    "center" => Vec4::new(x * 2.0 - 1.0, y * 2.0 - 1.0, 0.0, 0.0),
-                    _ => {
-                        let s = a.ctx.screen_size;
-                        Vec4::new(
-                            fract(x * 2.0 - 1.0) * s.x / s.y,
-                            fract(y * 2.0 - 1.0),
-                            0.0,
-                            0.0,
-                        )
-                    }
-                };
-                Ok(vec![Value::Vector4(v.to_array())])
-            }))
+        Ok(
+            NodeSpec::new(vec![], vec![out("Out", V4)], Code::lines(lines))
+                .requires(&[Field::ScreenPosition])
+                .eval(move |a| {
+                    let r = a.ctx.screen_position();
+                    let (x, y) = (r.x / r.w, r.y / r.w);
+                    let v = match mode {
+                        "default" => Vec4::new(x, y, 0.0, 0.0),
+                        "raw" => r,
+                        "center" => Vec4::new(x * 2.0 - 1.0, y * 2.0 - 1.0, 0.0, 0.0),
+                        _ => {
+                            let s = a.ctx.screen_size;
+                            Vec4::new(
+                                fract(x * 2.0 - 1.0) * s.x / s.y,
+                                fract(y * 2.0 - 1.0),
+                                0.0,
+                                0.0,
+                            )
+                        }
+                    };
+                    Ok(vec![Value::Vector4(v.to_array())])
+                }),
+        )
     }),
     node!("Ambient", Input, [], |_| Ok(input_node(
         vec![out("ColorSky", V3), out("Equator", V3), out("Ground", V3)],
@@ -675,7 +745,8 @@ static LIBRARY: &[NodeDef] = &[
         val3(a.ctx.ambient_equator),
         val3(a.ctx.ambient_ground)
     ])))),
-    node!("MainLight", Input, [], |_| Ok(NodeSpec::new(
+    node!("MainLight", Input, [], |_| {
+        Ok(NodeSpec::new(
         vec![],
         vec![
             out("Direction", V3),
@@ -697,7 +768,8 @@ static LIBRARY: &[NodeDef] = &[
         val3(a.ctx.main_light_color),
         Value::Float(1.0),
         Value::Float(a.ctx.main_light_shadow)
-    ])))),
+    ])))
+    }),
     node!("SampleTexture2D", Input, ["texture_type", "space"], |s| {
         let normal = s.choice("texture_type", &["default", "normal"], "default")? == "normal";
         s.choice("space", &["tangent", "object"], "tangent")?;
@@ -706,18 +778,27 @@ static LIBRARY: &[NodeDef] = &[
             "samples with an implicit LOD (screen-space derivatives); use SampleTexture2DLOD in the vertex stage",
         ))
     }),
-    node!("SampleTexture2DLOD", Input, ["texture_type", "space"], |s| {
-        let normal = s.choice("texture_type", &["default", "normal"], "default")? == "normal";
-        s.choice("space", &["tangent", "object"], "tangent")?;
-        Ok(texture_node(
-            "textureSampleLevel({Texture}, {Sampler}, {UV}, {LOD})",
-            normal,
-            true,
-        ))
-    }),
+    node!(
+        "SampleTexture2DLOD",
+        Input,
+        ["texture_type", "space"],
+        |s| {
+            let normal = s.choice("texture_type", &["default", "normal"], "default")? == "normal";
+            s.choice("space", &["tangent", "object"], "tangent")?;
+            Ok(texture_node(
+                "textureSampleLevel({Texture}, {Sampler}, {UV}, {LOD})",
+                normal,
+                true,
+            ))
+        }
+    ),
     node!("SamplerState", Input, ["filter", "wrap"], |s| {
         let filter = s.choice("filter", &["Point", "Linear", "Trilinear"], "Linear")?;
-        let filter = if filter == "Trilinear" { "Linear" } else { filter };
+        let filter = if filter == "Trilinear" {
+            "Linear"
+        } else {
+            filter
+        };
         let wrap = s.choice("wrap", &["Repeat", "Clamp", "Mirror"], "Repeat")?;
         let mut spec = NodeSpec::new(
             vec![],
@@ -731,35 +812,87 @@ static LIBRARY: &[NodeDef] = &[
         Ok(spec)
     }),
     // ---- Math
-    node!("Add", Math, [], |_| Ok(binary(("A", 0.0), ("B", 0.0), "{A} + {B}", |a, b| a + b))),
-    node!("Subtract", Math, [], |_| Ok(binary(("A", 1.0), ("B", 1.0), "{A} - {B}", |a, b| a - b))),
+    node!("Add", Math, [], |_| Ok(binary(
+        ("A", 0.0),
+        ("B", 0.0),
+        "{A} + {B}",
+        |a, b| a + b
+    ))),
+    node!("Subtract", Math, [], |_| Ok(binary(
+        ("A", 1.0),
+        ("B", 1.0),
+        "{A} - {B}",
+        |a, b| a - b
+    ))),
     node!("Multiply", Math, [], |_| Ok(NodeSpec::new(
         vec![
-            PortSpec::new("A", PortType::DynamicMatrix, PortDefault::Value(Value::Float(0.0))),
-            PortSpec::new("B", PortType::DynamicMatrix, PortDefault::Value(Value::Float(2.0)))
+            PortSpec::new(
+                "A",
+                PortType::DynamicMatrix,
+                PortDefault::Value(Value::Float(0.0))
+            ),
+            PortSpec::new(
+                "B",
+                PortType::DynamicMatrix,
+                PortDefault::Value(Value::Float(2.0))
+            )
         ],
-        vec![PortSpec::new("Out", PortType::DynamicMatrix, PortDefault::Required)],
+        vec![PortSpec::new(
+            "Out",
+            PortType::DynamicMatrix,
+            PortDefault::Required
+        )],
         Code::expr("{A} * {B}")
     )
-    .eval(|a| multiply_values(&a.inputs[0], &a.inputs[1]).map(|v| vec![v])))),
-    node!("Divide", Math, [], |_| Ok(binary(("A", 0.0), ("B", 2.0), "{A} / {B}", |a, b| a / b))),
-    node!("Power", Math, [], |_| Ok(binary(("A", 0.0), ("B", 2.0), "pow({A}, {B})", pow_gpu))),
-    node!("SquareRoot", Math, [], |_| Ok(unary("sqrt({In})", f32::sqrt))),
+    .eval(
+        |a| multiply_values(&a.inputs[0], &a.inputs[1]).map(|v| vec![v])
+    ))),
+    node!("Divide", Math, [], |_| Ok(binary(
+        ("A", 0.0),
+        ("B", 2.0),
+        "{A} / {B}",
+        |a, b| a / b
+    ))),
+    node!("Power", Math, [], |_| Ok(binary(
+        ("A", 0.0),
+        ("B", 2.0),
+        "pow({A}, {B})",
+        pow_gpu
+    ))),
+    node!("SquareRoot", Math, [], |_| Ok(unary(
+        "sqrt({In})",
+        f32::sqrt
+    ))),
     node!("Absolute", Math, [], |_| Ok(unary("abs({In})", f32::abs))),
     node!("Negate", Math, [], |_| Ok(unary("-({In})", |x| -x))),
     node!("Reciprocal", Math, ["method"], |s| {
         s.choice("method", &["default", "fast"], "default")?;
         Ok(unary("1.0 / {In}", |x| 1.0 / x))
     }),
-    node!("OneMinus", Math, [], |_| Ok(unary("1.0 - {In}", |x| 1.0 - x))),
-    node!("Minimum", Math, [], |_| Ok(binary(("A", 0.0), ("B", 1.0), "min({A}, {B})", f32::min))),
-    node!("Maximum", Math, [], |_| Ok(binary(("A", 0.0), ("B", 1.0), "max({A}, {B})", f32::max))),
+    node!("OneMinus", Math, [], |_| Ok(
+        unary("1.0 - {In}", |x| 1.0 - x)
+    )),
+    node!("Minimum", Math, [], |_| Ok(binary(
+        ("A", 0.0),
+        ("B", 1.0),
+        "min({A}, {B})",
+        f32::min
+    ))),
+    node!("Maximum", Math, [], |_| Ok(binary(
+        ("A", 0.0),
+        ("B", 1.0),
+        "max({A}, {B})",
+        f32::max
+    ))),
     node!("Clamp", Math, [], |_| Ok(ternary(
         [("In", 0.0), ("Min", 0.0), ("Max", 1.0)],
         "clamp({In}, {Min}, {Max})",
         |x, lo, hi| x.max(lo).min(hi)
     ))),
-    node!("Saturate", Math, [], |_| Ok(unary("saturate({In})", saturate))),
+    node!("Saturate", Math, [], |_| Ok(unary(
+        "saturate({In})",
+        saturate
+    ))),
     node!("Lerp", Math, [], |_| Ok(ternary(
         [("A", 0.0), ("B", 1.0), ("T", 0.0)],
         "mix({A}, {B}, {T})",
@@ -770,7 +903,8 @@ static LIBRARY: &[NodeDef] = &[
         "({T} - {A}) / ({B} - {A})",
         |a, b, t| (t - a) / (b - a)
     ))),
-    node!("Remap", Math, [], |_| Ok(NodeSpec::new(
+    node!("Remap", Math, [], |_| {
+        Ok(NodeSpec::new(
         vec![
             dynv("In", -1.0),
             fixed("InMinMax", Value::Vector2([-1.0, 1.0])),
@@ -783,8 +917,14 @@ static LIBRARY: &[NodeDef] = &[
         let i = a.inputs[1].channels();
         let o = a.inputs[2].channels();
         Ok(vec![map1(&a.inputs[0], |x| o[0] + (x - i[0]) * (o[1] - o[0]) / (i[1] - i[0]))])
-    }))),
-    node!("Step", Math, [], |_| Ok(binary(("Edge", 1.0), ("In", 0.0), "step({Edge}, {In})", step))),
+    }))
+    }),
+    node!("Step", Math, [], |_| Ok(binary(
+        ("Edge", 1.0),
+        ("In", 0.0),
+        "step({Edge}, {In})",
+        step
+    ))),
     node!("Smoothstep", Math, [], |_| Ok(ternary(
         [("Edge1", 0.0), ("Edge2", 1.0), ("In", 0.0)],
         "smoothstep({Edge1}, {Edge2}, {In})",
@@ -792,9 +932,17 @@ static LIBRARY: &[NodeDef] = &[
     ))),
     node!("Floor", Math, [], |_| Ok(unary("floor({In})", f32::floor))),
     node!("Ceiling", Math, [], |_| Ok(unary("ceil({In})", f32::ceil))),
-    node!("Round", Math, [], |_| Ok(unary("round({In})", f32::round_ties_even))),
+    node!("Round", Math, [], |_| Ok(unary(
+        "round({In})",
+        f32::round_ties_even
+    ))),
     node!("Fraction", Math, [], |_| Ok(unary("fract({In})", fract))),
-    node!("Modulo", Math, [], |_| Ok(binary(("A", 0.0), ("B", 1.0), "{A} % {B}", |a, b| a % b))),
+    node!("Modulo", Math, [], |_| Ok(binary(
+        ("A", 0.0),
+        ("B", 1.0),
+        "{A} % {B}",
+        |a, b| a % b
+    ))),
     node!("Sine", Math, [], |_| Ok(unary("sin({In})", f32::sin))),
     node!("Cosine", Math, [], |_| Ok(unary("cos({In})", f32::cos))),
     node!("Exponential", Math, ["base"], |s| {
@@ -804,11 +952,15 @@ static LIBRARY: &[NodeDef] = &[
         })
     }),
     node!("Log", Math, ["base"], |s| {
-        Ok(match s.choice("base", &["BaseE", "Base2", "Base10"], "BaseE")? {
-            "BaseE" => unary("log({In})", f32::ln),
-            "Base2" => unary("log2({In})", f32::log2),
-            _ => unary("log2({In}) * 0.30102999566398120", |x| x.log2() * 0.301_029_995_663_981_2),
-        })
+        Ok(
+            match s.choice("base", &["BaseE", "Base2", "Base10"], "BaseE")? {
+                "BaseE" => unary("log({In})", f32::ln),
+                "Base2" => unary("log2({In})", f32::log2),
+                _ => unary("log2({In}) * 0.30102999566398120", |x| {
+                    x.log2() * 0.301_029_995_663_981_2
+                }),
+            },
+        )
     }),
     node!("Posterize", Math, [], |_| Ok(binary(
         ("In", 0.0),
@@ -826,13 +978,18 @@ static LIBRARY: &[NodeDef] = &[
             "dot({A}, {B})".to_string()
         }])))
     )
-    .eval(|a| Ok(vec![Value::Float(dot_values(&a.inputs[0], &a.inputs[1]))])))),
+    .eval(|a| Ok(vec![Value::Float(dot_values(
+        &a.inputs[0],
+        &a.inputs[1]
+    ))])))),
     node!("CrossProduct", Vector, [], |_| Ok(NodeSpec::new(
         vec![vec3p("A", [0.0; 3]), vec3p("B", [0.0, 1.0, 0.0])],
         vec![out("Out", V3)],
         Code::expr("cross({A}, {B})")
     )
-    .eval(|a| Ok(vec![val3(v3(&a.inputs[0]).cross(v3(&a.inputs[1])))])))),
+    .eval(|a| Ok(vec![val3(
+        v3(&a.inputs[0]).cross(v3(&a.inputs[1]))
+    )])))),
     node!("Normalize", Vector, [], |_| Ok(NodeSpec::new(
         vec![dynv("In", 0.0)],
         vec![dout("Out")],
@@ -872,9 +1029,16 @@ static LIBRARY: &[NodeDef] = &[
     )
     .eval(|a| {
         let d = dot_values(&a.inputs[1], &a.inputs[0]);
-        Ok(vec![map2(&a.inputs[0], &a.inputs[1], |i, n| i - 2.0 * d * n)])
+        Ok(vec![map2(&a.inputs[0], &a.inputs[1], |i, n| {
+            i - 2.0 * d * n
+        })])
     }))),
-    node!("Transform", Vector, ["from", "to", "conversion", "normalize"], transform_node),
+    node!(
+        "Transform",
+        Vector,
+        ["from", "to", "conversion", "normalize"],
+        transform_node
+    ),
     node!("FresnelEffect", Vector, [], |_| Ok(NodeSpec::new(
         vec![
             bound("Normal", Binding::NormalWS),
@@ -887,7 +1051,10 @@ static LIBRARY: &[NodeDef] = &[
     .eval(|a| {
         let n = v3(&a.inputs[0]).normalize();
         let v = v3(&a.inputs[1]).normalize();
-        Ok(vec![Value::Float(pow_gpu(1.0 - saturate(n.dot(v)), a.inputs[2].x()))])
+        Ok(vec![Value::Float(pow_gpu(
+            1.0 - saturate(n.dot(v)),
+            a.inputs[2].x(),
+        ))])
     }))),
     node!("NormalBlend", Vector, ["mode"], |s| {
         let reoriented = s.choice("mode", &["default", "reoriented"], "default")? == "reoriented";
@@ -944,7 +1111,11 @@ static LIBRARY: &[NodeDef] = &[
             Ok((0..4)
                 .map(|i| {
                     if w == 1 {
-                        if i == 0 { "{In}".to_string() } else { "0.0".to_string() }
+                        if i == 0 {
+                            "{In}".to_string()
+                        } else {
+                            "0.0".to_string()
+                        }
                     } else if i < w {
                         format!("{{In}}.{}", ["x", "y", "z", "w"][i])
                     } else {
@@ -956,10 +1127,17 @@ static LIBRARY: &[NodeDef] = &[
     )
     .eval(|a| {
         let c = a.inputs[0].channels();
-        Ok((0..4).map(|i| Value::Float(*c.get(i).unwrap_or(&0.0))).collect())
+        Ok((0..4)
+            .map(|i| Value::Float(*c.get(i).unwrap_or(&0.0)))
+            .collect())
     }))),
     node!("Combine", Vector, [], |_| Ok(NodeSpec::new(
-        vec![float("R", 0.0), float("G", 0.0), float("B", 0.0), float("A", 0.0)],
+        vec![
+            float("R", 0.0),
+            float("G", 0.0),
+            float("B", 0.0),
+            float("A", 0.0)
+        ],
         vec![out("RGBA", V4), out("RGB", V3), out("RG", V2)],
         Code::exprs(&[
             "vec4<f32>({R}, {G}, {B}, {A})",
@@ -1018,7 +1196,12 @@ static LIBRARY: &[NodeDef] = &[
         }))
     }),
     // ---- Colour
-    node!("ColorspaceConversion", Colour, ["from", "to"], colorspace_node),
+    node!(
+        "ColorspaceConversion",
+        Colour,
+        ["from", "to"],
+        colorspace_node
+    ),
     node!("Blend", Colour, ["mode"], blend_node),
     node!("Hue", Colour, ["range"], |s| {
         let degrees = s.choice("range", &["degrees", "normalized"], "degrees")? == "degrees";
@@ -1058,7 +1241,9 @@ static LIBRARY: &[NodeDef] = &[
     .eval(|a| {
         let c = v3(&a.inputs[0]);
         let luma = c.dot(Vec3::new(0.2126729, 0.7151522, 0.0721750));
-        Ok(vec![val3(Vec3::splat(luma) + a.inputs[1].x() * (c - Vec3::splat(luma)))])
+        Ok(vec![val3(
+            Vec3::splat(luma) + a.inputs[1].x() * (c - Vec3::splat(luma)),
+        )])
     }))),
     node!("Contrast", Colour, [], |_| Ok(NodeSpec::new(
         vec![vec3p("In", [0.0; 3]), float("Contrast", 1.0)],
@@ -1070,12 +1255,18 @@ static LIBRARY: &[NodeDef] = &[
     )
     .eval(|a| {
         let mid = pow_gpu(0.5, 2.2);
-        Ok(vec![map1(&a.inputs[0], |x| (x - mid) * a.inputs[1].x() + mid)])
+        Ok(vec![map1(&a.inputs[0], |x| {
+            (x - mid) * a.inputs[1].x() + mid
+        })])
     }))),
     // ---- Utility
     node!("Keyword", Utility, ["keyword"], special),
     node!("Branch", Utility, [], |_| Ok(NodeSpec::new(
-        vec![fixed("Predicate", Value::Boolean(false)), dynv("True", 1.0), dynv("False", 0.0)],
+        vec![
+            fixed("Predicate", Value::Boolean(false)),
+            dynv("True", 1.0),
+            dynv("False", 0.0)
+        ],
         vec![dout("Out")],
         Code::expr("select({False}, {True}, {Predicate})")
     )
@@ -1087,7 +1278,14 @@ static LIBRARY: &[NodeDef] = &[
     node!("Comparison", Utility, ["operation"], |s| {
         let op = s.choice(
             "operation",
-            &["Equal", "NotEqual", "Less", "LessOrEqual", "Greater", "GreaterOrEqual"],
+            &[
+                "Equal",
+                "NotEqual",
+                "Less",
+                "LessOrEqual",
+                "Greater",
+                "GreaterOrEqual",
+            ],
             "Equal",
         )?;
         let symbol = match op {
@@ -1115,10 +1313,26 @@ static LIBRARY: &[NodeDef] = &[
             })])
         }))
     }),
-    node!("CustomFunction", Utility, ["mode", "file", "function", "body", "input_ports", "output_ports"], special),
+    node!(
+        "CustomFunction",
+        Utility,
+        [
+            "mode",
+            "file",
+            "function",
+            "body",
+            "input_ports",
+            "output_ports"
+        ],
+        special
+    ),
     node!("SubGraph", Utility, ["graph"], special),
     node!("Redirect", Utility, [], |_| Ok(NodeSpec::new(
-        vec![PortSpec::new("In", PortType::Any, PortDefault::Value(Value::Float(0.0)))],
+        vec![PortSpec::new(
+            "In",
+            PortType::Any,
+            PortDefault::Value(Value::Float(0.0))
+        )],
         vec![PortSpec::new("Out", PortType::Any, PortDefault::Required)],
         Code::PassThrough
     )
@@ -1147,13 +1361,19 @@ fn texture_node(sample: &str, normal: bool, lod: bool) -> NodeSpec {
     let mut inputs = vec![
         required("Texture", ValueType::Texture2D),
         bound("UV", Binding::Uv0),
-        PortSpec::new("Sampler", PortType::Fixed(ValueType::Sampler), PortDefault::TextureSampler),
+        PortSpec::new(
+            "Sampler",
+            PortType::Fixed(ValueType::Sampler),
+            PortDefault::TextureSampler,
+        ),
     ];
     if lod {
         inputs.push(float("LOD", 0.0));
     }
     let first = if normal {
-        format!("let {{$}}s = {sample};\nlet {{@RGBA}} = vec4<f32>({{$}}s.xyz * 2.0 - 1.0, {{$}}s.w);")
+        format!(
+            "let {{$}}s = {sample};\nlet {{@RGBA}} = vec4<f32>({{$}}s.xyz * 2.0 - 1.0, {{$}}s.w);"
+        )
     } else {
         format!("let {{@RGBA}} = {sample};")
     };
@@ -1162,7 +1382,13 @@ fn texture_node(sample: &str, normal: bool, lod: bool) -> NodeSpec {
     );
     NodeSpec::new(
         inputs,
-        vec![out("RGBA", V4), out("R", F), out("G", F), out("B", F), out("A", F)],
+        vec![
+            out("RGBA", V4),
+            out("R", F),
+            out("G", F),
+            out("B", F),
+            out("A", F),
+        ],
         Code::lines(&lines),
     )
 }
@@ -1195,7 +1421,10 @@ mod tests {
         let empty = serde_json::Map::new();
         for def in library() {
             let built = (def.build)(&Settings::new(&empty));
-            let is_special = matches!(def.name, "Property" | "Keyword" | "CustomFunction" | "SubGraph");
+            let is_special = matches!(
+                def.name,
+                "Property" | "Keyword" | "CustomFunction" | "SubGraph"
+            );
             assert_eq!(built.is_err(), is_special, "{}", def.name);
         }
         let mut names: Vec<&str> = library().iter().map(|d| d.name).collect();

@@ -251,7 +251,7 @@ impl std::fmt::Debug for Code {
             Code::PassThrough => f.write_str("PassThrough"),
             Code::Keyword(k) => write!(f, "Keyword({k})"),
             Code::Custom(c) => write!(f, "Custom({})", c.function),
-            Code::SubGraph(s) => write!(f, "SubGraph({})", s.function),
+            Code::SubGraph(s) => write!(f, "SubGraph({})", s.name),
         }
     }
 }
@@ -300,7 +300,7 @@ pub struct NodeSpec {
     /// The CPU reference, `None` for nodes that sample textures or call user code.
     pub eval: Option<EvalFn>,
     /// Why the node is fragment-only (implicit-LOD sampling, derivatives), if it is.
-    pub fragment_only: Option<&'static str>,
+    pub fragment_only: Option<String>,
     /// `GraphInputs` fields the node reads.
     pub requires: Vec<Field>,
     /// WGSL helper functions the code calls (see `helpers.rs`).
@@ -356,8 +356,8 @@ impl NodeSpec {
     }
 
     /// Marks the node fragment-only.
-    pub fn fragment_only(mut self, why: &'static str) -> NodeSpec {
-        self.fragment_only = Some(why);
+    pub fn fragment_only(mut self, why: impl Into<String>) -> NodeSpec {
+        self.fragment_only = Some(why.into());
         self
     }
 
@@ -540,7 +540,10 @@ mod tests {
             "n__",
         )
         .unwrap();
-        assert_eq!(s, "let n__t = a_Out + b_Out;\nlet n_Out = vec3<f32>(n__t);{}");
+        assert_eq!(
+            s,
+            "let n__t = a_Out + b_Out;\nlet n_Out = vec3<f32>(n__t);{}"
+        );
         assert!(substitute("{C}", &inputs, &outputs, ValueType::Float, "").is_err());
     }
 

@@ -3,7 +3,9 @@
 #![allow(dead_code)]
 
 use glam::{Vec3, Vec4, Vec4Swizzles};
-use penumbra_render::{GpuContext, OutputImage, OutputKind, RenderOptions, SceneRenderer};
+use penumbra_render::{
+    DebugView, GpuContext, OutputImage, OutputKind, RenderOptions, SceneRenderer,
+};
 use penumbra_scene::Scene;
 
 /// A device, or a failure that says how to get one (GPU tests never skip).
@@ -52,11 +54,23 @@ impl Frame {
 
 /// Renders scene text to float RGBA at the given size.
 pub fn render(ctx: &GpuContext, text: &str, width: u32, height: u32) -> Frame {
+    render_with(ctx, text, width, height, DebugView::None)
+}
+
+/// Renders scene text to float RGBA at the given size with a debug view.
+pub fn render_with(
+    ctx: &GpuContext,
+    text: &str,
+    width: u32,
+    height: u32,
+    debug_view: DebugView,
+) -> Frame {
     let scene = Scene::parse(text, None).unwrap_or_else(|e| panic!("test scene: {e}\n{text}"));
     let mut options = RenderOptions::from_scene(&scene, OutputKind::Exr);
     options.width = width;
     options.height = height;
     options.msaa = 1;
+    options.debug_view = debug_view;
     let mut renderer = SceneRenderer::new(ctx, scene, options).unwrap_or_else(|e| panic!("{e}"));
     renderer.render(ctx);
     let OutputImage::Float { rgba, .. } = renderer.read_output(ctx).unwrap() else {

@@ -1,0 +1,993 @@
+//! WGSL generation for one pass of a resolved graph.
+//!
+//! The generated source mirrors Unity's generated shaders: a `GraphInputs` struct (Unity's
+//! SurfaceDescriptionInputs) holding only the mesh and camera values the stage's nodes read,
+//! `vertex_description` / `surface_description` functions computing the master-stack slots
+//! (only nodes that reach a slot are emitted, each under a `// node` comment), then the entry
+//! points. The fragment stage receives only the interpolators its fields need. Keyword nodes
+//! become `#ifdef` blocks; sub graphs become functions; custom functions are included once.
+
+use std::collections::{BTreeSet, HashMap};
+use std::fmt::Write as _;
+use std::sync::Arc;
+
+use crate::custom::CustomFunction;
+use crate::error::{ErrorKind, GraphError};
+use crate::master::Stage;
+use crate::nodes::{substitute, Binding, Code, Field};
+use crate::resolve::{ResolvedGraph, Source};
+use crate::subgraph::SubGraphFunction;
+use crate::types::{convert_expr, Value, ValueType};
+
+/// The `GraphInputs` field a binding reads.
+pub(crate) fn binding_field(b: Binding) -> Field {
+    match b {
+        Binding::Uv0 => Field::Uv0,
+        Binding::PositionOS => Field::PositionOS,
+        Binding::NormalOS => Field::NormalOS,
+        Binding::TangentOS => Field::TangentOS,
+        Binding::PositionWS => Field::PositionWS,
+        Binding::NormalWS => Field::NormalWS,
+        Binding::ViewDirWS => Field::ViewDirWS,
+    }
+}
+
+fn binding_expr(b: Binding) -> String {
+    match b {
+        Binding::Uv0 => "IN.uv0.xy".to_string(),
+        other => format!("IN.{}", binding_field(other).member()),
+    }
+}
+
+/// Nodes reachable (upstream) from `roots`.
+pub(crate) fn reachable<'s>(
+    g: &ResolvedGraph,
+    roots: impl Iterator<Item = &'s Source>,
+) -> BTreeSet<usize> {
+    let mut seen = BTreeSet::new();
+    let mut stack: Vec<usize> = roots
+        .filter_map(|s| match s {
+            Source::Edge { node, .. } => Some(*node),
+            _ => None,
+        })
+        .collect();
+    while let Some(n) = stack.pop() {
+        if !seen.insert(n) {
+            continue;
+        }
+        for s in &g.nodes[n].inputs {
+            if let Source::Edge { node, .. } = s {
+                stack.push(*node);
+            }
+        }
+    }
+    seen
+}
+
+/// `GraphInputs` fields the nodes read (their own and their unconnected ports' bindings).
+pub(crate) fn requirements(g: &ResolvedGraph, nodes: &BTreeSet<usize>) -> BTreeSet<Field> {
+    let mut fields = BTreeSet::new();
+    for &n in nodes {
+        let node = &g.nodes[n];
+        if let Some(spec) = &node.spec {
+            fields.extend(spec.requires.iter().copied());
+        }
+        for s in &node.inputs {
+            if let Source::Binding(b) = s {
+                fields.insert(binding_field(*b));
+            }
+        }
+    }
+    fields
+}
+
+/// Vertex-to-fragment interpolators.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Interp {
+    PositionWS,
+    NormalWS,
+    TangentWS,
+    Uv,
+    ScreenPosition,
+}
+
+impl Interp {
+    fn member(self) -> &'static str {
+        match self {
+            Interp::PositionWS => "position_ws",
+            Interp::NormalWS => "normal_ws",
+            Interp::TangentWS => "tangent_ws",
+            Interp::Uv => "uv",
+            Interp::ScreenPosition => "screen_position",
+        }
+    }
+    fn ty(self) -> &'static str {
+        match self {
+            Interp::PositionWS | Interp::NormalWS => "vec3<f32>",
+            Interp::Uv => "vec2<f32>",
+            _ => "vec4<f32>",
+        }
+    }
+    /// The vertex stage's write.
+    fn write(self) -> &'static str {
+        match self {
+            Interp::PositionWS => "output.position_ws = position_ws;",
+            Interp::NormalWS => "output.normal_ws = transforms::object_to_world_normal(normal_os);",
+            Interp::TangentWS => "output.tangent_ws = vec4<f32>(transforms::object_to_world_direction(tangent_os.xyz), tangent_os.w * transforms::odd_negative_scale());",
+            Interp::Uv => "output.uv = input.uv;",
+            Interp::ScreenPosition => "output.screen_position = sg_screen_position(output.position_cs);",
+        }
+    }
+}
+
+fn field_deps(f: Field, stage: Stage) -> &'static [Field] {
+    use Field::*;
+    match (f, stage) {
+        (PositionOS, Stage::Fragment) => &[PositionWS],
+        (PositionWS, Stage::Vertex) => &[PositionOS],
+        (PositionVS, _) => &[PositionWS],
+        (NormalOS, Stage::Fragment) => &[NormalWS],
+        (NormalWS, Stage::Vertex) => &[NormalOS],
+        (NormalVS, _) => &[NormalWS],
+        (TangentOS, Stage::Fragment) => &[TangentWS],
+        (TangentWS, Stage::Vertex) => &[TangentOS],
+        (TangentVS, _) => &[TangentWS],
+        (BitangentWS, _) => &[NormalWS, TangentWS],
+        (BitangentOS | BitangentVS, _) => &[BitangentWS],
+        (ViewDirWS, _) => &[PositionWS],
+        (ViewDirOS | ViewDirVS, _) => &[ViewDirWS],
+        (ViewDirTS, _) => &[ViewDirWS, TangentWS, BitangentWS, NormalWS],
+        (ScreenPosition, Stage::Vertex) => &[PositionWS],
+        _ => &[],
+    }
+}
+
+fn field_interps(f: Field) -> &'static [Interp] {
+    match f {
+        Field::PositionWS => &[Interp::PositionWS],
+        Field::NormalWS => &[Interp::NormalWS],
+        Field::TangentWS | Field::BitangentWS => &[Interp::TangentWS],
+        Field::Uv0 => &[Interp::Uv],
+        Field::ScreenPosition => &[Interp::ScreenPosition],
+        _ => &[],
+    }
+}
+
+fn field_expr(f: Field, stage: Stage, two_sided: bool) -> &'static str {
+    use Field::*;
+    let v = stage == Stage::Vertex;
+    match f {
+        PositionOS if v => "input.position_os",
+        PositionOS => "(globals::object.world_to_object * vec4<f32>(IN.position_ws, 1.0)).xyz",
+        PositionWS if v => "transforms::object_to_world_position(IN.position_os)",
+        PositionWS => "input.position_ws",
+        PositionVS => "transforms::world_to_view(IN.position_ws)",
+        NormalOS if v => "input.normal_os",
+        NormalOS => "normalize(transpose(sg_mat3(globals::object.object_to_world)) * IN.normal_ws)",
+        NormalWS if v => "transforms::object_to_world_normal(IN.normal_os)",
+        NormalWS if two_sided => "normalize(input.normal_ws) * select(-1.0, 1.0, front_facing)",
+        NormalWS => "normalize(input.normal_ws)",
+        NormalVS => "normalize(sg_mat3(globals::frame.view) * IN.normal_ws)",
+        TangentOS if v => "input.tangent_os.xyz",
+        TangentOS => "normalize(sg_mat3(globals::object.world_to_object) * IN.tangent_ws)",
+        TangentWS if v => "transforms::object_to_world_direction(IN.tangent_os)",
+        TangentWS => "normalize(input.tangent_ws.xyz)",
+        TangentVS => "normalize(sg_mat3(globals::frame.view) * IN.tangent_ws)",
+        BitangentWS if v => {
+            "cross(IN.normal_ws, IN.tangent_ws) * (input.tangent_os.w * transforms::odd_negative_scale())"
+        }
+        BitangentWS => "cross(IN.normal_ws, IN.tangent_ws) * input.tangent_ws.w",
+        BitangentOS => "normalize(sg_mat3(globals::object.world_to_object) * IN.bitangent_ws)",
+        BitangentVS => "normalize(sg_mat3(globals::frame.view) * IN.bitangent_ws)",
+        ViewDirWS => "transforms::world_space_view_direction(IN.position_ws)",
+        ViewDirOS => "normalize(sg_mat3(globals::object.world_to_object) * IN.view_dir_ws)",
+        ViewDirVS => "normalize(sg_mat3(globals::frame.view) * IN.view_dir_ws)",
+        ViewDirTS => "normalize(vec3<f32>(dot(IN.view_dir_ws, IN.tangent_ws), dot(IN.view_dir_ws, IN.bitangent_ws), dot(IN.view_dir_ws, IN.normal_ws)))",
+        Uv0 => "vec4<f32>(input.uv, 0.0, 0.0)",
+        ScreenPosition if v => "sg_screen_position(transforms::world_to_clip(IN.position_ws))",
+        ScreenPosition => "input.screen_position",
+    }
+}
+
+/// `fields` plus their dependencies, dependencies first.
+fn close_fields(fields: &BTreeSet<Field>, stage: Stage) -> Vec<Field> {
+    fn visit(f: Field, stage: Stage, out: &mut Vec<Field>) {
+        if out.contains(&f) {
+            return;
+        }
+        for d in field_deps(f, stage) {
+            visit(*d, stage, out);
+        }
+        out.push(f);
+    }
+    let mut out = Vec::new();
+    for f in fields {
+        visit(*f, stage, &mut out);
+    }
+    out
+}
+
+/// Which pass is generated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PassKind {
+    /// Lit: fragment_blinn_phong.
+    ForwardLit,
+    /// Depth into the shadow map (with a fragment stage only for alpha clipping).
+    ShadowCaster,
+    /// Unlit colour.
+    Unlit,
+    /// A node preview (Unlit, the node's value as colour).
+    Preview,
+}
+
+/// What to preview.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PreviewTarget {
+    pub node: usize,
+    pub port: usize,
+    pub keep_alpha: bool,
+}
+
+/// One generated pass.
+#[derive(Debug, Clone)]
+pub(crate) struct GeneratedPass {
+    pub source: String,
+    pub has_fragment: bool,
+    pub keywords_used: BTreeSet<String>,
+    pub specular: bool,
+}
+
+struct Gen {
+    customs: Vec<Arc<CustomFunction>>,
+    subgraphs: Vec<Arc<SubGraphFunction>>,
+    sub_names: HashMap<usize, String>,
+    keywords_used: BTreeSet<String>,
+    errors: Vec<GraphError>,
+}
+
+fn ptr_key(s: &Arc<SubGraphFunction>) -> usize {
+    Arc::as_ptr(s) as usize
+}
+
+impl Gen {
+    fn sub_name(&mut self, s: &Arc<SubGraphFunction>) -> String {
+        if let Some(n) = self.sub_names.get(&ptr_key(s)) {
+            return n.clone();
+        }
+        let mut name = format!("sg_{}", s.name);
+        let mut i = 2;
+        while self.sub_names.values().any(|v| *v == name) {
+            name = format!("sg_{}{i}", s.name);
+            i += 1;
+        }
+        self.sub_names.insert(ptr_key(s), name.clone());
+        self.subgraphs.push(s.clone());
+        name
+    }
+
+    fn port_var(g: &ResolvedGraph, n: usize, port: &str, input: bool) -> String {
+        let node = &g.nodes[n];
+        let spec = node.spec.as_ref().unwrap();
+        let clash = spec.inputs.iter().any(|p| p.name == port)
+            && spec.outputs.iter().any(|p| p.name == port);
+        let port: String = port
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+            .collect();
+        if clash && input {
+            format!("{}_in_{port}", node.var)
+        } else {
+            format!("{}_{port}", node.var)
+        }
+    }
+
+    /// (expression, sampler) of output `p` of node `n`.
+    fn out_expr(g: &ResolvedGraph, n: usize, p: usize) -> (String, Option<String>) {
+        let node = &g.nodes[n];
+        let spec = node.spec.as_ref().unwrap();
+        match &spec.code {
+            Code::Handle { expr, sampler } => (expr.clone(), sampler.clone()),
+            Code::PassThrough if node.output_types[0].is_handle() => Self::input_expr(g, n, 0),
+            _ => (Self::port_var(g, n, &spec.outputs[p].name, false), None),
+        }
+    }
+
+    /// (expression converted to the port's type, sampler for textures) of input `i` of `n`.
+    fn input_expr(g: &ResolvedGraph, n: usize, i: usize) -> (String, Option<String>) {
+        let node = &g.nodes[n];
+        let spec = node.spec.as_ref().unwrap();
+        let want = node.input_types[i];
+        match &node.inputs[i] {
+            Source::Edge { node: m, port } => {
+                let (e, s) = Self::out_expr(g, *m, *port);
+                let from = g.nodes[*m].output_types[*port];
+                if from.is_handle() {
+                    (e, s)
+                } else {
+                    (convert_expr(&e, from, want).unwrap_or(e), None)
+                }
+            }
+            Source::Constant(_) => (Self::port_var(g, n, &spec.inputs[i].name, true), None),
+            Source::Binding(b) => {
+                let e = binding_expr(*b);
+                (convert_expr(&e, b.ty(), want).unwrap_or(e), None)
+            }
+            Source::TextureSampler => {
+                let t = spec.input("Texture").unwrap_or(0);
+                let (_, s) = Self::input_expr(g, n, t);
+                (
+                    s.unwrap_or_else(|| "/* texture has no sampler */".into()),
+                    None,
+                )
+            }
+            Source::Missing => ("/* missing */".into(), None),
+        }
+    }
+
+    /// Emits the code of node `n` of graph `g`.
+    fn emit_node(&mut self, g: &ResolvedGraph, n: usize, out: &mut String) {
+        let node = &g.nodes[n];
+        let Some(spec) = node.spec.as_ref() else {
+            return;
+        };
+        let detail = match &spec.code {
+            Code::Keyword(k) => format!(" {k}"),
+            Code::Custom(c) => format!(" {}", c.function),
+            Code::SubGraph(s) => format!(" {}", s.graph.doc.path.display()),
+            _ => String::new(),
+        };
+        let _ = writeln!(
+            out,
+            "    // node `{}` ({}{detail})",
+            node.id, node.type_name
+        );
+        for (i, source) in node.inputs.iter().enumerate() {
+            if let Source::Constant(v) = source {
+                if !node.input_types[i].is_handle() {
+                    let _ = writeln!(
+                        out,
+                        "    let {} = {};",
+                        Self::port_var(g, n, &spec.inputs[i].name, true),
+                        v.wgsl()
+                    );
+                }
+            }
+        }
+        let inputs = |name: &str| spec.input(name).map(|i| Self::input_expr(g, n, i).0);
+        let outputs = |name: &str| spec.output(name).map(|_| Self::port_var(g, n, name, false));
+        let prefix = format!("{}__", node.var);
+        let fail = |this: &mut Self, m: String| {
+            this.errors.push(
+                GraphError::new(ErrorKind::Invalid, &g.doc.path, m)
+                    .at_node(&node.id)
+                    .at(g.doc.node_location(&node.id)),
+            );
+        };
+        match &spec.code {
+            Code::Exprs(f) => match f(node.ty) {
+                Ok(exprs) => {
+                    for (p, e) in exprs.iter().enumerate() {
+                        match substitute(e, &inputs, &outputs, node.ty, &prefix) {
+                            Ok(text) => {
+                                let _ = writeln!(
+                                    out,
+                                    "    let {} = {text};",
+                                    Self::port_var(g, n, &spec.outputs[p].name, false)
+                                );
+                            }
+                            Err(m) => fail(self, m),
+                        }
+                    }
+                }
+                Err(m) => fail(self, m),
+            },
+            Code::Lines(f) => {
+                match f(node.ty).and_then(|t| substitute(&t, &inputs, &outputs, node.ty, &prefix)) {
+                    Ok(text) => {
+                        for line in text.lines() {
+                            let _ = writeln!(out, "    {line}");
+                        }
+                    }
+                    Err(m) => fail(self, m),
+                }
+            }
+            Code::Handle { .. } => {}
+            Code::PassThrough => {
+                if !node.output_types[0].is_handle() {
+                    let _ = writeln!(
+                        out,
+                        "    let {} = {};",
+                        Self::port_var(g, n, "Out", false),
+                        Self::input_expr(g, n, 0).0
+                    );
+                }
+            }
+            Code::Keyword(k) => {
+                self.keywords_used.insert(k.clone());
+                let var = Self::port_var(g, n, "Out", false);
+                let _ = writeln!(
+                    out,
+                    "#ifdef {k}\n    let {var} = {};\n#else\n    let {var} = {};\n#endif",
+                    Self::input_expr(g, n, 0).0,
+                    Self::input_expr(g, n, 1).0
+                );
+            }
+            Code::Custom(c) => {
+                match self.customs.iter().find(|o| o.key() == c.key()) {
+                    Some(o)
+                        if o.definition() != c.definition()
+                            && matches!(c.source, crate::custom::CustomSource::Inline { .. }) =>
+                    {
+                        fail(
+                            self,
+                            format!(
+                                "inline custom function `{}` is also defined, differently, by node `{}`; give one of them another `function` name",
+                                c.function, o.node
+                            ),
+                        );
+                    }
+                    Some(_) => {}
+                    None => self.customs.push(c.clone()),
+                }
+                let mut args: Vec<String> = Vec::new();
+                for (i, _) in spec.inputs.iter().enumerate() {
+                    args.push(Self::input_expr(g, n, i).0);
+                }
+                for (p, port) in spec.outputs.iter().enumerate() {
+                    let var = Self::port_var(g, n, &port.name, false);
+                    let _ = writeln!(out, "    var {var}: {};", node.output_types[p].wgsl());
+                    args.push(format!("&{var}"));
+                }
+                let _ = writeln!(out, "    {}({});", c.function, args.join(", "));
+            }
+            Code::SubGraph(s) => {
+                let name = self.sub_name(s);
+                let mut args: Vec<String> = Vec::new();
+                for (i, _) in spec.inputs.iter().enumerate() {
+                    let (e, sampler) = Self::input_expr(g, n, i);
+                    args.push(e);
+                    if node.input_types[i] == ValueType::Texture2D {
+                        args.push(sampler.unwrap_or_else(|| "/* no sampler */".into()));
+                    }
+                }
+                args.push("IN".into());
+                let result = format!("{prefix}out");
+                let _ = writeln!(out, "    let {result} = {name}({});", args.join(", "));
+                for (p, slot) in s.graph.slots.iter().enumerate() {
+                    let _ = writeln!(
+                        out,
+                        "    let {} = {result}.{};",
+                        Self::port_var(g, n, &spec.outputs[p].name, false),
+                        slot.slot.member
+                    );
+                }
+            }
+        }
+    }
+
+    /// Emits nodes `set` of `g` in dependency order.
+    fn emit_nodes(&mut self, g: &ResolvedGraph, set: &BTreeSet<usize>, out: &mut String) {
+        for &n in &g.order {
+            if set.contains(&n) {
+                self.emit_node(g, n, out);
+            }
+        }
+    }
+
+    /// The expression for a slot (converted to its type).
+    fn slot_expr(
+        g: &ResolvedGraph,
+        source: &Option<Source>,
+        ty: ValueType,
+        default: &Value,
+    ) -> String {
+        match source {
+            Some(Source::Edge { node, port }) => {
+                let (e, _) = Self::out_expr(g, *node, *port);
+                let from = g.nodes[*node].output_types[*port];
+                convert_expr(&e, from, ty).unwrap_or(e)
+            }
+            Some(Source::Constant(v)) => v.convert(ty).unwrap_or(*v).wgsl(),
+            _ => default.wgsl(),
+        }
+    }
+
+    /// WGSL of every sub graph used so far (and those they use).
+    fn subgraph_functions(&mut self) -> String {
+        let mut out = String::new();
+        let mut done = 0;
+        while done < self.subgraphs.len() {
+            let s = self.subgraphs[done].clone();
+            done += 1;
+            let name = self.sub_name(&s);
+            let sg = &s.graph;
+            let out_struct = format!("{}_Out", name.replacen("sg_", "SG_", 1));
+            let _ = writeln!(
+                out,
+                "// ---- sub graph {} ({})",
+                sg.doc.name,
+                sg.doc.path.display()
+            );
+            let _ = writeln!(out, "struct {out_struct} {{");
+            for slot in &sg.slots {
+                let _ = writeln!(out, "    {}: {},", slot.slot.member, slot.slot.ty.wgsl());
+            }
+            out.push_str("}\n");
+            let mut params: Vec<String> = Vec::new();
+            for input in &sg.sub_inputs {
+                params.push(format!("{}: {}", input.param, input.ty.wgsl()));
+                if input.ty == ValueType::Texture2D {
+                    params.push(format!("{}_sampler: sampler", input.param));
+                }
+            }
+            params.push("IN: GraphInputs".into());
+            let _ = writeln!(out, "fn {name}({}) -> {out_struct} {{", params.join(", "));
+            let mut body = String::new();
+            self.emit_nodes(sg, &s.nodes, &mut body);
+            out.push_str(&body);
+            let _ = writeln!(out, "    var result: {out_struct};");
+            for slot in &sg.slots {
+                let _ = writeln!(
+                    out,
+                    "    result.{} = {};",
+                    slot.slot.member,
+                    Self::slot_expr(sg, &slot.source, slot.slot.ty, &slot.slot.default)
+                );
+            }
+            out.push_str("    return result;\n}\n\n");
+        }
+        out
+    }
+}
+
+/// The preview colour of an expression of type `ty` (Shader Graph's preview rules).
+fn preview_color(expr: &str, sampler: Option<&str>, ty: ValueType, keep_alpha: bool) -> String {
+    match ty {
+        ValueType::Float => format!("vec4<f32>(vec3<f32>({expr}), 1.0)"),
+        ValueType::Vector2 => format!("vec4<f32>({expr}, 0.0, 1.0)"),
+        ValueType::Vector3 => format!("vec4<f32>({expr}, 1.0)"),
+        ValueType::Vector4 if keep_alpha => expr.to_string(),
+        ValueType::Vector4 => format!("vec4<f32>(({expr}).xyz, 1.0)"),
+        ValueType::Boolean => {
+            format!("select(vec4<f32>(0.0, 0.0, 0.0, 1.0), vec4<f32>(1.0), {expr})")
+        }
+        ValueType::Texture2D => format!(
+            "textureSample({expr}, {}, IN.uv0.xy)",
+            sampler.unwrap_or("/* no sampler */")
+        ),
+        _ => "vec4<f32>(0.0)".to_string(),
+    }
+}
+
+/// Whether a slot is left at its default or set to a constant equal to `v`.
+fn is_constant(source: &Option<Source>, v: &Value) -> bool {
+    match source {
+        None => true,
+        Some(Source::Constant(c)) => c == v,
+        _ => false,
+    }
+}
+
+/// Generates one pass. Errors (fragment-only nodes in the vertex stage, code errors) are
+/// appended to `errors`; `None` when the pass could not be generated.
+pub(crate) fn generate_pass(
+    g: &ResolvedGraph,
+    kind: PassKind,
+    preview: Option<PreviewTarget>,
+    errors: &mut Vec<GraphError>,
+) -> Option<GeneratedPass> {
+    let settings = &g.doc.settings;
+    let alpha_clip = settings.alpha_clip.unwrap_or(false);
+    let two_sided = settings.two_sided.unwrap_or(false);
+    let slot_index = |name: &str| g.slots.iter().position(|s| s.slot.name == name);
+    let is_set = |name: &str| slot_index(name).is_some_and(|i| g.slots[i].source.is_some());
+
+    // Slots this pass computes.
+    let vertex_slots: Vec<usize> = if kind == PassKind::Preview {
+        Vec::new()
+    } else {
+        ["Position", "Normal", "Tangent"]
+            .iter()
+            .filter(|s| is_set(s))
+            .filter_map(|s| slot_index(s))
+            .collect()
+    };
+    let fragment_names: Vec<&str> = match (kind, g.doc.kind) {
+        (PassKind::ForwardLit, _) => {
+            let mut v = vec!["BaseColor"];
+            if is_set("NormalTS") {
+                v.push("NormalTS");
+            }
+            v.extend(["Emission", "Specular", "Smoothness", "Occlusion", "Alpha"]);
+            if alpha_clip {
+                v.push("AlphaClipThreshold");
+            }
+            v
+        }
+        (PassKind::Unlit, _) => {
+            let mut v = vec!["Color", "Alpha"];
+            if alpha_clip {
+                v.push("AlphaClipThreshold");
+            }
+            v
+        }
+        (PassKind::ShadowCaster, _) if alpha_clip => vec!["Alpha", "AlphaClipThreshold"],
+        _ => Vec::new(),
+    };
+    let fragment_slots: Vec<usize> = fragment_names
+        .iter()
+        .filter_map(|s| slot_index(s))
+        .collect();
+    let has_fragment = kind != PassKind::ShadowCaster || alpha_clip;
+
+    // Reachable nodes per stage.
+    let vertex_nodes = reachable(
+        g,
+        vertex_slots
+            .iter()
+            .filter_map(|i| g.slots[*i].source.as_ref()),
+    );
+    let preview_source = preview.map(|p| Source::Edge {
+        node: p.node,
+        port: p.port,
+    });
+    let fragment_nodes = match &preview_source {
+        Some(s) => reachable(g, std::iter::once(s)),
+        None => reachable(
+            g,
+            fragment_slots
+                .iter()
+                .filter_map(|i| g.slots[*i].source.as_ref()),
+        ),
+    };
+
+    // Fragment-only nodes must not reach the vertex stage.
+    let mut ok = true;
+    for &n in &vertex_nodes {
+        let node = &g.nodes[n];
+        if let Some(why) = node.spec.as_ref().and_then(|s| s.fragment_only.clone()) {
+            let via: Vec<&str> = vertex_slots
+                .iter()
+                .filter(|i| {
+                    let set = reachable(g, g.slots[**i].source.iter());
+                    set.contains(&n)
+                })
+                .map(|i| g.slots[*i].slot.name.as_str())
+                .collect();
+            errors.push(
+                GraphError::new(
+                    ErrorKind::FragmentOnly,
+                    &g.doc.path,
+                    format!(
+                        "`{}` is fragment-only ({why}), but it reaches the vertex stage through the {} slot; use a vertex-safe node (SampleTexture2DLOD for textures) or disconnect it from the vertex block",
+                        node.type_name,
+                        via.join(", ")
+                    ),
+                )
+                .at_node(&node.id)
+                .at(g.doc.node_location(&node.id)),
+            );
+            ok = false;
+        }
+    }
+    if !ok {
+        return None;
+    }
+
+    // Fields per stage.
+    let mut vertex_fields = requirements(g, &vertex_nodes);
+    let mut fragment_fields = requirements(g, &fragment_nodes);
+    let lit_lighting = kind == PassKind::ForwardLit;
+    let normal_ts = lit_lighting && is_set("NormalTS");
+    if lit_lighting {
+        fragment_fields.extend([Field::PositionWS, Field::NormalWS, Field::ViewDirWS]);
+        if normal_ts {
+            fragment_fields.extend([Field::TangentWS, Field::BitangentWS]);
+        }
+    }
+    if let Some(p) = preview {
+        if g.nodes[p.node].output_types[p.port] == ValueType::Texture2D {
+            fragment_fields.insert(Field::Uv0);
+        }
+    }
+    // Custom functions and sub graphs read their fields through IN too (sub graph
+    // requirements are part of the SubGraph node's spec).
+    let vertex_order = close_fields(&vertex_fields, Stage::Vertex);
+    let fragment_order = if has_fragment {
+        close_fields(&fragment_fields, Stage::Fragment)
+    } else {
+        Vec::new()
+    };
+    vertex_fields.extend(vertex_order.iter().copied());
+    fragment_fields.extend(fragment_order.iter().copied());
+    let mut interps: BTreeSet<Interp> = BTreeSet::new();
+    for f in &fragment_order {
+        interps.extend(field_interps(*f).iter().copied());
+    }
+    let all_fields: BTreeSet<Field> = vertex_fields.union(&fragment_fields).copied().collect();
+
+    let mut gen = Gen {
+        customs: Vec::new(),
+        subgraphs: Vec::new(),
+        sub_names: HashMap::new(),
+        keywords_used: BTreeSet::new(),
+        errors: Vec::new(),
+    };
+
+    // Description functions.
+    let mut functions = String::new();
+    if !vertex_slots.is_empty() {
+        let _ = writeln!(
+            functions,
+            "// The vertex block: object-space position, normal and tangent."
+        );
+        functions.push_str("fn vertex_description(IN: GraphInputs) -> VertexDescription {\n");
+        gen.emit_nodes(g, &vertex_nodes, &mut functions);
+        functions.push_str("    var description: VertexDescription;\n");
+        for &i in &vertex_slots {
+            let s = &g.slots[i];
+            let _ = writeln!(
+                functions,
+                "    description.{} = {};",
+                s.slot.member,
+                Gen::slot_expr(g, &s.source, s.slot.ty, &s.slot.default)
+            );
+        }
+        functions.push_str("    return description;\n}\n\n");
+    }
+    if has_fragment {
+        let _ = writeln!(functions, "// The fragment block.");
+        functions.push_str("fn surface_description(IN: GraphInputs) -> SurfaceDescription {\n");
+        gen.emit_nodes(g, &fragment_nodes, &mut functions);
+        functions.push_str("    var surface: SurfaceDescription;\n");
+        if let Some(p) = preview {
+            let (e, s) = Gen::out_expr(g, p.node, p.port);
+            let ty = g.nodes[p.node].output_types[p.port];
+            let _ = writeln!(
+                functions,
+                "    surface.preview = {};",
+                preview_color(&e, s.as_deref(), ty, p.keep_alpha)
+            );
+        }
+        for &i in &fragment_slots {
+            let s = &g.slots[i];
+            let _ = writeln!(
+                functions,
+                "    surface.{} = {};",
+                s.slot.member,
+                Gen::slot_expr(g, &s.source, s.slot.ty, &s.slot.default)
+            );
+        }
+        functions.push_str("    return surface;\n}\n\n");
+    }
+    let subgraph_code = gen.subgraph_functions();
+    errors.append(&mut gen.errors);
+
+    // Assemble.
+    let mut src = String::new();
+    let pass_name = match kind {
+        PassKind::ForwardLit => "ForwardLit",
+        PassKind::ShadowCaster => "ShadowCaster",
+        PassKind::Unlit => "Unlit",
+        PassKind::Preview => "Preview",
+    };
+    let _ = writeln!(
+        src,
+        "// {}: pass {pass_name}, generated by penumbra-graph from {}.\n// Edit the graph, not this file. Nodes appear under `// node` comments.",
+        g.doc.name,
+        g.doc.path.display()
+    );
+    if let Some(p) = preview {
+        let _ = writeln!(
+            src,
+            "// Preview of node `{}`, output `{}`.",
+            g.nodes[p.node].id,
+            g.nodes[p.node].spec.as_ref().unwrap().outputs[p.port].name
+        );
+    }
+    src.push_str("#import penumbra::globals\n#import penumbra::transforms\n#import penumbra::shadows\n#import penumbra::lighting\n");
+    let mut imports: Vec<String> = Vec::new();
+    for c in &gen.customs {
+        for i in c.imports() {
+            if !imports.contains(&i) {
+                imports.push(i);
+            }
+        }
+    }
+    for i in &imports {
+        let _ = writeln!(src, "{i}");
+    }
+    src.push('\n');
+    src.push_str("// The renderer's vertex layout.\nstruct Attributes {\n    @location(0) position_os: vec3<f32>,\n    @location(1) normal_os: vec3<f32>,\n    @location(2) uv: vec2<f32>,\n    @location(3) tangent_os: vec4<f32>,\n}\n\n");
+    src.push_str("// Vertex to fragment: only what the fragment stage's nodes need.\nstruct Varyings {\n    @builtin(position) position_cs: vec4<f32>,\n");
+    for (loc, i) in interps.iter().enumerate() {
+        let _ = writeln!(src, "    @location({loc}) {}: {},", i.member(), i.ty());
+    }
+    src.push_str("}\n\n");
+    src.push_str("// Mesh and camera values the nodes read (Unity's SurfaceDescriptionInputs).\nstruct GraphInputs {\n");
+    if all_fields.is_empty() {
+        src.push_str("    unused: f32,\n");
+    }
+    for f in &all_fields {
+        let _ = writeln!(src, "    {}: {},", f.member(), f.ty().wgsl());
+    }
+    src.push_str("}\n\n");
+    if !vertex_slots.is_empty() {
+        src.push_str("struct VertexDescription {\n");
+        for &i in &vertex_slots {
+            let _ = writeln!(
+                src,
+                "    {}: {},",
+                g.slots[i].slot.member,
+                g.slots[i].slot.ty.wgsl()
+            );
+        }
+        src.push_str("}\n\n");
+    }
+    if has_fragment {
+        src.push_str("struct SurfaceDescription {\n");
+        if preview.is_some() {
+            src.push_str("    preview: vec4<f32>,\n");
+        }
+        for &i in &fragment_slots {
+            let _ = writeln!(
+                src,
+                "    {}: {},",
+                g.slots[i].slot.member,
+                g.slots[i].slot.ty.wgsl()
+            );
+        }
+        if preview.is_none() && fragment_slots.is_empty() {
+            src.push_str("    unused: f32,\n");
+        }
+        src.push_str("}\n\n");
+    }
+
+    // Entry points.
+    let mut entries = String::new();
+    entries.push_str("@vertex\nfn vertex(input: Attributes) -> Varyings {\n");
+    if !vertex_slots.is_empty() {
+        entries.push_str("    var IN: GraphInputs;\n");
+        for f in &vertex_order {
+            let _ = writeln!(
+                entries,
+                "    IN.{} = {};",
+                f.member(),
+                field_expr(*f, Stage::Vertex, two_sided)
+            );
+        }
+        entries.push_str("    let description = vertex_description(IN);\n");
+    }
+    let vertex_member = |name: &str, fallback: &str| {
+        if vertex_slots.iter().any(|i| g.slots[*i].slot.name == name) {
+            match name {
+                "Tangent" => "vec4<f32>(description.tangent, input.tangent_os.w)".to_string(),
+                other => format!("description.{}", other.to_lowercase()),
+            }
+        } else {
+            fallback.to_string()
+        }
+    };
+    let _ = writeln!(
+        entries,
+        "    let position_os = {};",
+        vertex_member("Position", "input.position_os")
+    );
+    let _ = writeln!(
+        entries,
+        "    let normal_os = {};",
+        vertex_member("Normal", "input.normal_os")
+    );
+    let _ = writeln!(
+        entries,
+        "    let tangent_os = {};",
+        vertex_member("Tangent", "input.tangent_os")
+    );
+    entries.push_str("    let position_ws = transforms::object_to_world_position(position_os);\n    var output: Varyings;\n");
+    if kind == PassKind::ShadowCaster {
+        entries.push_str("    // ApplyShadowBias and the near-plane clamp, as URP's ShadowCaster pass.\n    output.position_cs = shadows::shadow_caster_clip_position(position_ws, transforms::object_to_world_normal(normal_os));\n");
+    } else {
+        entries.push_str("    output.position_cs = transforms::world_to_clip(position_ws);\n");
+    }
+    for i in &interps {
+        let _ = writeln!(entries, "    {}", i.write());
+    }
+    entries.push_str("    return output;\n}\n\n");
+
+    if has_fragment {
+        let front = if two_sided {
+            ", @builtin(front_facing) front_facing: bool"
+        } else {
+            ""
+        };
+        let ret = match kind {
+            PassKind::ShadowCaster => "",
+            _ => " -> @location(0) vec4<f32>",
+        };
+        let _ = writeln!(
+            entries,
+            "@fragment\nfn fragment(input: Varyings{front}){ret} {{"
+        );
+        entries.push_str("    var IN: GraphInputs;\n");
+        for f in &fragment_order {
+            let _ = writeln!(
+                entries,
+                "    IN.{} = {};",
+                f.member(),
+                field_expr(*f, Stage::Fragment, two_sided)
+            );
+        }
+        entries.push_str("    let surface = surface_description(IN);\n");
+        if alpha_clip && kind != PassKind::Preview {
+            entries.push_str("    // Alpha clipping (Unity's clip(Alpha - AlphaClipThreshold)).\n    if surface.alpha < surface.alpha_clip_threshold {\n        discard;\n    }\n");
+        }
+        match kind {
+            PassKind::ForwardLit => {
+                entries.push_str("    var input_data: lighting::InputData;\n    input_data.position_ws = IN.position_ws;\n");
+                if normal_ts {
+                    entries.push_str("    // Normal (tangent space) to world space with the interpolated tangent frame.\n    input_data.normal_ws = normalize(surface.normal_ts.x * IN.tangent_ws + surface.normal_ts.y * IN.bitangent_ws + surface.normal_ts.z * IN.normal_ws);\n");
+                } else {
+                    entries.push_str("    input_data.normal_ws = IN.normal_ws;\n");
+                }
+                entries.push_str("    input_data.view_direction_ws = IN.view_dir_ws;\n    input_data.shadow_coord = shadows::transform_world_to_shadow_coord(IN.position_ws);\n");
+                entries.push_str("    var surface_data = lighting::default_surface_data();\n    surface_data.albedo = surface.base_color;\n");
+                if normal_ts {
+                    entries.push_str("    surface_data.normal_ts = surface.normal_ts;\n");
+                }
+                entries.push_str("    surface_data.emission = surface.emission;\n    surface_data.specular = surface.specular;\n    surface_data.smoothness = surface.smoothness;\n    surface_data.occlusion = surface.occlusion;\n    surface_data.alpha = surface.alpha;\n    return lighting::fragment_blinn_phong(input_data, surface_data);\n");
+            }
+            PassKind::Unlit => {
+                entries.push_str("    return vec4<f32>(surface.color, surface.alpha);\n")
+            }
+            PassKind::Preview => entries.push_str("    return surface.preview;\n"),
+            PassKind::ShadowCaster => {}
+        }
+        entries.push_str("}\n");
+    }
+
+    // Helpers used anywhere in the code (with their dependencies).
+    let body = format!("{functions}{subgraph_code}{entries}");
+    let mut used: Vec<&'static str> = Vec::new();
+    fn add(name: &'static str, used: &mut Vec<&'static str>) {
+        if used.contains(&name) {
+            return;
+        }
+        if let Some((_, deps, _)) = crate::helpers::helper(name) {
+            for d in *deps {
+                add(d, used);
+            }
+        }
+        used.push(name);
+    }
+    let custom_code: String = gen.customs.iter().map(|c| c.definition() + "\n").collect();
+    for (name, _, _) in crate::helpers::HELPERS {
+        if body.contains(&format!("{name}(")) {
+            add(name, &mut used);
+        }
+    }
+    if !used.is_empty() {
+        src.push_str("// ---- helper functions (Unity Shader Graph's node functions in WGSL)\n");
+        for name in &used {
+            src.push_str(crate::helpers::helper(name).unwrap().2);
+        }
+        src.push('\n');
+    }
+    src.push_str(&custom_code);
+    src.push_str(&body);
+
+    let specular = kind == PassKind::ForwardLit
+        && !is_constant(
+            &slot_index("Specular").and_then(|i| g.slots[i].source.clone()),
+            &Value::Vector3([0.0; 3]),
+        );
+    let mut keywords_used = gen.keywords_used;
+    for s in &gen.subgraphs {
+        keywords_used.extend(s.keywords_used.iter().cloned());
+    }
+    Some(GeneratedPass {
+        source: src,
+        has_fragment,
+        keywords_used,
+        specular,
+    })
+}

@@ -1,0 +1,453 @@
+//! Resolved graph to `penumbra_shader::ShaderAsset`: passes, render state, keyword
+//! declarations; previews; checking every variant with the shader compiler.
+
+use std::collections::BTreeSet;
+use std::sync::Arc;
+
+use penumbra_shader::{
+    ColorMask, CullMode, KeywordDecls, LightMode, PassDesc, RenderState, ShaderAsset,
+    ShaderCompiler, ShaderError, VariantKey,
+};
+
+use crate::codegen::{generate_pass, GeneratedPass, PassKind, PreviewTarget};
+use crate::error::{ErrorKind, GraphError, GraphErrors};
+use crate::format::GraphKind;
+use crate::resolve::{Keyword, ResolvedGraph};
+
+/// A compiled graph: the shader asset, plus what the asset type cannot hold yet.
+#[derive(Debug, Clone)]
+pub struct CompiledGraph {
+    /// The shader (same type as a `.shader.toml` produces).
+    pub asset: ShaderAsset,
+    /// Keywords a material of this shader starts with enabled (boolean keywords with
+    /// `"default": true`). `ShaderAsset` has no field for this yet.
+    pub default_keywords: Vec<String>,
+    /// Things worth knowing that are not errors (a keyword no node uses, ...).
+    pub warnings: Vec<String>,
+    /// For a node preview: whether the node depends on geometry (position, normals, view
+    /// direction, lighting), so an editor shows it on a sphere rather than a quad.
+    pub preview_3d: bool,
+    /// The resolved graph it came from.
+    pub graph: Arc<ResolvedGraph>,
+}
+
+/// Options for [`compile_with`].
+#[derive(Debug, Clone, Copy, Default)]
+pub struct CompileOptions {
+    /// Define `SHADERGRAPH_PREVIEW` in every pass (the main preview of an editor), so custom
+    /// functions can use their preview code paths.
+    pub preview: bool,
+}
+
+/// What to preview.
+#[derive(Debug, Clone, Copy)]
+pub struct PreviewOptions<'a> {
+    /// The node id.
+    pub node: &'a str,
+    /// The output port (default: the node's first output, as Shader Graph previews).
+    pub port: Option<&'a str>,
+    /// Keep a vector4's w in the output alpha (for exact readback); Shader Graph shows alpha 1.
+    pub keep_alpha: bool,
+}
+
+/// The keyword sets a pass declares.
+fn keyword_decls(
+    g: &ResolvedGraph,
+    shadows: bool,
+    used: &BTreeSet<String>,
+    defines: Vec<String>,
+) -> KeywordDecls {
+    let mut k = KeywordDecls {
+        defines,
+        ..Default::default()
+    };
+    if shadows {
+        k.multi_compile.push(vec![
+            "_".into(),
+            "_MAIN_LIGHT_SHADOWS".into(),
+            "_MAIN_LIGHT_SHADOWS_CASCADE".into(),
+        ]);
+        k.multi_compile_fragment
+            .push(vec!["_".into(), "_SHADOWS_SOFT".into()]);
+    }
+    for kw in &g.keywords {
+        if !used.contains(&kw.reference) || kw.predefined {
+            continue;
+        }
+        match (kw.multi_compile, kw.fragment) {
+            (false, _) => k.shader_feature.push(vec![kw.reference.clone()]),
+            (true, false) => k.multi_compile.push(vec!["_".into(), kw.reference.clone()]),
+            (true, true) => k
+                .multi_compile_fragment
+                .push(vec!["_".into(), kw.reference.clone()]),
+        }
+    }
+    k
+}
+
+fn render_state(g: &ResolvedGraph, errors: &mut Vec<GraphError>) -> RenderState {
+    let s = &g.doc.settings;
+    let cull = if s.two_sided.unwrap_or(false) {
+        CullMode::Off
+    } else {
+        match s.cull.as_deref() {
+            None | Some("back") => CullMode::Back,
+            Some("front") => CullMode::Front,
+            Some("off") => CullMode::Off,
+            Some(other) => {
+                errors.push(
+                    GraphError::new(
+                        ErrorKind::Invalid,
+                        &g.doc.path,
+                        format!("setting `cull` is `{other}`; expected `back`, `front` or `off`"),
+                    )
+                    .at_port("cull")
+                    .at(g.doc.locate("cull", other)),
+                );
+                CullMode::Back
+            }
+        }
+    };
+    RenderState {
+        cull,
+        ..Default::default()
+    }
+}
+
+fn default_keywords(keywords: &[Keyword]) -> Vec<String> {
+    keywords
+        .iter()
+        .filter(|k| k.default && !k.predefined)
+        .map(|k| k.reference.clone())
+        .collect()
+}
+
+fn pass_desc(
+    name: &str,
+    light_mode: LightMode,
+    generated: GeneratedPass,
+    state: RenderState,
+    keywords: KeywordDecls,
+) -> PassDesc {
+    PassDesc {
+        name: name.into(),
+        light_mode,
+        source_path: None,
+        source: generated.source,
+        vertex_entry: "vertex".into(),
+        fragment_entry: generated.has_fragment.then(|| "fragment".to_string()),
+        state,
+        keywords,
+    }
+}
+
+/// Compiles a lit or unlit graph to a shader asset.
+pub fn compile_with(
+    graph: &Arc<ResolvedGraph>,
+    options: CompileOptions,
+) -> Result<CompiledGraph, GraphErrors> {
+    let g = graph.as_ref();
+    let mut errors = Vec::new();
+    if g.doc.kind == GraphKind::SubGraph {
+        return Err(GraphError::new(
+            ErrorKind::Invalid,
+            &g.doc.path,
+            "a sub graph is not a shader on its own; use it from a graph's SubGraph node (or preview its nodes with compile_preview)",
+        )
+        .into());
+    }
+    let settings = &g.doc.settings;
+    let state = render_state(g, &mut errors);
+    let lit = g.doc.kind == GraphKind::Lit;
+    let receive = settings.receive_shadows.unwrap_or(lit);
+    let cast = settings.cast_shadows.unwrap_or(true);
+    let mut passes = Vec::new();
+    let mut used_anywhere = BTreeSet::new();
+    let preview_define = || {
+        if options.preview {
+            vec!["SHADERGRAPH_PREVIEW".to_string()]
+        } else {
+            Vec::new()
+        }
+    };
+    let forward_kind = if lit {
+        PassKind::ForwardLit
+    } else {
+        PassKind::Unlit
+    };
+    if let Some(p) = generate_pass(g, forward_kind, None, &mut errors) {
+        used_anywhere.extend(p.keywords_used.iter().cloned());
+        let mut defines = preview_define();
+        if p.specular {
+            defines.push("_SPECULAR_COLOR".into());
+        }
+        let decls = keyword_decls(g, receive, &p.keywords_used, defines);
+        let (name, mode) = if lit {
+            ("ForwardLit", LightMode::ForwardLit)
+        } else {
+            ("Unlit", LightMode::Unlit)
+        };
+        passes.push(pass_desc(name, mode, p, state, decls));
+    }
+    if cast {
+        if let Some(p) = generate_pass(g, PassKind::ShadowCaster, None, &mut errors) {
+            used_anywhere.extend(p.keywords_used.iter().cloned());
+            let decls = keyword_decls(g, false, &p.keywords_used, preview_define());
+            let caster_state = RenderState {
+                color_mask: ColorMask::NONE,
+                ..state
+            };
+            passes.push(pass_desc(
+                "ShadowCaster",
+                LightMode::ShadowCaster,
+                p,
+                caster_state,
+                decls,
+            ));
+        }
+    }
+    if !errors.is_empty() {
+        return Err(GraphErrors(errors));
+    }
+    let warnings = g
+        .keywords
+        .iter()
+        .filter(|k| !k.predefined && !used_anywhere.contains(&k.reference))
+        .map(|k| {
+            format!(
+                "{}: keyword `{}` is declared but no Keyword node reaches an output, so no pass declares it",
+                g.doc.path.display(),
+                k.reference
+            )
+        })
+        .collect();
+    Ok(CompiledGraph {
+        asset: ShaderAsset {
+            name: g.doc.name.clone(),
+            source: Some(g.doc.path.clone()),
+            properties: g.properties.clone(),
+            passes,
+        },
+        default_keywords: default_keywords(&g.keywords),
+        warnings,
+        preview_3d: true,
+        graph: graph.clone(),
+    })
+}
+
+/// Compiles a node preview: one `Unlit` pass named `Preview` whose fragment outputs the node's
+/// value as Shader Graph's preview colour (float grey, vector2 red-green, vector3/4 colour with
+/// alpha 1 unless `keep_alpha`, boolean black/white, a texture sampled at UV0), with
+/// `SHADERGRAPH_PREVIEW` defined. Works for nodes of sub graphs too (their inputs take their
+/// defaults).
+pub fn compile_preview_with(
+    graph: &Arc<ResolvedGraph>,
+    options: PreviewOptions<'_>,
+) -> Result<CompiledGraph, GraphErrors> {
+    let g = graph.as_ref();
+    let err = |m: String| -> GraphErrors {
+        GraphError::new(ErrorKind::Invalid, &g.doc.path, m)
+            .at_node(options.node)
+            .into()
+    };
+    let n = g
+        .node(options.node)
+        .ok_or_else(|| err(format!("there is no node `{}` to preview", options.node)))?;
+    let node = &g.nodes[n];
+    let spec = node.spec.as_ref().filter(|_| node.typed).ok_or_else(|| {
+        err(format!(
+            "node `{}` has errors; fix them to preview it",
+            node.id
+        ))
+    })?;
+    let port = match options.port {
+        None => 0,
+        Some(p) => spec
+            .output(p)
+            .ok_or_else(|| err(format!("node `{}` has no output `{p}`", node.id)))?,
+    };
+    if spec.outputs.is_empty() {
+        return Err(err(format!("node `{}` has no outputs to preview", node.id)));
+    }
+    let mut errors = Vec::new();
+    let target = PreviewTarget {
+        node: n,
+        port,
+        keep_alpha: options.keep_alpha,
+    };
+    let Some(mut p) = generate_pass(g, PassKind::Preview, Some(target), &mut errors) else {
+        return Err(GraphErrors(errors));
+    };
+    if !errors.is_empty() {
+        return Err(GraphErrors(errors));
+    }
+    // Sub-graph inputs become private variables holding their defaults.
+    if g.doc.kind == GraphKind::SubGraph {
+        let mut decls = String::from("// Sub-graph inputs at their defaults (preview).\n");
+        for input in &g.sub_inputs {
+            match input.default {
+                Some(v) => decls.push_str(&format!(
+                    "var<private> {}: {} = {};\n",
+                    input.param,
+                    input.ty.wgsl(),
+                    v.wgsl()
+                )),
+                None if p.source.contains(&input.param) => {
+                    return Err(err(format!(
+                        "node `{}` reads sub-graph input `{}`, a {}, which has no default to preview with; preview it from a graph that uses the sub graph",
+                        node.id, input.name, input.ty
+                    )))
+                }
+                None => {}
+            }
+        }
+        let at = p.source.find("struct Attributes").unwrap_or(0);
+        p.source.insert_str(at, &format!("{decls}\n"));
+    }
+    let lit = g.doc.kind == GraphKind::Lit;
+    let receive = g.doc.settings.receive_shadows.unwrap_or(lit);
+    let used = p.keywords_used.clone();
+    let decls = keyword_decls(g, receive, &used, vec!["SHADERGRAPH_PREVIEW".into()]);
+    let mut state = render_state(g, &mut errors);
+    state.cull = CullMode::Back;
+    // 3D when the node reads geometry or lights.
+    let fields_3d = p.source.contains("IN.position")
+        || p.source.contains("IN.normal")
+        || p.source.contains("IN.tangent")
+        || p.source.contains("IN.bitangent")
+        || p.source.contains("IN.view_dir")
+        || p.source.contains("get_main_light");
+    let name = format!("{} / {} preview", g.doc.name, node.id);
+    let pass = pass_desc("Preview", LightMode::Unlit, p, state, decls);
+    let mut properties = g.properties.clone();
+    if g.doc.kind == GraphKind::SubGraph {
+        properties.retain(|p| matches!(p.kind, penumbra_shader::PropertyKind::Sampler { .. }));
+    }
+    Ok(CompiledGraph {
+        asset: ShaderAsset {
+            name,
+            source: Some(g.doc.path.clone()),
+            properties,
+            passes: vec![pass],
+        },
+        default_keywords: default_keywords(&g.keywords),
+        warnings: Vec::new(),
+        preview_3d: fields_3d,
+        graph: graph.clone(),
+    })
+}
+
+/// The report of [`check`].
+#[derive(Debug, Clone)]
+pub struct CheckReport {
+    /// (pass name, number of declared variants), every variant compiled and validated.
+    pub passes: Vec<(String, usize)>,
+    /// Warnings.
+    pub warnings: Vec<String>,
+}
+
+/// The node whose code is at `line` (1-based) of a generated pass source: the nearest
+/// `// node` comment (or custom-function header) above it.
+pub fn node_at_line(source: &str, line: usize) -> Option<String> {
+    let lines: Vec<&str> = source.lines().collect();
+    let end = line.min(lines.len());
+    for l in lines[..end].iter().rev() {
+        let t = l.trim_start();
+        let tail = t
+            .strip_prefix("// node `")
+            .or_else(|| {
+                t.strip_prefix("// ---- custom function file ")
+                    .and_then(|r| r.split("(used by node `").nth(1))
+            })
+            .or_else(|| {
+                t.strip_prefix("// ---- inline custom function ")
+                    .and_then(|r| r.split("(node `").nth(1))
+            });
+        if let Some(tail) = tail {
+            return tail.split('`').next().map(str::to_string);
+        }
+        if t.starts_with("fn ") || t.starts_with("@vertex") || t.starts_with("@fragment") {
+            return None;
+        }
+    }
+    None
+}
+
+/// Converts a shader-compiler error for a generated pass into a graph error naming the node.
+pub fn wgsl_error(compiled: &CompiledGraph, pass: &PassDesc, e: ShaderError) -> GraphError {
+    let g = &compiled.graph;
+    match e {
+        ShaderError::Wgsl {
+            file,
+            location,
+            pass: pass_name,
+            keywords,
+            message,
+        } => {
+            let generated = file.contains("(generated WGSL)");
+            let node = location
+                .filter(|_| generated)
+                .and_then(|(l, _)| node_at_line(&pass.source, l));
+            let place = match location {
+                Some((l, c)) if generated => format!(" (generated line {l}:{c}; `penumbra graph compile --pass {pass_name}` prints it)"),
+                Some((l, c)) => format!(" ({file}:{l}:{c})"),
+                None => String::new(),
+            };
+            let mut err = GraphError::new(
+                ErrorKind::Wgsl,
+                &g.doc.path,
+                format!(
+                    "the WGSL of pass `{pass_name}` with keywords [{keywords}] does not compile: {message}{place}"
+                ),
+            );
+            if let Some(n) = node {
+                err.location = g.doc.node_location(&n);
+                err.node = Some(n);
+            }
+            err
+        }
+        other => GraphError::new(ErrorKind::Wgsl, &g.doc.path, other.to_string()),
+    }
+}
+
+/// Compiles and validates every declared variant of every pass (what `penumbra graph check`
+/// does), reporting all failures.
+pub fn check(
+    compiled: &CompiledGraph,
+    compiler: &mut ShaderCompiler,
+) -> Result<CheckReport, GraphErrors> {
+    let mut errors = Vec::new();
+    let mut passes = Vec::new();
+    for pass in &compiled.asset.passes {
+        let variants = pass.declared_variants();
+        for key in &variants {
+            if let Err(e) = compiler.compile(&compiled.asset, pass, key, &[]) {
+                errors.push(wgsl_error(compiled, pass, e));
+            }
+        }
+        passes.push((pass.name.clone(), variants.len()));
+    }
+    if errors.is_empty() {
+        Ok(CheckReport {
+            passes,
+            warnings: compiled.warnings.clone(),
+        })
+    } else {
+        Err(GraphErrors(errors))
+    }
+}
+
+/// Compiles one variant (selected from `enabled` keywords) of a pass and returns its naga
+/// module, for export.
+pub fn compile_variant(
+    compiled: &CompiledGraph,
+    pass: &PassDesc,
+    enabled: &BTreeSet<String>,
+    compiler: &mut ShaderCompiler,
+) -> Result<(VariantKey, penumbra_shader::CompiledVariant), GraphError> {
+    let key = pass.select_variant(enabled);
+    compiler
+        .compile(&compiled.asset, pass, &key, &[])
+        .map(|v| (key, v))
+        .map_err(|e| wgsl_error(compiled, pass, e))
+}

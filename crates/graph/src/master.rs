@@ -1,0 +1,143 @@
+//! Master stacks: the slots a lit or unlit graph writes, per stage.
+
+use crate::format::GraphKind;
+use crate::nodes::Binding;
+use crate::types::{Value, ValueType};
+
+/// The main-light shadow keywords the pipeline sets (declared by lit graphs and by unlit graphs
+/// with `receive_shadows`).
+pub const SHADOW_KEYWORDS: &[&str] = &[
+    "_MAIN_LIGHT_SHADOWS",
+    "_MAIN_LIGHT_SHADOWS_CASCADE",
+    "_SHADOWS_SOFT",
+];
+
+/// A shader stage.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Stage {
+    /// The vertex stage.
+    Vertex,
+    /// The fragment stage.
+    Fragment,
+}
+
+impl Stage {
+    /// "vertex" / "fragment".
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Vertex => "vertex",
+            Stage::Fragment => "fragment",
+        }
+    }
+}
+
+/// One master-stack slot (or sub-graph output).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Slot {
+    /// Name in files (`BaseColor`).
+    pub name: String,
+    /// Member name in the generated description struct (`base_color`).
+    pub member: String,
+    /// Type.
+    pub ty: ValueType,
+    /// Stage that computes it.
+    pub stage: Stage,
+    /// Value when the file does not set it.
+    pub default: Value,
+    /// The vertex slots default to the mesh's own position, normal and tangent.
+    pub binding: Option<Binding>,
+}
+
+fn slot(name: &str, member: &str, stage: Stage, default: Value, binding: Option<Binding>) -> Slot {
+    Slot {
+        name: name.into(),
+        member: member.into(),
+        ty: default.ty(),
+        stage,
+        default,
+        binding,
+    }
+}
+
+fn vertex_slots() -> Vec<Slot> {
+    vec![
+        slot(
+            "Position",
+            "position",
+            Stage::Vertex,
+            Value::Vector3([0.0; 3]),
+            Some(Binding::PositionOS),
+        ),
+        slot(
+            "Normal",
+            "normal",
+            Stage::Vertex,
+            Value::Vector3([0.0, 0.0, 1.0]),
+            Some(Binding::NormalOS),
+        ),
+        slot(
+            "Tangent",
+            "tangent",
+            Stage::Vertex,
+            Value::Vector3([1.0, 0.0, 0.0]),
+            Some(Binding::TangentOS),
+        ),
+    ]
+}
+
+/// Every slot of a master stack, vertex block first.
+pub fn slots_for(kind: GraphKind) -> Vec<Slot> {
+    let f = Stage::Fragment;
+    let mut slots = vertex_slots();
+    match kind {
+        GraphKind::Lit => slots.extend([
+            slot("BaseColor", "base_color", f, Value::Vector3([0.5; 3]), None),
+            slot(
+                "NormalTS",
+                "normal_ts",
+                f,
+                Value::Vector3([0.0, 0.0, 1.0]),
+                None,
+            ),
+            slot("Emission", "emission", f, Value::Vector3([0.0; 3]), None),
+            slot("Specular", "specular", f, Value::Vector3([0.0; 3]), None),
+            slot("Smoothness", "smoothness", f, Value::Float(0.5), None),
+            slot("Occlusion", "occlusion", f, Value::Float(1.0), None),
+            slot("Alpha", "alpha", f, Value::Float(1.0), None),
+            slot(
+                "AlphaClipThreshold",
+                "alpha_clip_threshold",
+                f,
+                Value::Float(0.5),
+                None,
+            ),
+        ]),
+        GraphKind::Unlit => slots.extend([
+            slot("Color", "color", f, Value::Vector3([0.5; 3]), None),
+            slot("Alpha", "alpha", f, Value::Float(1.0), None),
+            slot(
+                "AlphaClipThreshold",
+                "alpha_clip_threshold",
+                f,
+                Value::Float(0.5),
+                None,
+            ),
+        ]),
+        GraphKind::SubGraph => return Vec::new(),
+    }
+    slots
+}
+
+/// Accepted alternative slot names (Unity's display names without spaces).
+pub fn slot_alias(kind: GraphKind, name: &str) -> &str {
+    match (kind, name) {
+        (_, "VertexPosition") => "Position",
+        (_, "VertexNormal") => "Normal",
+        (_, "VertexTangent") => "Tangent",
+        (GraphKind::Lit, "NormalTangentSpace") => "NormalTS",
+        (GraphKind::Lit, "SpecularColor") => "Specular",
+        (GraphKind::Lit, "AmbientOcclusion") => "Occlusion",
+        (GraphKind::Unlit, "BaseColor") => "Color",
+        (_, other) => other,
+    }
+}

@@ -1,0 +1,2008 @@
+//! From a parsed document to a resolved graph: properties and keywords checked, every node's
+//! ports and code built for its settings, edges connected, a topological order, and every port's
+//! concrete type (Shader Graph's promotion, truncation and dynamic-vector rules).
+//!
+//! Errors are collected, not returned at the first one, so `penumbra graph check` lists them
+//! all; a node with an error is left out of later checks that depend on it.
+
+use std::collections::{BTreeSet, HashMap};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use penumbra_shader::{PropertyDesc, PropertyKind, SamplerFilter, SamplerWrap, TextureDefault};
+
+use crate::error::{suggest, ErrorKind, GraphError};
+use crate::format::{GraphDocument, GraphKind, OutputValue, RawNode};
+use crate::master::{slots_for, Slot, Stage};
+use crate::nodes::{node_def, Binding, Code, EvalArgs, NodeSpec, PortDefault, PortType, Settings};
+use crate::subgraph::SubGraphFunction;
+use crate::types::{resolve_dynamic_vector, Value, ValueType};
+use crate::{eval::EvalContext, FileSource};
+
+/// Where an input port's value comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Source {
+    /// An edge from output `port` of node `node` (indices into the resolved graph).
+    Edge {
+        /// Source node index.
+        node: usize,
+        /// Output port index.
+        port: usize,
+    },
+    /// A constant (already converted to the port's type).
+    Constant(Value),
+    /// A mesh or camera binding.
+    Binding(Binding),
+    /// The sampler of the node's `Texture` input.
+    TextureSampler,
+    /// Nothing (an error was reported).
+    Missing,
+}
+
+/// A node after resolution.
+#[derive(Debug, Clone)]
+pub struct ResolvedNode {
+    /// The node id.
+    pub id: String,
+    /// Its type name.
+    pub type_name: String,
+    /// The WGSL name prefix of its variables (the sanitized id).
+    pub var: String,
+    /// The built spec, `None` when the node had an error.
+    pub spec: Option<NodeSpec>,
+    /// Input sources in port order.
+    pub inputs: Vec<Source>,
+    /// Whether an input's constant was written in the file (else it is the default).
+    pub explicit: Vec<bool>,
+    /// Resolved input types.
+    pub input_types: Vec<ValueType>,
+    /// Resolved output types.
+    pub output_types: Vec<ValueType>,
+    /// The resolved dynamic type (float when the node has none).
+    pub ty: ValueType,
+    /// Whether resolution of this node's types succeeded.
+    pub typed: bool,
+}
+
+/// A master-stack slot (or sub-graph output) and what feeds it.
+#[derive(Debug, Clone)]
+pub struct ResolvedSlot {
+    /// The slot.
+    pub slot: Slot,
+    /// Its source; `None` when the file leaves it at its default.
+    pub source: Option<Source>,
+}
+
+/// A boolean keyword of a graph.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Keyword {
+    /// Display name.
+    pub name: String,
+    /// The keyword (`FRESNEL_ON`).
+    pub reference: String,
+    /// `multi_compile` rather than `shader_feature`.
+    pub multi_compile: bool,
+    /// Fragment stage only (multi_compile_fragment).
+    pub fragment: bool,
+    /// Declared elsewhere (a pipeline keyword such as `_MAIN_LIGHT_SHADOWS`); not declared again.
+    pub predefined: bool,
+    /// Whether materials start with it enabled.
+    pub default: bool,
+}
+
+/// A sub graph's typed input.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SubInput {
+    /// Port name.
+    pub name: String,
+    /// Type.
+    pub ty: ValueType,
+    /// Default for an unconnected port (`None` for textures and samplers: required).
+    pub default: Option<Value>,
+    /// The WGSL parameter name.
+    pub param: String,
+}
+
+/// A graph after resolution.
+#[derive(Debug, Clone)]
+pub struct ResolvedGraph {
+    /// The document.
+    pub doc: GraphDocument,
+    /// Nodes in file order.
+    pub nodes: Vec<ResolvedNode>,
+    /// Node indices in dependency order (nodes on a cycle are left out).
+    pub order: Vec<usize>,
+    /// Master-stack slots (every slot of the kind) or sub-graph outputs.
+    pub slots: Vec<ResolvedSlot>,
+    /// Material properties, including samplers that SamplerState nodes add.
+    pub properties: Vec<PropertyDesc>,
+    /// Keywords, including those of sub graphs.
+    pub keywords: Vec<Keyword>,
+    /// Sub-graph inputs.
+    pub sub_inputs: Vec<SubInput>,
+    /// Sub graphs used by SubGraph nodes (directly).
+    pub subgraphs: Vec<Arc<SubGraphFunction>>,
+}
+
+/// Loads sub graphs and custom-function files, caching sub graphs and detecting recursion.
+pub struct Loader<'a> {
+    /// Where files come from.
+    pub files: &'a dyn FileSource,
+    stack: Vec<PathBuf>,
+    cache: HashMap<PathBuf, Result<Arc<SubGraphFunction>, ()>>,
+}
+
+impl<'a> Loader<'a> {
+    /// A loader reading through `files`.
+    pub fn new(files: &'a dyn FileSource) -> Self {
+        Loader {
+            files,
+            stack: Vec::new(),
+            cache: HashMap::new(),
+        }
+    }
+
+    /// Loads and resolves a sub graph for the SubGraph node `node` of `doc`; its errors are
+    /// appended to `errors` (once per file).
+    pub(crate) fn subgraph(
+        &mut self,
+        path: &Path,
+        doc: &GraphDocument,
+        node: &str,
+        errors: &mut Vec<GraphError>,
+    ) -> Option<Arc<SubGraphFunction>> {
+        let path = crate::normalize_path(path);
+        let here = || {
+            GraphError::new(ErrorKind::SubGraph, &doc.path, String::new())
+                .at_node(node)
+                .at(doc.node_location(node))
+        };
+        if self.stack.contains(&path) {
+            let chain: Vec<String> = self
+                .stack
+                .iter()
+                .chain(std::iter::once(&path))
+                .map(|p| p.display().to_string())
+                .collect();
+            let mut e = here();
+            e.message = format!(
+                "sub graph `{}` uses itself: {}; break the recursion",
+                path.display(),
+                chain.join(" -> ")
+            );
+            errors.push(e);
+            return None;
+        }
+        if let Some(cached) = self.cache.get(&path) {
+            return match cached {
+                Ok(f) => Some(f.clone()),
+                Err(()) => {
+                    let mut e = here();
+                    e.message =
+                        format!("sub graph `{}` has errors (reported above)", path.display());
+                    errors.push(e);
+                    None
+                }
+            };
+        }
+        let text = match self.files.read(&path) {
+            Ok(t) => t,
+            Err(io) => {
+                let mut e = here();
+                e.message = format!(
+                    "cannot read sub graph `{}` ({io}); `graph` is relative to this graph's folder",
+                    path.display()
+                );
+                errors.push(e);
+                return None;
+            }
+        };
+        let sub = match GraphDocument::parse(&text, &path) {
+            Ok(d) => d,
+            Err(e) => {
+                errors.push(e);
+                self.cache.insert(path, Err(()));
+                return None;
+            }
+        };
+        if sub.kind != GraphKind::SubGraph {
+            let mut e = here();
+            e.message = format!(
+                "`{}` is a `{}` graph, not a sub graph; SubGraph nodes use files with `\"kind\": \"subgraph\"`",
+                path.display(),
+                sub.kind.name()
+            );
+            errors.push(e);
+            return None;
+        }
+        self.stack.push(path.clone());
+        let (resolved, sub_errors) = resolve(sub, self);
+        self.stack.pop();
+        if !sub_errors.is_empty() {
+            errors.extend(sub_errors);
+            self.cache.insert(path, Err(()));
+            return None;
+        }
+        let function = Arc::new(SubGraphFunction::new(resolved));
+        self.cache.insert(path, Ok(function.clone()));
+        Some(function)
+    }
+}
+
+/// WGSL keywords and names the generated code uses, which references may not take.
+const RESERVED: &[&str] = &[
+    "material",
+    "MaterialProperties",
+    "frame",
+    "object",
+    "IN",
+    "input",
+    "output",
+    "Attributes",
+    "Varyings",
+    "GraphInputs",
+    "SurfaceDescription",
+    "VertexDescription",
+    "vertex",
+    "fragment",
+    "vertex_description",
+    "surface_description",
+    "globals",
+    "transforms",
+    "shadows",
+    "lighting",
+    "fn",
+    "let",
+    "var",
+    "const",
+    "struct",
+    "return",
+    "if",
+    "else",
+    "loop",
+    "for",
+    "while",
+    "switch",
+    "case",
+    "default",
+    "break",
+    "continue",
+    "discard",
+    "true",
+    "false",
+    "bool",
+    "f32",
+    "i32",
+    "u32",
+    "sampler",
+    "texture",
+];
+
+/// Whether `name` is a WGSL identifier that is not reserved.
+pub(crate) fn is_reference(name: &str) -> bool {
+    let mut chars = name.chars();
+    matches!(chars.next(), Some(c) if c.is_ascii_alphabetic() || c == '_')
+        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
+        && !name.starts_with("__")
+        && name != "_"
+        && !RESERVED.contains(&name)
+        && !name.starts_with("sg_")
+}
+
+/// A WGSL-safe version of `name` (letters, digits, `_`; never starting with a digit or `__`).
+pub(crate) fn sanitize(name: &str) -> String {
+    let mut s: String = name
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect();
+    while s.contains("__") {
+        s = s.replace("__", "_");
+    }
+    if s.is_empty() || s.starts_with(|c: char| c.is_ascii_digit()) || s.starts_with('_') {
+        s = format!("n{s}");
+    }
+    s
+}
+
+fn number_list(v: &serde_json::Value) -> Option<Vec<f32>> {
+    v.as_array()?
+        .iter()
+        .map(|x| x.as_f64().map(|x| x as f32))
+        .collect()
+}
+
+/// Converts a file property into the shader asset's property.
+fn property_desc(
+    p: &crate::format::RawProperty,
+    doc: &GraphDocument,
+) -> Result<PropertyDesc, GraphError> {
+    let err = |message: String| {
+        GraphError::new(ErrorKind::Invalid, &doc.path, message)
+            .at_port(&p.reference)
+            .at(doc.locate("reference", &p.reference))
+    };
+    let not_for = |field: &str, ok: bool| -> Result<(), GraphError> {
+        if ok {
+            Ok(())
+        } else {
+            Err(err(format!(
+                "property `{}` is a {}, which has no `{field}`; remove it",
+                p.reference, p.ty
+            )))
+        }
+    };
+    let kind = match p.ty.as_str() {
+        "color" => {
+            not_for("mode", p.mode.is_none())?;
+            not_for("min", p.min.is_none() && p.max.is_none())?;
+            not_for("srgb", p.srgb.is_none())?;
+            not_for("filter", p.filter.is_none() && p.wrap.is_none())?;
+            let hdr = p.hdr.unwrap_or(false);
+            let default = match &p.default {
+                None => [1.0; 4],
+                Some(v) => match number_list(v) {
+                    Some(c) if c.len() == 3 => [c[0], c[1], c[2], 1.0],
+                    Some(c) if c.len() == 4 => [c[0], c[1], c[2], c[3]],
+                    _ => {
+                        return Err(err(format!(
+                            "colour property `{}` needs `default` = [r, g, b] or [r, g, b, a] (linear)",
+                            p.reference
+                        )))
+                    }
+                },
+            };
+            if !hdr && default.iter().any(|c| *c > 1.0) {
+                return Err(err(format!(
+                    "colour property `{}` has components above 1 but is not HDR; add `\"hdr\": true` or lower them",
+                    p.reference
+                )));
+            }
+            PropertyKind::Color { hdr, default }
+        }
+        "float" => {
+            not_for("hdr", p.hdr.is_none())?;
+            not_for("srgb", p.srgb.is_none())?;
+            not_for("filter", p.filter.is_none() && p.wrap.is_none())?;
+            let range = match (p.min, p.max) {
+                (Some(lo), Some(hi)) if lo <= hi => Some((lo, hi)),
+                (Some(lo), Some(hi)) => {
+                    return Err(err(format!(
+                        "float property `{}` has min {lo} above max {hi}; swap them",
+                        p.reference
+                    )))
+                }
+                (None, None) => None,
+                _ => {
+                    return Err(err(format!(
+                        "float property `{}` needs both `min` and `max` for a range",
+                        p.reference
+                    )))
+                }
+            };
+            let slider = match p.mode.as_deref() {
+                None | Some("default") => false,
+                Some("slider") => true,
+                Some(other) => {
+                    return Err(err(format!(
+                        "float property `{}` has mode `{other}`; expected `default` or `slider`",
+                        p.reference
+                    )))
+                }
+            };
+            if slider && range.is_none() {
+                return Err(err(format!(
+                    "float property `{}` is a slider and needs `min` and `max`",
+                    p.reference
+                )));
+            }
+            let mut default = match &p.default {
+                None => 0.0,
+                Some(v) => v.as_f64().ok_or_else(|| {
+                    err(format!("float property `{}` needs a number `default`", p.reference))
+                })? as f32,
+            };
+            if let Some((lo, hi)) = range {
+                default = default.clamp(lo, hi);
+            }
+            PropertyKind::Float {
+                default,
+                range,
+                slider,
+            }
+        }
+        "vector2" | "vector3" | "vector4" => {
+            not_for("mode", p.mode.is_none() && p.hdr.is_none() && p.srgb.is_none())?;
+            not_for("min", p.min.is_none() && p.max.is_none())?;
+            not_for("filter", p.filter.is_none() && p.wrap.is_none())?;
+            let n: usize = p.ty[6..].parse().unwrap();
+            let mut default = [0.0; 4];
+            if let Some(v) = &p.default {
+                match number_list(v) {
+                    Some(c) if c.len() == n => default[..n].copy_from_slice(&c),
+                    _ => {
+                        return Err(err(format!(
+                            "{} property `{}` needs `default` with exactly {n} numbers",
+                            p.ty, p.reference
+                        )))
+                    }
+                }
+            }
+            PropertyKind::Vector {
+                components: n as u8,
+                default,
+            }
+        }
+        "texture2d" => {
+            not_for("mode", p.mode.is_none() && p.hdr.is_none())?;
+            not_for("min", p.min.is_none() && p.max.is_none())?;
+            not_for("filter", p.filter.is_none() && p.wrap.is_none())?;
+            let text = match &p.default {
+                None => "white".to_string(),
+                Some(serde_json::Value::String(s)) => s.clone(),
+                Some(_) => {
+                    return Err(err(format!(
+                        "texture property `{}` needs a string `default`: white, black, grey, bump or an image path",
+                        p.reference
+                    )))
+                }
+            };
+            let default = match text.as_str() {
+                "white" => TextureDefault::White,
+                "black" => TextureDefault::Black,
+                "grey" | "gray" => TextureDefault::Grey,
+                "bump" => TextureDefault::Bump,
+                path => TextureDefault::File(crate::normalize_path(&doc.dir().join(path))),
+            };
+            let srgb = p.srgb.unwrap_or(default != TextureDefault::Bump);
+            PropertyKind::Texture2D { default, srgb }
+        }
+        "sampler" => {
+            not_for("default", p.default.is_none())?;
+            not_for("mode", p.mode.is_none() && p.hdr.is_none() && p.srgb.is_none())?;
+            not_for("min", p.min.is_none() && p.max.is_none())?;
+            let filter = match p.filter.as_deref().map(str::to_lowercase).as_deref() {
+                None | Some("linear") | Some("trilinear") => SamplerFilter::Linear,
+                Some("point") => SamplerFilter::Point,
+                Some(other) => {
+                    return Err(err(format!(
+                        "sampler `{}` has filter `{other}`; expected `point` or `linear`",
+                        p.reference
+                    )))
+                }
+            };
+            let wrap = match p.wrap.as_deref().map(str::to_lowercase).as_deref() {
+                None | Some("repeat") => SamplerWrap::Repeat,
+                Some("clamp") => SamplerWrap::Clamp,
+                Some("mirror") => SamplerWrap::Mirror,
+                Some(other) => {
+                    return Err(err(format!(
+                        "sampler `{}` has wrap `{other}`; expected `repeat`, `clamp` or `mirror`",
+                        p.reference
+                    )))
+                }
+            };
+            PropertyKind::Sampler { filter, wrap }
+        }
+        "boolean" => {
+            return Err(err(format!(
+                "property `{}` is a boolean; material booleans are keywords here: declare it under `keywords` and use a Keyword node",
+                p.reference
+            )))
+        }
+        other => {
+            let types = ["color", "float", "vector2", "vector3", "vector4", "texture2d", "sampler"];
+            return Err(err(format!(
+                "property `{}` has type `{other}`; expected one of {}.{}",
+                p.reference,
+                types.join(", "),
+                suggest(other, types)
+            )));
+        }
+    };
+    Ok(PropertyDesc {
+        display_name: p.name.clone(),
+        reference: p.reference.clone(),
+        kind,
+    })
+}
+
+/// The graph type a property gives a Property node.
+pub(crate) fn property_type(kind: &PropertyKind) -> ValueType {
+    match kind {
+        PropertyKind::Color { .. } => ValueType::Vector4,
+        PropertyKind::Float { .. } => ValueType::Float,
+        PropertyKind::Vector { components, .. } => ValueType::vector(*components as usize),
+        PropertyKind::Texture2D { .. } => ValueType::Texture2D,
+        PropertyKind::Sampler { .. } => ValueType::Sampler,
+    }
+}
+
+/// The default value of a value property.
+pub(crate) fn property_value(kind: &PropertyKind) -> Option<Value> {
+    match kind {
+        PropertyKind::Color { default, .. } => Some(Value::Vector4(*default)),
+        PropertyKind::Float { default, .. } => Some(Value::Float(*default)),
+        PropertyKind::Vector {
+            components,
+            default,
+        } => Some(Value::vector(&default[..*components as usize])),
+        _ => None,
+    }
+}
+
+/// Parses "node.Port" into (node, port): split at the last `.`.
+pub(crate) fn split_ref(r: &str) -> Option<(&str, &str)> {
+    let at = r.rfind('.')?;
+    let (node, port) = (&r[..at], &r[at + 1..]);
+    (!node.is_empty() && !port.is_empty()).then_some((node, port))
+}
+
+/// Port-name aliases (Unity display names with characters ids cannot hold).
+fn port_alias(port: &str) -> &str {
+    match port {
+        "Color/Sky" | "Sky" => "ColorSky",
+        other => other,
+    }
+}
+
+struct Builder<'d> {
+    doc: &'d GraphDocument,
+    errors: Vec<GraphError>,
+}
+
+impl<'d> Builder<'d> {
+    fn error(&mut self, kind: ErrorKind, node: Option<&str>, port: Option<&str>, message: String) {
+        let mut e = GraphError::new(kind, &self.doc.path, message);
+        if let Some(n) = node {
+            e = e.at_node(n).at(self.doc.node_location(n));
+        }
+        if let Some(p) = port {
+            e = e.at_port(p);
+        }
+        self.errors.push(e);
+    }
+}
+
+/// Resolves a document. Returns the graph (as far as it could be built) and every error.
+pub fn resolve(doc: GraphDocument, loader: &mut Loader<'_>) -> (ResolvedGraph, Vec<GraphError>) {
+    let mut b = Builder {
+        doc: &doc,
+        errors: Vec::new(),
+    };
+
+    // ---- properties
+    let mut properties: Vec<PropertyDesc> = Vec::new();
+    if doc.kind == GraphKind::SubGraph && !doc.properties.is_empty() {
+        b.error(
+            ErrorKind::Invalid,
+            None,
+            Some("properties"),
+            "a sub graph has no material properties; declare its values as typed `inputs` and read them with Property nodes".into(),
+        );
+    }
+    for p in &doc.properties {
+        if !is_reference(&p.reference) {
+            b.errors.push(
+                GraphError::new(
+                    ErrorKind::Invalid,
+                    &doc.path,
+                    format!(
+                        "property reference `{}` must be a WGSL identifier (letters, digits, `_`, not starting with a digit or `__`) and not a reserved name; Unity's style is `_Name`",
+                        p.reference
+                    ),
+                )
+                .at_port(&p.reference)
+                .at(doc.locate("reference", &p.reference)),
+            );
+            continue;
+        }
+        match property_desc(p, &doc) {
+            Ok(desc) => {
+                let clash = properties.iter().any(|q| {
+                    q.reference == desc.reference
+                        || (matches!(q.kind, PropertyKind::Texture2D { .. })
+                            && format!("sampler{}", q.reference) == desc.reference)
+                        || (matches!(desc.kind, PropertyKind::Texture2D { .. })
+                            && format!("sampler{}", desc.reference) == q.reference)
+                });
+                if clash {
+                    b.errors.push(
+                        GraphError::new(
+                            ErrorKind::Duplicate,
+                            &doc.path,
+                            format!(
+                                "property reference `{}` is used twice (a texture `_X` also takes `sampler_X`); give each property its own reference",
+                                desc.reference
+                            ),
+                        )
+                        .at_port(&desc.reference)
+                        .at(doc.locate("reference", &desc.reference)),
+                    );
+                } else {
+                    properties.push(desc);
+                }
+            }
+            Err(e) => b.errors.push(e),
+        }
+    }
+    for desc in &properties {
+        if let PropertyKind::Texture2D {
+            default: TextureDefault::File(path),
+            ..
+        } = &desc.kind
+        {
+            if !loader.files.exists(path) {
+                b.errors.push(
+                    GraphError::new(
+                        ErrorKind::Io,
+                        &doc.path,
+                        format!(
+                            "texture property `{}` defaults to `{}`, which does not exist; the path is relative to the graph file",
+                            desc.reference,
+                            path.display()
+                        ),
+                    )
+                    .at_port(&desc.reference)
+                    .at(doc.locate("reference", &desc.reference)),
+                );
+            }
+        }
+    }
+
+    // ---- keywords
+    let mut keywords: Vec<Keyword> = Vec::new();
+    for k in &doc.keywords {
+        let at = doc.locate("reference", &k.reference);
+        let mut fail = |kind: ErrorKind, message: String| {
+            b.errors.push(
+                GraphError::new(kind, &doc.path, message)
+                    .at_port(&k.reference)
+                    .at(at),
+            )
+        };
+        if k.ty != "boolean" {
+            fail(
+                ErrorKind::Invalid,
+                format!(
+                    "keyword `{}` has type `{}`; only `boolean` keywords are supported",
+                    k.reference, k.ty
+                ),
+            );
+            continue;
+        }
+        if !penumbra_shader::variant::is_valid_keyword(&k.reference) {
+            fail(
+                ErrorKind::Invalid,
+                format!(
+                    "keyword `{}` must be UPPER_SNAKE_CASE (capital letters, digits, `_`, optionally one leading `_`), e.g. `FRESNEL_ON`",
+                    k.reference
+                ),
+            );
+            continue;
+        }
+        let definition = k.definition.as_deref().unwrap_or("shader_feature");
+        let (multi_compile, predefined) = match definition {
+            "shader_feature" => (false, false),
+            "multi_compile" => (true, false),
+            "predefined" => (false, true),
+            other => {
+                fail(
+                    ErrorKind::Invalid,
+                    format!(
+                        "keyword `{}` has definition `{other}`; expected `shader_feature`, `multi_compile` or `predefined`",
+                        k.reference
+                    ),
+                );
+                continue;
+            }
+        };
+        let fragment = match k.stage.as_deref() {
+            None | Some("all") => false,
+            Some("fragment") => true,
+            Some(other) => {
+                fail(
+                    ErrorKind::Invalid,
+                    format!(
+                        "keyword `{}` has stage `{other}`; expected `all` or `fragment`",
+                        k.reference
+                    ),
+                );
+                continue;
+            }
+        };
+        if let Some(scope) = k.scope.as_deref() {
+            if scope != "local" && scope != "global" {
+                fail(
+                    ErrorKind::Invalid,
+                    format!(
+                        "keyword `{}` has scope `{scope}`; expected `local` or `global`",
+                        k.reference
+                    ),
+                );
+                continue;
+            }
+        }
+        let pipeline = crate::master::SHADOW_KEYWORDS.contains(&k.reference.as_str());
+        if (pipeline && !predefined)
+            || penumbra_shader::variant::RESERVED_DEFINES.contains(&k.reference.as_str())
+            || k.reference == "SHADERGRAPH_PREVIEW"
+        {
+            fail(
+                ErrorKind::Invalid,
+                format!(
+                    "keyword `{}` is set by the pipeline; declare it with `\"definition\": \"predefined\"` to read it, or pick another name",
+                    k.reference
+                ),
+            );
+            continue;
+        }
+        if keywords.iter().any(|o| o.reference == k.reference)
+            || properties.iter().any(|p| p.reference == k.reference)
+        {
+            fail(
+                ErrorKind::Duplicate,
+                format!("keyword reference `{}` is declared twice", k.reference),
+            );
+            continue;
+        }
+        keywords.push(Keyword {
+            name: k.name.clone(),
+            reference: k.reference.clone(),
+            multi_compile,
+            fragment,
+            predefined,
+            default: k.default.unwrap_or(false),
+        });
+    }
+
+    // ---- sub-graph inputs
+    let mut sub_inputs: Vec<SubInput> = Vec::new();
+    if doc.kind != GraphKind::SubGraph && !doc.inputs.is_empty() {
+        b.error(
+            ErrorKind::Invalid,
+            None,
+            Some("inputs"),
+            "only sub graphs have typed `inputs`; a lit or unlit graph takes its values from `properties`".into(),
+        );
+    }
+    if doc.kind == GraphKind::SubGraph {
+        for input in &doc.inputs {
+            let at = doc.locate("name", &input.name);
+            let Some(ty) = ValueType::parse(&input.ty) else {
+                b.errors.push(
+                    GraphError::new(
+                        ErrorKind::Invalid,
+                        &doc.path,
+                        format!(
+                            "sub-graph input `{}` has type `{}`; expected one of {}",
+                            input.name,
+                            input.ty,
+                            ValueType::ALL.map(|t| t.name()).join(", ")
+                        ),
+                    )
+                    .at_port(&input.name)
+                    .at(at),
+                );
+                continue;
+            };
+            if sub_inputs.iter().any(|s| s.name == input.name) {
+                b.errors.push(
+                    GraphError::new(
+                        ErrorKind::Duplicate,
+                        &doc.path,
+                        format!("sub-graph input `{}` is declared twice", input.name),
+                    )
+                    .at_port(&input.name)
+                    .at(at),
+                );
+                continue;
+            }
+            let default = if ty.is_handle() {
+                None
+            } else {
+                match &input.default {
+                    Some(v) => match Value::from_json(v, ty) {
+                        Ok(v) => Some(v),
+                        Err(m) => {
+                            b.errors.push(
+                                GraphError::new(
+                                    ErrorKind::Invalid,
+                                    &doc.path,
+                                    format!("default of input `{}`: {m}", input.name),
+                                )
+                                .at_port(&input.name)
+                                .at(at),
+                            );
+                            continue;
+                        }
+                    },
+                    None => Some(match ty {
+                        ValueType::Boolean => Value::Boolean(false),
+                        ValueType::Matrix3 => Value::Matrix3([[0.0; 3]; 3]),
+                        ValueType::Matrix4 => Value::Matrix4([[0.0; 4]; 4]),
+                        t => Value::splat(t, 0.0),
+                    }),
+                }
+            };
+            sub_inputs.push(SubInput {
+                name: input.name.clone(),
+                ty,
+                default,
+                param: format!("in_{}", sanitize(&input.name)),
+            });
+        }
+    }
+
+    // ---- nodes
+    let mut nodes: Vec<ResolvedNode> = Vec::new();
+    let mut index: HashMap<String, usize> = HashMap::new();
+    let mut used_vars: BTreeSet<String> = BTreeSet::new();
+    let mut subgraphs: Vec<Arc<SubGraphFunction>> = Vec::new();
+    let mut raw_of: Vec<usize> = Vec::new();
+    for (raw_index, raw) in doc.nodes.iter().enumerate() {
+        if index.contains_key(&raw.id) {
+            b.error(
+                ErrorKind::Duplicate,
+                Some(&raw.id),
+                None,
+                format!(
+                    "node id `{}` is used by more than one node; ids must be unique",
+                    raw.id
+                ),
+            );
+            continue;
+        }
+        let mut var = sanitize(&raw.id);
+        if used_vars.contains(&var) {
+            let mut i = 2;
+            while used_vars.contains(&format!("{var}{i}")) {
+                i += 1;
+            }
+            var = format!("{var}{i}");
+        }
+        used_vars.insert(var.clone());
+        let spec = build_node(
+            raw,
+            &doc,
+            &properties,
+            &keywords,
+            &sub_inputs,
+            loader,
+            &mut b.errors,
+            &mut subgraphs,
+        );
+        index.insert(raw.id.clone(), nodes.len());
+        raw_of.push(raw_index);
+        let n_in = spec.as_ref().map_or(0, |s| s.inputs.len());
+        nodes.push(ResolvedNode {
+            id: raw.id.clone(),
+            type_name: raw.ty.clone(),
+            var,
+            inputs: vec![Source::Missing; n_in],
+            explicit: vec![false; n_in],
+            input_types: Vec::new(),
+            output_types: Vec::new(),
+            ty: ValueType::Float,
+            typed: false,
+            spec,
+        });
+    }
+    // Keywords and samplers of sub graphs join this graph's.
+    for sub in &subgraphs {
+        for k in &sub.graph.keywords {
+            match keywords.iter().find(|o| o.reference == k.reference) {
+                None => keywords.push(k.clone()),
+                Some(o) if o.multi_compile == k.multi_compile && o.fragment == k.fragment => {}
+                Some(_) => b.error(
+                    ErrorKind::Duplicate,
+                    None,
+                    Some(&k.reference),
+                    format!(
+                        "keyword `{}` is declared differently here and in sub graph `{}`; make the definitions match",
+                        k.reference,
+                        sub.graph.doc.path.display()
+                    ),
+                ),
+            }
+        }
+    }
+
+    // ---- constant inputs
+    for i in 0..nodes.len() {
+        let raw = &doc.nodes[raw_of[i]];
+        let Some(spec) = nodes[i].spec.clone() else {
+            continue;
+        };
+        for (port, value) in &raw.inputs {
+            let port_name = port_alias(port);
+            let Some(p) = spec.input(port_name) else {
+                let names: Vec<&str> = spec.inputs.iter().map(|p| p.name.as_str()).collect();
+                b.error(
+                    ErrorKind::UnknownPort,
+                    Some(&raw.id),
+                    Some(port),
+                    format!(
+                        "`{}` nodes have no input port `{port}`; their inputs are {}.{}",
+                        raw.ty,
+                        if names.is_empty() {
+                            "none".to_string()
+                        } else {
+                            names.join(", ")
+                        },
+                        suggest(port, names.iter().copied())
+                    ),
+                );
+                continue;
+            };
+            let ty = match spec.inputs[p].ty {
+                PortType::Fixed(t) => Some(t),
+                _ => None,
+            };
+            if let serde_json::Value::String(s) = value {
+                b.error(
+                    ErrorKind::Invalid,
+                    Some(&raw.id),
+                    Some(port),
+                    format!(
+                        "`inputs` holds constants; to connect `{s}`, add an edge {{\"from\": \"{s}\", \"to\": \"{}.{port}\"}}",
+                        raw.id
+                    ),
+                );
+                continue;
+            }
+            let parsed = match ty {
+                Some(t) if t.is_handle() => Err(format!(
+                    "a {t} cannot be a constant; connect {}",
+                    crate::types::example(t)
+                )),
+                Some(t) => Value::from_json(value, t),
+                None => Value::parse_json(value),
+            };
+            match parsed {
+                Ok(v) => {
+                    nodes[i].inputs[p] = Source::Constant(v);
+                    nodes[i].explicit[p] = true;
+                }
+                Err(m) => b.error(ErrorKind::TypeMismatch, Some(&raw.id), Some(port), m),
+            }
+        }
+    }
+
+    // ---- edges
+    let lookup_port = |b: &mut Builder<'_>,
+                       nodes: &[ResolvedNode],
+                       reference: &str,
+                       output: bool,
+                       edge_text: &str|
+     -> Option<(usize, usize)> {
+        let Some((node, port)) = split_ref(reference) else {
+            b.errors.push(
+                GraphError::new(
+                    ErrorKind::Syntax,
+                    &doc.path,
+                    format!("edge end `{reference}` must be `node.Port`"),
+                )
+                .at(doc.locate(if output { "from" } else { "to" }, edge_text)),
+            );
+            return None;
+        };
+        let Some(&i) = index.get(node) else {
+            let ids: Vec<&str> = nodes.iter().map(|n| n.id.as_str()).collect();
+            b.errors.push(
+                GraphError::new(
+                    ErrorKind::UnknownPort,
+                    &doc.path,
+                    format!(
+                        "edge end `{reference}` names node `{node}`, which does not exist.{}",
+                        suggest(node, ids)
+                    ),
+                )
+                .at_node(node)
+                .at_port(port)
+                .at(doc.locate(if output { "from" } else { "to" }, edge_text)),
+            );
+            return None;
+        };
+        let spec = nodes[i].spec.as_ref()?;
+        let port_name = port_alias(port);
+        let list = if output { &spec.outputs } else { &spec.inputs };
+        match list.iter().position(|p| p.name == port_name) {
+            Some(p) => Some((i, p)),
+            None => {
+                let other = if output { &spec.inputs } else { &spec.outputs };
+                let names: Vec<&str> = list.iter().map(|p| p.name.as_str()).collect();
+                let hint = if other.iter().any(|p| p.name == port_name) {
+                    format!(
+                        " `{port}` is an {} port; edges go from an output to an input",
+                        if output { "input" } else { "output" }
+                    )
+                } else {
+                    suggest(port, names.iter().copied())
+                };
+                b.errors.push(
+                    GraphError::new(
+                        ErrorKind::UnknownPort,
+                        &doc.path,
+                        format!(
+                            "`{}` nodes have no {} port `{port}`; their {}s are {}.{hint}",
+                            nodes[i].type_name,
+                            if output { "output" } else { "input" },
+                            if output { "output" } else { "input" },
+                            if names.is_empty() {
+                                "none".to_string()
+                            } else {
+                                names.join(", ")
+                            }
+                        ),
+                    )
+                    .at_node(node)
+                    .at_port(port)
+                    .at(doc.locate(if output { "from" } else { "to" }, edge_text)),
+                );
+                None
+            }
+        }
+    };
+    let mut incoming: Vec<Vec<usize>> = vec![Vec::new(); nodes.len()];
+    for edge in &doc.edges {
+        let from = lookup_port(&mut b, &nodes, &edge.from, true, &edge.from);
+        let to = lookup_port(&mut b, &nodes, &edge.to, false, &edge.to);
+        let (Some((fnode, fport)), Some((tnode, tport))) = (from, to) else {
+            continue;
+        };
+        if matches!(nodes[tnode].inputs[tport], Source::Edge { .. }) {
+            b.errors.push(
+                GraphError::new(
+                    ErrorKind::Duplicate,
+                    &doc.path,
+                    format!(
+                        "input `{}` has more than one edge; an input takes one edge",
+                        edge.to
+                    ),
+                )
+                .at_node(&nodes[tnode].id)
+                .at_port(&nodes[tnode].spec.as_ref().unwrap().inputs[tport].name)
+                .at(doc.locate("to", &edge.to)),
+            );
+            continue;
+        }
+        if nodes[tnode].explicit[tport] {
+            nodes[tnode].explicit[tport] = false;
+        }
+        nodes[tnode].inputs[tport] = Source::Edge {
+            node: fnode,
+            port: fport,
+        };
+        incoming[tnode].push(fnode);
+    }
+
+    // ---- topological order (Kahn), cycles
+    let mut order = Vec::new();
+    {
+        let mut remaining: Vec<usize> = incoming.iter().map(|v| v.len()).collect();
+        let mut outgoing: Vec<Vec<usize>> = vec![Vec::new(); nodes.len()];
+        for (to, froms) in incoming.iter().enumerate() {
+            for &f in froms {
+                outgoing[f].push(to);
+            }
+        }
+        let mut ready: Vec<usize> = (0..nodes.len())
+            .filter(|i| remaining[*i] == 0)
+            .rev()
+            .collect();
+        while let Some(n) = ready.pop() {
+            order.push(n);
+            for &m in outgoing[n].iter().rev() {
+                remaining[m] -= 1;
+                if remaining[m] == 0 {
+                    ready.push(m);
+                }
+            }
+        }
+        if order.len() < nodes.len() {
+            // Report one cycle: walk back along unresolved inputs.
+            let stuck: BTreeSet<usize> = (0..nodes.len()).filter(|i| remaining[*i] > 0).collect();
+            let start = *stuck.iter().next().unwrap();
+            let mut path = vec![start];
+            let mut current = start;
+            loop {
+                let next = incoming[current]
+                    .iter()
+                    .copied()
+                    .find(|f| stuck.contains(f));
+                let Some(next) = next else { break };
+                if let Some(pos) = path.iter().position(|p| *p == next) {
+                    path = path[pos..].to_vec();
+                    break;
+                }
+                path.push(next);
+                current = next;
+            }
+            path.reverse();
+            let names: Vec<String> = path.iter().map(|i| format!("`{}`", nodes[*i].id)).collect();
+            let first = path[0];
+            let port = nodes[first]
+                .inputs
+                .iter()
+                .position(|s| matches!(s, Source::Edge { node, .. } if stuck.contains(node)))
+                .and_then(|p| nodes[first].spec.as_ref().map(|s| s.inputs[p].name.clone()));
+            let mut e = GraphError::new(
+                ErrorKind::Cycle,
+                &doc.path,
+                format!(
+                    "the edges form a cycle: {} -> {}; a node cannot depend on its own output, remove one of these edges",
+                    names.join(" -> "),
+                    names[0]
+                ),
+            )
+            .at_node(&nodes[first].id)
+            .at(doc.node_location(&nodes[first].id));
+            if let Some(p) = port {
+                e = e.at_port(p);
+            }
+            b.errors.push(e);
+        }
+    }
+
+    // ---- types
+    for &n in &order {
+        resolve_node_types(&mut b, &mut nodes, n);
+    }
+
+    // ---- slots
+    let mut slots: Vec<ResolvedSlot> = Vec::new();
+    if doc.kind == GraphKind::SubGraph {
+        let mut seen = BTreeSet::new();
+        for o in &doc.sub_outputs {
+            let at = doc.locate("name", &o.name);
+            let Some(ty) = ValueType::parse(&o.ty).filter(|t| !t.is_handle()) else {
+                b.errors.push(
+                    GraphError::new(
+                        ErrorKind::Invalid,
+                        &doc.path,
+                        format!(
+                            "sub-graph output `{}` has type `{}`; outputs are float, vector2-4, matrix3/4 or boolean",
+                            o.name, o.ty
+                        ),
+                    )
+                    .at_port(&o.name)
+                    .at(at),
+                );
+                continue;
+            };
+            if !seen.insert(o.name.clone()) {
+                b.errors.push(
+                    GraphError::new(
+                        ErrorKind::Duplicate,
+                        &doc.path,
+                        format!("sub-graph output `{}` is declared twice", o.name),
+                    )
+                    .at_port(&o.name)
+                    .at(at),
+                );
+                continue;
+            }
+            let slot = Slot {
+                name: o.name.clone(),
+                member: sanitize(&o.name),
+                ty,
+                stage: Stage::Fragment,
+                default: match ty {
+                    ValueType::Boolean => Value::Boolean(false),
+                    ValueType::Matrix3 => Value::Matrix3([[0.0; 3]; 3]),
+                    ValueType::Matrix4 => Value::Matrix4([[0.0; 4]; 4]),
+                    t => Value::splat(t, 0.0),
+                },
+                binding: None,
+            };
+            let value = match (&o.from, &o.value) {
+                (Some(f), None) => OutputValue::Edge(f.clone()),
+                (None, Some(v)) => OutputValue::Constant(v.clone()),
+                (None, None) => {
+                    b.errors.push(
+                        GraphError::new(
+                            ErrorKind::MissingInput,
+                            &doc.path,
+                            format!(
+                                "sub-graph output `{}` needs `from` (an edge source `node.Port`) or a constant `value`",
+                                o.name
+                            ),
+                        )
+                        .at_port(&o.name)
+                        .at(at),
+                    );
+                    continue;
+                }
+                _ => {
+                    b.errors.push(
+                        GraphError::new(
+                            ErrorKind::Invalid,
+                            &doc.path,
+                            format!(
+                                "sub-graph output `{}` has both `from` and `value`; keep one",
+                                o.name
+                            ),
+                        )
+                        .at_port(&o.name)
+                        .at(at),
+                    );
+                    continue;
+                }
+            };
+            let source = slot_source(&mut b, &nodes, &index, &slot, &value, "from");
+            slots.push(ResolvedSlot {
+                slot,
+                source: Some(source),
+            });
+        }
+    } else {
+        let all = slots_for(doc.kind);
+        for slot in &all {
+            slots.push(ResolvedSlot {
+                slot: slot.clone(),
+                source: None,
+            });
+        }
+        for (name, value) in &doc.outputs {
+            let canonical = crate::master::slot_alias(doc.kind, name);
+            let Some(i) = slots.iter().position(|s| s.slot.name == canonical) else {
+                let names: Vec<&str> = all.iter().map(|s| s.name.as_str()).collect();
+                let extra = if name == "Metallic" {
+                    " (Penumbra's Lit is Blinn-Phong, so there is no Metallic; use Specular and Smoothness)"
+                } else {
+                    ""
+                };
+                b.errors.push(
+                    GraphError::new(
+                        ErrorKind::UnknownSlot,
+                        &doc.path,
+                        format!(
+                            "the {} master stack has no slot `{name}`{extra}; its slots are {}.{}",
+                            doc.kind.name(),
+                            names.join(", "),
+                            suggest(name, names.iter().copied())
+                        ),
+                    )
+                    .at_port(name)
+                    .at(doc
+                        .text
+                        .find(&format!("\"{name}\""))
+                        .map(|o| crate::format::line_col(&doc.text, o))),
+                );
+                continue;
+            };
+            let slot = slots[i].slot.clone();
+            let source = slot_source(&mut b, &nodes, &index, &slot, value, name);
+            slots[i].source = Some(source);
+        }
+    }
+
+    // ---- sampler states that SamplerState nodes (here and in sub graphs) need
+    let mut states: Vec<(String, String)> = nodes
+        .iter()
+        .filter_map(|n| n.spec.as_ref()?.sampler_state.clone())
+        .collect();
+    for sub in &subgraphs {
+        states.extend(sub.sampler_states.iter().cloned());
+    }
+    let mut auto_samplers = Vec::new();
+    for (filter, wrap) in states {
+        let reference = format!("SamplerState_{filter}_{wrap}");
+        let kind = PropertyKind::Sampler {
+            filter: if filter == "Point" {
+                SamplerFilter::Point
+            } else {
+                SamplerFilter::Linear
+            },
+            wrap: match wrap.as_str() {
+                "Clamp" => SamplerWrap::Clamp,
+                "Mirror" => SamplerWrap::Mirror,
+                _ => SamplerWrap::Repeat,
+            },
+        };
+        match properties.iter().find(|p| p.reference == reference) {
+            Some(p) if p.kind == kind => {}
+            Some(_) => b.error(
+                ErrorKind::Duplicate,
+                None,
+                Some(&reference),
+                format!(
+                    "property `{reference}` is not a {filter} / {wrap} sampler, but a SamplerState node needs that name; rename the property"
+                ),
+            ),
+            None if auto_samplers.iter().any(|p: &PropertyDesc| p.reference == reference) => {}
+            None => auto_samplers.push(PropertyDesc {
+                display_name: reference.clone(),
+                reference,
+                kind,
+            }),
+        }
+    }
+    properties.extend(auto_samplers);
+
+    let errors = b.errors;
+    (
+        ResolvedGraph {
+            doc,
+            nodes,
+            order,
+            slots,
+            properties,
+            keywords,
+            sub_inputs,
+            subgraphs,
+        },
+        errors,
+    )
+}
+
+/// Resolves a slot's source and checks its type.
+fn slot_source(
+    b: &mut Builder<'_>,
+    nodes: &[ResolvedNode],
+    index: &HashMap<String, usize>,
+    slot: &Slot,
+    value: &OutputValue,
+    key: &str,
+) -> Source {
+    let doc = b.doc;
+    match value {
+        OutputValue::Constant(v) => match Value::from_json(v, slot.ty) {
+            Ok(v) => Source::Constant(v),
+            Err(m) => {
+                b.errors.push(
+                    GraphError::new(
+                        ErrorKind::TypeMismatch,
+                        &doc.path,
+                        format!("slot `{}`: {m}", slot.name),
+                    )
+                    .at_port(&slot.name),
+                );
+                Source::Missing
+            }
+        },
+        OutputValue::Edge(r) => {
+            let at = doc.locate(key, r);
+            let Some((node, port)) = split_ref(r) else {
+                b.errors.push(
+                    GraphError::new(
+                        ErrorKind::Syntax,
+                        &doc.path,
+                        format!(
+                            "slot `{}` is `{r}`; write `node.Port` or a constant",
+                            slot.name
+                        ),
+                    )
+                    .at_port(&slot.name)
+                    .at(at),
+                );
+                return Source::Missing;
+            };
+            let Some(&i) = index.get(node) else {
+                let ids: Vec<&str> = nodes.iter().map(|n| n.id.as_str()).collect();
+                b.errors.push(
+                    GraphError::new(
+                        ErrorKind::UnknownPort,
+                        &doc.path,
+                        format!(
+                            "slot `{}` reads `{r}`, but there is no node `{node}`.{}",
+                            slot.name,
+                            suggest(node, ids)
+                        ),
+                    )
+                    .at_node(node)
+                    .at_port(port)
+                    .at(at),
+                );
+                return Source::Missing;
+            };
+            let Some(spec) = &nodes[i].spec else {
+                return Source::Missing;
+            };
+            let Some(p) = spec.output(port_alias(port)) else {
+                let names: Vec<&str> = spec.outputs.iter().map(|p| p.name.as_str()).collect();
+                b.errors.push(
+                    GraphError::new(
+                        ErrorKind::UnknownPort,
+                        &doc.path,
+                        format!(
+                            "`{}` nodes have no output port `{port}`; their outputs are {}.{}",
+                            nodes[i].type_name,
+                            names.join(", "),
+                            suggest(port, names.iter().copied())
+                        ),
+                    )
+                    .at_node(node)
+                    .at_port(port)
+                    .at(at),
+                );
+                return Source::Missing;
+            };
+            if nodes[i].typed {
+                let from = nodes[i].output_types[p];
+                if !from.converts_to(slot.ty) {
+                    b.errors.push(
+                        GraphError::new(
+                            ErrorKind::TypeMismatch,
+                            &doc.path,
+                            format!(
+                                "slot `{}` takes a {} but `{r}` is a {from}; connect a {} output",
+                                slot.name, slot.ty, slot.ty
+                            ),
+                        )
+                        .at_node(node)
+                        .at_port(port)
+                        .at(at),
+                    );
+                    return Source::Missing;
+                }
+            }
+            Source::Edge { node: i, port: p }
+        }
+    }
+}
+
+/// Multiply's type rule: (A, B, Out).
+fn multiply_types(
+    a: ValueType,
+    b: ValueType,
+    a_counts: bool,
+    b_counts: bool,
+) -> Result<(ValueType, ValueType, ValueType), String> {
+    use ValueType::*;
+    let dim = |m: ValueType| if m == Matrix3 { 3 } else { 4 };
+    match (a.is_matrix(), b.is_matrix()) {
+        (false, false) => {
+            let participants: Vec<ValueType> = [(a, a_counts), (b, b_counts)]
+                .iter()
+                .filter(|(_, c)| *c)
+                .map(|(t, _)| *t)
+                .collect();
+            let t = resolve_dynamic_vector(&participants)
+                .map_err(|bad| format!("Multiply takes vectors or matrices, not a {bad}"))?;
+            Ok((t, t, t))
+        }
+        (true, true) => {
+            let m = if dim(a).min(dim(b)) == 3 {
+                Matrix3
+            } else {
+                Matrix4
+            };
+            Ok((m, m, m))
+        }
+        (true, false) if b == Float => Ok((a, Float, a)),
+        (false, true) if a == Float => Ok((Float, b, b)),
+        (true, false) => {
+            let v = ValueType::vector(dim(a));
+            Ok((a, v, v))
+        }
+        (false, true) => {
+            let v = ValueType::vector(dim(b));
+            Ok((v, b, v))
+        }
+    }
+}
+
+/// Resolves the port types of node `n` (its sources are resolved).
+fn resolve_node_types(b: &mut Builder<'_>, nodes: &mut [ResolvedNode], n: usize) {
+    let Some(spec) = nodes[n].spec.clone() else {
+        return;
+    };
+    let id = nodes[n].id.clone();
+    // Source types and whether each input takes part in dynamic resolution.
+    let mut source_types: Vec<Option<ValueType>> = Vec::new();
+    let mut counts: Vec<bool> = Vec::new();
+    let mut ok = true;
+    for (i, port) in spec.inputs.iter().enumerate() {
+        let (st, c) = match &nodes[n].inputs[i] {
+            Source::Edge { node, port } => {
+                if nodes[*node].typed {
+                    (Some(nodes[*node].output_types[*port]), true)
+                } else {
+                    ok = false;
+                    (None, false)
+                }
+            }
+            Source::Constant(v) => (Some(v.ty()), nodes[n].explicit[i]),
+            _ => match &port.default {
+                PortDefault::Value(v) => (Some(v.ty()), false),
+                PortDefault::Binding(bind) => (Some(bind.ty()), false),
+                _ => (None, false),
+            },
+        };
+        source_types.push(st);
+        counts.push(c);
+    }
+    if !ok {
+        return; // an upstream node failed; its error is reported
+    }
+    let input_port_name = |i: usize| spec.inputs[i].name.clone();
+    // Dynamic type.
+    let dynamic: Vec<(usize, ValueType)> = spec
+        .inputs
+        .iter()
+        .enumerate()
+        .filter(|(i, p)| p.ty == PortType::Dynamic && counts[*i])
+        .filter_map(|(i, _)| source_types[i].map(|t| (i, t)))
+        .collect();
+    let ty = match resolve_dynamic_vector(&dynamic.iter().map(|(_, t)| *t).collect::<Vec<_>>()) {
+        Ok(t) => t,
+        Err(bad) => {
+            let (i, _) = dynamic.iter().find(|(_, t)| *t == bad).unwrap();
+            b.error(
+                ErrorKind::TypeMismatch,
+                Some(&id),
+                Some(&input_port_name(*i)),
+                format!(
+                    "this port takes a float or vector (dynamic vector), but its source is a {bad}; connect a float or vector output"
+                ),
+            );
+            return;
+        }
+    };
+    let mut mul: Option<(ValueType, ValueType, ValueType)> = None;
+    if spec.inputs.iter().any(|p| p.ty == PortType::DynamicMatrix) {
+        let a = source_types[0].unwrap_or(ValueType::Float);
+        let bt = source_types[1].unwrap_or(ValueType::Float);
+        for (i, t) in [a, bt].iter().enumerate() {
+            if !(t.is_vector() || t.is_matrix()) {
+                b.error(
+                    ErrorKind::TypeMismatch,
+                    Some(&id),
+                    Some(&input_port_name(i)),
+                    format!("Multiply takes floats, vectors or matrices, but this source is a {t}"),
+                );
+                return;
+            }
+        }
+        match multiply_types(a, bt, counts[0], counts[1]) {
+            Ok(t) => mul = Some(t),
+            Err(m) => {
+                b.error(ErrorKind::TypeMismatch, Some(&id), Some("A"), m);
+                return;
+            }
+        }
+    }
+    let mut input_types = Vec::new();
+    for (i, port) in spec.inputs.iter().enumerate() {
+        let t = match port.ty {
+            PortType::Fixed(t) => t,
+            PortType::Dynamic => ty,
+            PortType::DynamicMatrix => {
+                let (a, bt, _) = mul.unwrap();
+                if i == 0 {
+                    a
+                } else {
+                    bt
+                }
+            }
+            PortType::Any => source_types[i].unwrap_or(ValueType::Float),
+        };
+        input_types.push(t);
+    }
+    let mut failed = false;
+    for (i, port) in spec.inputs.iter().enumerate() {
+        let want = input_types[i];
+        match nodes[n].inputs[i].clone() {
+            Source::Edge { node, port: p } => {
+                let from = nodes[node].output_types[p];
+                if !from.converts_to(want) {
+                    let src = format!(
+                        "{}.{}",
+                        nodes[node].id,
+                        nodes[node].spec.as_ref().unwrap().outputs[p].name
+                    );
+                    b.error(
+                        ErrorKind::TypeMismatch,
+                        Some(&id),
+                        Some(&port.name),
+                        format!(
+                            "this port takes a {want} but `{src}` is a {from}; {}",
+                            if want.is_handle() || from.is_handle() {
+                                format!("connect {}", crate::types::example(want))
+                            } else if want == ValueType::Boolean || from == ValueType::Boolean {
+                                "booleans only connect to boolean ports (use Comparison to make one)".to_string()
+                            } else {
+                                "vectors and matrices do not convert into each other".to_string()
+                            }
+                        ),
+                    );
+                    failed = true;
+                }
+            }
+            Source::Constant(v) => match v.convert(want) {
+                Some(c) => nodes[n].inputs[i] = Source::Constant(c),
+                None => {
+                    b.error(
+                        ErrorKind::TypeMismatch,
+                        Some(&id),
+                        Some(&port.name),
+                        format!(
+                            "the constant is a {} but this port takes a {want}; write {}",
+                            v.ty(),
+                            crate::types::example(want)
+                        ),
+                    );
+                    failed = true;
+                }
+            },
+            _ => match &port.default {
+                PortDefault::Value(v) => {
+                    nodes[n].inputs[i] = Source::Constant(v.convert(want).unwrap_or(*v));
+                }
+                PortDefault::Binding(bind) => nodes[n].inputs[i] = Source::Binding(*bind),
+                PortDefault::TextureSampler => nodes[n].inputs[i] = Source::TextureSampler,
+                PortDefault::Required => {
+                    b.error(
+                        ErrorKind::MissingInput,
+                        Some(&id),
+                        Some(&port.name),
+                        format!(
+                            "`{}` needs this input connected: {}",
+                            nodes[n].type_name,
+                            crate::types::example(want)
+                        ),
+                    );
+                    failed = true;
+                }
+            },
+        }
+    }
+    let output_types: Vec<ValueType> = spec
+        .outputs
+        .iter()
+        .map(|p| match p.ty {
+            PortType::Fixed(t) => t,
+            PortType::Dynamic => ty,
+            PortType::DynamicMatrix => mul.unwrap().2,
+            PortType::Any => input_types.first().copied().unwrap_or(ValueType::Float),
+        })
+        .collect();
+    // Code that depends on the resolved type (Swizzle's mask, say).
+    let code_check = match &spec.code {
+        Code::Exprs(f) => f(ty).err(),
+        Code::Lines(f) => f(ty).err(),
+        _ => None,
+    };
+    if let Some(m) = code_check {
+        b.error(ErrorKind::Invalid, Some(&id), None, m);
+        failed = true;
+    }
+    let node = &mut nodes[n];
+    node.input_types = input_types;
+    node.output_types = output_types;
+    node.ty = ty;
+    node.typed = !failed;
+}
+
+/// Builds a node's spec (special nodes need the graph), reporting errors.
+#[allow(clippy::too_many_arguments)]
+fn build_node(
+    raw: &RawNode,
+    doc: &GraphDocument,
+    properties: &[PropertyDesc],
+    keywords: &[Keyword],
+    sub_inputs: &[SubInput],
+    loader: &mut Loader<'_>,
+    errors: &mut Vec<GraphError>,
+    subgraphs: &mut Vec<Arc<SubGraphFunction>>,
+) -> Option<NodeSpec> {
+    let err = |kind: ErrorKind, port: Option<&str>, message: String| {
+        let mut e = GraphError::new(kind, &doc.path, message)
+            .at_node(&raw.id)
+            .at(doc.node_location(&raw.id));
+        if let Some(p) = port {
+            e = e.at_port(p);
+        }
+        e
+    };
+    let Some(def) = node_def(&raw.ty) else {
+        let names: Vec<&str> = crate::nodes::library().iter().map(|d| d.name).collect();
+        let spaced = raw.ty.replace(' ', "");
+        let hint = if names.contains(&spaced.as_str()) {
+            format!(" Node types are written without spaces: `{spaced}`.")
+        } else {
+            suggest(&raw.ty, names.iter().copied())
+        };
+        errors.push(err(
+            ErrorKind::UnknownNodeType,
+            None,
+            format!(
+                "unknown node type `{}`.{hint} docs/nodes.md lists every node",
+                raw.ty
+            ),
+        ));
+        return None;
+    };
+    for key in raw.settings.keys() {
+        if !def.settings.contains(&key.as_str()) {
+            errors.push(err(
+                ErrorKind::Invalid,
+                Some(key),
+                format!(
+                    "`{}` nodes have no setting `{key}`; {}.{}",
+                    def.name,
+                    if def.settings.is_empty() {
+                        "they have no settings".to_string()
+                    } else {
+                        format!("their settings are {}", def.settings.join(", "))
+                    },
+                    suggest(key, def.settings.iter().copied())
+                ),
+            ));
+            return None;
+        }
+    }
+    let settings = Settings::new(&raw.settings);
+    match def.name {
+        "Property" => {
+            let reference = match settings.required_string("property", "\"_Reference\"") {
+                Ok(r) => r,
+                Err(m) => {
+                    errors.push(err(ErrorKind::UnknownProperty, Some("property"), m));
+                    return None;
+                }
+            };
+            if doc.kind == GraphKind::SubGraph {
+                let Some(input) = sub_inputs.iter().find(|i| i.name == reference) else {
+                    let names: Vec<&str> = sub_inputs.iter().map(|i| i.name.as_str()).collect();
+                    errors.push(err(
+                        ErrorKind::UnknownProperty,
+                        Some("property"),
+                        format!(
+                            "this sub graph has no input `{reference}`; its inputs are {}.{}",
+                            if names.is_empty() {
+                                "none".into()
+                            } else {
+                                names.join(", ")
+                            },
+                            suggest(reference, names.iter().copied())
+                        ),
+                    ));
+                    return None;
+                };
+                let out = crate::nodes::PortSpec::new(
+                    "Out",
+                    PortType::Fixed(input.ty),
+                    PortDefault::Required,
+                );
+                let code = if input.ty.is_handle() {
+                    Code::Handle {
+                        expr: input.param.clone(),
+                        sampler: (input.ty == ValueType::Texture2D)
+                            .then(|| format!("{}_sampler", input.param)),
+                    }
+                } else {
+                    Code::expr(&input.param)
+                };
+                let name = input.name.clone();
+                let default = input.default;
+                return Some(NodeSpec::new(vec![], vec![out], code).eval(move |a| {
+                    a.ctx
+                        .properties
+                        .get(&name)
+                        .copied()
+                        .or(default)
+                        .map(|v| vec![v])
+                        .ok_or_else(|| format!("input `{name}` has no value"))
+                }));
+            }
+            let Some(p) = properties
+                .iter()
+                .find(|p| p.reference == reference)
+                .or_else(|| properties.iter().find(|p| p.display_name == reference))
+            else {
+                let names: Vec<&str> = properties.iter().map(|p| p.reference.as_str()).collect();
+                errors.push(err(
+                    ErrorKind::UnknownProperty,
+                    Some("property"),
+                    format!(
+                        "there is no property `{reference}`; the properties are {}.{}",
+                        if names.is_empty() {
+                            "none".into()
+                        } else {
+                            names.join(", ")
+                        },
+                        suggest(reference, names.iter().copied())
+                    ),
+                ));
+                return None;
+            };
+            let ty = property_type(&p.kind);
+            let out =
+                crate::nodes::PortSpec::new("Out", PortType::Fixed(ty), PortDefault::Required);
+            let code = match ty {
+                ValueType::Texture2D => Code::Handle {
+                    expr: p.reference.clone(),
+                    sampler: Some(penumbra_shader::MaterialLayout::texture_sampler_name(
+                        &p.reference,
+                    )),
+                },
+                ValueType::Sampler => Code::Handle {
+                    expr: p.reference.clone(),
+                    sampler: None,
+                },
+                _ => Code::expr(&format!("material.{}", p.reference)),
+            };
+            let reference = p.reference.clone();
+            let default = property_value(&p.kind);
+            Some(
+                NodeSpec::new(vec![], vec![out], code).eval(move |a: &EvalArgs<'_>| {
+                    a.ctx
+                        .properties
+                        .get(&reference)
+                        .copied()
+                        .or(default)
+                        .map(|v| vec![v])
+                        .ok_or_else(|| format!("property `{reference}` is a texture or sampler"))
+                }),
+            )
+        }
+        "Keyword" => {
+            let reference = match settings.required_string("keyword", "\"KEYWORD_ON\"") {
+                Ok(r) => r,
+                Err(m) => {
+                    errors.push(err(ErrorKind::UnknownKeyword, Some("keyword"), m));
+                    return None;
+                }
+            };
+            let Some(k) = keywords
+                .iter()
+                .find(|k| k.reference == reference)
+                .or_else(|| keywords.iter().find(|k| k.name == reference))
+            else {
+                let names: Vec<&str> = keywords.iter().map(|k| k.reference.as_str()).collect();
+                errors.push(err(
+                    ErrorKind::UnknownKeyword,
+                    Some("keyword"),
+                    format!(
+                        "there is no keyword `{reference}`; declare it under `keywords` (the keywords are {}).{}",
+                        if names.is_empty() { "none".into() } else { names.join(", ") },
+                        suggest(reference, names.iter().copied())
+                    ),
+                ));
+                return None;
+            };
+            let reference = k.reference.clone();
+            let default = k.default;
+            Some(
+                NodeSpec::new(
+                    vec![
+                        crate::nodes::PortSpec::new(
+                            "On",
+                            PortType::Dynamic,
+                            PortDefault::Value(Value::Float(1.0)),
+                        ),
+                        crate::nodes::PortSpec::new(
+                            "Off",
+                            PortType::Dynamic,
+                            PortDefault::Value(Value::Float(0.0)),
+                        ),
+                    ],
+                    vec![crate::nodes::PortSpec::new(
+                        "Out",
+                        PortType::Dynamic,
+                        PortDefault::Required,
+                    )],
+                    Code::Keyword(reference.clone()),
+                )
+                .eval(move |a| {
+                    let on = match &a.ctx.keywords {
+                        Some(list) => list.contains(&reference),
+                        None => default,
+                    };
+                    Ok(vec![if on { a.inputs[0] } else { a.inputs[1] }])
+                }),
+            )
+        }
+        "CustomFunction" => match crate::custom::build(raw, doc, loader.files) {
+            Ok(s) => Some(s),
+            Err(e) => {
+                errors.push(e);
+                None
+            }
+        },
+        "SubGraph" => {
+            let file = match settings.required_string("graph", "\"my.subgraph.json\"") {
+                Ok(f) => f,
+                Err(m) => {
+                    errors.push(err(ErrorKind::SubGraph, Some("graph"), m));
+                    return None;
+                }
+            };
+            let path = doc.dir().join(file);
+            let function = loader.subgraph(&path, doc, &raw.id, errors)?;
+            if !subgraphs.iter().any(|s| Arc::ptr_eq(s, &function)) {
+                subgraphs.push(function.clone());
+            }
+            Some(function.node_spec())
+        }
+        _ => match (def.build)(&settings) {
+            Ok(spec) => Some(spec),
+            Err(m) => {
+                errors.push(err(ErrorKind::Invalid, None, m));
+                None
+            }
+        },
+    }
+}
+
+impl ResolvedGraph {
+    /// The node with this id.
+    pub fn node(&self, id: &str) -> Option<usize> {
+        self.nodes.iter().position(|n| n.id == id)
+    }
+
+    /// The slot with this name.
+    pub fn slot(&self, name: &str) -> Option<&ResolvedSlot> {
+        self.slots.iter().find(|s| s.slot.name == name)
+    }
+
+    /// Evaluates output `port` of node `id` with the CPU references, reading input nodes from
+    /// `ctx`. `Err` names the node that has no CPU reference (texture sampling, custom code).
+    pub fn evaluate(&self, id: &str, port: &str, ctx: &EvalContext) -> Result<Value, String> {
+        let n = self.node(id).ok_or_else(|| format!("no node `{id}`"))?;
+        let spec = self.nodes[n]
+            .spec
+            .as_ref()
+            .ok_or_else(|| format!("node `{id}` has errors"))?;
+        let p = spec
+            .output(port_alias(port))
+            .ok_or_else(|| format!("node `{id}` has no output `{port}`"))?;
+        let mut memo: HashMap<usize, Vec<Value>> = HashMap::new();
+        let outs = self.eval_node(n, ctx, &mut memo)?;
+        Ok(outs[p])
+    }
+
+    pub(crate) fn eval_node(
+        &self,
+        n: usize,
+        ctx: &EvalContext,
+        memo: &mut HashMap<usize, Vec<Value>>,
+    ) -> Result<Vec<Value>, String> {
+        if let Some(v) = memo.get(&n) {
+            return Ok(v.clone());
+        }
+        let node = &self.nodes[n];
+        let spec = node
+            .spec
+            .as_ref()
+            .ok_or_else(|| format!("node `{}` has errors", node.id))?;
+        if !node.typed {
+            return Err(format!("node `{}` has type errors", node.id));
+        }
+        let eval = spec.eval.as_ref().ok_or_else(|| {
+            format!(
+                "node `{}` ({}) has no CPU reference: it samples a texture, uses derivatives or runs custom code",
+                node.id, node.type_name
+            )
+        })?;
+        let mut inputs = Vec::new();
+        for (i, source) in node.inputs.iter().enumerate() {
+            let want = node.input_types[i];
+            let v = match source {
+                Source::Edge { node: m, port } => {
+                    let outs = self.eval_node(*m, ctx, memo)?;
+                    outs[*port]
+                }
+                Source::Constant(v) => *v,
+                Source::Binding(b) => ctx.field(crate::codegen::binding_field(*b)),
+                Source::TextureSampler | Source::Missing => {
+                    return Err(format!("node `{}` reads a texture or sampler", node.id))
+                }
+            };
+            inputs.push(
+                v.convert(want)
+                    .ok_or_else(|| format!("cannot convert input {i} of `{}`", node.id))?,
+            );
+        }
+        let out = eval(&EvalArgs {
+            inputs: &inputs,
+            ty: node.ty,
+            ctx,
+        })
+        .map_err(|m| format!("node `{}`: {m}", node.id))?;
+        memo.insert(n, out.clone());
+        Ok(out)
+    }
+}

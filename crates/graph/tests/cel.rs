@@ -1,0 +1,74 @@
+//! The seed's cel shader: it checks, has 12 ForwardLit variants, every variant validates, and
+//! every node previews.
+
+use std::path::{Path, PathBuf};
+
+use penumbra_graph::{ErrorKind, GraphKind};
+use penumbra_shader::{LightMode, ShaderCompiler, VariantKey};
+
+fn cel_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/graphs/cel/cel.graph.json")
+}
+
+#[test]
+fn cel_graph_checks_and_every_variant_validates() {
+    let compiled = match penumbra_graph::compile_file(&cel_path()) {
+        Ok(c) => c,
+        Err(e) => panic!("{e}"),
+    };
+    assert_eq!(compiled.graph.doc.kind, GraphKind::Lit);
+    let mut compiler = ShaderCompiler::new().unwrap();
+    let report = match penumbra_graph::check(&compiled, &mut compiler) {
+        Ok(r) => r,
+        Err(e) => {
+            for p in &compiled.asset.passes {
+                eprintln!("==== {}\n{}", p.name, p.source);
+            }
+            panic!("{e}")
+        }
+    };
+    assert!(report.warnings.is_empty(), "{:?}", report.warnings);
+    let forward = compiled.asset.pass(LightMode::ForwardLit).unwrap();
+    let variants = forward.declared_variants();
+    assert_eq!(variants.len(), 12, "{variants:?}");
+    assert!(variants.contains(&VariantKey::new([
+        "FRESNEL_ON",
+        "_MAIN_LIGHT_SHADOWS_CASCADE",
+        "_SHADOWS_SOFT"
+    ])));
+    assert_eq!(
+        report.passes,
+        vec![
+            ("ForwardLit".to_string(), 12),
+            ("ShadowCaster".to_string(), 1)
+        ]
+    );
+    assert_eq!(compiled.default_keywords, vec!["FRESNEL_ON".to_string()]);
+    let caster = compiled.asset.pass(LightMode::ShadowCaster).unwrap();
+    assert_eq!(caster.fragment_entry, None);
+    assert!(caster.state.color_mask.is_none());
+}
+
+#[test]
+fn every_cel_node_previews() {
+    let graph = penumbra_graph::load(&cel_path()).unwrap_or_else(|e| panic!("{e}"));
+    let mut compiler = ShaderCompiler::new().unwrap();
+    for node in &graph.nodes {
+        let preview = penumbra_graph::compile_preview(&graph, &node.id)
+            .unwrap_or_else(|e| panic!("preview of `{}`: {e}", node.id));
+        let pass = &preview.asset.passes[0];
+        assert_eq!(pass.light_mode, LightMode::Unlit);
+        assert!(pass
+            .keywords
+            .defines
+            .contains(&"SHADERGRAPH_PREVIEW".to_string()));
+        for key in pass.declared_variants() {
+            compiler
+                .compile(&preview.asset, pass, &key, &[])
+                .unwrap_or_else(|e| {
+                    panic!("preview of `{}` [{key}]: {e}\n{}", node.id, pass.source)
+                });
+        }
+    }
+    let _ = ErrorKind::Io;
+}
