@@ -35,7 +35,7 @@ fn compute_cascade_index(position_ws: vec3<f32>) -> u32 {
         let i = 3u - k;
         let sphere = frame.cascade_spheres[i];
         let from_center = position_ws - sphere.xyz;
-        index = select(index, i, i < count && dot(from_center, from_center) < sphere.w);
+        index = select(index, i, i < count & dot(from_center, from_center) < sphere.w);
     }
     return index;
 }
@@ -79,7 +79,7 @@ fn main_light_cascade_blend(position_ws: vec3<f32>, cascade: u32) -> f32 {
     let next = min(cascade + 1u, 3u);
     let next_sphere = frame.cascade_spheres[next];
     let from_next = position_ws - next_sphere.xyz;
-    let usable = band > 0.0 && cascade + 1u < main_light_cascade_count() && dot(from_next, from_next) < next_sphere.w;
+    let usable = band > 0.0 & cascade + 1u < main_light_cascade_count() & dot(from_next, from_next) < next_sphere.w;
     let sphere = frame.cascade_spheres[min(cascade, 3u)];
     let from_center = position_ws - sphere.xyz;
     let relative = sqrt(dot(from_center, from_center) / max(sphere.w, 1e-12));
@@ -263,12 +263,13 @@ fn sample_shadowmap(shadow_coord: vec4<f32>) -> f32 {
 /// mix(1, attenuation, frame.shadow_params.x). No cascade blend and no distance fade: see
 /// main_light_shadow.
 fn main_light_realtime_shadow(shadow_coord: vec4<f32>) -> f32 {
-    // Arithmetic rather than early returns on the uniforms (see sample_shadowmap).
+    // Arithmetic rather than early returns on the uniforms, and `&` rather than `&&`, which
+    // naga lowers to an `if` (see sample_shadowmap).
     let c = shadow_coord.xyz;
-    let inside = all(c >= vec3<f32>(0.0)) && all(c <= vec3<f32>(1.0));
-    let receives = frame.shadow_params.z != 0.0 && object.params.x != 0.0;
+    let inside = all(c >= vec3<f32>(0.0)) & all(c <= vec3<f32>(1.0));
+    let receives = frame.shadow_params.z != 0.0 & object.params.x != 0.0;
     let attenuation = mix(1.0, sample_shadowmap(shadow_coord), frame.shadow_params.x);
-    return select(1.0, attenuation, inside && receives);
+    return select(1.0, attenuation, inside & receives);
 }
 
 /// URP GetMainLightShadowFade: how far shadows have faded out at this distance from the camera,
