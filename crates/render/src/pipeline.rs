@@ -43,7 +43,9 @@ pub struct PipelineCache {
     /// Pipeline-level defines every variant of this cache is compiled with (soft shadow
     /// quality, debug view): fixed per renderer, so they need not be part of the keys.
     defines: Vec<&'static str>,
-    modules: HashMap<(usize, usize, VariantKey), wgpu::ShaderModule>,
+    /// Modules by (shader, pass, variant), with whether the fragment stage may discard or write
+    /// depth (and so must run even when no colour is written).
+    modules: HashMap<(usize, usize, VariantKey), (wgpu::ShaderModule, bool)>,
     index: HashMap<PipelineKey, usize>,
     /// Pipelines by index.
     pub pipelines: Vec<wgpu::RenderPipeline>,
@@ -90,16 +92,24 @@ impl PipelineCache {
             let compiled = self
                 .compiler
                 .compile(asset, pass, &key.variant, &self.defines)?;
+            let affects_depth = pass
+                .fragment_entry
+                .as_deref()
+                .is_some_and(|entry| fragment_affects_depth(&compiled.module, entry));
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some(&format!("{} / {} [{}]", asset.name, pass.name, key.variant)),
                 source: wgpu::ShaderSource::Naga(std::borrow::Cow::Owned(compiled.module)),
             });
             self.compile_time += start.elapsed();
-            self.modules.insert(module_key.clone(), module);
+            self.modules
+                .insert(module_key.clone(), (module, affects_depth));
         }
-        let module = &self.modules[&module_key];
+        let (module, fragment_affects_depth) = &self.modules[&module_key];
+        // A depth-only pass whose fragment stage can neither discard nor write depth is built
+        // without one: on a software rasterizer the empty fragment stage still costs per pixel.
+        let keep_fragment = key.targets.color.is_some() || *fragment_affects_depth;
         let start = Instant::now();
-        let pipeline = create_pipeline(device, layout, module, asset, pass, &key);
+        let pipeline = create_pipeline(device, layout, module, asset, pass, &key, keep_fragment);
         self.compile_time += start.elapsed();
         let i = self.pipelines.len();
         self.pipelines.push(pipeline);
@@ -143,6 +153,60 @@ fn blend_state(blend: BlendMode) -> Option<wgpu::BlendState> {
     }
 }
 
+/// Whether a fragment entry point can change the depth result: it discards (directly or in a
+/// function it calls) or writes `@builtin(frag_depth)`.
+pub fn fragment_affects_depth(module: &naga::Module, entry: &str) -> bool {
+    let Some(entry_point) = module.entry_points.iter().find(|e| e.name == entry) else {
+        return true;
+    };
+    let writes_depth = entry_point.function.result.as_ref().is_some_and(|result| {
+        let is_depth = |binding: &Option<naga::Binding>| {
+            matches!(
+                binding,
+                Some(naga::Binding::BuiltIn(naga::BuiltIn::FragDepth))
+            )
+        };
+        is_depth(&result.binding)
+            || match &module.types[result.ty].inner {
+                naga::TypeInner::Struct { members, .. } => {
+                    members.iter().any(|m| is_depth(&m.binding))
+                }
+                _ => false,
+            }
+    });
+    writes_depth || block_discards(module, &entry_point.function.body, &mut Vec::new())
+}
+
+fn block_discards(
+    module: &naga::Module,
+    block: &naga::Block,
+    visiting: &mut Vec<naga::Handle<naga::Function>>,
+) -> bool {
+    block.iter().any(|statement| match statement {
+        naga::Statement::Kill => true,
+        naga::Statement::Block(b) => block_discards(module, b, visiting),
+        naga::Statement::If { accept, reject, .. } => {
+            block_discards(module, accept, visiting) || block_discards(module, reject, visiting)
+        }
+        naga::Statement::Switch { cases, .. } => cases
+            .iter()
+            .any(|c| block_discards(module, &c.body, visiting)),
+        naga::Statement::Loop {
+            body, continuing, ..
+        } => block_discards(module, body, visiting) || block_discards(module, continuing, visiting),
+        naga::Statement::Call { function, .. } => {
+            if visiting.contains(function) {
+                return false;
+            }
+            visiting.push(*function);
+            let found = block_discards(module, &module.functions[*function].body, visiting);
+            visiting.pop();
+            found
+        }
+        _ => false,
+    })
+}
+
 fn create_pipeline(
     device: &wgpu::Device,
     layout: &wgpu::PipelineLayout,
@@ -150,6 +214,7 @@ fn create_pipeline(
     asset: &ShaderAsset,
     pass: &PassDesc,
     key: &PipelineKey,
+    keep_fragment: bool,
 ) -> wgpu::RenderPipeline {
     let state = pass.state;
     let mask = state.color_mask;
@@ -185,6 +250,7 @@ fn create_pipeline(
     let fragment = pass
         .fragment_entry
         .as_deref()
+        .filter(|_| keep_fragment)
         .map(|entry| wgpu::FragmentState {
             module,
             entry_point: Some(entry),
@@ -227,4 +293,27 @@ fn create_pipeline(
         multiview_mask: None,
         cache: None,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fragment_affects_depth;
+
+    fn module(source: &str) -> naga::Module {
+        naga::front::wgsl::parse_str(source).expect("test WGSL parses")
+    }
+
+    #[test]
+    fn empty_depth_only_fragment_can_be_dropped() {
+        let plain = module("@fragment fn fragment() -> @location(0) vec4<f32> { return vec4<f32>(1.0); }");
+        assert!(!fragment_affects_depth(&plain, "fragment"));
+        let clip = module(
+            "fn clip(a: f32) { if a < 0.5 { discard; } }\n@fragment fn fragment(@location(0) a: f32) { clip(a); }",
+        );
+        assert!(fragment_affects_depth(&clip, "fragment"), "a discard in a called function counts");
+        let depth = module(
+            "struct Out { @builtin(frag_depth) depth: f32 }\n@fragment fn fragment() -> Out { return Out(0.5); }",
+        );
+        assert!(fragment_affects_depth(&depth, "fragment"));
+    }
 }
