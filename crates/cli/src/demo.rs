@@ -6,6 +6,30 @@ use penumbra_scene::Scene;
 const SCENE: &str = include_str!("../../../examples/scenes/demo.scene.toml");
 const MODEL: &str = include_str!("../../../assets/models/demo_model.gltf");
 const MODEL_ALBEDO: &[u8] = include_bytes!("../../../assets/models/demo_model_albedo.png");
+const MODEL_NORMAL: &[u8] = include_bytes!("../../../assets/models/demo_model_normal.png");
+/// The cel shader graph and the files it refers to, by name in examples/graphs/cel/.
+const CEL_FILES: [(&str, &[u8]); 5] = [
+    (
+        "cel.graph.json",
+        include_bytes!("../../../examples/graphs/cel/cel.graph.json"),
+    ),
+    (
+        "main_lighting.subgraph.json",
+        include_bytes!("../../../examples/graphs/cel/main_lighting.subgraph.json"),
+    ),
+    (
+        "get_lighting.wgsl",
+        include_bytes!("../../../examples/graphs/cel/get_lighting.wgsl"),
+    ),
+    (
+        "lighting_ramp.png",
+        include_bytes!("../../../examples/graphs/cel/lighting_ramp.png"),
+    ),
+    (
+        "lighting_ramp_dark.png",
+        include_bytes!("../../../examples/graphs/cel/lighting_ramp_dark.png"),
+    ),
+];
 
 /// Writes the demo's files to a cache folder (the scene refers to them by relative path, as
 /// in the repository) and loads the scene from there.
@@ -17,6 +41,12 @@ pub fn load() -> Result<Scene> {
     std::fs::create_dir_all(&scenes).with_context(|| format!("creating {}", scenes.display()))?;
     std::fs::write(models.join("demo_model.gltf"), MODEL)?;
     std::fs::write(models.join("demo_model_albedo.png"), MODEL_ALBEDO)?;
+    std::fs::write(models.join("demo_model_normal.png"), MODEL_NORMAL)?;
+    let cel = dir.join("examples/graphs/cel");
+    std::fs::create_dir_all(&cel).with_context(|| format!("creating {}", cel.display()))?;
+    for (name, bytes) in CEL_FILES {
+        std::fs::write(cel.join(name), bytes)?;
+    }
     let path = scenes.join("demo.scene.toml");
     std::fs::write(&path, SCENE)?;
     Ok(Scene::parse(SCENE, Some(&path))?)

@@ -13,6 +13,8 @@ use penumbra_scene::Scene;
 use penumbra_shader::{ShaderAsset, ShaderCompiler, VariantKey};
 
 mod demo;
+mod graph_cmd;
+mod preview;
 
 /// Penumbra: stylized real-time rendering with shader graphs and URP-style shaders, on wgpu.
 #[derive(Parser)]
@@ -31,6 +33,18 @@ enum Command {
     Shader(ShaderCommand),
     /// Render frames repeatedly and report median and p95 frame times.
     Bench(BenchArgs),
+    /// Shader graphs: compile, check, preview.
+    #[command(subcommand)]
+    Graph(GraphCommands),
+}
+
+#[derive(Subcommand)]
+enum GraphCommands {
+    #[command(flatten)]
+    Compile(graph_cmd::GraphCommand),
+    /// Render one node's value (or every node and the main preview) as Shader Graph's preview
+    /// windows do: floats grey, vector2 red-green, vector3/4 colour.
+    Preview(preview::PreviewArgs),
 }
 
 #[derive(Args)]
@@ -80,7 +94,7 @@ enum ShaderCommand {
 
 #[derive(Args)]
 struct VariantsArgs {
-    /// A `.shader.toml` file or a built-in shader name (`lit`).
+    /// A `.shader.toml` file, a `.graph.json` shader graph, or a built-in shader name (`lit`).
     shader: String,
     /// Only this pass.
     #[arg(long)]
@@ -141,6 +155,8 @@ fn main() -> ExitCode {
         Command::Render(args) => render(args),
         Command::Shader(ShaderCommand::Variants(args)) => variants(args),
         Command::Bench(args) => bench(args),
+        Command::Graph(GraphCommands::Compile(cmd)) => graph_cmd::run(cmd),
+        Command::Graph(GraphCommands::Preview(args)) => preview::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -224,7 +240,11 @@ fn render(args: RenderArgs) -> Result<()> {
 }
 
 fn load_shader_arg(name: &str) -> Result<ShaderAsset> {
-    if name.ends_with(".toml") || Path::new(name).exists() {
+    if name.ends_with(".graph.json") {
+        let compiled =
+            penumbra_graph::compile_file(Path::new(name)).map_err(|e| anyhow::anyhow!("{e}"))?;
+        Ok(compiled.asset)
+    } else if name.ends_with(".toml") || Path::new(name).exists() {
         Ok(ShaderAsset::load(Path::new(name))?)
     } else {
         Ok(ShaderAsset::builtin(name)?)
@@ -311,12 +331,16 @@ fn used_variants(scene: &Scene, asset: &ShaderAsset, pass: usize) -> Result<Vec<
         .unwrap_or_default();
     let mut used = std::collections::BTreeSet::new();
     for desc in &scene.materials {
-        let shader = penumbra_render::renderer::load_shader(&desc.shader)?;
-        if shader != *asset {
+        let loaded = penumbra_render::renderer::load_shader(&desc.shader)?;
+        if *loaded.asset != *asset {
             continue;
         }
-        let material =
-            penumbra_render::Material::from_desc(desc, std::sync::Arc::new(shader), &scene_file)?;
+        let material = penumbra_render::Material::from_desc(
+            desc,
+            loaded.asset.clone(),
+            &loaded.default_keywords,
+            &scene_file,
+        )?;
         let mut enabled = material.keywords().clone();
         enabled.extend(keywords.iter().cloned());
         used.insert(asset.passes[pass].select_variant(&enabled));

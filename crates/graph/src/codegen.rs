@@ -44,6 +44,15 @@ pub(crate) fn reachable<'s>(
     g: &ResolvedGraph,
     roots: impl Iterator<Item = &'s Source>,
 ) -> BTreeSet<usize> {
+    reachable_cut(g, roots, None)
+}
+
+/// Nodes reachable from `roots` without following input `cut` = (node, input port).
+fn reachable_cut<'s>(
+    g: &ResolvedGraph,
+    roots: impl Iterator<Item = &'s Source>,
+    cut: Option<(usize, usize)>,
+) -> BTreeSet<usize> {
     let mut seen = BTreeSet::new();
     let mut stack: Vec<usize> = roots
         .filter_map(|s| match s {
@@ -55,7 +64,10 @@ pub(crate) fn reachable<'s>(
         if !seen.insert(n) {
             continue;
         }
-        for s in &g.nodes[n].inputs {
+        for (i, s) in g.nodes[n].inputs.iter().enumerate() {
+            if cut == Some((n, i)) {
+                continue;
+            }
             if let Source::Edge { node, .. } = s {
                 stack.push(*node);
             }
@@ -254,10 +266,11 @@ impl Gen {
         if let Some(n) = self.sub_names.get(&ptr_key(s)) {
             return n.clone();
         }
-        let mut name = format!("sg_{}", s.name);
+        // Unity's style, `SG_Name`; helpers are lower-case `sg_*`, so the two never meet.
+        let mut name = format!("SG_{}", s.name);
         let mut i = 2;
         while self.sub_names.values().any(|v| *v == name) {
-            name = format!("sg_{}{i}", s.name);
+            name = format!("SG_{}{i}", s.name);
             i += 1;
         }
         self.sub_names.insert(ptr_key(s), name.clone());
@@ -402,16 +415,7 @@ impl Gen {
                     );
                 }
             }
-            Code::Keyword(k) => {
-                self.keywords_used.insert(k.clone());
-                let var = Self::port_var(g, n, "Out", false);
-                let _ = writeln!(
-                    out,
-                    "#ifdef {k}\n    let {var} = {};\n#else\n    let {var} = {};\n#endif",
-                    Self::input_expr(g, n, 0).0,
-                    Self::input_expr(g, n, 1).0
-                );
-            }
+            Code::Keyword(_) => {} // emitted by emit_block
             Code::Custom(c) => {
                 match self.customs.iter().find(|o| o.key() == c.key()) {
                     Some(o)
@@ -465,12 +469,89 @@ impl Gen {
         }
     }
 
-    /// Emits nodes `set` of `g` in dependency order.
-    fn emit_nodes(&mut self, g: &ResolvedGraph, set: &BTreeSet<usize>, out: &mut String) {
-        for &n in &g.order {
-            if set.contains(&n) {
-                self.emit_node(g, n, out);
+    /// Emits nodes `set` of `g` (reachable from `roots`) in dependency order. Nodes that only
+    /// one input of a Keyword node uses are emitted inside that side of its `#ifdef`, so a
+    /// variant contains only the code its keywords select (as Unity's preprocessor branches).
+    fn emit_nodes(
+        &mut self,
+        g: &ResolvedGraph,
+        set: &BTreeSet<usize>,
+        roots: &[Source],
+        out: &mut String,
+    ) {
+        // Claims: node -> (keyword node, side), the innermost (smallest) exclusive side.
+        let mut claims: HashMap<usize, (usize, usize)> = HashMap::new();
+        let mut sizes: HashMap<usize, usize> = HashMap::new();
+        for &k in set {
+            if !matches!(
+                g.nodes[k].spec.as_ref().map(|s| &s.code),
+                Some(Code::Keyword(_))
+            ) {
+                continue;
             }
+            for side in 0..2 {
+                let without = reachable_cut(g, roots.iter(), Some((k, side)));
+                let exclusive: Vec<usize> = set
+                    .iter()
+                    .copied()
+                    .filter(|x| !without.contains(x))
+                    .collect();
+                for x in &exclusive {
+                    if sizes.get(x).is_none_or(|s| exclusive.len() < *s) {
+                        sizes.insert(*x, exclusive.len());
+                        claims.insert(*x, (k, side));
+                    }
+                }
+            }
+        }
+        self.emit_block(g, set, &claims, None, out);
+    }
+
+    fn emit_block(
+        &mut self,
+        g: &ResolvedGraph,
+        set: &BTreeSet<usize>,
+        claims: &HashMap<usize, (usize, usize)>,
+        context: Option<(usize, usize)>,
+        out: &mut String,
+    ) {
+        for &n in &g.order {
+            if !set.contains(&n) || claims.get(&n).copied() != context {
+                continue;
+            }
+            let node = &g.nodes[n];
+            let Some(Code::Keyword(k)) = node.spec.as_ref().map(|s| &s.code) else {
+                self.emit_node(g, n, out);
+                continue;
+            };
+            let k = k.clone();
+            self.keywords_used.insert(k.clone());
+            let spec = node.spec.as_ref().unwrap();
+            let _ = writeln!(out, "    // node `{}` (Keyword {k})", node.id);
+            for (i, source) in node.inputs.iter().enumerate() {
+                if let Source::Constant(v) = source {
+                    let _ = writeln!(
+                        out,
+                        "    let {} = {};",
+                        Self::port_var(g, n, &spec.inputs[i].name, true),
+                        v.wgsl()
+                    );
+                }
+            }
+            let var = Self::port_var(g, n, "Out", false);
+            let _ = writeln!(out, "#ifdef {k}");
+            self.emit_block(g, set, claims, Some((n, 0)), out);
+            let _ = writeln!(
+                out,
+                "    let {var} = {};\n#else",
+                Self::input_expr(g, n, 0).0
+            );
+            self.emit_block(g, set, claims, Some((n, 1)), out);
+            let _ = writeln!(
+                out,
+                "    let {var} = {};\n#endif",
+                Self::input_expr(g, n, 1).0
+            );
         }
     }
 
@@ -501,7 +582,7 @@ impl Gen {
             done += 1;
             let name = self.sub_name(&s);
             let sg = &s.graph;
-            let out_struct = format!("{}_Out", name.replacen("sg_", "SG_", 1));
+            let out_struct = format!("{name}_Output");
             let _ = writeln!(
                 out,
                 "// ---- sub graph {} ({})",
@@ -523,7 +604,8 @@ impl Gen {
             params.push("IN: GraphInputs".into());
             let _ = writeln!(out, "fn {name}({}) -> {out_struct} {{", params.join(", "));
             let mut body = String::new();
-            self.emit_nodes(sg, &s.nodes, &mut body);
+            let roots: Vec<Source> = sg.slots.iter().filter_map(|x| x.source.clone()).collect();
+            self.emit_nodes(sg, &s.nodes, &roots, &mut body);
             out.push_str(&body);
             let _ = writeln!(out, "    var result: {out_struct};");
             for slot in &sg.slots {
@@ -722,7 +804,11 @@ pub(crate) fn generate_pass(
             "// The vertex block: object-space position, normal and tangent."
         );
         functions.push_str("fn vertex_description(IN: GraphInputs) -> VertexDescription {\n");
-        gen.emit_nodes(g, &vertex_nodes, &mut functions);
+        let roots: Vec<Source> = vertex_slots
+            .iter()
+            .filter_map(|i| g.slots[*i].source.clone())
+            .collect();
+        gen.emit_nodes(g, &vertex_nodes, &roots, &mut functions);
         functions.push_str("    var description: VertexDescription;\n");
         for &i in &vertex_slots {
             let s = &g.slots[i];
@@ -738,7 +824,14 @@ pub(crate) fn generate_pass(
     if has_fragment {
         let _ = writeln!(functions, "// The fragment block.");
         functions.push_str("fn surface_description(IN: GraphInputs) -> SurfaceDescription {\n");
-        gen.emit_nodes(g, &fragment_nodes, &mut functions);
+        let roots: Vec<Source> = match &preview_source {
+            Some(s) => vec![s.clone()],
+            None => fragment_slots
+                .iter()
+                .filter_map(|i| g.slots[*i].source.clone())
+                .collect(),
+        };
+        gen.emit_nodes(g, &fragment_nodes, &roots, &mut functions);
         functions.push_str("    var surface: SurfaceDescription;\n");
         if let Some(p) = preview {
             let (e, s) = Gen::out_expr(g, p.node, p.port);

@@ -366,7 +366,12 @@ pub fn node_at_line(source: &str, line: usize) -> Option<String> {
         if let Some(tail) = tail {
             return tail.split('`').next().map(str::to_string);
         }
-        if t.starts_with("fn ") || t.starts_with("@vertex") || t.starts_with("@fragment") {
+        if t.starts_with("// ----")
+            || t.starts_with("@vertex")
+            || t.starts_with("@fragment")
+            || t.starts_with("fn surface_description")
+            || t.starts_with("fn vertex_description")
+        {
             return None;
         }
     }

@@ -135,23 +135,31 @@ impl CustomFunction {
     }
 }
 
-/// Removes `//` and `/* */` comments (keeps line structure).
+/// Blanks out `//` and `/* */` comments with spaces (offsets and lines stay the same).
 pub(crate) fn strip_comments(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     let bytes = text.as_bytes();
     let mut i = 0;
+    let blank = |out: &mut String, c: char| out.push(if c == '\n' { '\n' } else { ' ' });
     while i < bytes.len() {
         if bytes[i] == b'/' && bytes.get(i + 1) == Some(&b'/') {
             while i < bytes.len() && bytes[i] != b'\n' {
+                out.push(' ');
                 i += 1;
             }
         } else if bytes[i] == b'/' && bytes.get(i + 1) == Some(&b'*') {
+            out.push_str("  ");
             i += 2;
             while i < bytes.len() && !(bytes[i] == b'*' && bytes.get(i + 1) == Some(&b'/')) {
-                if bytes[i] == b'\n' {
-                    out.push('\n');
+                let c = text[i..].chars().next().unwrap();
+                blank(&mut out, c);
+                for _ in 1..c.len_utf8() {
+                    out.push(' ');
                 }
-                i += 1;
+                i += c.len_utf8();
+            }
+            if i < bytes.len() {
+                out.push_str("  ");
             }
             i += 2;
         } else {
@@ -224,10 +232,10 @@ fn split_params(list: &str) -> Vec<String> {
 
 /// Finds `fn name(...)` in WGSL and returns (parameter (name, type) list, return type, byte
 /// offset of `fn`).
-pub(crate) fn find_signature(
-    text: &str,
-    name: &str,
-) -> Option<(Vec<(String, String)>, Option<String>, usize)> {
+/// (parameters as (name, normalized type), return type, byte offset of `fn`).
+pub(crate) type Signature = (Vec<(String, String)>, Option<String>, usize);
+
+pub(crate) fn find_signature(text: &str, name: &str) -> Option<Signature> {
     let code = strip_comments(text);
     let mut from = 0;
     while let Some(at) = code[from..].find("fn ") {
@@ -266,7 +274,7 @@ pub(crate) fn find_signature(
             .into_iter()
             .map(|p| match p.split_once(':') {
                 Some((n, t)) => (
-                    n.trim().trim_start_matches(|c: char| c == '@').to_string(),
+                    n.trim().trim_start_matches('@').to_string(),
                     normalize_type(t),
                 ),
                 None => (p.clone(), String::new()),
@@ -579,6 +587,9 @@ mod tests {
 
     #[test]
     fn comments_are_stripped() {
-        assert_eq!(strip_comments("a // b\nc /* d\ne */ f"), "a \nc \n f");
+        assert_eq!(
+            strip_comments("a // b\nc /* d\ne */ f"),
+            "a     \nc     \n     f"
+        );
     }
 }

@@ -255,7 +255,8 @@ pub fn fract(x: f32) -> f32 {
 /// Unity's sRGB-to-linear (ColorspaceConversion RGB to Linear), per channel.
 pub fn srgb_to_linear(c: f32) -> f32 {
     let lo = c / 12.92;
-    let hi = pow_gpu(((c + 0.055) / 1.055).abs().max(1.192092896e-07), 2.4);
+    // Unity's 1.192092896e-07 is f32::EPSILON.
+    let hi = pow_gpu(((c + 0.055) / 1.055).abs().max(f32::EPSILON), 2.4);
     if c <= 0.04045 {
         lo
     } else {
@@ -266,7 +267,7 @@ pub fn srgb_to_linear(c: f32) -> f32 {
 /// Unity's linear-to-sRGB (ColorspaceConversion Linear to RGB), per channel.
 pub fn linear_to_srgb(c: f32) -> f32 {
     let lo = c * 12.92;
-    let hi = pow_gpu(c.abs().max(1.192092896e-07), 1.0 / 2.4) * 1.055 - 0.055;
+    let hi = pow_gpu(c.abs().max(f32::EPSILON), 1.0 / 2.4) * 1.055 - 0.055;
     if c <= 0.0031308 {
         lo
     } else {

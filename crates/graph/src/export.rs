@@ -171,7 +171,7 @@ pub fn export_module(
             for (_, g) in module.global_variables.iter() {
                 if let Some(b) = &g.binding {
                     // Flattened: group * 16 + binding (OpenGL has one binding space per kind).
-                    binding_map.insert(b.clone(), (b.group * 16 + b.binding) as u8);
+                    binding_map.insert(*b, (b.group * 16 + b.binding) as u8);
                 }
             }
             let options = naga::back::glsl::Options {

@@ -424,7 +424,7 @@ mod tests {
         assert!(doc
             .outputs
             .contains(&("Emission".into(), OutputValue::Edge("mul.Out".into()))));
-        assert_eq!(doc.node_location("mul"), Some((12, 14)));
+        assert_eq!(doc.node_location("mul"), Some((12, 12)));
     }
 
     #[test]

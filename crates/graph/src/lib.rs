@@ -12,6 +12,9 @@
 //! `Unlit` shader assets that the renderer draws like any other.
 
 #![warn(missing_docs)]
+// GraphError carries the file, place, node, port and message a user needs; boxing it everywhere
+// would only obscure the code.
+#![allow(clippy::result_large_err)]
 
 pub mod codegen;
 pub mod compile;

@@ -298,6 +298,10 @@ pub(crate) fn sanitize(name: &str) -> String {
     while s.contains("__") {
         s = s.replace("__", "_");
     }
+    // A trailing `_` could meet the `__` of another node's temporaries.
+    while s.len() > 1 && s.ends_with('_') {
+        s.pop();
+    }
     if s.is_empty() || s.starts_with(|c: char| c.is_ascii_digit()) || s.starts_with('_') {
         s = format!("n{s}");
     }
@@ -828,7 +832,7 @@ pub fn resolve(doc: GraphDocument, loader: &mut Loader<'_>) -> (ResolvedGraph, V
                 name: input.name.clone(),
                 ty,
                 default,
-                param: format!("in_{}", sanitize(&input.name)),
+                param: format!("in__{}", sanitize(&input.name)),
             });
         }
     }

@@ -1,5 +1,5 @@
 //! Sub graphs: a resolved `kind: subgraph` graph used by SubGraph nodes, compiled to one WGSL
-//! function per pass (`fn sg_NAME(inputs..., IN: GraphInputs) -> SG_NAME_Out`).
+//! function per pass (`fn SG_NAME(inputs..., IN: GraphInputs) -> SG_NAME_Output`).
 
 use std::collections::{BTreeSet, HashMap};
 use std::sync::Arc;

@@ -61,13 +61,16 @@ impl Material {
         }
     }
 
-    /// Builds a material from a scene description; errors name the scene file and material.
+    /// Builds a material from a scene description, starting from the shader's default keywords
+    /// (a graph's keywords whose default is on); errors name the scene file and material.
     pub fn from_desc(
         desc: &MaterialDesc,
         shader: Arc<ShaderAsset>,
+        default_keywords: &[String],
         scene_file: &str,
     ) -> Result<Material, RenderError> {
         let mut material = Material::new(&desc.name, shader);
+        material.keywords.extend(default_keywords.iter().cloned());
         let place = |message: String| {
             RenderError::Invalid(format!(
                 "{scene_file}:{}: material `{}`: {message}",

@@ -305,12 +305,16 @@ mod tests {
 
     #[test]
     fn empty_depth_only_fragment_can_be_dropped() {
-        let plain = module("@fragment fn fragment() -> @location(0) vec4<f32> { return vec4<f32>(1.0); }");
+        let plain =
+            module("@fragment fn fragment() -> @location(0) vec4<f32> { return vec4<f32>(1.0); }");
         assert!(!fragment_affects_depth(&plain, "fragment"));
         let clip = module(
             "fn clip(a: f32) { if a < 0.5 { discard; } }\n@fragment fn fragment(@location(0) a: f32) { clip(a); }",
         );
-        assert!(fragment_affects_depth(&clip, "fragment"), "a discard in a called function counts");
+        assert!(
+            fragment_affects_depth(&clip, "fragment"),
+            "a discard in a called function counts"
+        );
         let depth = module(
             "struct Out { @builtin(frag_depth) depth: f32 }\n@fragment fn fragment() -> Out { return Out(0.5); }",
         );

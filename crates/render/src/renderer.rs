@@ -84,6 +84,8 @@ impl RenderOptions {
 pub struct ShaderEntry {
     /// The asset.
     pub asset: Arc<ShaderAsset>,
+    /// Keywords a new material of this shader starts with.
+    pub default_keywords: Vec<String>,
     /// Its material bindings.
     pub layout: MaterialLayout,
     /// Group 0-2 pipeline layout.
@@ -235,15 +237,36 @@ fn filter_radius_texels(filter: ShadowFilter) -> f32 {
     }
 }
 
-/// Loads a shader reference (built-in name or file).
-pub fn load_shader(reference: &ShaderRef) -> Result<ShaderAsset, RenderError> {
+/// A shader ready for materials: the asset and the keywords a new material starts with
+/// (a graph's boolean keywords whose default is on; none for `.shader.toml` shaders).
+#[derive(Debug, Clone)]
+pub struct LoadedShader {
+    /// The asset.
+    pub asset: Arc<ShaderAsset>,
+    /// Keywords enabled on a new material.
+    pub default_keywords: Vec<String>,
+}
+
+/// Loads a shader reference: a built-in name, a `.shader.toml` file, or a `.graph.json` shader
+/// graph (compiled to the same kind of asset).
+pub fn load_shader(reference: &ShaderRef) -> Result<LoadedShader, RenderError> {
     match reference {
-        ShaderRef::Builtin(name) => Ok(ShaderAsset::builtin(name)?),
-        ShaderRef::File(path) => Ok(ShaderAsset::load(path)?),
-        ShaderRef::Graph(path) => Err(RenderError::Invalid(format!(
-            "{}: shader graphs are not supported by this build yet; use a `.shader.toml` shader or a built-in one (`lit`)",
-            path.display()
-        ))),
+        ShaderRef::Builtin(name) => Ok(LoadedShader {
+            asset: Arc::new(ShaderAsset::builtin(name)?),
+            default_keywords: Vec::new(),
+        }),
+        ShaderRef::File(path) => Ok(LoadedShader {
+            asset: Arc::new(ShaderAsset::load(path)?),
+            default_keywords: Vec::new(),
+        }),
+        ShaderRef::Graph(path) => {
+            let compiled = penumbra_graph::compile_file(path)
+                .map_err(|e| RenderError::Invalid(e.to_string()))?;
+            Ok(LoadedShader {
+                asset: Arc::new(compiled.asset),
+                default_keywords: compiled.default_keywords,
+            })
+        }
     }
 }
 
@@ -267,6 +290,17 @@ impl SceneRenderer {
         ctx: &GpuContext,
         scene: Scene,
         options: RenderOptions,
+    ) -> Result<SceneRenderer, RenderError> {
+        SceneRenderer::with_shaders(ctx, scene, options, &[])
+    }
+
+    /// As [`SceneRenderer::new`], with shaders made in memory (graph previews): a material whose
+    /// `shader` names one of `injected` uses it instead of a built-in shader.
+    pub fn with_shaders(
+        ctx: &GpuContext,
+        scene: Scene,
+        options: RenderOptions,
+        injected: &[(String, LoadedShader)],
     ) -> Result<SceneRenderer, RenderError> {
         let device = &ctx.device;
         let queue = &ctx.queue;
@@ -352,7 +386,14 @@ impl SceneRenderer {
             if let Some(&i) = shader_index.get(&key) {
                 return Ok(i);
             }
-            let asset = Arc::new(load_shader(reference)?);
+            let loaded = match reference {
+                ShaderRef::Builtin(name) => match injected.iter().find(|(n, _)| n == name) {
+                    Some((_, shader)) => shader.clone(),
+                    None => load_shader(reference)?,
+                },
+                _ => load_shader(reference)?,
+            };
+            let asset = loaded.asset;
             let layout = MaterialLayout::of(&asset);
             let bind_group_layout = material_bind_group_layout(device, &layout);
             let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -366,6 +407,7 @@ impl SceneRenderer {
             });
             shaders.push(ShaderEntry {
                 asset,
+                default_keywords: loaded.default_keywords,
                 layout,
                 pipeline_layout,
                 bind_group_layout,
@@ -379,7 +421,12 @@ impl SceneRenderer {
         let mut material_by_name: HashMap<String, usize> = HashMap::new();
         for desc in &scene.materials {
             let shader = shader_for(&desc.shader, &mut shaders)?;
-            let material = Material::from_desc(desc, shaders[shader].asset.clone(), &scene_file)?;
+            let material = Material::from_desc(
+                desc,
+                shaders[shader].asset.clone(),
+                &shaders[shader].default_keywords,
+                &scene_file,
+            )?;
             let gpu = GpuMaterial::new(
                 device,
                 queue,

@@ -154,11 +154,7 @@ fn geometry_node(vector: &'static str, s: &Settings<'_>) -> Result<NodeSpec, Str
     } else {
         SPACES3
     };
-    let space = s.choice(
-        "space",
-        spaces,
-        if vector == "view" { "world" } else { "world" },
-    )?;
+    let space = s.choice("space", spaces, "world")?;
     let (expr, field) = space_expr(vector, space);
     let fields: Vec<Field> = field.into_iter().collect();
     let constant = match expr {
@@ -466,21 +462,21 @@ fn blend_code(mode: &str) -> String {
         "Dodge" => "let {$}r = {Base} / (1.0 - {Blend});",
         "Divide" => "let {$}r = {Base} / ({Blend} + 0.000000000001);",
         "Exclusion" => "let {$}r = {Blend} + {Base} - (2.0 * {Blend} * {Base});",
-        "HardLight" => "let {$}r1 = 1.0 - 2.0 * (1.0 - {Base}) * (1.0 - {Blend});\nlet {$}r2 = 2.0 * {Base} * {Blend};\nlet {$}z = step({Blend}, {T}(0.5));\nlet {$}r = {$}r2 * {$}z + (1.0 - {$}z) * {$}r1;",
+        "HardLight" => "let {$}r1 = 1.0 - 2.0 * (1.0 - {Base}) * (1.0 - {Blend});\nlet {$}r2 = 2.0 * {Base} * {Blend};\nlet {$}z = step({Blend}, {:T}(0.5));\nlet {$}r = {$}r2 * {$}z + (1.0 - {$}z) * {$}r1;",
         "HardMix" => "let {$}r = step(1.0 - {Base}, {Blend});",
         "Lighten" => "let {$}r = max({Blend}, {Base});",
         "LinearBurn" => "let {$}r = {Base} + {Blend} - 1.0;",
         "LinearDodge" => "let {$}r = {Base} + {Blend};",
-        "LinearLight" => "let {$}r = select(min({Base} + 2.0 * ({Blend} - 0.5), {T}(1.0)), max({Base} + (2.0 * {Blend}) - 1.0, {T}(0.0)), {Blend} < {T}(0.5));",
+        "LinearLight" => "let {$}r = select(min({Base} + 2.0 * ({Blend} - 0.5), {:T}(1.0)), max({Base} + (2.0 * {Blend}) - 1.0, {:T}(0.0)), {Blend} < {:T}(0.5));",
         "LinearLightAddSub" => "let {$}r = {Blend} + 2.0 * {Base} - 1.0;",
         "Multiply" => "let {$}r = {Base} * {Blend};",
         "Negation" => "let {$}r = 1.0 - abs(1.0 - {Blend} - {Base});",
-        "Overlay" => "let {$}r1 = 1.0 - 2.0 * (1.0 - {Base}) * (1.0 - {Blend});\nlet {$}r2 = 2.0 * {Base} * {Blend};\nlet {$}z = step({Base}, {T}(0.5));\nlet {$}r = {$}r2 * {$}z + (1.0 - {$}z) * {$}r1;",
-        "PinLight" => "let {$}check = step({T}(0.5), {Blend});\nlet {$}r1 = {$}check * max(2.0 * ({Base} - 0.5), {Blend});\nlet {$}r = {$}r1 + (1.0 - {$}check) * min(2.0 * {Base}, {Blend});",
+        "Overlay" => "let {$}r1 = 1.0 - 2.0 * (1.0 - {Base}) * (1.0 - {Blend});\nlet {$}r2 = 2.0 * {Base} * {Blend};\nlet {$}z = step({Base}, {:T}(0.5));\nlet {$}r = {$}r2 * {$}z + (1.0 - {$}z) * {$}r1;",
+        "PinLight" => "let {$}check = step({:T}(0.5), {Blend});\nlet {$}r1 = {$}check * max(2.0 * ({Base} - 0.5), {Blend});\nlet {$}r = {$}r1 + (1.0 - {$}check) * min(2.0 * {Base}, {Blend});",
         "Screen" => "let {$}r = 1.0 - (1.0 - {Blend}) * (1.0 - {Base});",
-        "SoftLight" => "let {$}r1 = 2.0 * {Base} * {Blend} + {Base} * {Base} * (1.0 - 2.0 * {Blend});\nlet {$}r2 = sqrt({Base}) * (2.0 * {Blend} - 1.0) + 2.0 * {Base} * (1.0 - {Blend});\nlet {$}z = step({T}(0.5), {Blend});\nlet {$}r = {$}r2 * {$}z + (1.0 - {$}z) * {$}r1;",
+        "SoftLight" => "let {$}r1 = 2.0 * {Base} * {Blend} + {Base} * {Base} * (1.0 - 2.0 * {Blend});\nlet {$}r2 = sqrt({Base}) * (2.0 * {Blend} - 1.0) + 2.0 * {Base} * (1.0 - {Blend});\nlet {$}z = step({:T}(0.5), {Blend});\nlet {$}r = {$}r2 * {$}z + (1.0 - {$}z) * {$}r1;",
         "Subtract" => "let {$}r = {Base} - {Blend};",
-        "VividLight" => "let {$}r1 = 1.0 - (1.0 - {Blend}) / (2.0 * {Base});\nlet {$}r2 = {Blend} / (2.0 * (1.0 - {Base}));\nlet {$}z = step({T}(0.5), {Base});\nlet {$}r = {$}r2 * {$}z + (1.0 - {$}z) * {$}r1;",
+        "VividLight" => "let {$}r1 = 1.0 - (1.0 - {Blend}) / (2.0 * {Base});\nlet {$}r2 = {Blend} / (2.0 * (1.0 - {Base}));\nlet {$}z = step({:T}(0.5), {Base});\nlet {$}r = {$}r2 * {$}z + (1.0 - {$}z) * {$}r1;",
         _ => "let {$}r = {Blend};",
     };
     format!("{body}\nlet {{@Out}} = mix({{Base}}, {{$}}r, {{Opacity}});")
@@ -957,7 +953,7 @@ static LIBRARY: &[NodeDef] = &[
                 "BaseE" => unary("log({In})", f32::ln),
                 "Base2" => unary("log2({In})", f32::log2),
                 _ => unary("log2({In}) * 0.30102999566398120", |x| {
-                    x.log2() * 0.301_029_995_663_981_2
+                    x.log2() * std::f32::consts::LOG10_2
                 }),
             },
         )

@@ -217,7 +217,7 @@ pub type ExprsFn = Arc<dyn Fn(ValueType) -> Result<Vec<String>, String> + Send +
 /// How a node's WGSL is written.
 ///
 /// Templates substitute `{Port}` with the input port's expression (converted to the port's
-/// resolved type), `{T}` with the resolved dynamic type (`vec3<f32>`), `{@Port}` with an output
+/// resolved type), `{:T}` with the resolved dynamic type (`vec3<f32>`), `{@Port}` with an output
 /// variable's name and `{$}` with a prefix for the node's temporaries; `{{` and `}}` are braces.
 #[derive(Clone)]
 pub enum Code {
@@ -474,7 +474,7 @@ impl<'a> Settings<'a> {
     }
 }
 
-/// Substitutes a template: `{Port}` from `inputs`, `{@Port}` from `outputs`, `{T}`, `{$}`.
+/// Substitutes a template: `{Port}` from `inputs`, `{@Port}` from `outputs`, `{:T}`, `{$}`.
 /// `Err` names an unknown placeholder (a library bug).
 pub fn substitute(
     template: &str,
@@ -502,7 +502,7 @@ pub fn substitute(
                     .ok_or_else(|| format!("unclosed placeholder in `{template}`"))?;
                 let name = &rest[..end];
                 let text = match name {
-                    "T" => ty.wgsl().to_string(),
+                    ":T" => ty.wgsl().to_string(),
                     "$" => temp_prefix.to_string(),
                     _ if name.starts_with('@') => outputs(&name[1..])
                         .ok_or_else(|| format!("unknown output `{name}` in `{template}`"))?,
@@ -533,7 +533,7 @@ mod tests {
         };
         let outputs = |p: &str| (p == "Out").then(|| "n_Out".to_string());
         let s = substitute(
-            "let {$}t = {A} + {B};\nlet {@Out} = {T}({$}t);{{}}",
+            "let {$}t = {A} + {B};\nlet {@Out} = {:T}({$}t);{{}}",
             &inputs,
             &outputs,
             ValueType::Vector3,
