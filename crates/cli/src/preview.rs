@@ -5,11 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{anyhow, bail, Context, Result};
 use clap::{Args, ValueEnum};
-use penumbra_render::renderer::LoadedShader;
-use penumbra_render::{write_image, GpuContext, OutputKind, RenderOptions, SceneRenderer};
-use penumbra_scene::{
-    BuiltinMesh, Camera, MaterialDesc, MeshRef, ObjectDesc, Projection, Scene, ShaderRef,
-};
+use penumbra_render::{write_image, GpuContext, OutputKind};
 
 /// Arguments of `penumbra graph preview`.
 #[derive(Args)]
@@ -140,74 +136,6 @@ fn output_kind(path: &Path) -> Result<OutputKind> {
     }
 }
 
-/// The preview scene: the mesh filling an orthographic view, Unity's default preview light.
-fn preview_scene(mesh: PreviewMesh) -> Scene {
-    let mut scene = Scene::default();
-    let (builtin, position, rotation) = match mesh {
-        PreviewMesh::Sphere => (
-            BuiltinMesh::DEFAULT_SPHERE,
-            glam::Vec3::new(0.0, 0.0, 3.0),
-            glam::Quat::IDENTITY,
-        ),
-        PreviewMesh::Cube => (
-            BuiltinMesh::Cube,
-            glam::Vec3::new(0.0, 0.0, 3.0),
-            glam::Quat::IDENTITY,
-        ),
-        PreviewMesh::Quad => (
-            BuiltinMesh::Quad,
-            glam::Vec3::new(0.0, 0.0, 3.0),
-            glam::Quat::IDENTITY,
-        ),
-        PreviewMesh::Plane => (
-            BuiltinMesh::Plane,
-            glam::Vec3::new(0.0, 3.0, 0.0),
-            glam::Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2),
-        ),
-    };
-    let size = if matches!(mesh, PreviewMesh::Cube) {
-        0.8
-    } else {
-        0.5
-    };
-    scene.camera = Camera {
-        position,
-        rotation,
-        projection: Projection::Orthographic {
-            size,
-            near: 0.1,
-            far: 10.0,
-        },
-    };
-    scene.main_light.shadows = false;
-    scene.main_light.direction = glam::Vec3::new(-0.4, -0.6, -0.7).normalize();
-    scene.settings.clear_color = glam::Vec4::new(0.0, 0.0, 0.0, 0.0);
-    scene.settings.hdr = true;
-    scene.settings.msaa = 1;
-    scene.materials = vec![MaterialDesc {
-        name: "preview".into(),
-        shader: ShaderRef::Builtin(PREVIEW_SHADER.into()),
-        properties: Default::default(),
-        keywords: Vec::new(),
-        disabled_keywords: Vec::new(),
-        line: 0,
-    }];
-    scene.objects = vec![ObjectDesc {
-        name: "preview".into(),
-        mesh: MeshRef::Builtin(builtin),
-        position: glam::Vec3::ZERO,
-        rotation: glam::Quat::IDENTITY,
-        scale: glam::Vec3::ONE,
-        material: Some("preview".into()),
-        cast_shadows: false,
-        receive_shadows: false,
-        line: 0,
-    }];
-    scene
-}
-
-const PREVIEW_SHADER: &str = "<graph preview>";
-
 fn render_preview(
     ctx: &GpuContext,
     compiled: penumbra_graph::CompiledGraph,
@@ -216,24 +144,13 @@ fn render_preview(
     out: &Path,
     kind: OutputKind,
 ) -> Result<()> {
-    let mesh = mesh.unwrap_or(if compiled.preview_3d {
-        PreviewMesh::Sphere
-    } else {
-        PreviewMesh::Quad
+    let mesh = mesh.map(|m| match m {
+        PreviewMesh::Sphere => penumbra_render::preview::PreviewMesh::Sphere,
+        PreviewMesh::Cube => penumbra_render::preview::PreviewMesh::Cube,
+        PreviewMesh::Quad => penumbra_render::preview::PreviewMesh::Quad,
+        PreviewMesh::Plane => penumbra_render::preview::PreviewMesh::Plane,
     });
-    let scene = preview_scene(mesh);
-    let options = RenderOptions {
-        width: size,
-        height: size,
-        ..RenderOptions::from_scene(&scene, kind)
-    };
-    let shader = LoadedShader {
-        asset: std::sync::Arc::new(compiled.asset),
-        default_keywords: compiled.default_keywords,
-    };
-    let mut renderer =
-        SceneRenderer::with_shaders(ctx, scene, options, &[(PREVIEW_SHADER.to_string(), shader)])?;
-    renderer.render(ctx);
-    write_image(&renderer.read_output(ctx)?, out)?;
+    let image = penumbra_render::preview::render_graph_preview(ctx, compiled, mesh, size, kind)?;
+    write_image(&image, out)?;
     Ok(())
 }

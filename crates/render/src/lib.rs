@@ -9,6 +9,7 @@ pub mod error;
 pub mod material;
 pub mod mesh;
 pub mod pipeline;
+pub mod preview;
 pub mod renderer;
 pub mod texture;
 pub mod uniforms;
