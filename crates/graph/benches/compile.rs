@@ -8,24 +8,44 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use penumbra_shader::{LightMode, ShaderCompiler, VariantKey};
 
 fn compile(c: &mut Criterion) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/graphs/cel/cel.graph.json");
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/graphs/cel/cel.graph.json");
     let graph = penumbra_graph::load(&path).expect("cel graph loads");
     let compiled = penumbra_graph::compile(&graph).expect("cel graph compiles");
-    let pass = compiled.asset.pass(LightMode::ForwardLit).expect("ForwardLit").clone();
+    let pass = compiled
+        .asset
+        .pass(LightMode::ForwardLit)
+        .expect("ForwardLit")
+        .clone();
     let key = VariantKey::new(["FRESNEL_ON", "_MAIN_LIGHT_SHADOWS_CASCADE", "_SHADOWS_SOFT"]);
     let mut compiler = ShaderCompiler::new().unwrap();
-    let variant = compiler.compile(&compiled.asset, &pass, &key, &[]).expect("variant compiles");
+    let variant = compiler
+        .compile(&compiled.asset, &pass, &key, &[])
+        .expect("variant compiles");
     // The result of one compile is every pass; validate one variant of each.
-    let caster = compiled.asset.pass(LightMode::ShadowCaster).expect("ShadowCaster").clone();
-    let caster_variant = compiler.compile(&compiled.asset, &caster, &VariantKey::default(), &[]).expect("caster compiles");
+    let caster = compiled
+        .asset
+        .pass(LightMode::ShadowCaster)
+        .expect("ShadowCaster")
+        .clone();
+    let caster_variant = compiler
+        .compile(&compiled.asset, &caster, &VariantKey::default(), &[])
+        .expect("caster compiles");
 
-    c.bench_function("graph -> WGSL (cel, all passes)", |b| b.iter(|| penumbra_graph::compile(&graph).unwrap()));
+    c.bench_function("graph -> WGSL (cel, all passes)", |b| {
+        b.iter(|| penumbra_graph::compile(&graph).unwrap())
+    });
     let validate = |module: &naga::Module| {
-        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default())
-            .validate(module)
-            .unwrap()
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::default(),
+        )
+        .validate(module)
+        .unwrap()
     };
-    c.bench_function("naga validate (cel ForwardLit variant)", |b| b.iter(|| validate(&variant.module)));
+    c.bench_function("naga validate (cel ForwardLit variant)", |b| {
+        b.iter(|| validate(&variant.module))
+    });
     c.bench_function("naga validate (cel, one variant of each pass)", |b| {
         b.iter(|| (validate(&variant.module), validate(&caster_variant.module)))
     });

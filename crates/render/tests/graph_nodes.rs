@@ -1,0 +1,1066 @@
+//! Shader graph nodes on the GPU: every pure node's one-node preview (constant inputs bound with
+//! `let`), rendered to an 8 x 8 EXR on the preview quad, against its CPU reference
+//! (`ResolvedGraph::evaluate`) within 1e-4 x max(1, |v|), NaN and infinity by class; type rules
+//! (promotion, truncation) on the GPU; and the cel graph (ramp rows, diffuse bands, Use Fresnel,
+//! every node's preview). Needs a GPU adapter (lavapipe on CPU-only machines); fails without one.
+
+mod common;
+
+use std::collections::BTreeSet;
+use std::path::Path;
+use std::sync::Arc;
+
+use common::gpu;
+use penumbra_graph::eval::{preview_color, values_close, EvalContext};
+use penumbra_graph::nodes::{library, PortType};
+use penumbra_graph::{
+    compile_preview_with, single_node_graph, CompiledGraph, PreviewOptions, ResolvedGraph, Value,
+    ValueType,
+};
+use penumbra_render::preview::{render_graph_preview, PreviewMesh};
+use penumbra_render::{GpuContext, OutputImage, OutputKind};
+use serde_json::{json, Map, Value as J};
+
+const SIZE: u32 = 8;
+
+fn obj(v: J) -> Map<String, J> {
+    v.as_object().cloned().unwrap_or_default()
+}
+
+/// Renders a compiled preview to float RGBA (width, rgba).
+fn render(ctx: &GpuContext, compiled: CompiledGraph, mesh: PreviewMesh, size: u32) -> Vec<f32> {
+    match render_graph_preview(ctx, compiled, Some(mesh), size, OutputKind::Exr)
+        .unwrap_or_else(|e| panic!("preview render: {e}"))
+    {
+        OutputImage::Float {
+            rgba,
+            width,
+            height,
+        } => {
+            assert_eq!((width, height), (size, size));
+            rgba
+        }
+        OutputImage::Srgb8 { .. } => panic!("EXR output is float"),
+    }
+}
+
+fn pixel(rgba: &[f32], size: u32, x: u32, y: u32) -> [f32; 4] {
+    let i = ((y * size + x) * 4) as usize;
+    [rgba[i], rgba[i + 1], rgba[i + 2], rgba[i + 3]]
+}
+
+fn colour_close(got: [f32; 4], want: [f32; 4]) -> bool {
+    values_close(&Value::Vector4(got), &Value::Vector4(want))
+}
+
+// ---- every node ---------------------------------------------------------------------------------
+
+/// Nodes not compared here, and why:
+/// - Property, Keyword, CustomFunction, SubGraph: built from a graph's declarations, not a
+///   one-node graph (the cel graph tests below render all four kinds).
+/// - Time, Position, NormalVector, TangentVector, BitangentVector, ViewDirection, ScreenPosition,
+///   Ambient, MainLight, TransformationMatrix: read geometry, camera, frame or light values that
+///   `EvalContext` only approximates for the preview scene (UV is predicted exactly and tested).
+/// - Matrix3x3, Matrix4x4: matrix outputs have no preview colour (their values reach the GPU
+///   through Multiply, which is tested with matrices).
+/// - SampleTexture2D, SampleTexture2DLOD, SamplerState, DDX, DDY, DDXY: no CPU reference
+///   (textures, samplers, derivatives); DDX/DDY/DDXY of a constant are checked to be 0 and the
+///   white default texture to sample (1, 1, 1, 1).
+const UNTESTED: &[&str] = &[
+    "Property",
+    "Keyword",
+    "CustomFunction",
+    "SubGraph",
+    "Time",
+    "Position",
+    "NormalVector",
+    "TangentVector",
+    "BitangentVector",
+    "ViewDirection",
+    "ScreenPosition",
+    "Ambient",
+    "MainLight",
+    "TransformationMatrix",
+    "Matrix3x3",
+    "Matrix4x4",
+    "SamplerState",
+];
+
+/// Setting combinations per node type.
+fn settings_for(name: &str) -> Vec<Map<String, J>> {
+    let each = |key: &str, values: &[&str]| -> Vec<Map<String, J>> {
+        values.iter().map(|v| obj(json!({ key: v }))).collect()
+    };
+    match name {
+        "Transform" => {
+            // Spaces whose transforms do not depend on the shaded point.
+            let spaces = ["object", "world", "view", "absolute_world"];
+            let mut out = Vec::new();
+            for from in spaces {
+                for to in spaces {
+                    for conversion in ["position", "direction", "normal"] {
+                        out.push(obj(
+                            json!({"from": from, "to": to, "conversion": conversion}),
+                        ));
+                    }
+                }
+            }
+            out.push(obj(
+                json!({"from": "object", "to": "view", "conversion": "direction", "normalize": false}),
+            ));
+            out
+        }
+        "ColorspaceConversion" => {
+            let mut out = Vec::new();
+            for from in ["rgb", "linear", "hsv"] {
+                for to in ["rgb", "linear", "hsv"] {
+                    out.push(obj(json!({"from": from, "to": to})));
+                }
+            }
+            out
+        }
+        "Blend" => each(
+            "mode",
+            &[
+                "Burn",
+                "Darken",
+                "Difference",
+                "Dodge",
+                "Divide",
+                "Exclusion",
+                "HardLight",
+                "HardMix",
+                "Lighten",
+                "LinearBurn",
+                "LinearDodge",
+                "LinearLight",
+                "LinearLightAddSub",
+                "Multiply",
+                "Negation",
+                "Overlay",
+                "PinLight",
+                "Screen",
+                "SoftLight",
+                "Subtract",
+                "VividLight",
+                "Overwrite",
+            ],
+        ),
+        "Hue" => each("range", &["degrees", "normalized"]),
+        "Comparison" => each(
+            "operation",
+            &[
+                "Equal",
+                "NotEqual",
+                "Less",
+                "LessOrEqual",
+                "Greater",
+                "GreaterOrEqual",
+            ],
+        ),
+        "NormalBlend" => each("mode", &["default", "reoriented"]),
+        "NormalUnpack" => each("space", &["tangent", "object"]),
+        "Exponential" => each("base", &["BaseE", "Base2"]),
+        "Log" => each("base", &["BaseE", "Base2", "Base10"]),
+        "Reciprocal" => each("method", &["default", "fast"]),
+        "Swizzle" => each("mask", &["x", "yx", "zyx", "wzyx", "rgba", "bgr", "xxyy"]),
+        "Color" => vec![
+            obj(json!({"value": [1, 0.5, 0.25, 0.75]})),
+            obj(json!({"value": [2, 0, 0], "mode": "hdr"})),
+        ],
+        "Boolean" => vec![obj(json!({"value": true})), obj(json!({}))],
+        _ => vec![Map::new()],
+    }
+}
+
+/// Ordinary input values, cycled through ports and channels.
+const POOL: &[f32] = &[
+    0.5, -1.25, 2.0, 0.0, 0.3, 1.0, -0.6, 3.5, 0.9, -2.0, 0.125, 1.7,
+];
+
+/// Generated input sets for a node: several sets per dynamic width, values from `POOL`.
+fn generated_inputs(name: &str, ports: &[(String, PortType)]) -> Vec<Vec<(String, Value)>> {
+    let dynamic = |t: &PortType| {
+        matches!(
+            t,
+            PortType::Dynamic | PortType::DynamicMatrix | PortType::Any
+        )
+    };
+    let has_dynamic = ports.iter().any(|(_, t)| dynamic(t));
+    let widths: &[usize] = if has_dynamic { &[1, 2, 3, 4] } else { &[0] };
+    let mut sets = Vec::new();
+    for &width in widths {
+        for k in 0..3 {
+            let mut set = Vec::new();
+            for (j, (port, ty)) in ports.iter().enumerate() {
+                let ty = match ty {
+                    PortType::Fixed(t) => *t,
+                    t if dynamic(t) => ValueType::vector(width),
+                    _ => continue,
+                };
+                let start = k * 5 + j * 3 + width;
+                let channel = |c: usize| POOL[(start + c * 7) % POOL.len()];
+                let v = match ty {
+                    ValueType::Boolean => Value::Boolean((k + j) % 2 == 0),
+                    ValueType::Float
+                    | ValueType::Vector2
+                    | ValueType::Vector3
+                    | ValueType::Vector4 => {
+                        let n = ty.width().unwrap();
+                        Value::vector(&(0..n).map(channel).collect::<Vec<_>>())
+                    }
+                    _ => continue,
+                };
+                // Swizzle's mask may read any channel: give it a vector4.
+                if name == "Swizzle" && port == "In" {
+                    set.push((port.clone(), Value::Vector4([0.1, -0.2, 0.3, 0.4])));
+                    continue;
+                }
+                set.push((port.clone(), v));
+            }
+            sets.push(set);
+        }
+        if name == "Swizzle" {
+            break;
+        }
+    }
+    sets
+}
+
+fn f(x: f32) -> Value {
+    Value::Float(x)
+}
+fn v2(x: f32, y: f32) -> Value {
+    Value::Vector2([x, y])
+}
+fn v3(x: f32, y: f32, z: f32) -> Value {
+    Value::Vector3([x, y, z])
+}
+fn v4(x: f32, y: f32, z: f32, w: f32) -> Value {
+    Value::Vector4([x, y, z, w])
+}
+
+/// Edge cases per node type, as docs/nodes.md defines them (undefined ones left out).
+fn edge_cases(name: &str) -> Vec<Vec<(&'static str, Value)>> {
+    // Constants are JSON numbers, so infinities and NaN come from the node's own arithmetic.
+    match name {
+        "Add" => vec![
+            vec![("A", f(3e38)), ("B", f(3e38))],
+            vec![("A", v3(0.0, 0.0, 0.0)), ("B", v3(0.0, 0.0, 0.0))],
+        ],
+        "Multiply" => vec![
+            vec![("A", f(1e30)), ("B", f(-1e30))],
+            vec![
+                (
+                    "A",
+                    Value::Matrix3([[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.5, 0.0, 3.0]]),
+                ),
+                ("B", v3(1.0, 2.0, 3.0)),
+            ],
+            vec![
+                ("A", v3(1.0, 2.0, 3.0)),
+                (
+                    "B",
+                    Value::Matrix3([[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.5, 0.0, 3.0]]),
+                ),
+            ],
+            vec![
+                (
+                    "A",
+                    Value::Matrix4([
+                        [1.0, 0.0, 0.0, 0.0],
+                        [0.0, 1.0, 0.0, 0.0],
+                        [0.0, 0.0, 1.0, 0.0],
+                        [1.0, 2.0, 3.0, 1.0],
+                    ]),
+                ),
+                ("B", v4(0.5, 0.25, -1.0, 1.0)),
+            ],
+        ],
+        "Divide" => vec![
+            vec![("A", f(1.0)), ("B", f(0.0))],
+            vec![("A", f(-1.0)), ("B", f(0.0))],
+            vec![("A", f(0.0)), ("B", f(0.0))],
+        ],
+        "Power" => vec![
+            vec![("A", f(2.0)), ("B", f(-1.0))],
+            vec![("A", f(0.0)), ("B", f(2.0))],
+            vec![("A", f(0.0)), ("B", f(-1.0))],
+            vec![("A", f(-2.0)), ("B", f(2.0))],
+            vec![("A", v3(4.0, 0.25, 9.0)), ("B", f(-0.5))],
+        ],
+        "SquareRoot" => vec![
+            vec![("In", f(-1.0))],
+            vec![("In", f(0.0))],
+            vec![("In", f(4.0))],
+        ],
+        "Reciprocal" => vec![
+            vec![("In", f(0.0))],
+            vec![("In", f(-0.0))],
+            vec![("In", f(4.0))],
+        ],
+        "Clamp" => vec![vec![("In", f(0.5)), ("Min", f(2.0)), ("Max", f(1.0))]],
+        "Saturate" => vec![vec![("In", f(-0.5))], vec![("In", f(1.5))]],
+        "Lerp" => vec![vec![("A", f(1.0)), ("B", f(3.0)), ("T", f(1.5))]],
+        "InverseLerp" => vec![
+            vec![("A", f(1.0)), ("B", f(1.0)), ("T", f(2.0))],
+            vec![("A", f(1.0)), ("B", f(1.0)), ("T", f(0.0))],
+            vec![("A", f(1.0)), ("B", f(1.0)), ("T", f(1.0))],
+        ],
+        "Remap" => vec![
+            vec![
+                ("In", f(0.5)),
+                ("InMinMax", v2(1.0, 1.0)),
+                ("OutMinMax", v2(0.0, 1.0)),
+            ],
+            vec![
+                ("In", f(1.0)),
+                ("InMinMax", v2(1.0, 1.0)),
+                ("OutMinMax", v2(0.0, 1.0)),
+            ],
+            vec![
+                ("In", f(3.0)),
+                ("InMinMax", v2(0.0, 2.0)),
+                ("OutMinMax", v2(-1.0, 1.0)),
+            ],
+        ],
+        "Step" => vec![
+            vec![("Edge", f(0.5)), ("In", f(0.5))],
+            vec![("Edge", f(0.5)), ("In", f(0.25))],
+        ],
+        "Smoothstep" => vec![
+            vec![("Edge1", f(1.0)), ("Edge2", f(1.0)), ("In", f(0.5))],
+            vec![("Edge1", f(1.0)), ("Edge2", f(1.0)), ("In", f(1.5))],
+            vec![("Edge1", f(1.0)), ("Edge2", f(0.0)), ("In", f(0.25))],
+            vec![("Edge1", f(0.0)), ("Edge2", f(1.0)), ("In", f(0.25))],
+        ],
+        "Ceiling" => vec![vec![("In", f(-0.5))]],
+        "Round" => vec![
+            vec![("In", f(2.5))],
+            vec![("In", f(3.5))],
+            vec![("In", f(-2.5))],
+        ],
+        "Fraction" => vec![vec![("In", f(-0.25))]],
+        "Modulo" => vec![
+            vec![("A", f(-3.5)), ("B", f(2.0))],
+            vec![("A", f(3.0)), ("B", f(0.0))],
+        ],
+        "Exponential" => vec![vec![("In", f(200.0))]],
+        "Log" => vec![
+            vec![("In", f(0.0))],
+            vec![("In", f(-1.0))],
+            vec![("In", f(100.0))],
+        ],
+        "Posterize" => vec![
+            vec![("In", f(0.3)), ("Steps", f(0.0))],
+            vec![("In", f(0.7)), ("Steps", f(4.0))],
+        ],
+        "Normalize" => vec![vec![("In", v3(0.0, 0.0, 0.0))], vec![("In", f(-3.0))]],
+        "Length" => vec![
+            vec![("In", v3(0.0, 0.0, 0.0))],
+            vec![("In", v4(1.0, 2.0, 2.0, 4.0))],
+        ],
+        "CrossProduct" => vec![vec![("A", v3(1.0, 0.0, 0.0)), ("B", v3(0.0, 1.0, 0.0))]],
+        "Reflect" => vec![vec![
+            ("In", v3(1.0, -1.0, 0.0)),
+            ("Normal", v3(0.0, 1.0, 0.0)),
+        ]],
+        "FresnelEffect" => vec![
+            vec![
+                ("Normal", v3(0.0, 0.0, 1.0)),
+                ("ViewDir", v3(0.0, 0.0, -1.0)),
+                ("Power", f(2.0)),
+            ],
+            vec![
+                ("Normal", v3(0.0, 0.0, 2.0)),
+                ("ViewDir", v3(0.0, 1.0, 1.0)),
+                ("Power", f(3.0)),
+            ],
+            vec![
+                ("Normal", v3(0.0, 0.0, 0.0)),
+                ("ViewDir", v3(0.0, 0.0, 1.0)),
+                ("Power", f(1.0)),
+            ],
+        ],
+        "NormalBlend" => vec![
+            vec![("A", v3(0.0, 0.0, -1.0)), ("B", v3(0.0, 0.0, 1.0))],
+            vec![("A", v3(0.3, 0.1, 0.9)), ("B", v3(-0.2, 0.4, 0.8))],
+        ],
+        "NormalStrength" => vec![vec![("In", v3(0.2, 0.3, 0.9)), ("Strength", f(0.0))]],
+        "ColorspaceConversion" => vec![
+            vec![("In", v3(0.5, 0.5, 0.5))],
+            vec![("In", v3(-0.2, 0.02, 1.0))],
+            vec![("In", v3(0.0, 0.0, 0.0))],
+        ],
+        "Blend" => vec![
+            vec![("Base", f(0.0)), ("Blend", f(0.5)), ("Opacity", f(1.0))],
+            vec![("Base", f(0.5)), ("Blend", f(1.0)), ("Opacity", f(0.5))],
+            vec![("Base", f(0.6)), ("Blend", f(0.25)), ("Opacity", f(0.0))],
+            vec![
+                ("Base", v3(0.2, 0.6, 0.9)),
+                ("Blend", v3(0.7, 0.3, 0.5)),
+                ("Opacity", f(0.8)),
+            ],
+        ],
+        "Hue" => vec![
+            vec![("In", v3(1.0, 0.0, 0.0)), ("Offset", f(120.0))],
+            vec![("In", v3(0.5, 0.5, 0.5)), ("Offset", f(-90.0))],
+        ],
+        "Saturation" => vec![
+            vec![("In", v3(0.2, 0.6, 0.9)), ("Saturation", f(0.0))],
+            vec![("In", v3(0.2, 0.6, 0.9)), ("Saturation", f(2.0))],
+        ],
+        "Contrast" => vec![vec![("In", v3(0.2, 0.6, 0.9)), ("Contrast", f(0.0))]],
+        "Comparison" => vec![vec![("A", f(1.0)), ("B", f(1.0))]],
+        "Split" => vec![vec![("In", v2(0.25, -0.5))]],
+        "DotProduct" => vec![vec![("A", v3(0.0, 0.0, 0.0)), ("B", v3(1.0, 2.0, 3.0))]],
+        "Distance" => vec![vec![("A", v3(1.0, 2.0, 3.0)), ("B", v3(1.0, 2.0, 3.0))]],
+        _ => Vec::new(),
+    }
+}
+
+/// Cases docs/nodes.md calls undefined (not compared), and generated inputs outside a
+/// formula's well-conditioned range.
+fn skip(name: &str, settings: &Map<String, J>, inputs: &[(String, Value)]) -> bool {
+    let get = |p: &str| {
+        inputs
+            .iter()
+            .find(|(n, _)| n == p)
+            .map(|(_, v)| v.channels())
+    };
+    let any2 = |a: &str, b: &str, pred: &dyn Fn(f32, f32) -> bool| -> bool {
+        match (get(a), get(b)) {
+            (Some(x), Some(y)) => {
+                let n = x.len().max(y.len());
+                (0..n).any(|i| {
+                    let xi = x[if x.len() == 1 { 0 } else { i }];
+                    let yi = y[if y.len() == 1 { 0 } else { i }];
+                    pred(xi, yi)
+                })
+            }
+            _ => false,
+        }
+    };
+    match name {
+        // pow(0, 0) is undefined. DISCREPANCY: docs/nodes.md defines pow(A < 0, B) as NaN, but
+        // lavapipe's pow gives the real power for integer exponents (pow(-2, 2) = 4,
+        // pow(-0.6, -2) = 2.78); WGSL leaves negative bases indeterminate, so they are not
+        // compared until the docs mark them undefined (or the code guards them).
+        "Power" => any2("A", "B", &|a, b| (a == 0.0 && b == 0.0) || a < 0.0),
+        // Power 0 with dot = 1 is pow(0, 0). Zero vectors: normalize gives NaN, and
+        // saturate(NaN) is undefined (lavapipe gives 0, so the result is 1, not the NaN the
+        // docs list): not compared.
+        "FresnelEffect" => {
+            get("Power").is_some_and(|p| p[0] == 0.0)
+                || ["Normal", "ViewDir"]
+                    .iter()
+                    .any(|p| get(p).is_some_and(|v| v.iter().all(|x| *x == 0.0)))
+        }
+        // Exactly at equal edges: 0 / 0, undefined.
+        "Smoothstep" => {
+            let (e1, e2, x) = (get("Edge1"), get("Edge2"), get("In"));
+            match (e1, e2, x) {
+                (Some(a), Some(b), Some(x)) => (0..a.len().max(b.len()).max(x.len())).any(|i| {
+                    let c = |v: &Vec<f32>| v[if v.len() == 1 { 0 } else { i }];
+                    c(&a) == c(&b) && c(&a) == c(&x)
+                }),
+                _ => false,
+            }
+        }
+        // SoftLight takes sqrt(Base) of negative generated bases (NaN in one branch, multiplied
+        // by 0): the CPU and GPU agree only where Base >= 0; edge cases cover the mode.
+        "Blend" => {
+            settings.get("mode").and_then(|m| m.as_str()) == Some("SoftLight")
+                && get("Base").is_some_and(|b| b.iter().any(|x| *x < 0.0))
+        }
+        _ => false,
+    }
+}
+
+struct NodeCase {
+    label: String,
+    graph: Arc<ResolvedGraph>,
+}
+
+fn input_ports(name: &str, settings: &Map<String, J>) -> Vec<(String, PortType)> {
+    let first: &[(&str, Value)] = if name == "Swizzle" {
+        &[("In", Value::Vector4([0.0; 4]))]
+    } else {
+        &[]
+    };
+    let graph = single_node_graph(name, settings.clone(), first)
+        .unwrap_or_else(|e| panic!("{name} {settings:?}: {e}"));
+    let spec = graph.nodes[graph.node("node").unwrap()]
+        .spec
+        .clone()
+        .unwrap();
+    spec.inputs.iter().map(|p| (p.name.clone(), p.ty)).collect()
+}
+
+/// Renders every output of a one-node graph and compares it with the CPU reference. Returns the
+/// number of (output, case) comparisons and the failures.
+fn check_node(ctx: &GpuContext, case: &NodeCase, failures: &mut Vec<String>) -> usize {
+    let graph = &case.graph;
+    let spec = graph.nodes[graph.node("node").unwrap()]
+        .spec
+        .clone()
+        .unwrap();
+    let mut checked = 0;
+    for port in &spec.outputs {
+        let want = graph
+            .evaluate("node", &port.name, &EvalContext::default())
+            .unwrap_or_else(|e| panic!("{} {}: CPU reference: {e}", case.label, port.name));
+        let compiled = compile_preview_with(
+            graph,
+            PreviewOptions {
+                node: "node",
+                port: Some(&port.name),
+                keep_alpha: true,
+            },
+        )
+        .unwrap_or_else(|e| panic!("{} {}: {e}", case.label, port.name));
+        let rgba = render(ctx, compiled, PreviewMesh::Quad, SIZE);
+        let got = pixel(&rgba, SIZE, SIZE / 2, SIZE / 2);
+        let expected = preview_color(&want, true);
+        if !colour_close(got, expected) {
+            failures.push(format!(
+                "{} port {}: GPU {got:?}, CPU {expected:?} ({want:?})",
+                case.label, port.name
+            ));
+        }
+        checked += 1;
+    }
+    checked
+}
+
+#[test]
+fn every_node_matches_its_cpu_reference_on_the_gpu() {
+    let ctx = gpu();
+    let mut cases = Vec::new();
+    let mut covered = BTreeSet::new();
+    for def in library() {
+        if UNTESTED.contains(&def.name)
+            || matches!(
+                def.name,
+                "SampleTexture2D" | "SampleTexture2DLOD" | "DDX" | "DDY" | "DDXY" | "UV"
+            )
+        {
+            continue;
+        }
+        for settings in settings_for(def.name) {
+            let ports = input_ports(def.name, &settings);
+            let mut sets = generated_inputs(def.name, &ports);
+            for edge in edge_cases(def.name) {
+                sets.push(edge.into_iter().map(|(p, v)| (p.to_string(), v)).collect());
+            }
+            for set in sets {
+                if skip(def.name, &settings, &set) {
+                    continue;
+                }
+                let inputs: Vec<(&str, Value)> =
+                    set.iter().map(|(p, v)| (p.as_str(), *v)).collect();
+                let graph = single_node_graph(def.name, settings.clone(), &inputs)
+                    .unwrap_or_else(|e| panic!("{} {settings:?} {inputs:?}: {e}", def.name));
+                cases.push(NodeCase {
+                    label: format!("{} {settings:?} {inputs:?}", def.name),
+                    graph,
+                });
+            }
+        }
+        covered.insert(def.name);
+    }
+    let mut failures = Vec::new();
+    let mut checked = 0;
+    for case in &cases {
+        checked += check_node(&ctx, case, &mut failures);
+    }
+
+    // UV on the quad: uv (0, 0) is the top-left, so pixel (x, y) has uv ((x + .5) / 8, (y + .5) / 8).
+    let graph = single_node_graph("UV", Map::new(), &[]).unwrap();
+    let compiled = compile_preview_with(
+        &graph,
+        PreviewOptions {
+            node: "node",
+            port: None,
+            keep_alpha: true,
+        },
+    )
+    .unwrap();
+    let rgba = render(&ctx, compiled, PreviewMesh::Quad, SIZE);
+    for (x, y) in [(0, 0), (7, 0), (0, 7), (3, 5)] {
+        let eval_ctx = EvalContext {
+            uv: glam::Vec2::new((x as f32 + 0.5) / 8.0, (y as f32 + 0.5) / 8.0),
+            ..EvalContext::default()
+        };
+        let want = preview_color(&graph.evaluate("node", "Out", &eval_ctx).unwrap(), true);
+        let got = pixel(&rgba, SIZE, x, y);
+        if !colour_close(got, want) {
+            failures.push(format!("UV at pixel ({x}, {y}): GPU {got:?}, CPU {want:?}"));
+        }
+        checked += 1;
+    }
+    covered.insert("UV");
+
+    // No CPU reference: derivatives of a constant are 0; the white default texture samples 1.
+    for (name, want) in [
+        ("DDX", [0.0, 0.0, 0.0, 1.0]),
+        ("DDY", [0.0, 0.0, 0.0, 1.0]),
+        ("DDXY", [0.0, 0.0, 0.0, 1.0]),
+        ("SampleTexture2D", [1.0; 4]),
+        ("SampleTexture2DLOD", [1.0; 4]),
+    ] {
+        let inputs = if name.starts_with("DD") {
+            vec![("In", v3(0.5, -2.0, 3.0))]
+        } else {
+            Vec::new()
+        };
+        let graph = single_node_graph(name, Map::new(), &inputs).unwrap();
+        let compiled = compile_preview_with(
+            &graph,
+            PreviewOptions {
+                node: "node",
+                port: None,
+                keep_alpha: true,
+            },
+        )
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let rgba = render(&ctx, compiled, PreviewMesh::Quad, SIZE);
+        let got = pixel(&rgba, SIZE, 4, 4);
+        if !colour_close(got, want) {
+            failures.push(format!("{name}: GPU {got:?}, want {want:?}"));
+        }
+        checked += 1;
+        covered.insert(name);
+    }
+
+    let library_names: BTreeSet<&str> = library().iter().map(|d| d.name).collect();
+    let missing: Vec<&&str> = library_names
+        .iter()
+        .filter(|n| !covered.contains(*n) && !UNTESTED.contains(*n))
+        .collect();
+    println!(
+        "graph nodes on the GPU: {} of {} node types, {} one-node graphs, {checked} comparisons; \
+         not compared: {UNTESTED:?}",
+        covered.len(),
+        library_names.len(),
+        cases.len() + 9,
+    );
+    assert!(
+        missing.is_empty(),
+        "node types neither tested nor listed: {missing:?}"
+    );
+    assert!(covered.len() + UNTESTED.len() == library_names.len());
+    assert!(checked > 500, "only {checked} comparisons");
+    assert!(
+        failures.is_empty(),
+        "{} of {checked} GPU values differ from the CPU reference:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+// ---- type rules -----------------------------------------------------------------------------------
+
+fn graph_from(json: J) -> Arc<ResolvedGraph> {
+    let text = serde_json::to_string(&json).unwrap();
+    penumbra_graph::parse(
+        &text,
+        Path::new("types.graph.json"),
+        &penumbra_graph::FsFiles,
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// `from` (a Float, Vector2 or Vector4 constant node) connected to `to`'s port, previewed.
+fn render_connection(
+    ctx: &GpuContext,
+    source: J,
+    target: J,
+    to_port: &str,
+) -> ([f32; 4], [f32; 4]) {
+    let graph = graph_from(json!({
+        "format": 1,
+        "kind": "unlit",
+        "name": "type rules",
+        "nodes": [source, target],
+        "edges": [{"from": "src.Out", "to": format!("dst.{to_port}")}],
+    }));
+    let want = graph
+        .evaluate("dst", "Out", &EvalContext::default())
+        .unwrap();
+    let compiled = compile_preview_with(
+        &graph,
+        PreviewOptions {
+            node: "dst",
+            port: None,
+            keep_alpha: true,
+        },
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let rgba = render(ctx, compiled, PreviewMesh::Quad, SIZE);
+    (pixel(&rgba, SIZE, 4, 4), preview_color(&want, true))
+}
+
+#[test]
+fn type_rules_promote_truncate_and_resolve_on_the_gpu() {
+    let ctx = gpu();
+    // A vector3 port: ColorspaceConversion between the same spaces returns its input.
+    let identity3 =
+        json!({"id": "dst", "type": "ColorspaceConversion", "from": "linear", "to": "linear"});
+
+    // Promotion: a float into a vector3 port fills every channel.
+    let (got, want) = render_connection(
+        &ctx,
+        json!({"id": "src", "type": "Float", "inputs": {"X": 0.7}}),
+        identity3.clone(),
+        "In",
+    );
+    assert!(
+        colour_close(got, [0.7, 0.7, 0.7, 1.0]),
+        "promotion: GPU {got:?}"
+    );
+    assert!(
+        colour_close(want, [0.7, 0.7, 0.7, 1.0]),
+        "promotion: CPU {want:?}"
+    );
+
+    // Truncation: a vector4 into a vector3 port takes xyz (the preview's alpha is then 1).
+    let (got, want) = render_connection(
+        &ctx,
+        json!({"id": "src", "type": "Vector4", "inputs": {"X": 0.1, "Y": 0.2, "Z": 0.3, "W": 0.4}}),
+        identity3,
+        "In",
+    );
+    assert!(
+        colour_close(got, [0.1, 0.2, 0.3, 1.0]),
+        "truncation: GPU {got:?}"
+    );
+    assert!(
+        colour_close(want, [0.1, 0.2, 0.3, 1.0]),
+        "truncation: CPU {want:?}"
+    );
+
+    // Truncation into a vector2 port (Remap's InMinMax): a vector4 (0, 2, 9, 9) is the range
+    // (0, 2), so In 1 maps to the middle of OutMinMax (0, 1).
+    let (got, want) = render_connection(
+        &ctx,
+        json!({"id": "src", "type": "Vector4", "inputs": {"X": 0.0, "Y": 2.0, "Z": 9.0, "W": 9.0}}),
+        json!({"id": "dst", "type": "Remap", "inputs": {"In": 1.0}}),
+        "InMinMax",
+    );
+    assert!(
+        colour_close(got, [0.5, 0.5, 0.5, 1.0]),
+        "vector2 truncation: GPU {got:?}"
+    );
+    assert!(colour_close(want, got), "vector2 truncation: CPU {want:?}");
+
+    // Dynamic vector: a vector2 into Add.A with a float constant B resolves Add to vector2
+    // (the constant fills both channels, the preview shows (x, y, 0, 1)).
+    let (got, want) = render_connection(
+        &ctx,
+        json!({"id": "src", "type": "Vector2", "inputs": {"X": 0.25, "Y": 0.5}}),
+        json!({"id": "dst", "type": "Add", "inputs": {"B": 0.125}}),
+        "A",
+    );
+    assert!(
+        colour_close(got, [0.375, 0.625, 0.0, 1.0]),
+        "dynamic vector2: GPU {got:?}"
+    );
+    assert!(colour_close(want, got), "dynamic vector2: CPU {want:?}");
+}
+
+// ---- the cel graph --------------------------------------------------------------------------------
+
+const CEL_DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/graphs/cel");
+
+/// A copy of the cel graph's files in a fresh temp dir, with `edit` applied to the graph JSON.
+fn cel_copy(tag: &str, edit: impl FnOnce(&mut J)) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("penumbra-cel-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    for entry in std::fs::read_dir(CEL_DIR).unwrap() {
+        let entry = entry.unwrap();
+        std::fs::copy(entry.path(), dir.join(entry.file_name())).unwrap();
+    }
+    let path = dir.join("cel.graph.json");
+    let mut graph: J = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    edit(&mut graph);
+    std::fs::write(&path, serde_json::to_string_pretty(&graph).unwrap()).unwrap();
+    path
+}
+
+fn set_property_default(graph: &mut J, reference: &str, value: J) {
+    let props = graph["properties"].as_array_mut().unwrap();
+    let p = props
+        .iter_mut()
+        .find(|p| p["reference"] == reference)
+        .unwrap_or_else(|| panic!("no property {reference}"));
+    p["default"] = value;
+}
+
+fn preview(
+    ctx: &GpuContext,
+    graph: &Arc<ResolvedGraph>,
+    node: &str,
+    mesh: PreviewMesh,
+    size: u32,
+    disable: &[&str],
+) -> Vec<f32> {
+    let mut compiled = compile_preview_with(
+        graph,
+        PreviewOptions {
+            node,
+            port: None,
+            keep_alpha: false,
+        },
+    )
+    .unwrap_or_else(|e| panic!("preview of {node}: {e}"));
+    compiled
+        .default_keywords
+        .retain(|k| !disable.contains(&k.as_str()));
+    render(ctx, compiled, mesh, size)
+}
+
+fn srgb_byte_to_linear(b: u8) -> f32 {
+    penumbra_graph::eval::srgb_to_linear(b as f32 / 255.0)
+}
+
+fn luminance(c: [f32; 3]) -> f32 {
+    0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
+}
+
+#[test]
+fn cel_ramp_rows_are_sampled_where_intended() {
+    let ctx = gpu();
+    let (top, bottom) = ([200u8, 40, 10], [20u8, 120, 230]);
+    let path = cel_copy("rows", |g| {
+        set_property_default(g, "_LightRamp", json!("test_ramp.png"))
+    });
+    let mut ramp = image::RgbImage::new(16, 2);
+    for x in 0..16 {
+        ramp.put_pixel(x, 0, image::Rgb(top));
+        ramp.put_pixel(x, 1, image::Rgb(bottom));
+    }
+    ramp.save(path.with_file_name("test_ramp.png")).unwrap();
+    let graph = penumbra_graph::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let linear = |c: [u8; 3]| c.map(srgb_byte_to_linear);
+    for (node, row, other) in [
+        ("diffuse_ramp", linear(bottom), linear(top)),
+        ("specular_ramp", linear(top), linear(bottom)),
+    ] {
+        let rgba = preview(&ctx, &graph, node, PreviewMesh::Quad, SIZE, &[]);
+        for y in 0..SIZE {
+            for x in 0..SIZE {
+                let p = pixel(&rgba, SIZE, x, y);
+                let near = |c: [f32; 3]| (0..3).all(|i| (p[i] - c[i]).abs() < 2e-3);
+                assert!(
+                    near(row) && !near(other),
+                    "{node} at pixel ({x}, {y}) is {p:?}: want its row {row:?}, not {other:?}"
+                );
+            }
+        }
+    }
+    let _ = std::fs::remove_dir_all(path.parent().unwrap());
+}
+
+#[test]
+fn cel_diffuse_on_a_lit_sphere_shows_only_the_ramp_bands() {
+    let ctx = gpu();
+    let graph = penumbra_graph::load(&Path::new(CEL_DIR).join("cel.graph.json"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    // The diffuse term samples the ramp's bottom row: its distinct luminance levels.
+    let ramp = image::open(Path::new(CEL_DIR).join("lighting_ramp.png"))
+        .unwrap()
+        .to_rgb8();
+    // Its bands: the colours of runs of at least 4 texels (the texels between bands are
+    // anti-aliased transitions, which linear filtering reaches only at band edges).
+    let row: Vec<f32> = (0..ramp.width())
+        .map(|x| {
+            luminance(
+                ramp.get_pixel(x, ramp.height() - 1)
+                    .0
+                    .map(srgb_byte_to_linear),
+            )
+        })
+        .collect();
+    let mut levels: Vec<f32> = Vec::new();
+    let mut start = 0;
+    for x in 1..=row.len() {
+        if x == row.len() || row[x] != row[start] {
+            if x - start >= 4 && !levels.iter().any(|l| (l - row[start]).abs() < 1e-6) {
+                levels.push(row[start]);
+            }
+            start = x;
+        }
+    }
+    levels.sort_by(f32::total_cmp);
+    assert!(levels.len() >= 2, "ramp bands {levels:?} of row {row:?}");
+    // Every distinct level of the row, transitions included.
+    let mut all_levels = row.clone();
+    all_levels.sort_by(f32::total_cmp);
+    all_levels.dedup_by(|a, b| (*a - *b).abs() < 1e-6);
+
+    let size = 64;
+    let rgba = preview(&ctx, &graph, "diffuse_ramp", PreviewMesh::Sphere, size, &[]);
+    let mut covered = 0;
+    let mut on_level = 0;
+    let mut hits = vec![0usize; levels.len()];
+    for i in 0..(size * size) as usize {
+        if rgba[i * 4 + 3] < 0.5 {
+            continue;
+        }
+        covered += 1;
+        let l = luminance([rgba[i * 4], rgba[i * 4 + 1], rgba[i * 4 + 2]]);
+        if all_levels.iter().any(|v| (l - v).abs() <= 2.0 / 255.0) {
+            on_level += 1;
+        }
+        if let Some(k) = levels.iter().position(|v| (l - v).abs() <= 2.0 / 255.0) {
+            hits[k] += 1;
+        }
+    }
+    let share = on_level as f32 / covered as f32;
+    let band_share = hits.iter().sum::<usize>() as f32 / covered as f32;
+    println!(
+        "diffuse: {covered} covered pixels, {share:.3} on the ramp's {} levels, {band_share:.3} on \
+         its bands {levels:?} (hits {hits:?})",
+        all_levels.len()
+    );
+    assert!(
+        covered as f32 > 0.7 * (size * size) as f32,
+        "the sphere covers {covered} pixels"
+    );
+    assert!(
+        share >= 0.95,
+        "only {share} of the sphere's diffuse is on the ramp levels {all_levels:?}"
+    );
+    // The ramp's anti-aliased transition texels take a few percent; the bands the rest.
+    assert!(
+        band_share >= 0.85,
+        "only {band_share} of the diffuse is on the bands {levels:?}"
+    );
+    // The lit side and the dark side both show: at least two bands are used.
+    assert!(
+        hits.iter().filter(|h| **h > covered / 50).count() >= 2,
+        "bands used {hits:?}"
+    );
+}
+
+#[test]
+fn cel_rim_is_gone_with_use_fresnel_off() {
+    let ctx = gpu();
+    // Rim Strength 1: Fresnel power 1, so the rim is 1 - N.V (strong at grazing angles).
+    let path = cel_copy("fresnel", |g| {
+        set_property_default(g, "_RimStrength", json!(1.0))
+    });
+    let graph = penumbra_graph::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert!(graph.keywords.iter().any(|k| k.reference == "FRESNEL_ON"));
+    let size = 32u32;
+    let radius = size as f32 / 2.0;
+    // Pixels by N.V on the sphere (orthographic: N.V = sqrt(1 - r^2)).
+    let classify = |x: u32, y: u32| {
+        let dx = (x as f32 + 0.5 - radius) / radius;
+        let dy = (y as f32 + 0.5 - radius) / radius;
+        (dx * dx + dy * dy).sqrt()
+    };
+    let mut grazing = Vec::new();
+    let mut centre = Vec::new();
+    for y in 0..size {
+        for x in 0..size {
+            let r = classify(x, y);
+            if (0.85..0.97).contains(&r) {
+                grazing.push((x, y));
+            } else if r < 0.3 {
+                centre.push((x, y));
+            }
+        }
+    }
+    let mean = |rgba: &[f32], px: &[(u32, u32)]| {
+        px.iter()
+            .map(|&(x, y)| pixel(rgba, size, x, y)[0])
+            .sum::<f32>()
+            / px.len() as f32
+    };
+    let rim_on = preview(&ctx, &graph, "use_fresnel", PreviewMesh::Sphere, size, &[]);
+    let rim_off = preview(
+        &ctx,
+        &graph,
+        "use_fresnel",
+        PreviewMesh::Sphere,
+        size,
+        &["FRESNEL_ON"],
+    );
+    let (on, off) = (mean(&rim_on, &grazing), mean(&rim_off, &grazing));
+    println!("rim at grazing angles: on {on:.3}, off {off:.3}");
+    assert!(
+        on > 0.4,
+        "with Use Fresnel on the rim at grazing angles is {on}"
+    );
+    let max_off = (0..size * size)
+        .map(|i| rim_off[i as usize * 4].abs())
+        .fold(0.0f32, f32::max);
+    assert!(
+        max_off < 1e-6,
+        "with Use Fresnel off the rim term reaches {max_off}"
+    );
+
+    // The specular sum (highlight + rim): the keyword removes the rim at grazing angles and
+    // leaves the highlight where the rim is ~0 (the sphere's centre).
+    let spec_on = preview(&ctx, &graph, "specular_sum", PreviewMesh::Sphere, size, &[]);
+    let spec_off = preview(
+        &ctx,
+        &graph,
+        "specular_sum",
+        PreviewMesh::Sphere,
+        size,
+        &["FRESNEL_ON"],
+    );
+    let diff_grazing = mean(&spec_on, &grazing) - mean(&spec_off, &grazing);
+    assert!(
+        (diff_grazing - on).abs() < 1e-3,
+        "specular on - off at grazing angles {diff_grazing}, rim {on}"
+    );
+    let diff_centre = mean(&spec_on, &centre) - mean(&spec_off, &centre);
+    let rim_centre = mean(&rim_on, &centre);
+    assert!(
+        (diff_centre - rim_centre).abs() < 1e-3 && rim_centre < 0.1,
+        "at the centre on - off is {diff_centre}, rim {rim_centre}"
+    );
+    let _ = std::fs::remove_dir_all(path.parent().unwrap());
+}
+
+#[test]
+fn every_cel_node_previews() {
+    let ctx = gpu();
+    let graph = penumbra_graph::load(&Path::new(CEL_DIR).join("cel.graph.json"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let mut previewed = 0;
+    for node in &graph.nodes {
+        let has_outputs = node.spec.as_ref().is_some_and(|s| !s.outputs.is_empty());
+        if !has_outputs {
+            continue;
+        }
+        // Handles (texture, sampler) have no preview colour: the compiler must say so.
+        let handle = node.output_types.first().is_some_and(|t| t.is_handle());
+        let result = penumbra_graph::compile_preview(&graph, &node.id);
+        if handle {
+            continue;
+        }
+        let compiled = result.unwrap_or_else(|e| panic!("preview of `{}`: {e}", node.id));
+        let rgba = match render_graph_preview(&ctx, compiled, None, SIZE, OutputKind::Exr) {
+            Ok(OutputImage::Float { rgba, .. }) => rgba,
+            Ok(_) => panic!("EXR output is float"),
+            Err(e) => panic!("render of `{}`'s preview: {e}", node.id),
+        };
+        assert!(
+            rgba.chunks(4).any(|p| p[3] > 0.5),
+            "`{}`'s preview draws nothing",
+            node.id
+        );
+        previewed += 1;
+    }
+    println!(
+        "cel graph: {previewed} of {} node previews rendered",
+        graph.nodes.len()
+    );
+    assert!(previewed >= 40, "only {previewed} nodes previewed");
+}
