@@ -412,14 +412,16 @@ fn pipeline_sets_the_shadow_keywords() {
     assert_eq!(keywords_of(&four).len(), 2);
 }
 
-/// Sub-pixel x of the shadow's left edge along row `y` (where the amount crosses 0.5).
-fn edge_x(frame: &Frame, amount: &[f32], y: u32) -> Option<f32> {
+/// World x, to a fraction of a pixel, where the shadow ends along row `y`: the last place the
+/// shadow amount falls through 0.5, interpolated linearly between the two pixels around it.
+fn shadow_end_x(frame: &Frame, amount: &[f32], y: u32) -> Option<f32> {
     let row = |x: u32| amount[(y * frame.width + x) as usize];
     (0..frame.width - 1)
-        .find(|&x| row(x) < 0.5 && row(x + 1) >= 0.5)
+        .rev()
+        .find(|&x| row(x) >= 0.5 && row(x + 1) < 0.5)
         .map(|x| {
             let (a, b) = (row(x), row(x + 1));
-            let t = (0.5 - a) / (b - a);
+            let t = (a - 0.5) / (a - b);
             let p0 = frame.ground_point(x, y, 0.0).unwrap();
             let p1 = frame.ground_point(x + 1, y, 0.0).unwrap();
             p0.x + (p1.x - p0.x) * t
@@ -429,41 +431,38 @@ fn edge_x(frame: &Frame, amount: &[f32], y: u32) -> Option<f32> {
 #[test]
 fn shadow_edge_holds_still_while_the_camera_moves() {
     let ctx = gpu();
-    let mut reference: Option<(f32, f32)> = None;
+    let mut reference: Option<(Vec<f32>, f32)> = None;
     for step in 0..6 {
-        // Sub-texel camera steps (a texel is about 1 cm here).
+        // Sub-texel camera steps: a shadow texel is about 2 cm here, a pixel 0.8 cm.
         let offset = Vec3::new(step as f32 * 0.0031, 0.0, step as f32 * 0.0017);
         let (mut scene, _, _) = box_scene("hard", 1024, offset);
-        scene.light = light_from(40.0, -90.0); // shadow falls towards +x: a vertical left edge
+        scene.light = light_from(40.0, -90.0); // the shadow falls towards +x
         scene.camera = top_down_camera(1.0, Vec3::new(1.2, 0.0, 0.0) + offset);
         let (frame, amount) = scene.render(&ctx, 256, 256);
         let texel = frame.renderer.cascades[0].texel_size;
-        // The shadow's far edge, on rows across the middle of the box.
-        let y = frame.height / 2;
-        let Some(x) = (0..frame.width)
-            .rev()
-            .find(|&x| amount[(y * frame.width + x) as usize] >= 0.5)
-            .map(|x| {
-                let p = frame.ground_point(x, y, 0.0).unwrap();
-                p.x
+        // The shadow's far edge on rows across the middle of the box (|z| < 0.3).
+        let edges: Vec<f32> = (96..160)
+            .step_by(8)
+            .map(|y| {
+                shadow_end_x(&frame, &amount, y)
+                    .unwrap_or_else(|| panic!("no shadow edge on row {y} at step {step}"))
             })
-        else {
-            panic!("no shadow in view at step {step}")
-        };
-        let _ = edge_x;
-        match reference {
-            None => reference = Some((x, texel)),
-            Some((x0, texel0)) => {
+            .collect();
+        match &reference {
+            None => reference = Some((edges, texel)),
+            Some((edges0, texel0)) => {
                 assert_eq!(
-                    texel, texel0,
+                    texel, *texel0,
                     "the cascade's texel size must not change as the camera moves"
                 );
-                let pixel = 2.0 / 256.0;
-                assert!(
-                    (x - x0).abs() <= 0.5 * texel + pixel,
-                    "step {step}: edge moved {} m (texel {texel})",
-                    x - x0
-                );
+                for (x, x0) in edges.iter().zip(edges0) {
+                    assert!(
+                        (x - x0).abs() <= 0.5 * texel,
+                        "step {step}: the edge moved {} m (half a texel is {} m)",
+                        x - x0,
+                        0.5 * texel
+                    );
+                }
             }
         }
     }
