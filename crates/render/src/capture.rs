@@ -15,9 +15,10 @@ use serde_json::{json, Value};
 use crate::device::GpuContext;
 use crate::error::RenderError;
 use crate::renderer::{
-    read_texture_layer, FramePass, PassRecording, SceneRenderer, DEPTH_FORMAT, FLOAT_FORMAT,
-    HDR_FORMAT,
+    fullscreen_pipeline, read_texture_layer, FramePass, PassRecording, SceneRenderer, DEPTH_FORMAT,
+    FLOAT_FORMAT, HDR_FORMAT,
 };
+use crate::texture::{linear_to_srgb, srgb_to_linear};
 
 /// What to capture and where.
 #[derive(Debug, Clone)]
@@ -101,22 +102,11 @@ fn render_state_json(state: &RenderState) -> Value {
 }
 
 fn srgb_encode(linear: f32) -> u8 {
-    let c = linear.clamp(0.0, 1.0);
-    let s = if c <= 0.0031308 {
-        c * 12.92
-    } else {
-        1.055 * c.powf(1.0 / 2.4) - 0.055
-    };
-    (s * 255.0).round() as u8
+    (linear_to_srgb(linear.clamp(0.0, 1.0)) * 255.0).round() as u8
 }
 
 fn srgb_decode(encoded: u8) -> f32 {
-    let c = encoded as f32 / 255.0;
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
+    srgb_to_linear(encoded as f32 / 255.0)
 }
 
 /// IEEE half to f32 (for reading `Rgba16Float` targets).
@@ -276,31 +266,13 @@ fn resolve_depth_sample0(ctx: &GpuContext, depth: &wgpu::Texture) -> wgpu::Textu
         label: Some("depth sample 0"),
         source: wgpu::ShaderSource::Wgsl(WGSL.into()),
     });
-    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some("depth sample 0"),
-        layout: None,
-        vertex: wgpu::VertexState {
-            module: &module,
-            entry_point: Some("vertex"),
-            compilation_options: Default::default(),
-            buffers: &[],
-        },
-        primitive: Default::default(),
-        depth_stencil: None,
-        multisample: Default::default(),
-        fragment: Some(wgpu::FragmentState {
-            module: &module,
-            entry_point: Some("fragment"),
-            compilation_options: Default::default(),
-            targets: &[Some(wgpu::ColorTargetState {
-                format: wgpu::TextureFormat::R32Float,
-                blend: None,
-                write_mask: wgpu::ColorWrites::ALL,
-            })],
-        }),
-        multiview_mask: None,
-        cache: None,
-    });
+    let pipeline = fullscreen_pipeline(
+        device,
+        "depth sample 0",
+        &module,
+        None,
+        wgpu::TextureFormat::R32Float,
+    );
     let target = device.create_texture(&wgpu::TextureDescriptor {
         label: Some("depth sample 0"),
         size: depth.size(),

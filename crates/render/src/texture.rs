@@ -163,7 +163,8 @@ pub fn load_image(path: &Path) -> Result<ImageData, RenderError> {
     })
 }
 
-fn srgb_to_linear(c: f32) -> f32 {
+/// The sRGB decoding curve (IEC 61966-2-1), 0..1 to linear 0..1.
+pub(crate) fn srgb_to_linear(c: f32) -> f32 {
     if c <= 0.04045 {
         c / 12.92
     } else {
@@ -171,7 +172,8 @@ fn srgb_to_linear(c: f32) -> f32 {
     }
 }
 
-fn linear_to_srgb(c: f32) -> f32 {
+/// The sRGB encoding curve, linear 0..1 to 0..1.
+pub(crate) fn linear_to_srgb(c: f32) -> f32 {
     if c <= 0.0031308 {
         c * 12.92
     } else {
