@@ -8,6 +8,7 @@ use std::collections::{BTreeSet, HashMap};
 use std::path::Path;
 use std::sync::Arc;
 
+use bytemuck::Zeroable;
 use glam::{Mat4, Vec3};
 use penumbra_scene::{
     load_gltf, Aabb, GltfSelection, MeshData, MeshRef, Scene, ShaderRef, ShadowFilter, Tonemapping,
@@ -185,6 +186,9 @@ pub struct SceneRenderer {
     time: f32,
     passes: Vec<FramePass>,
     profiler: Option<Profiler>,
+    /// Without unclipped depth (DEPTH_CLIP_CONTROL) casters are clamped onto the near plane per
+    /// vertex instead.
+    clamp_casters_in_vertex: bool,
 }
 
 /// The pipeline's shadow keywords for a scene, as URP sets them: `_MAIN_LIGHT_SHADOWS` with one
@@ -850,6 +854,7 @@ impl SceneRenderer {
             time: 0.0,
             passes,
             profiler: None,
+            clamp_casters_in_vertex: !ctx.unclipped_depth,
         })
     }
 
@@ -972,7 +977,7 @@ impl SceneRenderer {
             slot.shadow_bias = [
                 light.depth_bias * c.texel_size * kernel,
                 light.normal_bias * c.texel_size * kernel,
-                if self.pipelines_clamp_in_vertex() {
+                if self.clamp_casters_in_vertex {
                     1.0
                 } else {
                     0.0
@@ -1015,15 +1020,6 @@ impl SceneRenderer {
             let db = (draws[b as usize].center.distance(eye) - draws[b as usize].radius).max(0.0);
             da.total_cmp(&db)
         });
-    }
-
-    fn pipelines_clamp_in_vertex(&self) -> bool {
-        // Without unclipped depth the caster clamps onto the near plane per vertex.
-        !self
-            .pipelines
-            .keys
-            .iter()
-            .any(|k| k.targets.unclipped_depth)
     }
 
     /// Records and submits one frame.
@@ -1283,15 +1279,6 @@ impl SceneRenderer {
                 rgba: data,
             },
         })
-    }
-}
-
-trait Zeroed {
-    fn zeroed() -> Self;
-}
-impl Zeroed for FrameUniforms {
-    fn zeroed() -> Self {
-        bytemuck::Zeroable::zeroed()
     }
 }
 
