@@ -61,6 +61,8 @@ fn colour_close(got: [f32; 4], want: [f32; 4]) -> bool {
 /// - Time, Position, NormalVector, TangentVector, BitangentVector, ViewDirection, ScreenPosition,
 ///   Ambient, MainLight, TransformationMatrix: read geometry, camera, frame or light values that
 ///   `EvalContext` only approximates for the preview scene (UV is predicted exactly and tested).
+///   All but TransformationMatrix are checked against the preview scene's exact values in
+///   `geometry_and_scene_input_nodes_match_the_preview_scene` below.
 /// - Matrix3x3, Matrix4x4: matrix outputs have no preview colour (their values reach the GPU
 ///   through Multiply, which is tested with matrices).
 /// - SampleTexture2D, SampleTexture2DLOD, SamplerState, DDX, DDY, DDXY: no CPU reference
@@ -1063,4 +1065,151 @@ fn every_cel_node_previews() {
         graph.nodes.len()
     );
     assert!(previewed >= 40, "only {previewed} nodes previewed");
+}
+
+// ---- geometry, camera, frame and light inputs ------------------------------------------------------
+
+/// The input nodes whose values come from the preview geometry, camera, frame and light, checked
+/// against what that scene makes them exactly: the 1 x 1 quad at the origin facing +Z fills an
+/// orthographic view from (0, 0, 3) looking down -Z, so pixel (x, y) of an N x N image lies at
+/// ((x + 0.5) / N - 0.5, 0.5 - (y + 0.5) / N, 0) with normal +Z, tangent +X (along +u) and
+/// bitangent +Y (glTF's convention: towards the image's top); the view direction of an
+/// orthographic camera is its backward axis (+Z), as URP's; time is 0; the preview's ambient is
+/// flat 0.2 and its light white, travelling along (-0.4, -0.6, -0.7), with shadows off.
+#[test]
+fn geometry_and_scene_input_nodes_match_the_preview_scene() {
+    let ctx = gpu();
+    fn position(x: u32, y: u32) -> [f32; 3] {
+        let n = SIZE as f32;
+        [(x as f32 + 0.5) / n - 0.5, 0.5 - (y as f32 + 0.5) / n, 0.0]
+    }
+    let light = glam::Vec3::new(0.4, 0.6, 0.7).normalize();
+    type Expect = Box<dyn Fn(u32, u32) -> [f32; 4]>;
+    let v3 = |v: [f32; 3]| [v[0], v[1], v[2], 1.0];
+    let cases: Vec<(J, Option<&str>, Expect)> = vec![
+        (
+            json!({"id": "n", "type": "Position", "space": "object"}),
+            None,
+            Box::new(move |x, y| v3(position(x, y))),
+        ),
+        (
+            json!({"id": "n", "type": "Position", "space": "world"}),
+            None,
+            Box::new(move |x, y| v3(position(x, y))),
+        ),
+        (
+            json!({"id": "n", "type": "Position", "space": "view"}),
+            None,
+            Box::new(move |x, y| {
+                let p = position(x, y);
+                v3([p[0], p[1], -3.0])
+            }),
+        ),
+        (
+            json!({"id": "n", "type": "NormalVector", "space": "object"}),
+            None,
+            Box::new(move |_, _| v3([0.0, 0.0, 1.0])),
+        ),
+        (
+            json!({"id": "n", "type": "NormalVector", "space": "world"}),
+            None,
+            Box::new(move |_, _| v3([0.0, 0.0, 1.0])),
+        ),
+        (
+            json!({"id": "n", "type": "NormalVector", "space": "view"}),
+            None,
+            Box::new(move |_, _| v3([0.0, 0.0, 1.0])),
+        ),
+        (
+            json!({"id": "n", "type": "NormalVector", "space": "tangent"}),
+            None,
+            Box::new(move |_, _| v3([0.0, 0.0, 1.0])),
+        ),
+        (
+            json!({"id": "n", "type": "TangentVector", "space": "world"}),
+            None,
+            Box::new(move |_, _| v3([1.0, 0.0, 0.0])),
+        ),
+        (
+            json!({"id": "n", "type": "TangentVector", "space": "object"}),
+            None,
+            Box::new(move |_, _| v3([1.0, 0.0, 0.0])),
+        ),
+        (
+            json!({"id": "n", "type": "BitangentVector", "space": "world"}),
+            None,
+            Box::new(move |_, _| v3([0.0, 1.0, 0.0])),
+        ),
+        (
+            json!({"id": "n", "type": "BitangentVector", "space": "object"}),
+            None,
+            Box::new(move |_, _| v3([0.0, 1.0, 0.0])),
+        ),
+        (
+            json!({"id": "n", "type": "ViewDirection", "space": "world"}),
+            None,
+            Box::new(move |_, _| v3([0.0, 0.0, 1.0])),
+        ),
+        (
+            json!({"id": "n", "type": "Time"}),
+            Some("Time"),
+            Box::new(move |_, _| [0.0, 0.0, 0.0, 1.0]),
+        ),
+        (
+            json!({"id": "n", "type": "Time"}),
+            Some("CosineTime"),
+            Box::new(move |_, _| [1.0, 1.0, 1.0, 1.0]),
+        ),
+        (
+            json!({"id": "n", "type": "Ambient"}),
+            Some("ColorSky"),
+            Box::new(move |_, _| v3([0.2; 3])),
+        ),
+        (
+            json!({"id": "n", "type": "Ambient"}),
+            Some("Ground"),
+            Box::new(move |_, _| v3([0.2; 3])),
+        ),
+        (
+            json!({"id": "n", "type": "MainLight"}),
+            Some("Direction"),
+            Box::new(move |_, _| v3(light.to_array())),
+        ),
+        (
+            json!({"id": "n", "type": "MainLight"}),
+            Some("Color"),
+            Box::new(move |_, _| v3([1.0; 3])),
+        ),
+        (
+            json!({"id": "n", "type": "MainLight"}),
+            Some("ShadowAttenuation"),
+            Box::new(move |_, _| [1.0; 4]),
+        ),
+    ];
+    let mut checked = 0;
+    for (node, port, expect) in &cases {
+        let graph = graph_from(
+            json!({"format": 1, "kind": "unlit", "name": "inputs", "nodes": [node.clone()], "edges": []}),
+        );
+        let compiled = compile_preview_with(
+            &graph,
+            PreviewOptions {
+                node: "n",
+                port: *port,
+                keep_alpha: true,
+            },
+        )
+        .unwrap_or_else(|e| panic!("{node} {port:?}: {e}"));
+        let rgba = render(&ctx, compiled, PreviewMesh::Quad, SIZE);
+        for (x, y) in [(0, 0), (7, 0), (3, 4), (7, 7)] {
+            let got = pixel(&rgba, SIZE, x, y);
+            let want = expect(x, y);
+            assert!(
+                colour_close(got, want),
+                "{node} {port:?} at pixel ({x}, {y}): got {got:?}, want {want:?}"
+            );
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, cases.len() * 4);
 }
