@@ -1213,3 +1213,52 @@ fn geometry_and_scene_input_nodes_match_the_preview_scene() {
     }
     assert_eq!(checked, cases.len() * 4);
 }
+
+/// TransformationMatrix reaches the GPU through Multiply (matrix x vector): the preview camera's
+/// view matrix maps a world point p to (p.x, p.y, p.z - 3), and the orthographic projection
+/// (half-height 0.5, near 0.1, far 10, reversed Z) scales x and y by 2.
+#[test]
+fn transformation_matrix_nodes_match_the_preview_camera() {
+    let ctx = gpu();
+    let (near, far) = (0.1f32, 10.0f32);
+    // Reversed-Z orthographic depth is (z_view + far) / (far - near): 1 at the near plane, 0 at
+    // the far one; the point (1, 2, 3) is at view z = 0.
+    let depth_at_camera = far / (far - near);
+    for (matrix, want) in [
+        ("model", [1.0, 2.0, 3.0, 1.0]),
+        ("inverse_model", [1.0, 2.0, 3.0, 1.0]),
+        ("view", [1.0, 2.0, 0.0, 1.0]),
+        (
+            "view_projection",
+            [
+                2.0,
+                4.0,
+                (0.0 + far) / (far - near) * 1.0 + 0.0 * depth,
+                1.0,
+            ],
+        ),
+    ] {
+        let graph = graph_from(json!({
+            "format": 1, "kind": "unlit", "name": "matrix",
+            "nodes": [
+                {"id": "m", "type": "TransformationMatrix", "matrix": matrix},
+                {"id": "n", "type": "Multiply", "inputs": {"B": [1.0, 2.0, 3.0, 1.0]}}
+            ],
+            "edges": [{"from": "m.Out", "to": "n.A"}]
+        }));
+        let compiled = compile_preview_with(
+            &graph,
+            PreviewOptions {
+                node: "n",
+                port: None,
+                keep_alpha: true,
+            },
+        )
+        .unwrap_or_else(|e| panic!("{matrix}: {e}"));
+        let got = pixel(&render(&ctx, compiled, PreviewMesh::Quad, SIZE), SIZE, 2, 5);
+        assert!(
+            colour_close(got, want),
+            "{matrix}: got {got:?}, want {want:?}"
+        );
+    }
+}
