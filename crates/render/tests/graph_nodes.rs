@@ -1228,15 +1228,7 @@ fn transformation_matrix_nodes_match_the_preview_camera() {
         ("model", [1.0, 2.0, 3.0, 1.0]),
         ("inverse_model", [1.0, 2.0, 3.0, 1.0]),
         ("view", [1.0, 2.0, 0.0, 1.0]),
-        (
-            "view_projection",
-            [
-                2.0,
-                4.0,
-                (0.0 + far) / (far - near) * 1.0 + 0.0 * depth,
-                1.0,
-            ],
-        ),
+        ("view_projection", [2.0, 4.0, depth_at_camera, 1.0]),
     ] {
         let graph = graph_from(json!({
             "format": 1, "kind": "unlit", "name": "matrix",
