@@ -4,28 +4,12 @@
 //! Chromium (Debian package `chromium`, which scripts/test.sh installs). Both fail without them.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
+
+mod common;
+use common::*;
 
 use serde_json::Value;
-
-fn penumbra() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_penumbra"))
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("penumbra-capture-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn text(output: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&output.stdout),
-        String::from_utf8_lossy(&output.stderr)
-    )
-}
 
 /// Captures `scene` (None: the demo) into `dir/capture` and returns events.json.
 fn capture(dir: &Path, scene: Option<&Path>, extra: &[&str]) -> Value {
@@ -73,7 +57,7 @@ fn load_rgba(path: &Path) -> image::RgbaImage {
 
 #[test]
 fn demo_capture_orders_shadow_passes_first_with_pipeline_keywords() {
-    let dir = temp_dir("demo");
+    let dir = temp_dir("capture", "demo");
     let events = capture(&dir, None, &[]);
     let passes = passes(&events);
     let shadow: Vec<&Value> = passes
@@ -165,7 +149,7 @@ fn write_scene(dir: &Path, shadows: bool, casters: bool) -> PathBuf {
 
 #[test]
 fn shadows_off_draws_no_shadow_keywords_and_no_casters_give_uniform_maps() {
-    let dir = temp_dir("no-shadows");
+    let dir = temp_dir("capture", "no-shadows");
     let events = capture(&dir, Some(&write_scene(&dir, false, true)), &[]);
     assert!(passes(&events)
         .iter()
@@ -176,7 +160,7 @@ fn shadows_off_draws_no_shadow_keywords_and_no_casters_give_uniform_maps() {
         }
     }
 
-    let dir = temp_dir("no-casters");
+    let dir = temp_dir("capture", "no-casters");
     let events = capture(&dir, Some(&write_scene(&dir, true, false)), &[]);
     let shadow: Vec<&Value> = passes(&events)
         .iter()
@@ -199,7 +183,7 @@ fn shadows_off_draws_no_shadow_keywords_and_no_casters_give_uniform_maps() {
 
 #[test]
 fn until_stops_after_a_draw() {
-    let dir = temp_dir("until");
+    let dir = temp_dir("capture", "until");
     let scene = write_scene(&dir, false, true);
     let full = capture(&dir, Some(&scene), &[]);
     let forward = passes(&full)
@@ -217,7 +201,7 @@ fn until_stops_after_a_draw() {
     );
     let first_draw = draws[0]["id"].as_u64().unwrap();
 
-    let dir2 = temp_dir("until-step");
+    let dir2 = temp_dir("capture", "until-step");
     let events = capture(&dir2, Some(&scene), &["--until", &first_draw.to_string()]);
     assert_eq!(events["until"], first_draw);
     let forward = passes(&events)
@@ -256,7 +240,7 @@ fn until_stops_after_a_draw() {
 
 #[test]
 fn bad_capture_requests_are_refused() {
-    let dir = temp_dir("bad");
+    let dir = temp_dir("capture", "bad");
     let scene = write_scene(&dir, false, true);
     std::fs::create_dir_all(dir.join("capture")).unwrap();
     std::fs::write(dir.join("capture/keep.txt"), "user data").unwrap();
@@ -303,7 +287,7 @@ fn bad_capture_requests_are_refused() {
 
 #[test]
 fn page_opens_in_headless_chromium_and_lists_every_event() {
-    let dir = temp_dir("page");
+    let dir = temp_dir("capture", "page");
     let events = capture(&dir, None, &[]);
     let page = dir.join("capture/index.html");
     let html = std::fs::read_to_string(&page).unwrap();

@@ -1,32 +1,10 @@
 //! End-to-end tests of the `penumbra` binary: commands, bad input and exit codes.
 //! Tests that render need a GPU adapter (lavapipe on CPU-only machines) and fail without one.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn penumbra() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_penumbra"))
-}
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-/// A fresh, empty folder for one test.
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("penumbra-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn text(output: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&output.stdout),
-        String::from_utf8_lossy(&output.stderr)
-    )
-}
+mod common;
+use common::*;
 
 fn assert_gpu_ok(output: &Output) {
     assert!(
@@ -95,7 +73,7 @@ fn my_lit_variants_listed() {
 
 #[test]
 fn variants_used_by_a_scene() {
-    let dir = temp_dir("scene-variants");
+    let dir = temp_dir("cli", "scene-variants");
     let scene = dir.join("one_cascade.scene.toml");
     std::fs::write(
         &scene,
@@ -124,7 +102,7 @@ fn variants_used_by_a_scene() {
 /// Runs `penumbra render SCENE --out OUT` on bad input and checks the error and that no
 /// output was written.
 fn assert_render_fails(name: &str, scene_text: &str, expected: &[&str]) {
-    let dir = temp_dir(name);
+    let dir = temp_dir("cli", name);
     let scene = dir.join("bad.scene.toml");
     std::fs::write(&scene, scene_text).unwrap();
     let out_file = dir.join("out.png");
@@ -205,7 +183,7 @@ fn bad_input_is_reported_with_place_and_fix() {
 
 #[test]
 fn missing_scene_file_names_it() {
-    let dir = temp_dir("missing-scene");
+    let dir = temp_dir("cli", "missing-scene");
     let out = penumbra()
         .arg("render")
         .arg(dir.join("nope.scene.toml"))
@@ -220,7 +198,7 @@ fn missing_scene_file_names_it() {
 
 #[test]
 fn bad_gltf_and_bad_wgsl_are_reported() {
-    let dir = temp_dir("bad-assets");
+    let dir = temp_dir("cli", "bad-assets");
     std::fs::write(dir.join("broken.gltf"), "{ not json").unwrap();
     std::fs::write(
         dir.join("a.scene.toml"),
@@ -267,7 +245,7 @@ fn bad_gltf_and_bad_wgsl_are_reported() {
 
 #[test]
 fn no_matching_adapter_exits_2_and_lists_adapters() {
-    let dir = temp_dir("no-adapter");
+    let dir = temp_dir("cli", "no-adapter");
     let out = penumbra()
         .args(["render", "--out"])
         .arg(dir.join("x.png"))
@@ -285,7 +263,7 @@ fn no_matching_adapter_exits_2_and_lists_adapters() {
 
 #[test]
 fn renders_the_demo_png_and_exr() {
-    let dir = temp_dir("demo");
+    let dir = temp_dir("cli", "demo");
     let png = dir.join("demo.png");
     let out = penumbra()
         .args(["render", "--width", "320", "--height", "180", "--out"])

@@ -3,30 +3,12 @@
 //! (lavapipe on CPU-only machines) and fails without one.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-fn penumbra() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_penumbra"))
-}
+mod common;
+use common::*;
 
 fn cel() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/graphs/cel/cel.graph.json")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir =
-        std::env::temp_dir().join(format!("penumbra-graph-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn text(output: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&output.stdout),
-        String::from_utf8_lossy(&output.stderr)
-    )
 }
 
 #[test]
@@ -55,7 +37,7 @@ fn cel_graph_checks_lists_its_variants_and_exports_glsl() {
         "{stdout}"
     );
 
-    let dir = temp_dir("export");
+    let dir = temp_dir("graph-cli", "export");
     let out = penumbra()
         .args(["graph", "compile"])
         .arg(cel())
@@ -79,7 +61,7 @@ fn cel_graph_checks_lists_its_variants_and_exports_glsl() {
 
 #[test]
 fn bad_graph_names_the_node_and_port() {
-    let dir = temp_dir("bad");
+    let dir = temp_dir("graph-cli", "bad");
     let graph = dir.join("bad.graph.json");
     std::fs::write(
         &graph,
@@ -105,7 +87,7 @@ fn bad_graph_names_the_node_and_port() {
 
 #[test]
 fn node_preview_and_a_graph_material_render() {
-    let dir = temp_dir("preview");
+    let dir = temp_dir("graph-cli", "preview");
     let exr = dir.join("ramp.exr");
     let out = penumbra()
         .args(["graph", "preview"])
