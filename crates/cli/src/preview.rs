@@ -53,7 +53,7 @@ pub fn run(args: PreviewArgs) -> Result<()> {
     let ctx = GpuContext::new()?;
     match &args.node {
         Some(node) => {
-            let kind = output_kind(&args.out)?;
+            let kind = crate::output_kind(&args.out)?;
             let options = penumbra_graph::PreviewOptions {
                 node,
                 port: args.port.as_deref(),
@@ -118,22 +118,6 @@ pub fn run(args: PreviewArgs) -> Result<()> {
     }
     println!("adapter: {}", ctx.adapter_description());
     Ok(())
-}
-
-fn output_kind(path: &Path) -> Result<OutputKind> {
-    match path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_lowercase)
-        .as_deref()
-    {
-        Some("png") => Ok(OutputKind::Png),
-        Some("exr") => Ok(OutputKind::Exr),
-        _ => bail!(
-            "{}: a node preview is written as .png or .exr",
-            path.display()
-        ),
-    }
 }
 
 fn render_preview(
