@@ -7,10 +7,10 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use penumbra_render::{
-    write_image, DebugView, GpuContext, OutputKind, RenderError, RenderOptions, SceneRenderer,
+    write_image, DebugView, GpuContext, OutputKind, RenderError, RenderOptions, Renderer,
 };
 use penumbra_scene::Scene;
-use penumbra_shader::{ShaderAsset, ShaderCompiler, VariantKey};
+use penumbra_shader::{ShaderCompiler, VariantKey};
 
 mod demo;
 mod graph_cmd;
@@ -76,6 +76,10 @@ struct RenderArgs {
     /// With --capture: replace a capture folder that is not empty.
     #[arg(long, requires = "capture")]
     force: bool,
+    /// Print where the time went: preparing the scene on the CPU, shader composition, driver
+    /// shader and pipeline creation, the first frame, readback and writing.
+    #[arg(long)]
+    stats: bool,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -209,15 +213,19 @@ fn render(args: RenderArgs) -> Result<()> {
         DebugViewArg::None => DebugView::None,
         DebugViewArg::Cascades => DebugView::Cascades,
     };
-    let ctx = GpuContext::new()?;
-    let mut renderer = SceneRenderer::new(&ctx, scene, options)?;
+    let prepared = penumbra_assets::prepare(scene)?;
+    let prepared_at = Instant::now();
+    let mut renderer = Renderer::new(GpuContext::new()?);
+    let device_at = Instant::now();
+    let mut res = renderer.prepare(prepared, options)?;
+    let resources_at = Instant::now();
     if let Some(dir) = &args.capture {
         let capture = penumbra_render::CaptureOptions {
             dir: dir.clone(),
             until: args.until,
             force: args.force,
         };
-        let summary = penumbra_render::capture_frame(&ctx, &mut renderer, &capture)?;
+        let summary = penumbra_render::capture_frame(&mut renderer, &mut res, &capture)?;
         println!(
             "captured {}: {} passes, {} draws, {} triangles, {} pipelines, {} of {} declared variants in use ({} events in the frame)",
             dir.display(),
@@ -230,29 +238,43 @@ fn render(args: RenderArgs) -> Result<()> {
             summary.events
         );
     }
-    renderer.render(&ctx);
-    let image = renderer.read_output(&ctx)?;
+    let frame_start = Instant::now();
+    renderer.render(&mut res);
+    renderer.ctx.wait_idle()?;
+    let frame_at = Instant::now();
+    let image = renderer.read_output(&res)?;
     write_image(&image, &args.out)?;
     println!("wrote {}", args.out.display());
-    println!("adapter: {}", ctx.adapter_description());
+    println!("adapter: {}", renderer.ctx.adapter_description());
     println!("time: {:.1} ms", start.elapsed().as_secs_f64() * 1000.0);
+    if args.stats {
+        let ms = |d: std::time::Duration| d.as_secs_f64() * 1000.0;
+        let counters = renderer.counters();
+        println!(
+            "prepare (CPU: scene, graphs, meshes, images): {:.1} ms",
+            ms(prepared_at - start)
+        );
+        println!("device: {:.1} ms", ms(device_at - prepared_at));
+        println!(
+            "GPU resources: {:.1} ms, of which shader composition {:.1} ms ({} variants) and driver shader + pipeline creation {:.1} ms ({} pipelines)",
+            ms(resources_at - device_at),
+            ms(renderer.pipelines.compose_time),
+            counters.variants_composed,
+            ms(renderer.pipelines.driver_time),
+            counters.pipelines_created
+        );
+        println!(
+            "first frame (encode + GPU): {:.1} ms",
+            ms(frame_at - frame_start)
+        );
+        println!("readback + write: {:.1} ms", ms(frame_at.elapsed()));
+    }
     Ok(())
 }
 
-fn load_shader_arg(name: &str) -> Result<ShaderAsset> {
-    if name.ends_with(".graph.json") {
-        let compiled =
-            penumbra_graph::compile_file(Path::new(name)).map_err(|e| anyhow::anyhow!("{e}"))?;
-        Ok(compiled.asset)
-    } else if name.ends_with(".toml") || Path::new(name).exists() {
-        Ok(ShaderAsset::load(Path::new(name))?)
-    } else {
-        Ok(ShaderAsset::builtin(name)?)
-    }
-}
-
 fn variants(args: VariantsArgs) -> Result<()> {
-    let asset = load_shader_arg(&args.shader)?;
+    let loaded = penumbra_assets::load_shader(&penumbra_assets::shader_reference(&args.shader))?;
+    let asset = &*loaded.asset;
     if let Some(pass) = &args.pass {
         if !asset.passes.iter().any(|p| &p.name == pass) {
             let names: Vec<&str> = asset.passes.iter().map(|p| p.name.as_str()).collect();
@@ -263,7 +285,11 @@ fn variants(args: VariantsArgs) -> Result<()> {
             );
         }
     }
-    let scene = args.scene.as_deref().map(Scene::load).transpose()?;
+    let scene = args
+        .scene
+        .as_deref()
+        .map(penumbra_assets::load)
+        .transpose()?;
     let mut listed: Vec<(usize, VariantKey)> = Vec::new();
     for (index, pass) in asset.passes.iter().enumerate() {
         if args.pass.as_ref().is_some_and(|p| p != &pass.name) {
@@ -272,7 +298,7 @@ fn variants(args: VariantsArgs) -> Result<()> {
         match &scene {
             None => listed.extend(pass.declared_variants().into_iter().map(|v| (index, v))),
             Some(scene) => {
-                let used = used_variants(scene, &asset, index)?;
+                let used = penumbra_assets::used_variants(scene, asset, index);
                 listed.extend(used.into_iter().map(|v| (index, v)));
             }
         }
@@ -292,7 +318,7 @@ fn variants(args: VariantsArgs) -> Result<()> {
             None => println!("{} {}", pass.name, key),
             Some(compiler) => {
                 let start = Instant::now();
-                let result = compiler.compile(&asset, pass, key, &[]);
+                let result = compiler.compile(asset, pass, key, &[]);
                 let ms = start.elapsed().as_secs_f64() * 1000.0;
                 match result {
                     Ok(_) => progress
@@ -321,33 +347,6 @@ fn variants(args: VariantsArgs) -> Result<()> {
     Ok(())
 }
 
-/// The variants of one pass that a scene's materials using this shader draw with.
-fn used_variants(scene: &Scene, asset: &ShaderAsset, pass: usize) -> Result<Vec<VariantKey>> {
-    let keywords = penumbra_render::renderer::pipeline_keywords(scene);
-    let scene_file = scene
-        .source
-        .as_ref()
-        .map(|p| p.display().to_string())
-        .unwrap_or_default();
-    let mut used = std::collections::BTreeSet::new();
-    for desc in &scene.materials {
-        let loaded = penumbra_render::renderer::load_shader(&desc.shader)?;
-        if *loaded.asset != *asset {
-            continue;
-        }
-        let material = penumbra_render::Material::from_desc(
-            desc,
-            loaded.asset.clone(),
-            &loaded.default_keywords,
-            &scene_file,
-        )?;
-        let mut enabled = material.keywords().clone();
-        enabled.extend(keywords.iter().cloned());
-        used.insert(asset.passes[pass].select_variant(&enabled));
-    }
-    Ok(used.into_iter().collect())
-}
-
 fn bench(args: BenchArgs) -> Result<()> {
     use penumbra_scene::ShadowFilter;
     let mut scene = load_scene(args.scene.as_deref())?;
@@ -371,25 +370,34 @@ fn bench(args: BenchArgs) -> Result<()> {
         }
     }
     let options = RenderOptions::from_scene(&scene, OutputKind::Png);
-    let ctx = GpuContext::new()?;
-    let mut renderer = SceneRenderer::new(&ctx, scene, options).context("preparing the scene")?;
+    let prepared = penumbra_assets::prepare(scene)?;
+    let mut renderer = Renderer::new(GpuContext::new()?);
+    let mut res = renderer
+        .prepare(prepared, options)
+        .context("preparing the scene")?;
+    let ctx = renderer.ctx.clone();
+    // Frames follow each other in real time, so the Time node's DeltaTime is the real delta.
+    let clock = Instant::now();
+    let frame = |renderer: &mut Renderer, res: &mut penumbra_render::SceneResources| {
+        res.set_time(clock.elapsed().as_secs_f32());
+        renderer.render(res);
+        ctx.wait_idle()
+    };
     for _ in 0..args.warmup {
-        renderer.render(&ctx);
-        ctx.wait_idle()?;
+        frame(&mut renderer, &mut res)?;
     }
     let progress = indicatif::ProgressBar::new(args.frames as u64);
     let mut times = Vec::with_capacity(args.frames as usize);
     for _ in 0..args.frames.max(1) {
         let start = Instant::now();
-        renderer.render(&ctx);
-        ctx.wait_idle()?;
+        frame(&mut renderer, &mut res)?;
         times.push(start.elapsed().as_secs_f64() * 1000.0);
         progress.inc(1);
     }
     progress.finish_and_clear();
     times.sort_by(f64::total_cmp);
     let percentile = |p: f64| times[((times.len() - 1) as f64 * p).round() as usize];
-    let shadows = &renderer.scene.shadows;
+    let shadows = &res.scene().shadows;
     println!("adapter: {}", ctx.adapter_description());
     println!(
         "frames: {} at {}x{}, msaa {}, shadows {}",
@@ -397,7 +405,7 @@ fn bench(args: BenchArgs) -> Result<()> {
         options.width,
         options.height,
         options.msaa,
-        if renderer.scene.main_light.shadows {
+        if res.scene().main_light.shadows {
             format!(
                 "{:?} x{} cascades at {}",
                 shadows.filter, shadows.cascade_count, shadows.resolution
@@ -412,9 +420,9 @@ fn bench(args: BenchArgs) -> Result<()> {
     if args.stats {
         let mut runs = Vec::new();
         for _ in 0..7 {
-            runs.push(renderer.render_with_stats(&ctx)?);
+            runs.push(renderer.render_with_stats(&mut res)?);
         }
-        let median = |f: &dyn Fn(&penumbra_render::renderer::FrameStats) -> f64| {
+        let median = |f: &dyn Fn(&penumbra_render::FrameStats) -> f64| {
             let mut v: Vec<f64> = runs.iter().map(f).collect();
             v.sort_by(f64::total_cmp);
             v[v.len() / 2]

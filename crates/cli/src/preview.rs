@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{anyhow, bail, Context, Result};
 use clap::{Args, ValueEnum};
-use penumbra_render::{write_image, GpuContext, OutputKind};
+use penumbra_render::{write_image, GpuContext, OutputKind, Renderer};
 
 /// Arguments of `penumbra graph preview`.
 #[derive(Args)]
@@ -50,7 +50,7 @@ pub fn run(args: PreviewArgs) -> Result<()> {
         bail!("--size must be 8 to 2048, not {}", args.size);
     }
     let graph = penumbra_graph::load(&args.graph).map_err(|e| anyhow!("{e}"))?;
-    let ctx = GpuContext::new()?;
+    let mut renderer = Renderer::new(GpuContext::new()?);
     match &args.node {
         Some(node) => {
             let kind = crate::output_kind(&args.out)?;
@@ -61,7 +61,14 @@ pub fn run(args: PreviewArgs) -> Result<()> {
             };
             let compiled = penumbra_graph::compile_preview_with(&graph, options)
                 .map_err(|e| anyhow!("{e}"))?;
-            render_preview(&ctx, compiled, args.mesh, args.size, &args.out, kind)?;
+            render_preview(
+                &mut renderer,
+                compiled,
+                args.mesh,
+                args.size,
+                &args.out,
+                kind,
+            )?;
             println!("wrote {}", args.out.display());
         }
         None => {
@@ -76,7 +83,7 @@ pub fn run(args: PreviewArgs) -> Result<()> {
                     .map_err(|e| anyhow!("{e}"))?;
                 let png = args.out.join(format!("{}.png", node.id));
                 render_preview(
-                    &ctx,
+                    &mut renderer,
                     compiled.clone(),
                     args.mesh,
                     args.size,
@@ -91,7 +98,7 @@ pub fn run(args: PreviewArgs) -> Result<()> {
                 let exact = penumbra_graph::compile_preview_with(&graph, options)
                     .map_err(|e| anyhow!("{e}"))?;
                 render_preview(
-                    &ctx,
+                    &mut renderer,
                     exact,
                     args.mesh,
                     args.size,
@@ -102,7 +109,7 @@ pub fn run(args: PreviewArgs) -> Result<()> {
             }
             let main = penumbra_graph::compile_main_preview(&graph).map_err(|e| anyhow!("{e}"))?;
             render_preview(
-                &ctx,
+                &mut renderer,
                 main,
                 args.mesh.or(Some(PreviewMesh::Sphere)),
                 args.size,
@@ -116,25 +123,30 @@ pub fn run(args: PreviewArgs) -> Result<()> {
             );
         }
     }
-    println!("adapter: {}", ctx.adapter_description());
+    println!("adapter: {}", renderer.ctx.adapter_description());
     Ok(())
 }
 
 fn render_preview(
-    ctx: &GpuContext,
+    renderer: &mut Renderer,
     compiled: penumbra_graph::CompiledGraph,
     mesh: Option<PreviewMesh>,
     size: u32,
     out: &Path,
     kind: OutputKind,
 ) -> Result<()> {
-    let mesh = mesh.map(|m| match m {
-        PreviewMesh::Sphere => penumbra_render::preview::PreviewMesh::Sphere,
-        PreviewMesh::Cube => penumbra_render::preview::PreviewMesh::Cube,
-        PreviewMesh::Quad => penumbra_render::preview::PreviewMesh::Quad,
-        PreviewMesh::Plane => penumbra_render::preview::PreviewMesh::Plane,
-    });
-    let image = penumbra_render::preview::render_graph_preview(ctx, compiled, mesh, size, kind)?;
+    use penumbra_render::PreviewMesh as Mesh;
+    let mesh = match mesh {
+        Some(PreviewMesh::Sphere) => Mesh::Sphere,
+        Some(PreviewMesh::Cube) => Mesh::Cube,
+        Some(PreviewMesh::Quad) => Mesh::Quad,
+        Some(PreviewMesh::Plane) => Mesh::Plane,
+        // As Shader Graph: a sphere for values that depend on geometry, else a quad.
+        None if compiled.preview_3d => Mesh::Sphere,
+        None => Mesh::Quad,
+    };
+    let shader = penumbra_assets::loaded_graph(compiled);
+    let image = renderer.preview(&shader, &[], mesh, size, kind)?;
     write_image(&image, out)?;
     Ok(())
 }

@@ -891,11 +891,17 @@ pub(crate) fn generate_pass(
         let _ = writeln!(src, "{i}");
     }
     src.push('\n');
-    src.push_str("// The renderer's vertex layout.\nstruct Attributes {\n    @location(0) position_os: vec3<f32>,\n    @location(1) normal_os: vec3<f32>,\n    @location(2) uv: vec2<f32>,\n    @location(3) tangent_os: vec4<f32>,\n}\n\n");
     src.push_str("// Vertex to fragment: only what the fragment stage's nodes need.\nstruct Varyings {\n    @builtin(position) position_cs: vec4<f32>,\n");
     for (loc, i) in interps.iter().enumerate() {
         let _ = writeln!(src, "    @location({loc}) {}: {},", i.member(), i.ty());
     }
+    // The instance, so the fragment stage reads the same object values (URP's
+    // UNITY_TRANSFER_INSTANCE_ID).
+    let _ = writeln!(
+        src,
+        "    @location({}) @interpolate(flat) instance_id: u32,",
+        interps.len()
+    );
     src.push_str("}\n\n");
     src.push_str("// Mesh and camera values the nodes read (Unity's SurfaceDescriptionInputs).\nstruct GraphInputs {\n");
     if all_fields.is_empty() {
@@ -938,7 +944,7 @@ pub(crate) fn generate_pass(
 
     // Entry points.
     let mut entries = String::new();
-    entries.push_str("@vertex\nfn vertex(input: Attributes) -> Varyings {\n");
+    entries.push_str("@vertex\nfn vertex(input: globals::Attributes) -> Varyings {\n    globals::setup_instance_id(input.instance_id);\n");
     if !vertex_slots.is_empty() {
         entries.push_str("    var IN: GraphInputs;\n");
         for f in &vertex_order {
@@ -976,7 +982,7 @@ pub(crate) fn generate_pass(
         "    let tangent_os = {};",
         vertex_member("Tangent", "input.tangent_os")
     );
-    entries.push_str("    let position_ws = transforms::object_to_world_position(position_os);\n    var output: Varyings;\n");
+    entries.push_str("    let position_ws = transforms::object_to_world_position(position_os);\n    var output: Varyings;\n    output.instance_id = input.instance_id;\n");
     if kind == PassKind::ShadowCaster {
         entries.push_str("    // ApplyShadowBias and the near-plane clamp, as URP's ShadowCaster pass.\n    output.position_cs = shadows::shadow_caster_clip_position(position_ws, transforms::object_to_world_normal(normal_os));\n");
     } else {
@@ -999,7 +1005,7 @@ pub(crate) fn generate_pass(
         };
         let _ = writeln!(
             entries,
-            "@fragment\nfn fragment(input: Varyings{front}){ret} {{"
+            "@fragment\nfn fragment(input: Varyings{front}){ret} {{\n    globals::setup_instance_id(input.instance_id);"
         );
         entries.push_str("    var IN: GraphInputs;\n");
         for f in &fragment_order {

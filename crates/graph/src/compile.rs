@@ -62,13 +62,16 @@ fn keyword_decls(
         ..Default::default()
     };
     if shadows {
+        use penumbra_shader::keywords::{
+            MAIN_LIGHT_SHADOWS, MAIN_LIGHT_SHADOWS_CASCADE, SHADOWS_SOFT,
+        };
         k.multi_compile.push(vec![
             "_".into(),
-            "_MAIN_LIGHT_SHADOWS".into(),
-            "_MAIN_LIGHT_SHADOWS_CASCADE".into(),
+            MAIN_LIGHT_SHADOWS.into(),
+            MAIN_LIGHT_SHADOWS_CASCADE.into(),
         ]);
         k.multi_compile_fragment
-            .push(vec!["_".into(), "_SHADOWS_SOFT".into()]);
+            .push(vec!["_".into(), SHADOWS_SOFT.into()]);
     }
     for kw in &g.keywords {
         if !used.contains(&kw.reference) || kw.predefined {
@@ -301,7 +304,7 @@ pub fn compile_preview_with(
                 None => {}
             }
         }
-        let at = p.source.find("struct Attributes").unwrap_or(0);
+        let at = p.source.find("// Vertex to fragment").unwrap_or(0);
         p.source.insert_str(at, &format!("{decls}\n"));
     }
     let lit = g.doc.kind == GraphKind::Lit;

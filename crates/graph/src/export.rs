@@ -224,7 +224,11 @@ pub fn export_module(
             let (out, _) = naga::back::msl::write_string(
                 &module,
                 &info,
-                &naga::back::msl::Options::default(),
+                // MSL 2.1: what wgpu's Metal backend targets (instance_id needs 1.2 or later).
+                &naga::back::msl::Options {
+                    lang_version: (2, 1),
+                    ..Default::default()
+                },
                 &naga::back::msl::PipelineOptions::default(),
             )
             .map_err(|e| format!("MSL: {e}"))?;

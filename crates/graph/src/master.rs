@@ -6,11 +6,7 @@ use crate::types::{Value, ValueType};
 
 /// The main-light shadow keywords the pipeline sets (declared by lit graphs and by unlit graphs
 /// with `receive_shadows`).
-pub const SHADOW_KEYWORDS: &[&str] = &[
-    "_MAIN_LIGHT_SHADOWS",
-    "_MAIN_LIGHT_SHADOWS_CASCADE",
-    "_SHADOWS_SOFT",
-];
+pub const SHADOW_KEYWORDS: &[&str] = &penumbra_shader::keywords::PIPELINE_KEYWORDS;
 
 /// A shader stage.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

@@ -29,6 +29,8 @@ fn check_all(c: &CompiledGraph) {
     }
 }
 
+/// The interpolators the nodes asked for: every member of `Varyings` except the position and
+/// the instance id, which every pass carries (the renderer's instancing).
 fn varyings(source: &str) -> Vec<String> {
     let start = source.find("struct Varyings {").unwrap();
     let end = start + source[start..].find('}').unwrap();
@@ -45,6 +47,7 @@ fn varyings(source: &str) -> Vec<String> {
                 .unwrap()
                 .to_string()
         })
+        .filter(|name| name != "instance_id")
         .collect()
 }
 

@@ -14,10 +14,10 @@ use serde_json::{json, Value};
 
 use crate::device::GpuContext;
 use crate::error::RenderError;
-use crate::renderer::{
-    fullscreen_pipeline, read_texture_layer, FramePass, PassRecording, SceneRenderer, DEPTH_FORMAT,
-    FLOAT_FORMAT, HDR_FORMAT,
-};
+use crate::output::{read_texture_layer, FLOAT_FORMAT, HDR_FORMAT};
+use crate::passes::{FramePass, PassRecording};
+use crate::renderer::{Renderer, DEPTH_FORMAT};
+use crate::resources::SceneResources;
 use crate::texture::{linear_to_srgb, srgb_to_linear};
 
 /// What to capture and where.
@@ -266,12 +266,13 @@ fn resolve_depth_sample0(ctx: &GpuContext, depth: &wgpu::Texture) -> wgpu::Textu
         label: Some("depth sample 0"),
         source: wgpu::ShaderSource::Wgsl(WGSL.into()),
     });
-    let pipeline = fullscreen_pipeline(
+    let pipeline = crate::fullscreen::pipeline(
         device,
         "depth sample 0",
         &module,
         None,
         wgpu::TextureFormat::R32Float,
+        &[],
     );
     let target = device.create_texture(&wgpu::TextureDescriptor {
         label: Some("depth sample 0"),
@@ -323,8 +324,8 @@ fn resolve_depth_sample0(ctx: &GpuContext, depth: &wgpu::Texture) -> wgpu::Textu
 /// The folder is written beside the destination and moved into place at the end, so a failure
 /// leaves no partial capture.
 pub fn capture_frame(
-    ctx: &GpuContext,
-    renderer: &mut SceneRenderer,
+    renderer: &mut Renderer,
+    res: &mut SceneResources,
     options: &CaptureOptions,
 ) -> Result<CaptureSummary, RenderError> {
     let dir = &options.dir;
@@ -343,17 +344,12 @@ pub fn capture_frame(
     }
 
     // Events in order: each pass, then its draws.
-    renderer.prepare_frame(&ctx.queue);
-    let passes: Vec<FramePass> = renderer.frame_passes().to_vec();
+    res.prepare_frame(&renderer.ctx.queue);
+    let passes: Vec<FramePass> = res.frame_passes().to_vec();
     let mut events = Vec::new();
     for (p, &pass) in passes.iter().enumerate() {
         events.push(Event::Pass(p));
-        let order: &[u32] = match pass {
-            FramePass::ShadowCascade(i) => &renderer.cascade_draws[i as usize],
-            FramePass::Forward => &renderer.forward_order,
-            FramePass::Tonemap => &[],
-        };
-        for &d in order {
+        for &d in res.pass_list(pass) {
             events.push(Event::Draw { pass: p, draw: d });
         }
     }
@@ -376,7 +372,7 @@ pub fn capture_frame(
     let _ = std::fs::remove_dir_all(&staging);
     std::fs::create_dir_all(staging.join("images"))
         .map_err(|e| out_err(format!("cannot create it: {e}")))?;
-    let result = record(ctx, renderer, &passes, &events, last_event, &staging);
+    let result = record(renderer, res, &passes, &events, last_event, &staging);
     let (events_json, summary) = match result {
         Ok(r) => r,
         Err(e) => {
@@ -399,13 +395,14 @@ pub fn capture_frame(
 }
 
 fn record(
-    ctx: &GpuContext,
-    renderer: &SceneRenderer,
+    renderer: &Renderer,
+    res: &SceneResources,
     passes: &[FramePass],
     events: &[Event],
     last_event: usize,
     dir: &Path,
 ) -> Result<(Value, CaptureSummary), RenderError> {
+    let ctx = &renderer.ctx;
     let timestamps = ctx.timestamps.then(|| {
         ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
             label: Some("capture timestamps"),
@@ -427,7 +424,7 @@ fn record(
             make(wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ),
         )
     });
-    let scene = &renderer.scene;
+    let scene = res.scene();
     let mut pass_values = Vec::new();
     let mut draws_recorded = 0;
     let mut triangles = 0u64;
@@ -471,7 +468,7 @@ fn record(
                 ..Default::default()
             };
             let start = Instant::now();
-            renderer.encode_pass(&mut encoder, pass, &recording);
+            renderer.encode_pass(res, &mut encoder, pass, &recording);
             let encode_ms = start.elapsed().as_secs_f64() * 1000.0;
             if let (Some(q), Some((resolve, _))) = (&timestamps, &timestamp_buffers) {
                 encoder.resolve_query_set(q, 0..2, resolve, 0);
@@ -506,8 +503,7 @@ fn record(
             let targets: Vec<(String, wgpu::Texture, u32, Value)> = match pass {
                 FramePass::ShadowCascade(i) => vec![(
                     format!("shadow map, cascade {i}"),
-                    renderer
-                        .shadow_map()
+                    res.shadow_map()
                         .expect("shadow passes have a shadow map")
                         .clone(),
                     i,
@@ -515,15 +511,15 @@ fn record(
                 )],
                 FramePass::Forward => {
                     let c = scene.settings.clear_color;
-                    let depth = if renderer.options.msaa > 1 {
-                        resolve_depth_sample0(ctx, &renderer.targets.depth_texture)
+                    let depth = if res.options.msaa > 1 {
+                        resolve_depth_sample0(ctx, &res.targets.depth_texture)
                     } else {
-                        renderer.targets.depth_texture.clone()
+                        res.targets.depth_texture.clone()
                     };
                     vec![
                         (
                             "scene colour".to_string(),
-                            renderer.targets.scene_color.clone(),
+                            res.targets.scene_color.clone(),
                             0,
                             json!({ "color": [c.x, c.y, c.z, c.w] }),
                         ),
@@ -537,7 +533,7 @@ fn record(
                 }
                 FramePass::Tonemap => vec![(
                     "tonemapped output".to_string(),
-                    renderer.targets.output.clone(),
+                    res.targets.output.clone(),
                     0,
                     json!({ "color": [0.0, 0.0, 0.0, 1.0] }),
                 )],
@@ -555,16 +551,16 @@ fn record(
                     "size": [image.width, image.height],
                     "clear": clear,
                 });
-                if name == "camera depth" && renderer.options.msaa > 1 {
+                if name == "camera depth" && res.options.msaa > 1 {
                     value["note"] = json!(format!(
                         "sample 0 of the {}x multisampled depth",
-                        renderer.options.msaa
+                        res.options.msaa
                     ));
                 }
-                if name == "scene colour" && renderer.options.msaa > 1 {
+                if name == "scene colour" && res.options.msaa > 1 {
                     value["note"] = json!(format!(
                         "the resolved colour of the {}x multisampled target",
-                        renderer.options.msaa
+                        res.options.msaa
                     ));
                 }
                 value["images"] = files.take();
@@ -574,24 +570,25 @@ fn record(
 
         let mut draw_values = Vec::new();
         for &(id, d) in &pass_draws {
-            let draw = &renderer.draws[d as usize];
+            let draw = &res.draws[d as usize];
             let caster = matches!(pass, FramePass::ShadowCascade(_));
             let Some((pass_index, pipeline)) = (if caster { draw.caster } else { draw.forward })
             else {
                 continue;
             };
-            let entry = &renderer.materials[draw.material];
-            let shader = &renderer.shaders[entry.shader].asset;
+            let gpu = &res.materials[draw.material];
+            let material = &res.prepared.materials[draw.material].material;
+            let shader = &renderer.shaders[gpu.shader].asset;
             let shader_pass = &shader.passes[pass_index];
             let key = &renderer.pipelines.keys[pipeline];
-            let mesh = &renderer.meshes[draw.mesh];
+            let mesh = &res.meshes[draw.mesh];
             let draw_executed = id <= last_event;
             if draw_executed {
                 draws_recorded += 1;
                 triangles += mesh.index_count as u64 / 3;
                 pipelines_used.insert(pipeline);
-                variants_used.insert((entry.shader, pass_index, key.variant.clone()));
-                shaders_used.insert(entry.shader);
+                variants_used.insert((gpu.shader, pass_index, key.variant.clone()));
+                shaders_used.insert(gpu.shader);
             }
             draw_values.push(json!({
                 "id": id,
@@ -599,13 +596,13 @@ fn record(
                 "executed": draw_executed,
                 "object": draw.name,
                 "mesh": { "name": mesh.name, "vertices": mesh.vertex_count, "indices": mesh.index_count, "triangles": mesh.index_count / 3 },
-                "material": entry.material.name,
+                "material": material.name,
                 "shader": shader.name,
                 "pass": shader_pass.name,
                 "light_mode": shader_pass.light_mode.as_str(),
                 "keywords": key.variant.keywords(),
                 "render_state": render_state_json(&shader_pass.state),
-                "textures": entry.gpu.texture_names.iter().map(|(p, t)| json!({ "property": p, "texture": t })).collect::<Vec<_>>(),
+                "textures": gpu.texture_names.iter().map(|(p, t)| json!({ "property": p, "texture": t })).collect::<Vec<_>>(),
                 "target": match pass { FramePass::ShadowCascade(i) => format!("shadow map, cascade {i}"), _ => "scene colour + camera depth".into() },
             }));
         }
@@ -656,9 +653,9 @@ fn record(
         "format": 1,
         "scene": scene.source.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "<built-in demo>".into()),
         "adapter": ctx.adapter_description(),
-        "size": [renderer.options.width, renderer.options.height],
-        "msaa": renderer.options.msaa,
-        "keywords_from_pipeline": renderer.pipeline_keywords.iter().collect::<Vec<_>>(),
+        "size": [res.options.width, res.options.height],
+        "msaa": res.options.msaa,
+        "keywords_from_pipeline": res.pipeline_keywords().iter().collect::<Vec<_>>(),
         "until": if last_event + 1 < events.len() { json!(last_event) } else { Value::Null },
         "summary": {
             "passes": summary.passes,

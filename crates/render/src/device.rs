@@ -7,6 +7,7 @@ pub const SOFTWARE_ADAPTER_PACKAGE: &str = "mesa-vulkan-drivers";
 
 /// A wgpu device and queue with the adapter they came from. Create one and keep it: pipelines
 /// and resources built on it are cached across frames.
+#[derive(Clone)]
 pub struct GpuContext {
     /// The adapter.
     pub adapter: wgpu::Adapter,

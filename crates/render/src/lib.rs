@@ -1,24 +1,34 @@
-//! Penumbra's wgpu renderer: the headless device, GPU resources for a scene, the shadow-caster
-//! and forward passes, tonemapping and readback.
+//! Penumbra's wgpu renderer: a long-lived [`Renderer`] (device, shader compiler, pipeline and
+//! texture caches, layouts, full-screen pipelines) and per-scene [`SceneResources`] built from a
+//! CPU-side [`PreparedScene`](penumbra_shader::PreparedScene); the frame plan runs one pass module
+//! after another (`passes/`): shadow casters, forward opaque, tonemap; then readback.
+//! docs/renderer.md documents the API and how to add a pass.
 
 pub mod capture;
 mod capture_page;
 pub mod cascades;
 pub mod device;
 pub mod error;
+mod frame;
+mod fullscreen;
 pub mod material;
 pub mod mesh;
+pub mod output;
+pub mod passes;
 pub mod pipeline;
 pub mod preview;
 pub mod renderer;
+pub mod resources;
+pub mod stats;
 pub mod texture;
 pub mod uniforms;
 
 pub use capture::{capture_frame, CaptureOptions, CaptureSummary};
 pub use device::GpuContext;
 pub use error::RenderError;
-pub use material::{Material, MaterialValue};
-pub use renderer::{
-    write_image, DebugView, FramePass, FrameStats, OutputImage, OutputKind, RenderOptions,
-    SceneRenderer,
-};
+pub use output::{write_image, OutputImage, OutputKind};
+pub use passes::{FramePass, PassRecording};
+pub use preview::PreviewMesh;
+pub use renderer::{pipeline_defines, Renderer, RendererCounters, DEPTH_FORMAT};
+pub use resources::{DebugView, RenderOptions, SceneResources};
+pub use stats::FrameStats;

@@ -27,46 +27,50 @@ pub struct TargetFormats {
 /// Cache key of a pipeline: equal keyword sets in any order are equal `VariantKey`s.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub struct PipelineKey {
-    /// Index of the shader in the renderer's shader list.
+    /// The shader's id in the renderer's shader registry.
     pub shader: usize,
     /// Index of the pass in the shader.
     pub pass: usize,
     /// Enabled keywords.
     pub variant: VariantKey,
+    /// Pipeline defines (soft shadow quality, debug view), sorted.
+    pub defines: Vec<&'static str>,
     /// Target formats (the vertex layout is the same for every pipeline).
     pub targets: TargetFormats,
 }
 
-/// Compiled variants and pipelines.
+/// A module key: one composed variant of one pass.
+type ModuleKey = (usize, usize, VariantKey, Vec<&'static str>);
+
+/// Compiled variants and pipelines, kept as long as the renderer lives.
 pub struct PipelineCache {
-    compiler: ShaderCompiler,
-    /// Pipeline-level defines every variant of this cache is compiled with (soft shadow
-    /// quality, debug view): fixed per renderer, so they need not be part of the keys.
-    defines: Vec<&'static str>,
-    /// Modules by (shader, pass, variant), with whether the fragment stage may discard or write
-    /// depth (and so must run even when no colour is written).
-    modules: HashMap<(usize, usize, VariantKey), (wgpu::ShaderModule, bool)>,
+    compiler: Option<ShaderCompiler>,
+    /// Modules by (shader, pass, variant, defines), with whether the fragment stage may discard
+    /// or write depth (and so must run even when no colour is written).
+    modules: HashMap<ModuleKey, (wgpu::ShaderModule, bool)>,
     index: HashMap<PipelineKey, usize>,
     /// Pipelines by index.
     pub pipelines: Vec<wgpu::RenderPipeline>,
     /// Keys by index (for captures and reports).
     pub keys: Vec<PipelineKey>,
-    /// Time spent compiling shader variants (naga_oil + naga + driver).
-    pub compile_time: Duration,
+    /// Time spent composing shader variants (naga_oil + naga validation).
+    pub compose_time: Duration,
+    /// Time spent in wgpu and the driver creating shader modules and pipelines.
+    pub driver_time: Duration,
 }
 
 impl PipelineCache {
-    /// An empty cache with the shader library loaded, compiling with `defines` on.
-    pub fn new(defines: Vec<&'static str>) -> Result<PipelineCache, RenderError> {
-        Ok(PipelineCache {
-            compiler: ShaderCompiler::new()?,
-            defines,
+    /// An empty cache; the shader library is loaded on the first variant compiled.
+    pub fn new() -> PipelineCache {
+        PipelineCache {
+            compiler: None,
             modules: HashMap::new(),
             index: HashMap::new(),
             pipelines: Vec::new(),
             keys: Vec::new(),
-            compile_time: Duration::ZERO,
-        })
+            compose_time: Duration::ZERO,
+            driver_time: Duration::ZERO,
+        }
     }
 
     /// Number of distinct shader variants compiled.
@@ -86,21 +90,31 @@ impl PipelineCache {
             return Ok(i);
         }
         let pass = &asset.passes[key.pass];
-        let module_key = (key.shader, key.pass, key.variant.clone());
+        let module_key = (
+            key.shader,
+            key.pass,
+            key.variant.clone(),
+            key.defines.clone(),
+        );
         if !self.modules.contains_key(&module_key) {
             let start = Instant::now();
-            let compiled = self
-                .compiler
-                .compile(asset, pass, &key.variant, &self.defines)?;
+            let compiler = match &mut self.compiler {
+                Some(compiler) => compiler,
+                None => self.compiler.insert(ShaderCompiler::new()?),
+            };
+            let compiled = compiler.compile(asset, pass, &key.variant, &key.defines)?;
+            penumbra_shader::instancing::check_instance_setup(&compiled, asset, pass)?;
             let affects_depth = pass
                 .fragment_entry
                 .as_deref()
                 .is_some_and(|entry| fragment_affects_depth(&compiled.module, entry));
+            let composed = Instant::now();
+            self.compose_time += composed - start;
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some(&format!("{} / {} [{}]", asset.name, pass.name, key.variant)),
                 source: wgpu::ShaderSource::Naga(std::borrow::Cow::Owned(compiled.module)),
             });
-            self.compile_time += start.elapsed();
+            self.driver_time += composed.elapsed();
             self.modules
                 .insert(module_key.clone(), (module, affects_depth));
         }
@@ -110,12 +124,18 @@ impl PipelineCache {
         let keep_fragment = key.targets.color.is_some() || *fragment_affects_depth;
         let start = Instant::now();
         let pipeline = create_pipeline(device, layout, module, asset, pass, &key, keep_fragment);
-        self.compile_time += start.elapsed();
+        self.driver_time += start.elapsed();
         let i = self.pipelines.len();
         self.pipelines.push(pipeline);
         self.keys.push(key.clone());
         self.index.insert(key, i);
         Ok(i)
+    }
+}
+
+impl Default for PipelineCache {
+    fn default() -> Self {
+        PipelineCache::new()
     }
 }
 

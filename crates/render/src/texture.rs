@@ -2,51 +2,24 @@
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use penumbra_scene::ImageData;
-use penumbra_shader::{SamplerFilter, SamplerWrap};
+use penumbra_shader::{DefaultTexture, SamplerFilter, SamplerWrap};
 
-use crate::error::RenderError;
-
-/// Unity's built-in default textures.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum DefaultTexture {
-    /// (1, 1, 1, 1).
-    White,
-    /// (0, 0, 0, 0), as Unity's "black".
-    Black,
-    /// sRGB (0.5, 0.5, 0.5, 0.5), as Unity's "grey".
-    Grey,
-    /// Flat tangent-space normal (0.5, 0.5, 1, 1), always linear.
-    Bump,
-}
-
-impl DefaultTexture {
-    /// Parses `white`, `black`, `grey`/`gray`, `bump`.
-    pub fn from_name(name: &str) -> Option<DefaultTexture> {
-        match name {
-            "white" => Some(DefaultTexture::White),
-            "black" => Some(DefaultTexture::Black),
-            "grey" | "gray" => Some(DefaultTexture::Grey),
-            "bump" => Some(DefaultTexture::Bump),
-            _ => None,
-        }
-    }
-
-    fn texel(self) -> [u8; 4] {
-        match self {
-            DefaultTexture::White => [255, 255, 255, 255],
-            DefaultTexture::Black => [0, 0, 0, 0],
-            DefaultTexture::Grey => [128, 128, 128, 128],
-            DefaultTexture::Bump => [128, 128, 255, 255],
-        }
+/// The texel of a default texture, as Unity's.
+fn default_texel(kind: DefaultTexture) -> [u8; 4] {
+    match kind {
+        DefaultTexture::White => [255, 255, 255, 255],
+        DefaultTexture::Black => [0, 0, 0, 0],
+        DefaultTexture::Grey => [128, 128, 128, 128],
+        DefaultTexture::Bump => [128, 128, 255, 255],
     }
 }
-
 /// Loads and caches textures: files by (path, sRGB), defaults by (kind, sRGB).
 #[derive(Default)]
 pub struct TextureCache {
-    files: HashMap<(PathBuf, bool), wgpu::TextureView>,
+    files: HashMap<(PathBuf, bool), (Arc<ImageData>, wgpu::TextureView)>,
     defaults: HashMap<(DefaultTexture, bool), wgpu::TextureView>,
     embedded: Vec<wgpu::TextureView>,
     samplers: HashMap<(SamplerFilter, SamplerWrap), wgpu::Sampler>,
@@ -68,28 +41,32 @@ impl TextureCache {
                 let image = ImageData {
                     width: 1,
                     height: 1,
-                    rgba8: kind.texel().to_vec(),
+                    rgba8: default_texel(kind).to_vec(),
                 };
                 upload(device, queue, &image, srgb, &format!("default {kind:?}"))
             })
             .clone()
     }
 
-    /// An image file, decoded as sRGB colour or linear data.
+    /// An image file's decoded image, as sRGB colour or linear data; uploaded again only
+    /// when the image changed (a long-lived renderer sees a file edited between scenes).
     pub fn file(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         path: &Path,
+        image: &Arc<ImageData>,
         srgb: bool,
-    ) -> Result<wgpu::TextureView, RenderError> {
-        if let Some(view) = self.files.get(&(path.to_path_buf(), srgb)) {
-            return Ok(view.clone());
+    ) -> wgpu::TextureView {
+        if let Some((cached, view)) = self.files.get(&(path.to_path_buf(), srgb)) {
+            if Arc::ptr_eq(cached, image) || **cached == **image {
+                return view.clone();
+            }
         }
-        let image = load_image(path)?;
-        let view = upload(device, queue, &image, srgb, &path.display().to_string());
-        self.files.insert((path.to_path_buf(), srgb), view.clone());
-        Ok(view)
+        let view = upload(device, queue, image, srgb, &path.display().to_string());
+        self.files
+            .insert((path.to_path_buf(), srgb), (image.clone(), view.clone()));
+        view
     }
 
     /// An image already in memory (a glTF texture); not shared.
@@ -142,25 +119,6 @@ impl TextureCache {
             })
             .clone()
     }
-}
-
-/// Decodes an image file to RGBA8; errors name the file.
-pub fn load_image(path: &Path) -> Result<ImageData, RenderError> {
-    let bytes = std::fs::read(path)
-        .map_err(|e| RenderError::Scene(penumbra_scene::SceneError::io(path, e)))?;
-    let decoded = image::load_from_memory(&bytes).map_err(|e| {
-        RenderError::Scene(penumbra_scene::SceneError::invalid(
-            path,
-            None,
-            format!("cannot decode the image: {e}. Use a PNG (or another format the `image` crate reads) file."),
-        ))
-    })?;
-    let rgba = decoded.to_rgba8();
-    Ok(ImageData {
-        width: rgba.width(),
-        height: rgba.height(),
-        rgba8: rgba.into_raw(),
-    })
 }
 
 /// The sRGB decoding curve (IEC 61966-2-1), 0..1 to linear 0..1.

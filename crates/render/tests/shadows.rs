@@ -198,7 +198,7 @@ fn box_shadow_touches_its_base() {
     let ctx = gpu();
     let (scene, min, max) = box_scene("hard", 2048, Vec3::ZERO);
     let (frame, amount) = scene.render(&ctx, 256, 256);
-    let texel = frame.renderer.cascades[0].texel_size;
+    let texel = frame.resources.cascades[0].texel_size;
     let pixel = 4.0 / 256.0;
     // March away from the box's base along the light's horizontal travel; the shadow must start
     // within 2 shadow texels (plus one pixel of image quantization).
@@ -337,7 +337,7 @@ fn tall_caster_behind_the_near_plane_casts_its_whole_shadow() {
         objects: cube("pole", (min + max) * 0.5, max - min),
     };
     let (frame, amount) = scene.render(&ctx, 240, 160);
-    let first = frame.renderer.cascades[0];
+    let first = frame.resources.cascades[0];
     let (mut both, mut either) = (0, 0);
     for y in 0..frame.height {
         for x in 0..frame.width {
@@ -372,11 +372,12 @@ fn tall_caster_behind_the_near_plane_casts_its_whole_shadow() {
 fn pipeline_sets_the_shadow_keywords() {
     let ctx = gpu();
     let keywords_of = |frame: &Frame| -> Vec<Vec<String>> {
-        let r = &frame.renderer;
-        r.draws
+        frame
+            .resources
+            .draws
             .iter()
             .filter_map(|d| d.forward)
-            .map(|(_, p)| r.pipelines.keys[p].variant.keywords().to_vec())
+            .map(|(_, p)| frame.renderer.pipelines.keys[p].variant.keywords().to_vec())
             .collect()
     };
     let base = |cascades: u32, filter: &'static str| ShadowScene {
@@ -439,7 +440,7 @@ fn shadow_edge_holds_still_while_the_camera_moves() {
         scene.light = light_from(40.0, -90.0); // the shadow falls towards +x
         scene.camera = top_down_camera(1.0, Vec3::new(1.2, 0.0, 0.0) + offset);
         let (frame, amount) = scene.render(&ctx, 256, 256);
-        let texel = frame.renderer.cascades[0].texel_size;
+        let texel = frame.resources.cascades[0].texel_size;
         // The shadow's far edge on rows across the middle of the box (|z| < 0.3).
         let edges: Vec<f32> = (96..160)
             .step_by(8)
@@ -481,7 +482,7 @@ fn cascade_debug_view_tints_each_cascade() {
         objects: String::new(),
     };
     let frame = render_with(&ctx, &scene.text(true), 96, 160, DebugView::Cascades);
-    let cascades = frame.renderer.cascades.clone();
+    let cascades = frame.resources.cascades.clone();
     assert_eq!(cascades.len(), 4);
     // Walk up the centre column (near to far): the tint must follow cascades 0, 1, 2, 3 as
     // red, green, blue, yellow, each where the cascade spheres say.

@@ -41,7 +41,7 @@ pub struct Aabb {
 }
 
 /// The procedural meshes a scene can name.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum BuiltinMesh {
     /// UV sphere of radius 0.5 (Unity's sphere), `sectors` around (default 32) and `stacks` from pole to pole (default 16).
     Sphere {
@@ -69,6 +69,27 @@ pub struct ImageData {
     pub height: u32,
     /// Row-major RGBA8, top row first.
     pub rgba8: Vec<u8>,
+}
+
+impl ImageData {
+    /// Decodes an image file (PNG, or another format the `image` crate reads) to RGBA8; errors
+    /// name the file.
+    pub fn load(path: &std::path::Path) -> Result<ImageData, crate::SceneError> {
+        let bytes = std::fs::read(path).map_err(|e| crate::SceneError::io(path, e))?;
+        let decoded = image::load_from_memory(&bytes).map_err(|e| {
+            crate::SceneError::invalid(
+                path,
+                None,
+                format!("cannot decode the image: {e}. Use a PNG (or another format the `image` crate reads) file."),
+            )
+        })?;
+        let rgba = decoded.to_rgba8();
+        Ok(ImageData {
+            width: rgba.width(),
+            height: rgba.height(),
+            rgba8: rgba.into_raw(),
+        })
+    }
 }
 
 impl BuiltinMesh {

@@ -66,7 +66,7 @@ pub struct Ambient {
 }
 
 /// Which shader a material uses.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub enum ShaderRef {
     /// A built-in shader by name (`lit`, ...).
     Builtin(String),

@@ -40,7 +40,8 @@ pub const ALWAYS_DEFINED: &[&str] = &["REVERSED_Z"];
 /// `_MAIN_LIGHT_SHADOWS_CASCADE` is on (the main light is shadowed at all).
 pub fn derived_defines(enabled: &BTreeSet<String>) -> Vec<&'static str> {
     let mut derived = Vec::new();
-    if enabled.contains("_MAIN_LIGHT_SHADOWS") || enabled.contains("_MAIN_LIGHT_SHADOWS_CASCADE") {
+    use crate::keywords::{MAIN_LIGHT_SHADOWS, MAIN_LIGHT_SHADOWS_CASCADE};
+    if enabled.contains(MAIN_LIGHT_SHADOWS) || enabled.contains(MAIN_LIGHT_SHADOWS_CASCADE) {
         derived.push("MAIN_LIGHT_SHADOWS_ANY");
     }
     derived
@@ -733,10 +734,14 @@ mod tests {
             let what = format!("{} [{key}]", asset.passes[pass].name);
             naga::back::spv::write_vec(&compiled.module, &compiled.info, &Default::default(), None)
                 .unwrap_or_else(|e| panic!("{what}: SPIR-V: {e}"));
+            // MSL 2.1, as wgpu's Metal backend (instance ids need 1.2 or later).
             naga::back::msl::write_string(
                 &compiled.module,
                 &compiled.info,
-                &Default::default(),
+                &naga::back::msl::Options {
+                    lang_version: (2, 1),
+                    ..Default::default()
+                },
                 &Default::default(),
             )
             .unwrap_or_else(|e| panic!("{what}: MSL: {e}"));

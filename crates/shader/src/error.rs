@@ -37,4 +37,11 @@ pub enum ShaderError {
         /// naga's message, with the fix where one is known.
         message: String,
     },
+    /// A scene's use of a shader is wrong (an unknown property or keyword on a material, a
+    /// missing mesh or material); the message names the scene file and line.
+    #[error("{0}")]
+    Scene(String),
+    /// A scene's mesh or texture failed to load.
+    #[error(transparent)]
+    Asset(#[from] penumbra_scene::SceneError),
 }

@@ -10,13 +10,23 @@
 pub mod asset;
 pub mod compile;
 pub mod error;
+pub mod instancing;
+pub mod keywords;
 pub mod layout;
 pub mod library;
+pub mod material;
 mod parse;
+pub mod prepared;
 pub mod variant;
 
 pub use asset::*;
 pub use compile::{CompiledVariant, ShaderCompiler};
 pub use error::ShaderError;
+pub use keywords::{pipeline_keywords, PIPELINE_KEYWORDS};
 pub use layout::{MaterialLayout, TextureBinding, UniformField};
+pub use material::{DefaultTexture, Material, MaterialValue, TextureSource};
+pub use prepared::{
+    prepare_scene, LoadedShader, PreparedDraw, PreparedMaterial, PreparedMesh, PreparedScene,
+    ShaderSource, StandardShaders,
+};
 pub use variant::VariantKey;

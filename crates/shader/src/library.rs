@@ -17,6 +17,9 @@ pub const MODULES: &[(&str, &str)] = &[
     ("lighting.wgsl", include_str!("../wgsl/lighting.wgsl")),
 ];
 
+/// (file name, source) of the tonemapping post pass: a whole shader, not an importable module.
+pub const TONEMAP: (&str, &str) = ("tonemap.wgsl", include_str!("../wgsl/tonemap.wgsl"));
+
 /// The repository path of a library file, as error messages name it.
 pub fn module_path(file_name: &str) -> String {
     format!("crates/shader/wgsl/{file_name}")

@@ -39,8 +39,6 @@ struct FrameUniforms {
     // x: fade scale, y: fade bias (fade = saturate(distance^2 * x + y), as URP's _MainLightShadowParams.zw);
     // z: cascade blend band as a fraction of each cascade's radius; w: shadow-map resolution in texels.
     shadow_fade: vec4<f32>,
-    // x: debug view (0 off, 1 cascades).
-    debug: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;
@@ -49,7 +47,8 @@ struct FrameUniforms {
 // Comparison sampler (GreaterEqual: reversed Z), linear filtering for the 2x2 hardware tap.
 @group(0) @binding(2) var main_light_shadow_sampler: sampler_comparison;
 
-// Per-object values, one 256-byte slot per object in a single buffer with dynamic offsets.
+// Per-object values, one entry per drawn instance in a single storage buffer bound once per pass.
+// A draw's instances are consecutive entries: instance_index selects the entry.
 struct ObjectUniforms {
     object_to_world: mat4x4<f32>,
     // Inverse of object_to_world; normals transform by its transpose.
@@ -58,4 +57,28 @@ struct ObjectUniforms {
     params: vec4<f32>,
 }
 
-@group(1) @binding(0) var<uniform> object: ObjectUniforms;
+@group(1) @binding(0) var<storage, read> objects: array<ObjectUniforms>;
+
+// The current instance's values, which every library function reads. Each entry point sets it
+// first with setup_instance_id (URP's UNITY_SETUP_INSTANCE_ID): the vertex stage from
+// Attributes.instance_id, the fragment stage from a flat interpolator the vertex stage passed on.
+var<private> object: ObjectUniforms;
+
+/// Selects the instance whose object values (`object`) the library functions use (URP's
+/// UNITY_SETUP_INSTANCE_ID). Call it at the start of every entry point that transforms or
+/// shades: the renderer refuses a stage that reads `object` without setting it.
+fn setup_instance_id(instance_id: u32) {
+    object = objects[instance_id];
+}
+
+// The renderer's vertex layout (one interleaved buffer); shaders take their vertex input as
+// this struct. instance_id is the index into `objects` (pass it on to the fragment stage with
+// @interpolate(flat) when the fragment stage needs object values, as URP's
+// UNITY_TRANSFER_INSTANCE_ID).
+struct Attributes {
+    @location(0) position_os: vec3<f32>,
+    @location(1) normal_os: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) tangent_os: vec4<f32>,
+    @builtin(instance_index) instance_id: u32,
+}

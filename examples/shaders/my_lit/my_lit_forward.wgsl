@@ -2,28 +2,25 @@
 // The material block (`material`, `_ColorMap`, `sampler_ColorMap`) is generated from the
 // properties in my_lit.shader.toml and appended by the compiler.
 
+#import penumbra::globals::{Attributes, setup_instance_id}
 #import penumbra::transforms::{object_to_world_position, object_to_world_normal, world_to_clip, world_space_view_direction}
 #import penumbra::shadows::transform_world_to_shadow_coord
 #import penumbra::lighting::{InputData, default_surface_data, fragment_blinn_phong}
-
-// The renderer's vertex layout; every shader uses these locations.
-struct Attributes {
-    @location(0) position_os: vec3<f32>,
-    @location(1) normal_os: vec3<f32>,
-    @location(2) uv: vec2<f32>,
-    @location(3) tangent_os: vec4<f32>,
-}
 
 struct Interpolators {
     @builtin(position) position_cs: vec4<f32>,
     @location(0) uv: vec2<f32>,
     @location(1) position_ws: vec3<f32>,
     @location(2) normal_ws: vec3<f32>,
+    // The instance, for the fragment stage's object values (UNITY_VERTEX_INPUT_INSTANCE_ID).
+    @location(3) @interpolate(flat) instance_id: u32,
 }
 
 @vertex
 fn vertex(input: Attributes) -> Interpolators {
+    setup_instance_id(input.instance_id);
     var output: Interpolators;
+    output.instance_id = input.instance_id;
     // GetVertexPositionInputs / GetVertexNormalInputs in the tutorial.
     let position_ws = object_to_world_position(input.position_os);
     output.position_cs = world_to_clip(position_ws);
@@ -36,6 +33,8 @@ fn vertex(input: Attributes) -> Interpolators {
 
 @fragment
 fn fragment(input: Interpolators) -> @location(0) vec4<f32> {
+    // Whether this object receives shadows is an object value (UNITY_SETUP_INSTANCE_ID).
+    setup_instance_id(input.instance_id);
     let color_sample = textureSample(_ColorMap, sampler_ColorMap, input.uv);
 
     var input_data: InputData;

@@ -4,9 +4,10 @@
 
 use glam::{Vec3, Vec4, Vec4Swizzles};
 use penumbra_render::{
-    DebugView, GpuContext, OutputImage, OutputKind, RenderOptions, SceneRenderer,
+    DebugView, GpuContext, OutputImage, OutputKind, RenderOptions, Renderer, SceneResources,
 };
 use penumbra_scene::Scene;
+use penumbra_shader::{prepare_scene, StandardShaders};
 
 /// A device, or a failure that says how to get one (GPU tests never skip).
 pub fn gpu() -> GpuContext {
@@ -21,8 +22,10 @@ pub struct Frame {
     pub height: u32,
     /// Linear RGBA.
     pub rgba: Vec<f32>,
-    /// The renderer, for its cascades, draws and pipeline keys.
-    pub renderer: SceneRenderer,
+    /// The renderer, for its pipeline keys.
+    pub renderer: Renderer,
+    /// The scene's resources, for its cascades and draws.
+    pub resources: SceneResources,
 }
 
 impl Frame {
@@ -33,7 +36,7 @@ impl Frame {
 
     /// Where the ray through pixel centre (x, y) meets the plane y = `height`.
     pub fn ground_point(&self, x: u32, y: u32, height: f32) -> Option<Vec3> {
-        let camera = &self.renderer.scene.camera;
+        let camera = &self.resources.scene().camera;
         let aspect = self.width as f32 / self.height as f32;
         let inverse = (camera.projection_matrix(aspect) * camera.view_matrix()).inverse();
         let ndc_x = (x as f32 + 0.5) / self.width as f32 * 2.0 - 1.0;
@@ -71,9 +74,13 @@ pub fn render_with(
     options.height = height;
     options.msaa = 1;
     options.debug_view = debug_view;
-    let mut renderer = SceneRenderer::new(ctx, scene, options).unwrap_or_else(|e| panic!("{e}"));
-    renderer.render(ctx);
-    let OutputImage::Float { rgba, .. } = renderer.read_output(ctx).unwrap() else {
+    let prepared = prepare_scene(scene, &mut StandardShaders).unwrap_or_else(|e| panic!("{e}"));
+    let mut renderer = Renderer::new(ctx.clone());
+    let mut resources = renderer
+        .prepare(prepared, options)
+        .unwrap_or_else(|e| panic!("{e}"));
+    renderer.render(&mut resources);
+    let OutputImage::Float { rgba, .. } = renderer.read_output(&resources).unwrap() else {
         panic!("EXR output is float")
     };
     Frame {
@@ -81,6 +88,7 @@ pub fn render_with(
         height,
         rgba,
         renderer,
+        resources,
     }
 }
 

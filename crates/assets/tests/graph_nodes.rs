@@ -10,15 +10,14 @@ use std::collections::BTreeSet;
 use std::path::Path;
 use std::sync::Arc;
 
-use common::gpu;
+use common::{gpu, render_graph_preview};
 use penumbra_graph::eval::{preview_color, values_close, EvalContext};
 use penumbra_graph::nodes::{library, PortType};
 use penumbra_graph::{
     compile_preview_with, single_node_graph, CompiledGraph, PreviewOptions, ResolvedGraph, Value,
     ValueType,
 };
-use penumbra_render::preview::{render_graph_preview, PreviewMesh};
-use penumbra_render::{GpuContext, OutputImage, OutputKind};
+use penumbra_render::{GpuContext, OutputImage, OutputKind, PreviewMesh};
 use serde_json::{json, Map, Value as J};
 
 const SIZE: u32 = 8;

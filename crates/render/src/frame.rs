@@ -1,0 +1,190 @@
+//! The CPU work of a frame: frame uniforms, cascades, caster culling, draw order and the object
+//! buffer. Everything writes into buffers sized when the scene was prepared, so a steady-state
+//! frame allocates nothing (checked by a test).
+
+use bytemuck::Zeroable;
+use glam::Vec3;
+use penumbra_scene::ShadowFilter;
+
+use crate::cascades::{caster_reaches_cascade, fit_cascades};
+use crate::passes::DrawList;
+use crate::resources::{Draw, SceneResources};
+use crate::uniforms::FrameUniforms;
+
+/// The soft filter's reach in texels, by which URP widens the caster bias.
+fn filter_radius_texels(filter: ShadowFilter) -> f32 {
+    match filter {
+        ShadowFilter::Hard => 1.0,
+        ShadowFilter::Low => 2.0,
+        ShadowFilter::Medium => 2.5,
+        ShadowFilter::High => 3.5,
+    }
+}
+
+impl SceneResources {
+    /// Recomputes the frame's uniforms, cascades, caster lists, draw order and object buffer,
+    /// and writes them to the GPU.
+    pub fn prepare_frame(&mut self, queue: &wgpu::Queue) {
+        self.write_frame_uniforms();
+        for (slot, uniforms) in self.frame_uniforms.iter().enumerate() {
+            queue.write_buffer(
+                &self.frame.buffer,
+                slot as u64 * self.frame.slot,
+                bytemuck::bytes_of(uniforms),
+            );
+        }
+        self.build_draw_lists();
+        let used = &self.objects.staging;
+        if !used.is_empty() {
+            queue.write_buffer(&self.objects.buffer, 0, bytemuck::cast_slice(used));
+        }
+    }
+
+    /// Frame uniforms: slot 0 for the forward pass, one slot per cascade for its casters.
+    fn write_frame_uniforms(&mut self) {
+        let scene = &self.prepared.scene;
+        let aspect = self.options.width as f32 / self.options.height as f32;
+        let view = scene.camera.view_matrix();
+        let projection = scene.camera.projection_matrix(aspect);
+        let view_projection = projection * view;
+        let light = &scene.main_light;
+        let towards_light = -light.direction.normalize();
+        let color = light.color * light.intensity;
+        let v4 = |v: Vec3| [v.x, v.y, v.z, 0.0];
+        let shadows_on = light.shadows && self.shadow_map.is_some();
+
+        self.cascades.clear();
+        if shadows_on {
+            self.cascades.extend(fit_cascades(
+                &scene.camera,
+                aspect,
+                light.direction,
+                &scene.shadows,
+                light.shadow_near_plane,
+            ));
+        }
+        let resolution = scene.shadows.resolution as f32;
+        let mut forward = FrameUniforms {
+            view: view.to_cols_array_2d(),
+            projection: projection.to_cols_array_2d(),
+            view_projection: view_projection.to_cols_array_2d(),
+            camera_position_ws: v4(scene.camera.position),
+            main_light_direction: v4(towards_light),
+            main_light_color: [color.x, color.y, color.z, 0.0],
+            ambient_sky: v4(scene.ambient.sky),
+            ambient_equator: v4(scene.ambient.equator),
+            ambient_ground: v4(scene.ambient.ground),
+            time: [self.time, self.time.sin(), self.time.cos(), self.delta_time],
+            screen_size: [
+                self.options.width as f32,
+                self.options.height as f32,
+                1.0 / self.options.width as f32,
+                1.0 / self.options.height as f32,
+            ],
+            shadow_light_direction: v4(towards_light),
+            ..FrameUniforms::zeroed()
+        };
+        if shadows_on {
+            let quality = match scene.shadows.filter {
+                ShadowFilter::Hard => 0.0,
+                ShadowFilter::Low => 1.0,
+                ShadowFilter::Medium => 2.0,
+                ShadowFilter::High => 3.0,
+            };
+            for (i, c) in self.cascades.iter().enumerate() {
+                forward.world_to_shadow[i] = c.world_to_shadow.to_cols_array_2d();
+                forward.cascade_spheres[i] = [
+                    c.center.x,
+                    c.center.y,
+                    c.center.z,
+                    c.selection_radius * c.selection_radius,
+                ];
+            }
+            // URP's fade: saturate(d² * scale + bias), reaching 1 at the shadow distance.
+            let max_distance = scene.shadows.distance.min(scene.camera.near_far().1);
+            let max_sq = max_distance * max_distance;
+            let fade_start = max_distance * (1.0 - scene.shadows.fade.clamp(0.0, 1.0));
+            let fade_start_sq = fade_start * fade_start;
+            let (fade_scale, fade_bias) = if max_sq > fade_start_sq {
+                let scale = 1.0 / (max_sq - fade_start_sq);
+                (scale, -fade_start_sq * scale)
+            } else {
+                (0.0, -1.0)
+            };
+            forward.shadow_params = [
+                light.shadow_strength,
+                quality,
+                self.cascades.len() as f32,
+                1.0 / resolution,
+            ];
+            forward.shadow_fade = [fade_scale, fade_bias, scene.shadows.blend, resolution];
+        }
+        self.frame_uniforms[0] = forward;
+
+        // Caster slots: the cascade's light view-projection and its biases in world units.
+        let kernel = filter_radius_texels(scene.shadows.filter);
+        for (i, c) in self.cascades.iter().enumerate() {
+            let mut slot = forward;
+            slot.view = c.view.to_cols_array_2d();
+            slot.projection = c.projection.to_cols_array_2d();
+            slot.view_projection = c.view_projection.to_cols_array_2d();
+            slot.shadow_bias = [
+                light.depth_bias * c.texel_size * kernel,
+                light.normal_bias * c.texel_size * kernel,
+                if self.clamp_casters_in_vertex {
+                    1.0
+                } else {
+                    0.0
+                },
+                0.0,
+            ];
+            self.frame_uniforms[1 + i] = slot;
+        }
+    }
+
+    /// The forward list front to back, each cascade's casters grouped by pipeline, material and
+    /// mesh (so they instance), and every listed draw's object values in list order.
+    fn build_draw_lists(&mut self) {
+        let draws = &self.draws;
+        let eye = self.prepared.scene.camera.position;
+        let forward = &mut self.forward_list.draws;
+        forward.clear();
+        forward.extend((0..draws.len() as u32).filter(|&d| draws[d as usize].forward.is_some()));
+        // Opaque draws front to back, so each pixel is shaded about once; equal distances keep
+        // draws that can share an instanced draw together.
+        let distance = |d: &Draw| (d.center.distance(eye) - d.radius).max(0.0);
+        forward.sort_unstable_by(|&a, &b| {
+            let (da, db) = (&draws[a as usize], &draws[b as usize]);
+            distance(da)
+                .total_cmp(&distance(db))
+                .then((da.forward, da.material, da.mesh).cmp(&(db.forward, db.material, db.mesh)))
+                .then(a.cmp(&b))
+        });
+        // Front-to-back order matters little for depth-only casters: group them to instance.
+        for (i, list) in self.cascade_lists.iter_mut().enumerate() {
+            list.draws.clear();
+            if let Some(cascade) = self.cascades.get(i) {
+                list.draws.extend((0..draws.len() as u32).filter(|&d| {
+                    let draw = &draws[d as usize];
+                    draw.caster.is_some()
+                        && caster_reaches_cascade(cascade, draw.center, draw.radius)
+                }));
+                list.draws.sort_unstable_by_key(|&d| {
+                    let draw = &draws[d as usize];
+                    (draw.caster, draw.material, draw.mesh, d)
+                });
+            }
+        }
+
+        let staging = &mut self.objects.staging;
+        staging.clear();
+        let mut place = |list: &mut DrawList| {
+            list.first_instance = staging.len() as u32;
+            staging.extend(list.draws.iter().map(|&d| draws[d as usize].object));
+        };
+        place(&mut self.forward_list);
+        for list in &mut self.cascade_lists {
+            place(list);
+        }
+    }
+}

@@ -1,0 +1,60 @@
+//! The forward opaque pass: every draw's ForwardLit (or Unlit) pass into the camera's colour
+//! and depth targets, front to back so each pixel is shaded about once.
+
+use super::{draw_list, FramePass, PassRecording};
+use crate::resources::SceneResources;
+
+/// Records the forward pass (clearing colour to the scene's clear colour and depth to 0).
+pub fn encode(
+    res: &SceneResources,
+    pipelines: &[wgpu::RenderPipeline],
+    encoder: &mut wgpu::CommandEncoder,
+    recording: &PassRecording,
+) {
+    encoder.push_debug_group("forward rendering pass");
+    let c = res.prepared.scene.settings.clear_color;
+    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(FramePass::Forward.label()),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view: &res.targets.color,
+            depth_slice: None,
+            resolve_target: res.targets.resolve.as_ref(),
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Clear(wgpu::Color {
+                    r: c.x as f64,
+                    g: c.y as f64,
+                    b: c.z as f64,
+                    a: c.w as f64,
+                }),
+                store: wgpu::StoreOp::Store,
+            },
+        })],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: &res.targets.depth,
+            depth_ops: Some(wgpu::Operations {
+                load: wgpu::LoadOp::Clear(0.0),
+                store: wgpu::StoreOp::Store,
+            }),
+            stencil_ops: None,
+        }),
+        timestamp_writes: recording.timestamp_writes(),
+        occlusion_query_set: recording.occlusion,
+        ..Default::default()
+    });
+    pass.set_bind_group(
+        0,
+        &res.frame.forward_bind_group,
+        &[res.frame.slot_offset(0)],
+    );
+    pass.set_bind_group(1, &res.objects.bind_group, &[]);
+    draw_list(
+        res,
+        pipelines,
+        &mut pass,
+        &res.forward_list,
+        false,
+        recording,
+    );
+    drop(pass);
+    encoder.pop_debug_group();
+}

@@ -1,0 +1,160 @@
+//! The passes of a frame, one module each: every pass owns its pipeline setup (where it has its
+//! own) and its `encode`. The frame plan (`SceneResources::plan`) is the ordered list of
+//! [`FramePass`]es the renderer runs; docs/renderer.md says how to add one.
+
+pub mod forward;
+pub mod shadow_caster;
+pub mod tonemap;
+
+use crate::resources::SceneResources;
+use crate::uniforms::MAX_CASCADES;
+
+/// One pass of a frame, in recording order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FramePass {
+    /// The ShadowCaster pass into one cascade's layer of the shadow map.
+    ShadowCascade(u32),
+    /// The ForwardLit (and Unlit) pass into the camera targets.
+    Forward,
+    /// Tonemapping of the HDR scene colour into the 8-bit output.
+    Tonemap,
+}
+
+const SHADOW_PASS_LABELS: [&str; MAX_CASCADES] = [
+    "shadow cascade 0",
+    "shadow cascade 1",
+    "shadow cascade 2",
+    "shadow cascade 3",
+];
+
+impl FramePass {
+    /// The pass's label, as in debug groups and captures.
+    pub fn label(self) -> &'static str {
+        match self {
+            FramePass::ShadowCascade(i) => SHADOW_PASS_LABELS[i as usize],
+            FramePass::Forward => "forward opaque",
+            FramePass::Tonemap => "tonemap",
+        }
+    }
+}
+
+/// Options for recording one pass.
+#[derive(Default)]
+pub struct PassRecording<'a> {
+    /// Record only this many draws (`None`: all).
+    pub draw_limit: Option<usize>,
+    /// Write begin/end timestamps at these query indices.
+    pub timestamps: Option<(&'a wgpu::QuerySet, u32)>,
+    /// Count samples passing the depth test per forward draw (query index = draw index).
+    pub occlusion: Option<&'a wgpu::QuerySet>,
+    /// Wrap each draw in a debug group named after its object (for GPU debuggers and captures).
+    pub labels: bool,
+    /// The pass is recorded alone in its encoder, so it opens and closes the debug group it
+    /// belongs to ("shadow passes") itself.
+    pub standalone: bool,
+}
+
+impl PassRecording<'_> {
+    /// Whether draws may be merged into instanced draws: not when each draw needs its own
+    /// query or debug group.
+    fn batches(&self) -> bool {
+        self.occlusion.is_none() && !self.labels
+    }
+
+    pub(crate) fn timestamp_writes(&self) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
+        self.timestamps
+            .map(|(query_set, index)| wgpu::RenderPassTimestampWrites {
+                query_set,
+                beginning_of_pass_write_index: Some(index),
+                end_of_pass_write_index: Some(index + 1),
+            })
+    }
+}
+
+/// A pass's draw list for one frame: draw indices in order, with the object-buffer slot of the
+/// first (the rest follow it), rebuilt each frame without reallocating.
+#[derive(Debug, Default)]
+pub struct DrawList {
+    /// Draw indices, in drawing order.
+    pub draws: Vec<u32>,
+    /// The instance (object-buffer entry) of `draws[0]`; `draws[i]` is at `first_instance + i`.
+    pub first_instance: u32,
+}
+
+/// Records a draw list: consecutive draws that share pipeline, material and mesh become one
+/// instanced draw (their object values are consecutive in the object buffer), each pipeline,
+/// material and mesh is bound only when it changes.
+pub(crate) fn draw_list<'a>(
+    res: &'a SceneResources,
+    pipelines: &'a [wgpu::RenderPipeline],
+    pass: &mut wgpu::RenderPass<'a>,
+    list: &DrawList,
+    caster: bool,
+    recording: &PassRecording,
+) {
+    let pipeline_of = |d: u32| {
+        let draw = &res.draws[d as usize];
+        if caster {
+            draw.caster
+        } else {
+            draw.forward
+        }
+    };
+    let order = &list.draws[..list
+        .draws
+        .len()
+        .min(recording.draw_limit.unwrap_or(usize::MAX))];
+    let mut bound = (usize::MAX, usize::MAX, usize::MAX);
+    let mut start = 0;
+    while start < order.len() {
+        let draw = &res.draws[order[start] as usize];
+        let Some((_, pipeline)) = pipeline_of(order[start]) else {
+            start += 1;
+            continue;
+        };
+        let mut end = start + 1;
+        if recording.batches() {
+            while end < order.len() {
+                let next = &res.draws[order[end] as usize];
+                let same = pipeline_of(order[end]).map(|p| p.1) == Some(pipeline)
+                    && next.material == draw.material
+                    && next.mesh == draw.mesh;
+                if !same {
+                    break;
+                }
+                end += 1;
+            }
+        }
+        if recording.labels {
+            pass.push_debug_group(&draw.name);
+        }
+        if pipeline != bound.0 {
+            pass.set_pipeline(&pipelines[pipeline]);
+            bound.0 = pipeline;
+        }
+        if draw.material != bound.1 {
+            pass.set_bind_group(2, &res.materials[draw.material].bind_group, &[]);
+            bound.1 = draw.material;
+        }
+        let mesh = &res.meshes[draw.mesh];
+        if draw.mesh != bound.2 {
+            pass.set_vertex_buffer(0, mesh.vertex_buffer.slice(..));
+            pass.set_index_buffer(mesh.index_buffer.slice(..), wgpu::IndexFormat::Uint32);
+            bound.2 = draw.mesh;
+        }
+        let first = list.first_instance + start as u32;
+        let instances = first..list.first_instance + end as u32;
+        let query = recording.occlusion.is_some() && !caster;
+        if query {
+            pass.begin_occlusion_query(order[start]);
+        }
+        pass.draw_indexed(0..mesh.index_count, 0, instances);
+        if query {
+            pass.end_occlusion_query();
+        }
+        if recording.labels {
+            pass.pop_debug_group();
+        }
+        start = end;
+    }
+}

@@ -1,0 +1,55 @@
+//! The main light's shadow-caster pass: the ShadowCaster pass of every caster that reaches a
+//! cascade, into that cascade's layer of the shadow map (reversed-Z depth, cleared to 0).
+
+use super::{draw_list, FramePass, PassRecording};
+use crate::resources::SceneResources;
+
+/// Records cascade `cascade`'s caster pass. The first cascade opens the "shadow passes" debug
+/// group and the last closes it (a standalone recording opens and closes its own).
+pub fn encode(
+    res: &SceneResources,
+    pipelines: &[wgpu::RenderPipeline],
+    encoder: &mut wgpu::CommandEncoder,
+    cascade: u32,
+    recording: &PassRecording,
+) {
+    let Some(shadow_map) = &res.shadow_map else {
+        return;
+    };
+    let i = cascade as usize;
+    if i == 0 || recording.standalone {
+        encoder.push_debug_group("shadow passes");
+    }
+    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(FramePass::ShadowCascade(cascade).label()),
+        color_attachments: &[],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: &shadow_map.layer_views[i],
+            depth_ops: Some(wgpu::Operations {
+                load: wgpu::LoadOp::Clear(0.0),
+                store: wgpu::StoreOp::Store,
+            }),
+            stencil_ops: None,
+        }),
+        timestamp_writes: recording.timestamp_writes(),
+        ..Default::default()
+    });
+    pass.set_bind_group(
+        0,
+        &res.frame.caster_bind_group,
+        &[res.frame.slot_offset(1 + i)],
+    );
+    pass.set_bind_group(1, &res.objects.bind_group, &[]);
+    draw_list(
+        res,
+        pipelines,
+        &mut pass,
+        &res.cascade_lists[i],
+        true,
+        recording,
+    );
+    drop(pass);
+    if i + 1 == shadow_map.layer_views.len() || recording.standalone {
+        encoder.pop_debug_group();
+    }
+}

@@ -1,0 +1,241 @@
+//! Per-scene GPU resources, built by [`Renderer::prepare`](crate::Renderer::prepare) from a
+//! [`PreparedScene`] and reused across frames: meshes, material bind groups, the object buffer,
+//! frame uniforms, render targets and the shadow map, and the frame plan.
+
+use std::collections::BTreeSet;
+
+use glam::{Mat4, Vec3};
+use penumbra_scene::Aabb;
+use penumbra_shader::{LightMode, PreparedScene};
+
+use crate::cascades::Cascade;
+use crate::material::GpuMaterial;
+use crate::mesh::GpuMesh;
+use crate::output::{OutputKind, FLOAT_FORMAT, HDR_FORMAT, LDR_FORMAT};
+use crate::passes::{DrawList, FramePass};
+use crate::stats::Profiler;
+use crate::uniforms::{FrameUniforms, ObjectUniforms, MAX_CASCADES};
+
+/// A debug visualisation replacing the lit result.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DebugView {
+    /// Normal rendering.
+    None,
+    /// Tint each pixel by the shadow cascade that covers it.
+    Cascades,
+}
+
+/// How to render a scene.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RenderOptions {
+    /// Output width.
+    pub width: u32,
+    /// Output height.
+    pub height: u32,
+    /// MSAA samples (1 or 4).
+    pub msaa: u32,
+    /// Output kind.
+    pub output: OutputKind,
+    /// Debug view.
+    pub debug_view: DebugView,
+}
+
+impl RenderOptions {
+    /// Options from a scene's settings.
+    pub fn from_scene(scene: &penumbra_scene::Scene, output: OutputKind) -> RenderOptions {
+        RenderOptions {
+            width: scene.settings.width,
+            height: scene.settings.height,
+            msaa: scene.settings.msaa,
+            output,
+            debug_view: DebugView::None,
+        }
+    }
+
+    /// The scene colour format these options render into.
+    pub(crate) fn scene_format(&self, hdr: bool) -> wgpu::TextureFormat {
+        match self.output {
+            OutputKind::Exr => FLOAT_FORMAT,
+            OutputKind::Png if hdr => HDR_FORMAT,
+            OutputKind::Png => LDR_FORMAT,
+        }
+    }
+}
+
+/// One draw: a prepared draw with its pipelines and bounds.
+pub struct Draw {
+    /// Object name (glTF primitives add `/mesh/index`).
+    pub name: String,
+    /// Index into `meshes`.
+    pub mesh: usize,
+    /// Index into `materials`.
+    pub material: usize,
+    /// (pass index, pipeline index) of the forward pipeline (ForwardLit, else Unlit), if the
+    /// shader has one.
+    pub forward: Option<(usize, usize)>,
+    /// (pass index, pipeline index) of the ShadowCaster pipeline, if the draw casts shadows, the
+    /// main light has them and the shader has the pass.
+    pub caster: Option<(usize, usize)>,
+    /// World-space bounding sphere centre.
+    pub center: Vec3,
+    /// World-space bounding sphere radius.
+    pub radius: f32,
+    /// The draw's object values, copied into the object buffer for each pass that draws it.
+    pub(crate) object: ObjectUniforms,
+}
+
+/// The frame uniform buffer: one slot for the forward pass, one per cascade, chosen by dynamic
+/// offset.
+pub(crate) struct FrameResources {
+    pub(crate) buffer: wgpu::Buffer,
+    pub(crate) slot: u64,
+    pub(crate) forward_bind_group: wgpu::BindGroup,
+    /// The same slots with the dummy shadow map: a texture cannot be sampled and written in one pass.
+    pub(crate) caster_bind_group: wgpu::BindGroup,
+}
+
+impl FrameResources {
+    pub(crate) fn slot_offset(&self, slot: usize) -> u32 {
+        (slot as u64 * self.slot) as u32
+    }
+}
+
+/// The object storage buffer: per frame, each pass's draws' values in that pass's order.
+pub(crate) struct ObjectResources {
+    pub(crate) buffer: wgpu::Buffer,
+    pub(crate) bind_group: wgpu::BindGroup,
+    /// CPU copy written each frame (capacity fixed at prepare: no steady-state allocation).
+    pub(crate) staging: Vec<ObjectUniforms>,
+}
+
+pub(crate) struct Targets {
+    /// The single-sampled scene colour (the MSAA resolve target when MSAA is on).
+    pub(crate) scene_color: wgpu::Texture,
+    /// The camera depth texture (multisampled with MSAA).
+    pub(crate) depth_texture: wgpu::Texture,
+    /// Where the forward pass renders (multisampled when MSAA is on).
+    pub(crate) color: wgpu::TextureView,
+    /// MSAA resolve target (single-sampled scene colour) when MSAA is on.
+    pub(crate) resolve: Option<wgpu::TextureView>,
+    pub(crate) depth: wgpu::TextureView,
+    /// The image read back: the scene colour, or the tonemapped LDR image.
+    pub(crate) output: wgpu::Texture,
+    pub(crate) output_view: wgpu::TextureView,
+    pub(crate) scene_format: wgpu::TextureFormat,
+}
+
+pub(crate) struct ShadowMap {
+    pub(crate) texture: wgpu::Texture,
+    pub(crate) layer_views: Vec<wgpu::TextureView>,
+}
+
+/// All GPU state of one scene, reused across frames; the [`Renderer`](crate::Renderer) that
+/// built it records its frames.
+pub struct SceneResources {
+    /// The scene as prepared on the CPU (materials' current values and keywords included).
+    pub prepared: PreparedScene,
+    /// Options it was prepared with.
+    pub options: RenderOptions,
+    /// GPU materials, parallel to `prepared.materials`.
+    pub materials: Vec<GpuMaterial>,
+    /// Meshes, parallel to `prepared.meshes`.
+    pub meshes: Vec<GpuMesh>,
+    /// Draws, parallel to `prepared.draws`.
+    pub draws: Vec<Draw>,
+    /// The current frame's cascades.
+    pub cascades: Vec<Cascade>,
+    /// Per cascade, the casters that reach it.
+    pub cascade_lists: Vec<DrawList>,
+    /// Forward draws, front to back.
+    pub forward_list: DrawList,
+    /// Defines every variant of this scene is compiled with (soft quality, debug view).
+    pub defines: Vec<&'static str>,
+    pub(crate) frame: FrameResources,
+    pub(crate) objects: ObjectResources,
+    pub(crate) targets: Targets,
+    pub(crate) shadow_map: Option<ShadowMap>,
+    pub(crate) tonemap: Option<wgpu::BindGroup>,
+    pub(crate) frame_uniforms: Vec<FrameUniforms>,
+    pub(crate) time: f32,
+    pub(crate) delta_time: f32,
+    pub(crate) time_set: bool,
+    pub(crate) plan: Vec<FramePass>,
+    pub(crate) profiler: Option<Profiler>,
+    /// Without unclipped depth (DEPTH_CLIP_CONTROL) casters are clamped onto the near plane per
+    /// vertex instead.
+    pub(crate) clamp_casters_in_vertex: bool,
+}
+
+impl SceneResources {
+    /// The scene being rendered.
+    pub fn scene(&self) -> &penumbra_scene::Scene {
+        &self.prepared.scene
+    }
+
+    /// Keywords the pipeline enables from the scene (shadow state).
+    pub fn pipeline_keywords(&self) -> &BTreeSet<String> {
+        &self.prepared.pipeline_keywords
+    }
+
+    /// The frame plan: the passes of a frame, in order.
+    pub fn frame_passes(&self) -> &[FramePass] {
+        &self.plan
+    }
+
+    /// The shadow map texture (one layer per cascade), when the main light casts shadows.
+    pub fn shadow_map(&self) -> Option<&wgpu::Texture> {
+        self.shadow_map.as_ref().map(|s| &s.texture)
+    }
+
+    /// Sets the time the frame's `time` uniform reports, in seconds; the frame delta
+    /// (`time.w`) becomes the difference to the previous time set (0 for the first).
+    pub fn set_time(&mut self, seconds: f32) {
+        self.delta_time = if self.time_set {
+            seconds - self.time
+        } else {
+            0.0
+        };
+        self.time = seconds;
+        self.time_set = true;
+    }
+
+    /// The draw list a pass records.
+    pub fn pass_list(&self, pass: FramePass) -> &[u32] {
+        match pass {
+            FramePass::ShadowCascade(i) => &self.cascade_lists[i as usize].draws,
+            FramePass::Forward => &self.forward_list.draws,
+            FramePass::Tonemap => &[],
+        }
+    }
+}
+
+/// The light modes a forward draw uses, in order of preference.
+pub(crate) const FORWARD_MODES: [LightMode; 2] = [LightMode::ForwardLit, LightMode::Unlit];
+
+/// A world-space bounding sphere of a transformed box.
+pub(crate) fn world_sphere(bounds: &Aabb, transform: &Mat4) -> (Vec3, f32) {
+    let center = transform.transform_point3((bounds.min + bounds.max) * 0.5);
+    let half = (bounds.max - bounds.min) * 0.5;
+    // The transformed box's half-diagonal bounds the transformed mesh.
+    let axes = [
+        transform.x_axis.truncate() * half.x,
+        transform.y_axis.truncate() * half.y,
+        transform.z_axis.truncate() * half.z,
+    ];
+    let radius = (axes[0].abs() + axes[1].abs() + axes[2].abs()).length();
+    (center, radius)
+}
+
+/// The object values of a draw.
+pub(crate) fn object_uniforms(transform: &Mat4, receive_shadows: bool) -> ObjectUniforms {
+    ObjectUniforms {
+        object_to_world: transform.to_cols_array_2d(),
+        world_to_object: transform.inverse().to_cols_array_2d(),
+        params: [if receive_shadows { 1.0 } else { 0.0 }, 0.0, 0.0, 0.0],
+    }
+}
+
+/// Capacity of the object buffer: every draw in the forward pass and in every cascade.
+pub(crate) fn object_capacity(draws: usize) -> usize {
+    draws.max(1) * (1 + MAX_CASCADES)
+}

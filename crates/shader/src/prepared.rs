@@ -1,0 +1,351 @@
+//! A scene turned into what the GPU needs, on the CPU: every shader reference resolved, materials
+//! with their values and keywords, meshes and images loaded, one draw per object (or glTF
+//! primitive) with its transform. The renderer takes a [`PreparedScene`] and never reads files or
+//! compiles graphs itself.
+//!
+//! Shader references are resolved by a [`ShaderSource`]: [`StandardShaders`] knows the built-in
+//! shaders and `.shader.toml` files; `penumbra-assets` adds shader graphs, which this crate cannot
+//! compile (the graph compiler sits above it).
+
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use glam::Mat4;
+use penumbra_scene::{load_gltf, GltfSelection, ImageData, MeshData, MeshRef, Scene, ShaderRef};
+
+use crate::asset::ShaderAsset;
+use crate::error::ShaderError;
+use crate::keywords::pipeline_keywords;
+use crate::material::{Material, MaterialValue, TextureSource};
+use crate::variant::VariantKey;
+
+/// A shader ready for materials: the asset and the keywords a new material starts with (a
+/// graph's boolean keywords whose default is on; none for `.shader.toml` shaders).
+#[derive(Debug, Clone)]
+pub struct LoadedShader {
+    /// The asset.
+    pub asset: Arc<ShaderAsset>,
+    /// Keywords enabled on a new material.
+    pub default_keywords: Vec<String>,
+}
+
+impl LoadedShader {
+    /// A shader whose new materials start with no keyword enabled.
+    pub fn new(asset: ShaderAsset) -> LoadedShader {
+        LoadedShader {
+            asset: Arc::new(asset),
+            default_keywords: Vec::new(),
+        }
+    }
+}
+
+/// Resolves a scene's shader references.
+pub trait ShaderSource {
+    /// Loads (or compiles) the shader a reference names.
+    fn load(&mut self, reference: &ShaderRef) -> Result<LoadedShader, ShaderError>;
+}
+
+/// The built-in shaders and `.shader.toml` files. Graphs are refused: they are compiled by
+/// `penumbra-assets`, which wraps this source.
+pub struct StandardShaders;
+
+impl ShaderSource for StandardShaders {
+    fn load(&mut self, reference: &ShaderRef) -> Result<LoadedShader, ShaderError> {
+        match reference {
+            ShaderRef::Builtin(name) => Ok(LoadedShader::new(ShaderAsset::builtin(name)?)),
+            ShaderRef::File(path) => Ok(LoadedShader::new(ShaderAsset::load(path)?)),
+            ShaderRef::Graph(path) => Err(ShaderError::Scene(format!(
+                "{}: shader graphs are compiled by penumbra-assets; prepare the scene with \
+                 `penumbra_assets::prepare` instead of `penumbra_shader::prepare_scene`",
+                path.display()
+            ))),
+        }
+    }
+}
+
+/// A mesh of the scene, shared by every draw that uses it.
+#[derive(Debug, Clone)]
+pub struct PreparedMesh {
+    /// Name for captures (`sphere`, `model.glb:Body/0`).
+    pub name: String,
+    /// The vertex data.
+    pub data: Arc<MeshData>,
+}
+
+/// A material with the index of its shader in [`PreparedScene::shaders`].
+#[derive(Debug, Clone)]
+pub struct PreparedMaterial {
+    /// Values and keywords.
+    pub material: Material,
+    /// Index into [`PreparedScene::shaders`].
+    pub shader: usize,
+}
+
+/// One draw: an object's mesh (or one glTF primitive of it) with a material.
+#[derive(Debug, Clone)]
+pub struct PreparedDraw {
+    /// Object name (glTF primitives add `/mesh/index`).
+    pub name: String,
+    /// Index into [`PreparedScene::meshes`].
+    pub mesh: usize,
+    /// Index into [`PreparedScene::materials`].
+    pub material: usize,
+    /// Object to world.
+    pub transform: Mat4,
+    /// Whether the draw casts shadows.
+    pub cast_shadows: bool,
+    /// Whether the draw receives shadows.
+    pub receive_shadows: bool,
+}
+
+/// Everything a renderer needs to draw a scene, built on the CPU.
+#[derive(Debug, Clone)]
+pub struct PreparedScene {
+    /// Camera, lights, ambient and settings (and the object and material descriptions).
+    pub scene: Scene,
+    /// Shaders, each once however many materials use it.
+    pub shaders: Vec<LoadedShader>,
+    /// Materials: the scene's, then glTF and default materials in first-use order.
+    pub materials: Vec<PreparedMaterial>,
+    /// Meshes, each once however many draws use it.
+    pub meshes: Vec<PreparedMesh>,
+    /// Decoded image files that materials reference, by path.
+    pub images: BTreeMap<PathBuf, Arc<ImageData>>,
+    /// Draws in scene order.
+    pub draws: Vec<PreparedDraw>,
+    /// Keywords the pipeline enables from the scene (the shadow state).
+    pub pipeline_keywords: BTreeSet<String>,
+}
+
+/// The name of the material objects without one get (Unity's default material is Lit too).
+pub const DEFAULT_MATERIAL: &str = "default (lit)";
+
+impl PreparedScene {
+    /// The scene's file for messages, or `<built-in scene>`.
+    pub fn scene_file(&self) -> String {
+        scene_file(&self.scene)
+    }
+
+    /// The variant of pass `pass` a material draws with: the pass's selection from the
+    /// material's keywords plus the pipeline's (the one path the renderer and
+    /// `penumbra shader variants --scene` both take).
+    pub fn material_variant(&self, material: &PreparedMaterial, pass: usize) -> VariantKey {
+        let mut enabled = material.material.keywords().clone();
+        enabled.extend(self.pipeline_keywords.iter().cloned());
+        material.material.shader.passes[pass].select_variant(&enabled)
+    }
+
+    /// Loads any image file a material value names that is not loaded yet (after a value
+    /// changed), so the renderer never reads files.
+    pub fn load_material_images(&mut self) -> Result<(), ShaderError> {
+        for entry in &self.materials {
+            let material = &entry.material;
+            for property in &material.shader.properties {
+                if let Some(MaterialValue::Texture(TextureSource::File(path))) =
+                    material.value(&property.reference)
+                {
+                    if !self.images.contains_key(&path) {
+                        let image = ImageData::load(&path)?;
+                        self.images.insert(path, Arc::new(image));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+fn scene_file(scene: &Scene) -> String {
+    scene
+        .source
+        .as_ref()
+        .map(|p| p.display().to_string())
+        .unwrap_or_else(|| "<built-in scene>".into())
+}
+
+/// Resolves shaders, builds materials, loads meshes and images: a scene as the GPU needs it.
+/// Errors name the scene file and line and the fix.
+pub fn prepare_scene(
+    scene: Scene,
+    shaders: &mut dyn ShaderSource,
+) -> Result<PreparedScene, ShaderError> {
+    let file = scene_file(&scene);
+    let mut prepared = PreparedScene {
+        shaders: Vec::new(),
+        materials: Vec::new(),
+        meshes: Vec::new(),
+        images: BTreeMap::new(),
+        draws: Vec::new(),
+        pipeline_keywords: pipeline_keywords(&scene),
+        scene: Scene::default(),
+    };
+    let mut builder = Builder {
+        source: shaders,
+        shader_index: HashMap::new(),
+        prepared: &mut prepared,
+    };
+    let mut material_by_name = HashMap::new();
+    for desc in &scene.materials {
+        let shader = builder.shader(&desc.shader)?;
+        let loaded = &builder.prepared.shaders[shader];
+        let material =
+            Material::from_desc(desc, loaded.asset.clone(), &loaded.default_keywords, &file)?;
+        material_by_name.insert(desc.name.clone(), builder.prepared.materials.len());
+        builder
+            .prepared
+            .materials
+            .push(PreparedMaterial { material, shader });
+    }
+
+    let mut builtin_meshes = HashMap::new();
+    for object in &scene.objects {
+        let object_transform =
+            Mat4::from_scale_rotation_translation(object.scale, object.rotation, object.position);
+        let scene_material = match &object.material {
+            Some(name) => Some(*material_by_name.get(name).ok_or_else(|| {
+                let names: Vec<&str> = scene.materials.iter().map(|m| m.name.as_str()).collect();
+                ShaderError::Scene(format!(
+                    "{file}:{}: object `{}` uses material `{name}`, which the scene does not define; defined materials: {}",
+                    object.line,
+                    object.name,
+                    names.join(", ")
+                ))
+            })?),
+            None => None,
+        };
+        let push_draw = |prepared: &mut PreparedScene, name, mesh, material, transform| {
+            prepared.draws.push(PreparedDraw {
+                name,
+                mesh,
+                material,
+                transform,
+                cast_shadows: object.cast_shadows,
+                receive_shadows: object.receive_shadows,
+            })
+        };
+        match &object.mesh {
+            MeshRef::Builtin(builtin) => {
+                let mesh = *builtin_meshes.entry(*builtin).or_insert_with(|| {
+                    builder.prepared.meshes.push(PreparedMesh {
+                        name: format!("{builtin:?}").to_lowercase(),
+                        data: Arc::new(MeshData::builtin(*builtin)),
+                    });
+                    builder.prepared.meshes.len() - 1
+                });
+                let material = match scene_material {
+                    Some(m) => m,
+                    None => builder.default_material()?,
+                };
+                push_draw(
+                    builder.prepared,
+                    object.name.clone(),
+                    mesh,
+                    material,
+                    object_transform,
+                );
+            }
+            MeshRef::Gltf { path, node, mesh } => {
+                let selection = GltfSelection {
+                    node: node.clone(),
+                    mesh: mesh.clone(),
+                };
+                for primitive in load_gltf(path, &selection)? {
+                    builder.prepared.meshes.push(PreparedMesh {
+                        name: format!(
+                            "{}:{}",
+                            path.file_name().and_then(|f| f.to_str()).unwrap_or("gltf"),
+                            primitive.name
+                        ),
+                        data: Arc::new(primitive.mesh),
+                    });
+                    let mesh = builder.prepared.meshes.len() - 1;
+                    let material = match scene_material {
+                        Some(m) => m,
+                        None => builder.gltf_material(&primitive.name, &primitive.material)?,
+                    };
+                    push_draw(
+                        builder.prepared,
+                        format!("{}/{}", object.name, primitive.name),
+                        mesh,
+                        material,
+                        object_transform * primitive.transform,
+                    );
+                }
+            }
+        }
+    }
+    prepared.scene = scene;
+    prepared.load_material_images()?;
+    Ok(prepared)
+}
+
+struct Builder<'a> {
+    source: &'a mut dyn ShaderSource,
+    shader_index: HashMap<ShaderRef, usize>,
+    prepared: &'a mut PreparedScene,
+}
+
+impl Builder<'_> {
+    fn shader(&mut self, reference: &ShaderRef) -> Result<usize, ShaderError> {
+        if let Some(&i) = self.shader_index.get(reference) {
+            return Ok(i);
+        }
+        let loaded = self.source.load(reference)?;
+        self.prepared.shaders.push(loaded);
+        let index = self.prepared.shaders.len() - 1;
+        self.shader_index.insert(reference.clone(), index);
+        Ok(index)
+    }
+
+    /// A material of the built-in `lit` shader, added to the scene's materials.
+    fn lit_material(
+        &mut self,
+        name: &str,
+        values: &[(&str, MaterialValue)],
+    ) -> Result<usize, ShaderError> {
+        let shader = self.shader(&ShaderRef::Builtin("lit".into()))?;
+        let mut material = Material::new(name, self.prepared.shaders[shader].asset.clone());
+        for (reference, value) in values {
+            material
+                .set(reference, value.clone())
+                .map_err(ShaderError::Scene)?;
+        }
+        self.prepared
+            .materials
+            .push(PreparedMaterial { material, shader });
+        Ok(self.prepared.materials.len() - 1)
+    }
+
+    /// The one default material every object without a material shares.
+    fn default_material(&mut self) -> Result<usize, ShaderError> {
+        match self
+            .prepared
+            .materials
+            .iter()
+            .position(|m| m.material.name == DEFAULT_MATERIAL)
+        {
+            Some(i) => Ok(i),
+            None => self.lit_material(DEFAULT_MATERIAL, &[]),
+        }
+    }
+
+    /// A `lit` material from a glTF primitive's material (base colour factor and texture).
+    fn gltf_material(
+        &mut self,
+        primitive: &str,
+        gltf: &penumbra_scene::GltfMaterial,
+    ) -> Result<usize, ShaderError> {
+        let mut values = vec![(
+            "_ColorTint",
+            MaterialValue::Vector(gltf.base_color_factor.to_array()),
+        )];
+        if let Some(image) = &gltf.base_color_texture {
+            values.push((
+                "_ColorMap",
+                MaterialValue::Texture(TextureSource::Image(Arc::new(image.clone()))),
+            ));
+        }
+        self.lit_material(&format!("{primitive} (glTF)"), &values)
+    }
+}
