@@ -1,0 +1,67 @@
+//! The second-generation renderer (long-lived Renderer, passes, instanced object data) against
+//! EXRs the first generation rendered before the change (tests/data/before, 320x180): the demo
+//! (cel graph and my_lit materials, soft cascaded shadows), the reference scene (10x10 spheres,
+//! 4 cascades) and reference_many (1000 spheres, heavily instanced). Every channel of every
+//! pixel must match within 1/255.
+
+mod common;
+
+use common::{penumbra, repo, temp_dir, text};
+
+fn read_exr(path: &std::path::Path) -> (u32, u32, Vec<f32>) {
+    let image = image::open(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .to_rgba32f();
+    (image.width(), image.height(), image.into_raw())
+}
+
+fn check_scene(name: &str) {
+    let dir = temp_dir("regression", name);
+    let out = dir.join(format!("{name}.exr"));
+    let output = penumbra()
+        .arg("render")
+        .arg(repo().join(format!("examples/scenes/{name}.scene.toml")))
+        .args(["--width", "320", "--height", "180", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(output.status.success(), "{}", text(&output));
+    let before = repo().join(format!("crates/cli/tests/data/before/{name}.exr"));
+    let (w0, h0, want) = read_exr(&before);
+    let (w1, h1, got) = read_exr(&out);
+    assert_eq!((w0, h0), (w1, h1));
+    let mut worst = (0.0f32, 0usize);
+    for (i, (a, b)) in want.iter().zip(&got).enumerate() {
+        let d = (a - b).abs();
+        if d > worst.0 || d.is_nan() {
+            worst = (d, i);
+        }
+    }
+    let pixel = worst.1 / 4;
+    assert!(
+        worst.0 <= 1.0 / 255.0,
+        "{name}: channel {} of pixel ({}, {}) differs by {} (before {}, now {})",
+        worst.1 % 4,
+        pixel as u32 % w0,
+        pixel as u32 / w0,
+        worst.0,
+        want[worst.1],
+        got[worst.1]
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn demo_matches_the_first_generation_renderer() {
+    check_scene("demo");
+}
+
+#[test]
+fn reference_matches_the_first_generation_renderer() {
+    check_scene("reference");
+}
+
+#[test]
+fn reference_many_matches_the_first_generation_renderer() {
+    check_scene("reference_many");
+}
