@@ -40,7 +40,50 @@ pub enum GraphCommand {
         /// The `.graph.json` file.
         graph: PathBuf,
     },
+    /// Import a Unity Shader Graph (`.shadergraph` or `.shadersubgraph`, Shader Graph 7 to 17)
+    /// as a `.graph.json`, its sub graphs beside it, and print the import report
+    /// (docs/unity-import.md). Exit code 0: imported exactly (documented conventions aside);
+    /// 3: written, but something was approximated or is unsupported (the report says what);
+    /// 1: nothing written.
+    Import {
+        /// The `.shadergraph` or `.shadersubgraph` file.
+        file: PathBuf,
+        /// The graph to write (default: NAME.graph.json, or NAME.subgraph.json, in the current
+        /// folder); sub graphs go beside it.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// The Unity project (the folder holding `Assets/`); default: found above FILE.
+        #[arg(long)]
+        unity_project: Option<PathBuf>,
+        /// Also write the report as JSON.
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// Copy referenced textures beside the graph instead of pointing into the project.
+        #[arg(long)]
+        copy_textures: bool,
+        /// The WGSL for a Custom Function node, by its Unity function name
+        /// (`--custom-function MainLight=get_lighting.wgsl`); repeatable. Default: the `.wgsl`
+        /// beside the HLSL file.
+        #[arg(long, value_name = "NAME=FILE")]
+        custom_function: Vec<String>,
+        /// Replace outputs that exist.
+        #[arg(long)]
+        force: bool,
+    },
 }
+
+/// An import that wrote its graph but approximated something or met unsupported parts
+/// (`penumbra graph import` exits with 3).
+#[derive(Debug)]
+pub struct ImportIncomplete(pub String);
+
+impl std::fmt::Display for ImportIncomplete {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for ImportIncomplete {}
 
 /// `--emit` targets.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -80,6 +123,77 @@ pub fn run(cmd: GraphCommand) -> Result<()> {
             out,
         } => compile(&graph, pass.as_deref(), &keywords, emit, out.as_deref()),
         GraphCommand::Check { graph } => check(&graph),
+        GraphCommand::Import {
+            file,
+            out,
+            unity_project,
+            report,
+            copy_textures,
+            custom_function,
+            force,
+        } => import(
+            &file,
+            out,
+            unity_project,
+            report,
+            copy_textures,
+            &custom_function,
+            force,
+        ),
+    }
+}
+
+fn import(
+    file: &Path,
+    out: Option<PathBuf>,
+    unity_project: Option<PathBuf>,
+    report: Option<PathBuf>,
+    copy_textures: bool,
+    custom_functions: &[String],
+    force: bool,
+) -> Result<()> {
+    let mut custom = Vec::new();
+    for c in custom_functions {
+        let Some((name, path)) = c.split_once('=') else {
+            bail!("--custom-function takes NAME=FILE.wgsl (the Unity function name, e.g. MainLight=get_lighting.wgsl), not `{c}`");
+        };
+        let path = PathBuf::from(path);
+        if !path.is_file() {
+            bail!(
+                "--custom-function {name}: `{}` does not exist",
+                path.display()
+            );
+        }
+        custom.push((name.to_string(), path));
+    }
+    let options = penumbra_unity_import::ImportOptions {
+        out,
+        unity_project,
+        custom_functions: custom,
+        copy_textures,
+    };
+    let imported = penumbra_unity_import::import(file, &options).map_err(|e| anyhow!("{e}"))?;
+    let mut files = imported.files.clone();
+    if let Some(path) = &report {
+        files.push(penumbra_unity_import::OutputFile {
+            path: path.clone(),
+            contents: imported.report.to_json().into_bytes(),
+        });
+    }
+    penumbra_unity_import::write_files(&files, force).map_err(|e| anyhow!("{e}"))?;
+    print!("{}", imported.report.text());
+    for f in &files {
+        println!("wrote {}", f.path.display());
+    }
+    if imported.report.exact() {
+        Ok(())
+    } else {
+        Err(ImportIncomplete(format!(
+            "{}: imported with {} item(s) needing attention (listed above); the graph was written",
+            file.display(),
+            imported.report.attention.len()
+        ))
+        .into())
     }
 }
 

@@ -161,6 +161,10 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
+            if let Some(partial) = error.downcast_ref::<graph_cmd::ImportIncomplete>() {
+                eprintln!("note: {partial}");
+                return ExitCode::from(3);
+            }
             eprintln!("error: {error:#}");
             if matches!(
                 error.downcast_ref::<RenderError>(),
