@@ -128,6 +128,7 @@ fn channels(v: &Value) -> Option<Vec<f64>> {
     match v {
         Value::Number(n) => Some(vec![n.as_f64()?]),
         Value::Bool(b) => Some(vec![f64::from(u8::from(*b))]),
+        Value::Array(a) => a.iter().map(Value::as_f64).collect(),
         Value::Object(o) => {
             for keys in [
                 &["e00", "e01", "e02", "e03"][..],
@@ -267,9 +268,22 @@ impl OutNode {
             pairs.push((k, v.clone()));
         }
         if !self.inputs.is_empty() {
-            pairs.push(("inputs", Value::Object(self.inputs.clone())));
+            pairs.push(("inputs", Value::Null));
         }
-        ordered(&pairs)
+        let text = ordered(&pairs);
+        if self.inputs.is_empty() {
+            return text;
+        }
+        let inputs: Vec<(&str, Value)> = self
+            .inputs
+            .iter()
+            .map(|(k, v)| (k.as_str(), v.clone()))
+            .collect();
+        format!(
+            "{}, \"inputs\": {}}}",
+            &text[..text.len() - 1],
+            ordered(&inputs)
+        )
     }
 }
 
@@ -1069,10 +1083,14 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
         }
         for s in n.slots.iter().filter(|s| s.input) {
             let unity = if n.class == "BlockNode" {
-                n.str("m_SerializedDescriptor")
-                    .and_then(|d| d.rsplit('.').next())
-                    .unwrap_or(&s.name)
-                    .to_string()
+                // `VertexDescription.Normal` is the vertex normal, `SurfaceDescription.X` a
+                // fragment slot.
+                let d = n.str("m_SerializedDescriptor").unwrap_or(&s.name);
+                match d.split_once('.') {
+                    Some(("VertexDescription", name)) => format!("Vertex{name}"),
+                    Some((_, name)) => name.to_string(),
+                    None => d.to_string(),
+                }
             } else if s.display.starts_with("Vertex ") {
                 s.display.replace(' ', "")
             } else {
@@ -2657,7 +2675,13 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
         if self.kind != GraphKind::SubGraph {
             out.push_str(&format!(
                 "  \"settings\": {},\n",
-                Value::Object(self.settings.clone())
+                ordered(
+                    &self
+                        .settings
+                        .iter()
+                        .map(|(k, v)| (k.as_str(), v.clone()))
+                        .collect::<Vec<_>>()
+                )
             ));
             out.push_str(&list("properties", &self.properties_out));
         } else {
@@ -2681,9 +2705,19 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
         out.push_str(&list("keywords", &self.keywords_out));
         let nodes: Vec<String> = self.out_nodes.iter().map(OutNode::json).collect();
         out.push_str(&list("nodes", &nodes));
-        let edges: Vec<String> = self
-            .out_edges
+        let order: HashMap<&str, usize> = self
+            .out_nodes
             .iter()
+            .enumerate()
+            .map(|(i, n)| (n.id.as_str(), i))
+            .collect();
+        let mut sorted: Vec<&(String, String)> = self.out_edges.iter().collect();
+        sorted.sort_by_key(|(_, to)| {
+            let node = to.rsplit_once('.').map(|(n, _)| n).unwrap_or(to);
+            order.get(node).copied().unwrap_or(usize::MAX)
+        });
+        let edges: Vec<String> = sorted
+            .into_iter()
             .map(|(f, t)| {
                 ordered(&[
                     ("from", Value::from(f.clone())),
@@ -2739,15 +2773,25 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
                 o
             })
             .collect();
-        let editor = json!({
-            "positions": Value::Object(self.positions.clone()),
-            "groups": groups,
-            "notes": notes,
-            "unity_ids": Value::Object(self.unity_ids.clone()),
-        });
-        let editor = serde_json::to_string_pretty(&editor)
-            .expect("JSON")
-            .replace('\n', "\n  ");
+        let block = |items: Vec<String>, open: &str, close: &str| -> String {
+            if items.is_empty() {
+                format!("{open}{close}")
+            } else {
+                format!("{open}\n      {}\n    {close}", items.join(",\n      "))
+            }
+        };
+        let map_lines = |m: &Map<String, Value>| -> Vec<String> {
+            m.iter()
+                .map(|(k, v)| format!("{}: {}", json!(k), v))
+                .collect()
+        };
+        let editor = format!(
+            "{{\n    \"positions\": {},\n    \"groups\": {},\n    \"notes\": {},\n    \"unity_ids\": {}\n  }}",
+            block(map_lines(&self.positions), "{", "}"),
+            block(groups.iter().map(|g| g.to_string()).collect(), "[", "]"),
+            block(notes.iter().map(|n| n.to_string()).collect(), "[", "]"),
+            block(map_lines(&self.unity_ids), "{", "}"),
+        );
         out.push_str(&format!("  \"editor\": {editor}\n}}\n"));
         out
     }

@@ -99,3 +99,251 @@ fn every_fixture_imports_and_resolves_but_for_reported_placeholders() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Copies a folder tree (the fixtures are read-only; tests add texture files to a copy).
+fn copy_tree(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap().flatten() {
+        let p = e.path();
+        let dest = to.join(e.file_name());
+        if p.is_dir() {
+            copy_tree(&p, &dest);
+        } else {
+            std::fs::copy(&p, &dest).unwrap();
+        }
+    }
+}
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn node<'a>(doc: &'a serde_json::Value, id: &str) -> &'a serde_json::Value {
+    doc["nodes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|n| n["id"] == id)
+        .unwrap_or_else(|| panic!("no node `{id}`"))
+}
+
+fn edge_into<'a>(doc: &'a serde_json::Value, to: &str) -> &'a str {
+    doc["edges"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["to"] == to)
+        .unwrap_or_else(|| panic!("no edge into `{to}`"))["from"]
+        .as_str()
+        .unwrap()
+}
+
+#[test]
+fn the_seed_cel_graph_imports_and_passes_graph_check_with_the_lighting_wgsl() {
+    let dir = temp("seed");
+    let project = dir.join("cel-shading-urp");
+    copy_tree(&fixtures().join("cel-shading-urp"), &project);
+    // The fixture has the textures' .meta files only: put the seed's ramp where the meta says,
+    // and a stand-in for the albedo (graph check needs the file to exist; the report warns
+    // that Penumbra cannot load a .tif).
+    let ramp = fixtures().join("../assets/ramps/lighting_ramp.png");
+    std::fs::copy(&ramp, project.join("Assets/Textures/LightingRamp.png")).unwrap();
+    let albedo = project.join("Assets/ExampleAssets/Textures/Props/Jigsaw/Jigsaw_Albedo.tif");
+    std::fs::copy(&ramp, &albedo).unwrap();
+    let out = dir.join("out/cel.graph.json");
+    let options = ImportOptions {
+        out: Some(out.clone()),
+        custom_functions: vec![(
+            "MainLight".into(),
+            repo().join("examples/graphs/cel/get_lighting.wgsl"),
+        )],
+        copy_textures: true,
+        ..ImportOptions::default()
+    };
+    let imported = import(
+        &project.join("Assets/Shaders/Cel-shaded.shadergraph"),
+        &options,
+    )
+    .unwrap();
+    penumbra_unity_import::write_files(&imported.files, false).unwrap();
+    let names: Vec<String> = imported
+        .files
+        .iter()
+        .map(|f| f.path.file_name().unwrap().to_string_lossy().to_string())
+        .collect();
+    // The sub graph is converted once although three nodes use it; textures are copied.
+    assert_eq!(
+        names,
+        [
+            "cel.graph.json",
+            "Jigsaw_Albedo.tif",
+            "LightingRamp.png",
+            "MainLighting.subgraph.json"
+        ]
+    );
+    let (compiled, report) = penumbra_graph::check_file(&out)
+        .unwrap_or_else(|e| panic!("{e}\n{}", std::fs::read_to_string(&out).unwrap_or_default()));
+    assert_eq!(compiled.default_keywords, ["FRESNEL_ON"]);
+    let forward = compiled
+        .asset
+        .passes
+        .iter()
+        .find(|p| p.name == "ForwardLit")
+        .unwrap();
+    // Use Fresnel x 3 shadow states x soft, as the hand-made cel.graph.json.
+    assert_eq!(forward.declared_variants().len(), 12);
+    let _ = report;
+
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    // Properties: reference overrides, colour mode, slider range, texture defaults, sampler.
+    let prop = |r: &str| {
+        doc["properties"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["reference"] == r)
+            .unwrap_or_else(|| panic!("no property {r}"))
+            .clone()
+    };
+    assert_eq!(
+        prop("_Tint"),
+        serde_json::json!({"name": "Tint", "reference": "_Tint", "type": "color", "default": [1, 1, 1, 1], "hdr": true})
+    );
+    assert_eq!(
+        prop("_RimStrength"),
+        serde_json::json!({"name": "Rim Strength", "reference": "_RimStrength", "type": "float", "default": 0.25, "mode": "slider", "min": 0.001, "max": 1})
+    );
+    assert_eq!(prop("_NormalTex")["default"], "bump");
+    assert_eq!(prop("_LightRamp")["default"], "LightingRamp.png");
+    assert_eq!(
+        prop("SamplerState_Linear_Clamp"),
+        serde_json::json!({"name": "Sampler State", "reference": "SamplerState_Linear_Clamp", "type": "sampler", "filter": "linear", "wrap": "clamp"})
+    );
+    assert_eq!(
+        doc["keywords"][0],
+        serde_json::json!({"name": "Use Fresnel", "reference": "FRESNEL_ON", "type": "boolean", "definition": "shader_feature", "default": true, "scope": "local"})
+    );
+    // Unity's keyword On is 0 when unconnected (Penumbra's is 1); here On is connected and
+    // Off stays at both defaults' 0.
+    let fresnel_on = node(&doc, "fresnel_on");
+    assert_eq!(fresnel_on["keyword"], "FRESNEL_ON");
+    assert!(fresnel_on.get("inputs").is_none(), "{fresnel_on}");
+    assert!(edge_into(&doc, "fresnel_on.On").starts_with("fresnel_effect."));
+    // The width rule: Multiply.B is Unity's 4x4 {100, 2, 2, ...} and Maximum.B (0.01, 0, 0, 0),
+    // each next to a float input, so Unity reads their first channel.
+    let gloss = edge_into(&doc, "maximum.A")
+        .split('.')
+        .next()
+        .unwrap()
+        .to_string();
+    assert_eq!(node(&doc, &gloss)["inputs"]["B"], serde_json::json!(100));
+    assert_eq!(edge_into(&doc, &format!("{gloss}.A")), "smoothness.Out");
+    assert_eq!(
+        node(&doc, "maximum")["inputs"]["B"],
+        serde_json::json!(0.01)
+    );
+    // The ramp lookups: Unity's (value, 0) becomes Penumbra's (value, 1) through 1 - v.
+    for sample in ["sample_texture_2d_lod", "sample_texture_2d_lod_2"] {
+        let flip = edge_into(&doc, &format!("{sample}.UV"));
+        assert_eq!(flip, format!("{sample}_uv_flip.Out"));
+        let scale = edge_into(&doc, &format!("{sample}_uv_flip.A"));
+        assert_eq!(scale, format!("{sample}_uv_flip_scale.Out"));
+        assert!(edge_into(&doc, &format!("{sample}_uv_flip_scale.A")).starts_with("vector_2"));
+    }
+    // Sub graph: the three MainLighting nodes share one file.
+    for id in ["main_lighting", "main_lighting_2", "main_lighting_3"] {
+        assert_eq!(node(&doc, id)["graph"], "MainLighting.subgraph.json");
+    }
+    let sub: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("out/MainLighting.subgraph.json")).unwrap(),
+    )
+    .unwrap();
+    let f = node(&sub, "main_light");
+    assert_eq!(f["function"], "MainLight");
+    assert!(f["file"]
+        .as_str()
+        .unwrap()
+        .ends_with("examples/graphs/cel/get_lighting.wgsl"));
+    assert_eq!(
+        f["output_ports"],
+        serde_json::json!([{"name": "Direction", "type": "vector3"}, {"name": "Color", "type": "vector3"}, {"name": "Attenuation", "type": "float"}])
+    );
+    // Groups and positions come along; Unity's ids are kept for re-import.
+    assert_eq!(doc["editor"]["groups"].as_array().unwrap().len(), 8);
+    assert_eq!(
+        doc["editor"]["positions"]["fresnel_on"],
+        serde_json::json!([-2389, 1820])
+    );
+    assert_eq!(
+        doc["editor"]["unity_ids"]["fresnel_on"],
+        "9492b54b-33a7-4477-b9ae-552b5fef29fb"
+    );
+    // The report: the sub graph's custom function is converted (WGSL given), the Lit stack
+    // approximated (Blinn-Phong), conventions named.
+    let text = imported.report.text();
+    assert_eq!(imported.report.status, "approximated", "{text}");
+    assert!(
+        text.contains("1 - v before 2 texture-sample UV input(s)"),
+        "{text}"
+    );
+    assert!(imported
+        .report
+        .attention
+        .iter()
+        .any(|a| a.contains("Blinn-Phong")));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_texture_whose_file_is_missing_keeps_its_path_with_a_warning() {
+    let dir = temp("missing-texture");
+    let out = dir.join("cel.graph.json");
+    let source = fixtures().join("cel-shading-urp/Assets/Shaders/Cel-shaded.shadergraph");
+    let imported = import(
+        &source,
+        &ImportOptions {
+            out: Some(out.clone()),
+            ..ImportOptions::default()
+        },
+    )
+    .unwrap();
+    let doc: serde_json::Value = serde_json::from_slice(&imported.files[0].contents).unwrap();
+    let ramp = doc["properties"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["reference"] == "_LightRamp")
+        .unwrap()["default"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    assert!(
+        ramp.ends_with("cel-shading-urp/Assets/Textures/LightingRamp.png"),
+        "{ramp}"
+    );
+    assert_eq!(
+        penumbra_graph::normalize_path(&dir.join(&ramp)),
+        penumbra_graph::normalize_path(
+            &std::fs::canonicalize(fixtures())
+                .unwrap()
+                .join("cel-shading-urp/Assets/Textures/LightingRamp.png")
+        )
+    );
+    assert!(
+        imported.report.attention.iter().any(|a| a.contains(
+            "texture `Assets/Textures/LightingRamp.png` has a .meta but the file is missing"
+        )),
+        "{}",
+        imported.report.text()
+    );
+    // Without the custom function's WGSL, the sub graph's node reports the HLSL file.
+    assert!(imported
+        .report
+        .attention
+        .iter()
+        .any(|a| a.contains("GetLighting.hlsl")
+            && a.contains("MainLight_half")
+            && a.contains("--custom-function MainLight=FILE.wgsl")));
+    std::fs::remove_dir_all(&dir).ok();
+}
