@@ -2053,7 +2053,10 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
                 if !self.connected(n, s) && slot_binding(s).is_none() {
                     if let Some(c) = channels(s.value()) {
                         let w = fixed_width(&s.class).unwrap_or(4).min(c.len());
-                        let v: Vec<f64> = c.into_iter().take(w.max(1)).collect();
+                        let mut v: Vec<f64> = c.into_iter().take(w.max(1)).collect();
+                        if is_dynamic(&s.class) && v.iter().all(|x| *x == v[0]) {
+                            v.truncate(1);
+                        }
                         node.inputs.insert(port, numbers(&v));
                     }
                 }
