@@ -1705,6 +1705,10 @@ fn build_node(
         let spaced = raw.ty.replace(' ', "");
         let hint = if names.contains(&spaced.as_str()) {
             format!(" Node types are written without spaces: `{spaced}`.")
+        } else if let Some(unity) = raw.ty.strip_prefix("Unity.") {
+            format!(
+                " It is a placeholder `penumbra graph import` left for Unity's `{unity}` node, which Penumbra does not have (see the import report and docs/unity-import.md): rebuild it from Penumbra nodes, or re-import once the node library has it."
+            )
         } else {
             suggest(&raw.ty, names.iter().copied())
         };

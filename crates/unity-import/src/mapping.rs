@@ -628,6 +628,21 @@ mod tests {
     }
 
     #[test]
+    fn docs_list_every_class_of_the_table() {
+        let docs = std::fs::read_to_string(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/unity-import.md"),
+        )
+        .unwrap();
+        for m in NODES {
+            assert!(
+                docs.contains(&format!("| `{}` |", m.unity)),
+                "docs/unity-import.md does not list {}",
+                m.unity
+            );
+        }
+    }
+
+    #[test]
     fn spaces_follow_unitys_enum() {
         assert_eq!(space(0), Some("object"));
         assert_eq!(space(2), Some("world"));

@@ -519,6 +519,17 @@ fn enum_keywords_inline_functions_unknown_nodes_notes_and_groups_are_reported() 
     named.sort();
     named.dedup();
     assert_eq!(named, ["foo_bar", "glow", "quality"], "{errors}");
+    let foo_error = errors
+        .0
+        .iter()
+        .find(|e| e.node.as_deref() == Some("foo_bar"))
+        .unwrap();
+    assert!(
+        foo_error
+            .message
+            .contains("a placeholder `penumbra graph import` left for Unity's `FooBar` node"),
+        "{foo_error}"
+    );
     assert_eq!(imported.report.status, "unsupported");
     std::fs::remove_dir_all(&project).ok();
 }
