@@ -66,6 +66,11 @@ pub enum GraphCommand {
         /// beside the HLSL file.
         #[arg(long, value_name = "NAME=FILE")]
         custom_function: Vec<String>,
+        /// Map Custom Function nodes recognised as URP's main-light helper (`MainLight(WorldPos,
+        /// out Direction, out Color, out Attenuation)`) to Penumbra's MainLight node when no
+        /// WGSL is given for them.
+        #[arg(long)]
+        map_known_functions: bool,
         /// Replace outputs that exist.
         #[arg(long)]
         force: bool,
@@ -130,13 +135,14 @@ pub fn run(cmd: GraphCommand) -> Result<()> {
             report,
             copy_textures,
             custom_function,
+            map_known_functions,
             force,
         } => import(
             &file,
             out,
             unity_project,
             report,
-            copy_textures,
+            (copy_textures, map_known_functions),
             &custom_function,
             force,
         ),
@@ -148,7 +154,7 @@ fn import(
     out: Option<PathBuf>,
     unity_project: Option<PathBuf>,
     report: Option<PathBuf>,
-    copy_textures: bool,
+    (copy_textures, map_known_functions): (bool, bool),
     custom_functions: &[String],
     force: bool,
 ) -> Result<()> {
@@ -171,6 +177,7 @@ fn import(
         unity_project,
         custom_functions: custom,
         copy_textures,
+        map_known_functions,
     };
     let imported = penumbra_unity_import::import(file, &options).map_err(|e| anyhow!("{e}"))?;
     let mut files = imported.files.clone();
@@ -407,6 +414,39 @@ mod tests {
             Cli::parse_from(["graph", "check", "cel.graph.json"]).command,
             GraphCommand::Check { .. }
         ));
+        match Cli::parse_from([
+            "graph",
+            "import",
+            "Cel-shaded.shadergraph",
+            "--out",
+            "cel.graph.json",
+            "--custom-function",
+            "MainLight=get_lighting.wgsl",
+            "--custom-function",
+            "Other=other.wgsl",
+            "--copy-textures",
+            "--report",
+            "r.json",
+        ])
+        .command
+        {
+            GraphCommand::Import {
+                custom_function,
+                copy_textures,
+                report,
+                force,
+                map_known_functions,
+                ..
+            } => {
+                assert_eq!(
+                    custom_function,
+                    ["MainLight=get_lighting.wgsl", "Other=other.wgsl"]
+                );
+                assert!(copy_textures && !force && !map_known_functions);
+                assert_eq!(report.as_deref(), Some(Path::new("r.json")));
+            }
+            _ => panic!(),
+        }
     }
 
     #[test]

@@ -2318,6 +2318,12 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
             .iter()
             .find(|(name, _)| *name == function)
             .map(|(_, p)| p.clone());
+        if given.is_none()
+            && self.imp.options.map_known_functions
+            && self.known_main_light(n, &function, &inputs, &outputs)
+        {
+            return Ok(());
+        }
         if source_type == 1 {
             let body = n.str("m_FunctionBody").unwrap_or("");
             if let Some(wgsl) = given {
@@ -2452,6 +2458,73 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
         self.add_node(node, Some(n), 0.0);
         self.push_entry(n, vec![id], outcome, notes);
         Ok(())
+    }
+
+    /// With `--map-known-functions`: the URP custom-lighting helper `MainLight(WorldPos, out
+    /// Direction, out Color, out Attenuation | DistanceAtten | ShadowAtten)` becomes Penumbra's
+    /// MainLight node. `Attenuation` is distance x shadow attenuation, as the seed tutorial's
+    /// GetLighting.hlsl computes it.
+    fn known_main_light(
+        &mut self,
+        n: &Node,
+        function: &str,
+        inputs: &[(String, ValueType)],
+        outputs: &[(String, ValueType)],
+    ) -> bool {
+        let known = function == "MainLight"
+            && inputs.len() == 1
+            && inputs[0].1 == ValueType::Vector3
+            && !outputs.is_empty()
+            && outputs.iter().all(|(name, ty)| {
+                matches!(
+                    (name.as_str(), ty),
+                    ("Direction" | "Color", ValueType::Vector3)
+                        | (
+                            "Attenuation" | "DistanceAtten" | "ShadowAtten",
+                            ValueType::Float
+                        )
+                )
+            });
+        if !known {
+            return false;
+        }
+        let id = self.fresh_id("main_light");
+        self.add_node(OutNode::new(&id, "MainLight", Map::new()), Some(n), 0.0);
+        let mut ids = vec![id.clone()];
+        let mut atten = None;
+        for s in &n.slots {
+            if s.input {
+                self.sinks.insert((n.id.clone(), s.id), Sink::Dropped);
+                continue;
+            }
+            let src = match ident(&s.name).as_str() {
+                "Direction" => format!("{id}.Direction"),
+                "Color" => format!("{id}.Color"),
+                "DistanceAtten" => format!("{id}.Attenuation"),
+                "ShadowAtten" => format!("{id}.ShadowAttenuation"),
+                _ => atten
+                    .get_or_insert_with(|| {
+                        let m = self.fresh_id(&format!("{id}_attenuation"));
+                        self.add_node(OutNode::new(&m, "Multiply", Map::new()), Some(n), 160.0);
+                        self.edge(format!("{id}.Attenuation"), format!("{m}.A"));
+                        self.edge(format!("{id}.ShadowAttenuation"), format!("{m}.B"));
+                        ids.push(m.clone());
+                        format!("{m}.Out")
+                    })
+                    .clone(),
+            };
+            self.sources.insert((n.id.clone(), s.id), Src::Plain(src));
+        }
+        self.push_entry(
+            n,
+            ids,
+            Outcome::Approximated,
+            vec![format!(
+                "--map-known-functions: custom function `{function}` is the URP main-light helper, mapped to Penumbra's MainLight node (it reads the shaded point, so the `{}` input is not used; Attenuation = distance x shadow attenuation, as the seed's GetLighting.hlsl; previews show the preview light rather than the HLSL's SHADERGRAPH_PREVIEW constants)",
+                inputs[0].0
+            )],
+        );
+        true
     }
 
     fn main_light_direction(&mut self, n: &Node) {

@@ -47,6 +47,10 @@ pub struct ImportOptions {
     /// Copy referenced textures beside the imported graph instead of referencing them in the
     /// Unity project.
     pub copy_textures: bool,
+    /// Map Custom Function nodes recognised as the common URP custom-lighting helper
+    /// (`MainLight(WorldPos, out Direction, out Color, out Attenuation)`) to Penumbra's
+    /// MainLight node when no WGSL is given for them.
+    pub map_known_functions: bool,
 }
 
 /// A file the import produces.

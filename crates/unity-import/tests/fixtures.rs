@@ -347,3 +347,55 @@ fn a_texture_whose_file_is_missing_keeps_its_path_with_a_warning() {
             && a.contains("--custom-function MainLight=FILE.wgsl")));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn map_known_functions_turns_the_seed_lighting_helper_into_the_main_light_node() {
+    let dir = temp("known");
+    let project = dir.join("cel-shading-urp");
+    copy_tree(&fixtures().join("cel-shading-urp"), &project);
+    let ramp = fixtures().join("../assets/ramps/lighting_ramp.png");
+    std::fs::copy(&ramp, project.join("Assets/Textures/LightingRamp.png")).unwrap();
+    std::fs::copy(
+        &ramp,
+        project.join("Assets/ExampleAssets/Textures/Props/Jigsaw/Jigsaw_Albedo.tif"),
+    )
+    .unwrap();
+    let out = dir.join("out/cel.graph.json");
+    let options = ImportOptions {
+        out: Some(out.clone()),
+        map_known_functions: true,
+        ..ImportOptions::default()
+    };
+    let imported = import(
+        &project.join("Assets/Shaders/Cel-shaded.shadergraph"),
+        &options,
+    )
+    .unwrap();
+    penumbra_unity_import::write_files(&imported.files, false).unwrap();
+    let sub: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("out/MainLighting.subgraph.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(node(&sub, "main_light")["type"], "MainLight");
+    let outputs = sub["outputs"].as_array().unwrap();
+    // The sub graph normalises the direction itself.
+    assert_eq!(outputs[0]["from"], "normalize.Out");
+    assert_eq!(edge_into(&sub, "normalize.In"), "main_light.Direction");
+    assert_eq!(outputs[1]["from"], "main_light.Color");
+    assert_eq!(outputs[2]["from"], "main_light_attenuation.Out");
+    assert_eq!(
+        edge_into(&sub, "main_light_attenuation.A"),
+        "main_light.Attenuation"
+    );
+    assert_eq!(
+        edge_into(&sub, "main_light_attenuation.B"),
+        "main_light.ShadowAttenuation"
+    );
+    penumbra_graph::check_file(&out).unwrap_or_else(|e| panic!("{e}"));
+    assert!(imported
+        .report
+        .attention
+        .iter()
+        .any(|a| a.contains("--map-known-functions: custom function `MainLight`")));
+    std::fs::remove_dir_all(&dir).ok();
+}
