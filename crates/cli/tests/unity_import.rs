@@ -165,3 +165,97 @@ fn bad_input_exits_1_naming_the_file_and_place_and_writes_nothing() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The seed's imported graph renders like the hand-made examples/graphs/cel/cel.graph.json:
+/// per pixel within 2e-3 on EXR, Use Fresnel on (left sphere) and off (right), the same ramp
+/// bound through each scene's material. GPU (lavapipe without one).
+#[test]
+fn the_imported_seed_renders_like_the_hand_made_cel_graph() {
+    let dir = temp_dir("unity", "render");
+    let project = dir.join("cel-shading-urp");
+    copy_tree(&fixtures().join("cel-shading-urp"), &project);
+    let ramp = fixtures().join("../assets/ramps/lighting_ramp.png");
+    std::fs::copy(&ramp, project.join("Assets/Textures/LightingRamp.png")).unwrap();
+    // The albedo default must exist for the graph to load; the scenes bind white instead.
+    std::fs::copy(
+        &ramp,
+        project.join("Assets/ExampleAssets/Textures/Props/Jigsaw/Jigsaw_Albedo.tif"),
+    )
+    .unwrap();
+    let out = dir.join("imported/cel.graph.json");
+    let run = penumbra()
+        .args(["graph", "import"])
+        .arg(project.join("Assets/Shaders/Cel-shaded.shadergraph"))
+        .arg("--out")
+        .arg(&out)
+        .arg("--custom-function")
+        .arg(format!(
+            "MainLight={}",
+            repo()
+                .join("examples/graphs/cel/get_lighting.wgsl")
+                .display()
+        ))
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(3), "{}", text(&run));
+    let render = |graph: &Path, albedo: &str, name: &str| -> Vec<f32> {
+        let scene = dir.join(format!("{name}.scene.toml"));
+        let props = format!(
+            "properties = {{ _Tint = {{ srgb = [0.8, 0.3, 0.2] }}, _Smoothness = 0.6, _RimStrength = 0.4, _LightRamp = \"{}\", {albedo} = \"white\" }}",
+            ramp.display()
+        );
+        std::fs::write(
+            &scene,
+            format!(
+                "[materials.on]\ngraph = \"{g}\"\n{props}\n[materials.off]\ngraph = \"{g}\"\n{props}\ndisabled_keywords = [\"FRESNEL_ON\"]\n\
+                 [[objects]]\nname = \"a\"\nmesh = \"sphere\"\nposition = [-0.6, 0, 0]\nmaterial = \"on\"\n\
+                 [[objects]]\nname = \"b\"\nmesh = \"sphere\"\nposition = [0.6, 0, 0]\nmaterial = \"off\"\n",
+                g = graph.display()
+            ),
+        )
+        .unwrap();
+        let exr = dir.join(format!("{name}.exr"));
+        let r = penumbra()
+            .arg("render")
+            .arg(&scene)
+            .args(["--width", "128", "--height", "72", "--out"])
+            .arg(&exr)
+            .output()
+            .unwrap();
+        assert!(
+            r.status.success(),
+            "GPU tests need an adapter (apt-get install mesa-vulkan-drivers):\n{}",
+            text(&r)
+        );
+        image::open(&exr).unwrap().to_rgba32f().into_raw()
+    };
+    let hand = render(
+        &repo().join("examples/graphs/cel/cel.graph.json"),
+        "_BaseMap",
+        "hand",
+    );
+    let imported = render(&out, "_AlbedoTex", "imported");
+    assert_eq!(hand.len(), imported.len());
+    let (mut worst, mut at) = (0.0f32, 0);
+    for (i, (a, b)) in hand.iter().zip(&imported).enumerate() {
+        if (a - b).abs() > worst {
+            worst = (a - b).abs();
+            at = i / 4;
+        }
+    }
+    eprintln!("largest difference {worst} at pixel {at}");
+    assert!(
+        worst <= 2e-3,
+        "pixel ({}, {}) differs by {worst}",
+        at % 128,
+        at / 128
+    );
+    // The spheres are lit, not background: the image is not trivially equal.
+    let centre = (36 * 128 + 40) * 4;
+    assert!(
+        hand[centre..centre + 3].iter().any(|c| *c > 0.01),
+        "{:?}",
+        &hand[centre..centre + 4]
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
