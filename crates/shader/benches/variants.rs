@@ -3,7 +3,7 @@
 //! Run: `cargo bench -p penumbra-shader --bench variants`. Figures: docs/benchmarks.md.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use penumbra_shader::{LightMode, ShaderAsset, ShaderCompiler, VariantKey};
+use penumbra_shader::{CacheMode, LightMode, ShaderAsset, ShaderCompiler, VariantKey};
 
 fn variants(c: &mut Criterion) {
     let asset = ShaderAsset::builtin("lit").expect("built-in lit shader");
@@ -16,11 +16,17 @@ fn variants(c: &mut Criterion) {
         .expect("ShadowCaster pass")
         .clone();
 
+    // No disk cache: these figures are the composition itself (benches/variant_cache.rs
+    // measures the cache).
     c.bench_function("compiler setup (library modules)", |b| {
-        b.iter(|| ShaderCompiler::new().unwrap())
+        b.iter(|| {
+            let mut compiler = ShaderCompiler::with_cache(CacheMode::Disabled);
+            compiler.load_library().unwrap();
+            compiler
+        })
     });
 
-    let mut compiler = ShaderCompiler::new().unwrap();
+    let mut compiler = ShaderCompiler::with_cache(CacheMode::Disabled);
     let none = VariantKey::new(Vec::<String>::new());
     let cascade_soft = VariantKey::new(["_MAIN_LIGHT_SHADOWS_CASCADE", "_SHADOWS_SOFT"]);
     c.bench_function("ForwardLit variant, no keywords", |b| {

@@ -9,6 +9,7 @@
 
 use std::collections::{BTreeSet, HashMap};
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::time::Instant;
 
 use naga_oil::compose::{
     ComposableModuleDescriptor, Composer, ComposerError, ComposerErrorInner, ErrSource,
@@ -16,6 +17,7 @@ use naga_oil::compose::{
 };
 
 use crate::asset::{PassDesc, ShaderAsset};
+use crate::cache::{CacheMode, CacheStats, EntryKey, KeyParts, VariantCache};
 use crate::error::ShaderError;
 use crate::layout::MaterialLayout;
 use crate::library::{import_path, module_path, MODULES};
@@ -75,13 +77,36 @@ const SPAN_SHIFT: usize = 21;
 /// naga_oil's decoration of imported names: `item` + this + base32(module) + `X`.
 const DECORATION_PRE: &str = "X_naga_oil_mod_X";
 
-/// Composes and validates variants. Holds a naga_oil composer with the shader library loaded,
-/// so it is created once and reused.
+/// Composes and validates variants, through the disk cache of composed variants
+/// ([`crate::cache`]). Holds a naga_oil composer with the shader library loaded, built on the
+/// first variant the cache does not have (a run whose variants are all cached never builds it),
+/// so one compiler is created and reused.
 pub struct ShaderCompiler {
-    composer: naga_oil::compose::Composer,
+    composer: Option<naga_oil::compose::Composer>,
     /// (module import path, naga_oil's decoration suffix) for turning decorated names in
     /// messages back into `penumbra::lighting::name`.
     decorations: Vec<(String, String)>,
+    cache: VariantCache,
+}
+
+/// A naga_oil composer with every `penumbra::*` library module registered.
+fn library_composer(decorations: &[(String, String)]) -> Result<Composer, ShaderError> {
+    let mut composer = Composer::default().with_capabilities(capabilities());
+    for (file, source) in MODULES {
+        let path = module_path(file);
+        let added = composer
+            .add_composable_module(ComposableModuleDescriptor {
+                source,
+                file_path: &path,
+                language: ShaderLanguage::Wgsl,
+                ..Default::default()
+            })
+            .map(|_| ());
+        if let Err(e) = added {
+            return Err(wgsl_error(&composer, decorations, &e, None, "<library>", ""));
+        }
+    }
+    Ok(composer)
 }
 
 /// Everything needed to report an error in the composed top-level source.
@@ -97,39 +122,59 @@ struct TopLevel<'a> {
 }
 
 impl ShaderCompiler {
-    /// A compiler with every `penumbra::*` library module registered.
+    /// A compiler using the process's cache mode ([`CacheMode::process_default`]: the CLI's
+    /// `--no-cache`, `$PENUMBRA_CACHE_DIR`, `$XDG_CACHE_HOME/penumbra` or `~/.cache/penumbra`).
+    ///
+    /// The shader library is loaded lazily, so this does not fail today; a broken library
+    /// module is reported by the first [`compile`](Self::compile) that needs the composer (or
+    /// by [`load_library`](Self::load_library)).
     pub fn new() -> Result<ShaderCompiler, ShaderError> {
-        let mut composer = Composer::default().with_capabilities(capabilities());
-        let mut decorations = Vec::new();
-        for (file, source) in MODULES {
-            let path = module_path(file);
-            let added = composer
-                .add_composable_module(ComposableModuleDescriptor {
-                    source,
-                    file_path: &path,
-                    language: ShaderLanguage::Wgsl,
-                    ..Default::default()
-                })
-                .map(|_| ());
-            if let Err(e) = added {
-                let decorations_so_far = decorations.clone();
-                return Err(wgsl_error(
-                    &composer,
-                    &decorations_so_far,
-                    &e,
-                    None,
-                    "<library>",
-                    "",
-                ));
-            }
-            if let Some(name) = import_path(source) {
-                decorations.push((name.to_string(), Composer::decorated_name(Some(name), "")));
-            }
-        }
-        Ok(ShaderCompiler {
-            composer,
+        Ok(ShaderCompiler::with_cache(CacheMode::process_default()))
+    }
+
+    /// A compiler with an explicit cache mode (tests, `--no-cache`).
+    pub fn with_cache(mode: CacheMode) -> ShaderCompiler {
+        let decorations = MODULES
+            .iter()
+            .filter_map(|(_, source)| import_path(source))
+            .map(|name| (name.to_string(), Composer::decorated_name(Some(name), "")))
+            .collect();
+        ShaderCompiler {
+            composer: None,
             decorations,
-        })
+            cache: VariantCache::new(mode),
+        }
+    }
+
+    /// The cache's root folder, `None` when the cache is disabled.
+    pub fn cache_root(&self) -> Option<&std::path::Path> {
+        self.cache.root()
+    }
+
+    /// Hits, misses, writes and where the time went since this compiler was created.
+    pub fn cache_stats(&self) -> CacheStats {
+        self.cache.stats
+    }
+
+    /// Whether the naga_oil composer (with the shader library) has been built.
+    pub fn library_loaded(&self) -> bool {
+        self.composer.is_some()
+    }
+
+    /// Builds the composer with every `penumbra::*` library module now, rather than on the
+    /// first uncached variant.
+    pub fn load_library(&mut self) -> Result<(), ShaderError> {
+        self.composer().map(|_| ())
+    }
+
+    fn composer(&mut self) -> Result<&mut Composer, ShaderError> {
+        if self.composer.is_none() {
+            let start = Instant::now();
+            let composer = library_composer(&self.decorations)?;
+            self.cache.stats.library_setup_time += start.elapsed();
+            self.composer = Some(composer);
+        }
+        Ok(self.composer.as_mut().expect("just built"))
     }
 
     /// Compiles one variant of `pass`: the material declarations (`MaterialLayout::wgsl`) and the
@@ -164,14 +209,39 @@ impl ShaderCompiler {
             Some(path) => format!("{} (generated material declarations)", path.display()),
             None => format!("{} (generated material declarations)", asset.name),
         };
-        let shader_defs: HashMap<String, ShaderDefValue> =
-            variant_defines(pass, key, extra_defines)
-                .into_iter()
-                .map(|name| (name, ShaderDefValue::Bool(true)))
-                .collect();
+        let defines: Vec<String> = variant_defines(pass, key, extra_defines)
+            .into_iter()
+            .collect();
+        let shader_defs: HashMap<String, ShaderDefValue> = defines
+            .iter()
+            .map(|name| (name.clone(), ShaderDefValue::Bool(true)))
+            .collect();
+        let entry = EntryKey::new(KeyParts {
+            shader: &asset.name,
+            pass: &pass.name,
+            vertex_entry: &pass.vertex_entry,
+            fragment_entry: pass.fragment_entry.as_deref(),
+            keywords: key.keywords(),
+            defines: &defines,
+            composed: &composed,
+        });
+        if let Some((module, info)) = self.cache.load(&entry) {
+            // Stored only after these checks passed; checked again as they cost nothing.
+            let entries_ok = module_has_entry(&module, &pass.vertex_entry, naga::ShaderStage::Vertex)
+                && pass.fragment_entry.as_deref().is_none_or(|f| {
+                    module_has_entry(&module, f, naga::ShaderStage::Fragment)
+                });
+            if entries_ok {
+                return Ok(CompiledVariant { module, info });
+            }
+            self.cache.stats.hits -= 1;
+            self.cache.stats.rejected += 1;
+        }
 
         self.check_imports(pass, &pass_file, &keywords)?;
-        let composer = &mut self.composer;
+        self.composer()?;
+        let start = Instant::now();
+        let composer = self.composer.as_mut().expect("built above");
         let result = catch_unwind(AssertUnwindSafe(|| {
             composer
                 .make_naga_module(NagaModuleDescriptor {
@@ -194,7 +264,7 @@ impl ShaderCompiler {
                     composed: &composed,
                 };
                 return Err(wgsl_error(
-                    &self.composer,
+                    self.composer.as_ref().expect("built above"),
                     &self.decorations,
                     &e,
                     Some(&top),
@@ -204,15 +274,13 @@ impl ShaderCompiler {
             }
             Err(panic) => {
                 // naga_oil has internal unwraps; a bad shader must still be an error, and the
-                // composer may be half-updated, so start a fresh one.
+                // composer may be half-updated, so the next variant builds a fresh one.
                 let what = panic
                     .downcast_ref::<&str>()
                     .map(|s| s.to_string())
                     .or_else(|| panic.downcast_ref::<String>().cloned())
                     .unwrap_or_else(|| "unknown panic".to_string());
-                if let Ok(fresh) = ShaderCompiler::new() {
-                    *self = fresh;
-                }
+                self.composer = None;
                 return Err(ShaderError::Wgsl {
                     file: pass_file,
                     location: None,
@@ -254,6 +322,8 @@ impl ShaderCompiler {
                 naga::ShaderStage::Fragment,
             )?;
         }
+        self.cache.stats.compose_time += start.elapsed();
+        self.cache.store(&entry, &module, &info);
         Ok(CompiledVariant { module, info })
     }
 
@@ -611,6 +681,14 @@ fn stage_name(stage: naga::ShaderStage) -> &'static str {
     }
 }
 
+/// Whether `module` has entry point `name` with `stage`.
+fn module_has_entry(module: &naga::Module, name: &str, stage: naga::ShaderStage) -> bool {
+    module
+        .entry_points
+        .iter()
+        .any(|e| e.name == name && e.stage == stage)
+}
+
 /// The entry point must exist with the stage the pass uses it for.
 fn check_entry_point(
     module: &naga::Module,
@@ -673,6 +751,11 @@ mod tests {
         ShaderAsset::builtin("lit").unwrap()
     }
 
+    /// Unit tests compose every variant (tests/variant_cache.rs covers the disk cache).
+    fn compiler() -> ShaderCompiler {
+        ShaderCompiler::with_cache(CacheMode::Disabled)
+    }
+
     fn wgsl_err(
         r: Result<CompiledVariant, ShaderError>,
     ) -> (String, Option<(usize, usize)>, String, String) {
@@ -692,7 +775,7 @@ mod tests {
     #[test]
     fn my_lit_compiles_in_every_variant() {
         let asset = lit();
-        let mut compiler = ShaderCompiler::new().unwrap();
+        let mut compiler = compiler();
         let forward = asset.pass(LightMode::ForwardLit).unwrap();
         let variants = forward.declared_variants();
         assert_eq!(variants.len(), 6);
@@ -728,7 +811,7 @@ mod tests {
     fn every_variant_passes_the_backends() {
         // What wgpu does next: SPIR-V (Vulkan), MSL (Metal), and a WGSL round trip (export).
         let asset = lit();
-        let mut compiler = ShaderCompiler::new().unwrap();
+        let mut compiler = compiler();
         for (pass, key, compiled) in compiler.compile_all(&asset, &[]).unwrap() {
             let what = format!("{} [{key}]", asset.passes[pass].name);
             naga::back::spv::write_vec(&compiled.module, &compiled.info, &Default::default(), None)
@@ -795,7 +878,7 @@ fn fragment(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
         pass.source = source.to_string();
         pass.keywords.defines = vec!["_SPECULAR_COLOR".into()];
         let pass = asset.passes[0].clone();
-        let mut compiler = ShaderCompiler::new().unwrap();
+        let mut compiler = compiler();
         for key in [
             VariantKey::new(["_MAIN_LIGHT_SHADOWS_CASCADE", "_SHADOWS_SOFT"]),
             VariantKey::new(["_MAIN_LIGHT_SHADOWS"]),
@@ -837,7 +920,7 @@ fn fragment(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     fn keywords_change_the_module() {
         // _SPECULAR_COLOR off and on must give different code: proves defs reach library modules.
         let mut asset = lit();
-        let mut compiler = ShaderCompiler::new().unwrap();
+        let mut compiler = compiler();
         let pass = asset.pass(LightMode::ForwardLit).unwrap().clone();
         let with = compiler
             .compile(&asset, &pass, &VariantKey::default(), &[])
@@ -863,7 +946,7 @@ fn fragment(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
         lines[target] = "    let broken = ;".to_string();
         pass.source = lines.join("\n");
         asset.passes[0] = pass.clone();
-        let mut compiler = ShaderCompiler::new().unwrap();
+        let mut compiler = compiler();
         let key = VariantKey::new(["_MAIN_LIGHT_SHADOWS"]);
         let (file, location, keywords, message) =
             wgsl_err(compiler.compile(&asset, &pass, &key, &[]));
@@ -889,7 +972,7 @@ fn fragment(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
             .unwrap();
         lines.insert(at, line.to_string());
         pass.source = lines.join("\n");
-        let mut compiler = ShaderCompiler::new().unwrap();
+        let mut compiler = compiler();
         let (file, location, _, message) =
             wgsl_err(compiler.compile(&asset, &pass, &VariantKey::default(), &[]));
         assert!(file.ends_with("my_lit_shadow_caster.wgsl"), "{file}");
@@ -906,7 +989,7 @@ fn fragment(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
             "shadow_caster_clip_position(position_ws",
             "shadow_caster_clip_positio(position_ws",
         );
-        let mut compiler = ShaderCompiler::new().unwrap();
+        let mut compiler = compiler();
         let (_, location, _, message) =
             wgsl_err(compiler.compile(&asset, &pass, &VariantKey::default(), &[]));
         assert!(location.is_some(), "{message}");
@@ -918,7 +1001,7 @@ fn fragment(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
         let asset = lit();
         let mut pass = asset.pass(LightMode::ShadowCaster).unwrap().clone();
         pass.source = format!("#import penumbra::nothing\n{}", pass.source);
-        let mut compiler = ShaderCompiler::new().unwrap();
+        let mut compiler = compiler();
         let (_, location, _, message) =
             wgsl_err(compiler.compile(&asset, &pass, &VariantKey::default(), &[]));
         assert_eq!(location, Some((1, 9)), "{message}");
@@ -930,7 +1013,7 @@ fn fragment(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
         let mut asset = lit();
         asset.passes[0].fragment_entry = Some("frag_main".into());
         let pass = asset.passes[0].clone();
-        let mut compiler = ShaderCompiler::new().unwrap();
+        let mut compiler = compiler();
         let (_, _, _, message) =
             wgsl_err(compiler.compile(&asset, &pass, &VariantKey::default(), &[]));
         assert!(
@@ -955,7 +1038,7 @@ fn fragment(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
         pass.source
             .push_str("\nstruct MaterialProperties { x: f32 }\n");
         asset.passes[1] = pass.clone();
-        let mut compiler = ShaderCompiler::new().unwrap();
+        let mut compiler = compiler();
         let (file, location, _, message) =
             wgsl_err(compiler.compile(&asset, &pass, &VariantKey::default(), &[]));
         // naga reports the second definition, which is the generated one (line 2 of the block).
@@ -978,7 +1061,7 @@ fn fragment(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
             .position(|l| l == "#ifdef _FOO")
             .unwrap()
             + 1;
-        let mut compiler = ShaderCompiler::new().unwrap();
+        let mut compiler = compiler();
         let (file, location, _, message) =
             wgsl_err(compiler.compile(&asset, &pass, &VariantKey::default(), &[]));
         assert!(file.ends_with("my_lit_shadow_caster.wgsl"), "{file}");
@@ -1004,7 +1087,7 @@ fn fragment(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
             ),
         ];
         let asset = lit();
-        let mut compiler = ShaderCompiler::new().unwrap();
+        let mut compiler = compiler();
         let forward = asset.pass(LightMode::ForwardLit).unwrap();
         let key = VariantKey::new(["_MAIN_LIGHT_SHADOWS_CASCADE"]);
         for (from, to, column) in cases {

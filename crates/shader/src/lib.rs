@@ -8,6 +8,7 @@
 #![warn(missing_docs)]
 
 pub mod asset;
+pub mod cache;
 pub mod compile;
 pub mod error;
 pub mod layout;
@@ -16,6 +17,7 @@ mod parse;
 pub mod variant;
 
 pub use asset::*;
+pub use cache::{CacheMode, CacheStats};
 pub use compile::{CompiledVariant, ShaderCompiler};
 pub use error::ShaderError;
 pub use layout::{MaterialLayout, TextureBinding, UniformField};
