@@ -12,6 +12,7 @@ use penumbra_render::{
 use penumbra_scene::Scene;
 use penumbra_shader::{ShaderAsset, ShaderCompiler, VariantKey};
 
+mod cache_cmd;
 mod demo;
 mod graph_cmd;
 mod preview;
@@ -20,6 +21,9 @@ mod preview;
 #[derive(Parser)]
 #[command(name = "penumbra", version, about, long_about = None)]
 struct Cli {
+    /// Compose every shader variant instead of loading it from the disk cache.
+    #[arg(long, global = true)]
+    no_cache: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -36,6 +40,9 @@ enum Command {
     /// Shader graphs: compile, check, preview.
     #[command(subcommand)]
     Graph(GraphCommands),
+    /// The disk cache of composed shader variants.
+    #[command(subcommand)]
+    Cache(cache_cmd::CacheCommand),
 }
 
 #[derive(Subcommand)]
@@ -151,12 +158,14 @@ fn main() -> ExitCode {
         .with_writer(std::io::stderr)
         .init();
     let cli = Cli::parse();
+    cache_cmd::apply_flag(cli.no_cache);
     let result = match cli.command {
         Command::Render(args) => render(args),
         Command::Shader(ShaderCommand::Variants(args)) => variants(args),
         Command::Bench(args) => bench(args),
         Command::Graph(GraphCommands::Compile(cmd)) => graph_cmd::run(cmd),
         Command::Graph(GraphCommands::Preview(args)) => preview::run(args),
+        Command::Cache(command) => cache_cmd::run(command),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

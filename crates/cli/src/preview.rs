@@ -1,5 +1,7 @@
 //! `penumbra graph preview`: render one node's value, or every node and the main preview, as
 //! Shader Graph's preview windows show them, on a long-lived device with the normal renderer.
+//! Node previews use the editor's compilation (`compile_preview_uniforms`: node constants in
+//! the material block), so the CLI's images and the editor's are the same.
 
 use std::path::{Path, PathBuf};
 
@@ -59,8 +61,9 @@ pub fn run(args: PreviewArgs) -> Result<()> {
                 port: args.port.as_deref(),
                 keep_alpha: kind == OutputKind::Exr,
             };
-            let compiled = penumbra_graph::compile_preview_with(&graph, options)
-                .map_err(|e| anyhow!("{e}"))?;
+            let compiled = penumbra_graph::compile_preview_uniforms(&graph, options)
+                .map_err(|e| anyhow!("{e}"))?
+                .compiled;
             render_preview(&ctx, compiled, args.mesh, args.size, &args.out, kind)?;
             println!("wrote {}", args.out.display());
         }
@@ -72,8 +75,14 @@ pub fn run(args: PreviewArgs) -> Result<()> {
                 if node.output_types.is_empty() {
                     continue;
                 }
-                let compiled = penumbra_graph::compile_preview(&graph, &node.id)
-                    .map_err(|e| anyhow!("{e}"))?;
+                let options = penumbra_graph::PreviewOptions {
+                    node: &node.id,
+                    port: None,
+                    keep_alpha: false,
+                };
+                let compiled = penumbra_graph::compile_preview_uniforms(&graph, options)
+                    .map_err(|e| anyhow!("{e}"))?
+                    .compiled;
                 let png = args.out.join(format!("{}.png", node.id));
                 render_preview(
                     &ctx,
@@ -88,8 +97,9 @@ pub fn run(args: PreviewArgs) -> Result<()> {
                     port: None,
                     keep_alpha: true,
                 };
-                let exact = penumbra_graph::compile_preview_with(&graph, options)
-                    .map_err(|e| anyhow!("{e}"))?;
+                let exact = penumbra_graph::compile_preview_uniforms(&graph, options)
+                    .map_err(|e| anyhow!("{e}"))?
+                    .compiled;
                 render_preview(
                     &ctx,
                     exact,

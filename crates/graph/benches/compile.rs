@@ -18,7 +18,8 @@ fn compile(c: &mut Criterion) {
         .expect("ForwardLit")
         .clone();
     let key = VariantKey::new(["FRESNEL_ON", "_MAIN_LIGHT_SHADOWS_CASCADE", "_SHADOWS_SOFT"]);
-    let mut compiler = ShaderCompiler::new().unwrap();
+    // No disk cache: this measures composition (benches/variant_cache.rs measures the cache).
+    let mut compiler = ShaderCompiler::with_cache(penumbra_shader::CacheMode::Disabled);
     let variant = compiler
         .compile(&compiled.asset, &pass, &key, &[])
         .expect("variant compiles");

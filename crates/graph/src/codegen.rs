@@ -15,6 +15,7 @@ use crate::custom::CustomFunction;
 use crate::error::{ErrorKind, GraphError};
 use crate::master::Stage;
 use crate::nodes::{substitute, Binding, Code, Field};
+use crate::preview::{uniform_expr, unique_reference, FoundConstant};
 use crate::resolve::{ResolvedGraph, Source};
 use crate::subgraph::SubGraphFunction;
 use crate::types::{convert_expr, Value, ValueType};
@@ -238,6 +239,9 @@ pub(crate) struct PreviewTarget {
     pub node: usize,
     pub port: usize,
     pub keep_alpha: bool,
+    /// Read the previewed graph's node constants from the material block
+    /// (`crate::preview`) instead of writing them as literals.
+    pub uniform_constants: bool,
 }
 
 /// One generated pass.
@@ -247,6 +251,9 @@ pub(crate) struct GeneratedPass {
     pub has_fragment: bool,
     pub keywords_used: BTreeSet<String>,
     pub specular: bool,
+    /// The constants read from the material block (uniform-constant previews), in the order
+    /// the code reads them.
+    pub constants: Vec<FoundConstant>,
 }
 
 struct Gen {
@@ -255,6 +262,9 @@ struct Gen {
     sub_names: HashMap<usize, String>,
     keywords_used: BTreeSet<String>,
     errors: Vec<GraphError>,
+    /// For uniform-constant previews, the address of the graph whose constants become
+    /// uniforms (not those of its sub graphs), and the constants found so far.
+    uniforms: Option<(usize, Vec<FoundConstant>)>,
 }
 
 fn ptr_key(s: &Arc<SubGraphFunction>) -> usize {
@@ -262,6 +272,41 @@ fn ptr_key(s: &Arc<SubGraphFunction>) -> usize {
 }
 
 impl Gen {
+    /// The WGSL for constant `v` of input `i` of node `n`, held in variable `var`: a literal,
+    /// or in a uniform-constant preview of `g` a read of its material field.
+    fn constant_expr(
+        &mut self,
+        g: &ResolvedGraph,
+        n: usize,
+        i: usize,
+        var: &str,
+        v: &Value,
+    ) -> String {
+        let Some((top, found)) = &mut self.uniforms else {
+            return v.wgsl();
+        };
+        if *top != g as *const ResolvedGraph as usize {
+            return v.wgsl();
+        }
+        let node = &g.nodes[n];
+        let port = &node.spec.as_ref().expect("emitted nodes have specs").inputs[i].name;
+        let reference = match found.iter().find(|f| f.variable == var) {
+            Some(f) => f.reference.clone(),
+            None => {
+                let reference = unique_reference(var, v.ty(), &g.properties, found);
+                found.push(FoundConstant {
+                    node: node.id.clone(),
+                    port: port.clone(),
+                    variable: var.to_string(),
+                    reference: reference.clone(),
+                    value: *v,
+                });
+                reference
+            }
+        };
+        uniform_expr(&reference, v.ty())
+    }
+
     fn sub_name(&mut self, s: &Arc<SubGraphFunction>) -> String {
         if let Some(n) = self.sub_names.get(&ptr_key(s)) {
             return n.clone();
@@ -357,12 +402,9 @@ impl Gen {
         for (i, source) in node.inputs.iter().enumerate() {
             if let Source::Constant(v) = source {
                 if !node.input_types[i].is_handle() {
-                    let _ = writeln!(
-                        out,
-                        "    let {} = {};",
-                        Self::port_var(g, n, &spec.inputs[i].name, true),
-                        v.wgsl()
-                    );
+                    let var = Self::port_var(g, n, &spec.inputs[i].name, true);
+                    let value = self.constant_expr(g, n, i, &var, v);
+                    let _ = writeln!(out, "    let {var} = {value};");
                 }
             }
         }
@@ -530,12 +572,9 @@ impl Gen {
             let _ = writeln!(out, "    // node `{}` (Keyword {k})", node.id);
             for (i, source) in node.inputs.iter().enumerate() {
                 if let Source::Constant(v) = source {
-                    let _ = writeln!(
-                        out,
-                        "    let {} = {};",
-                        Self::port_var(g, n, &spec.inputs[i].name, true),
-                        v.wgsl()
-                    );
+                    let var = Self::port_var(g, n, &spec.inputs[i].name, true);
+                    let value = self.constant_expr(g, n, i, &var, v);
+                    let _ = writeln!(out, "    let {var} = {value};");
                 }
             }
             let var = Self::port_var(g, n, "Out", false);
@@ -794,6 +833,9 @@ pub(crate) fn generate_pass(
         sub_names: HashMap::new(),
         keywords_used: BTreeSet::new(),
         errors: Vec::new(),
+        uniforms: preview
+            .filter(|p| p.uniform_constants)
+            .map(|_| (g as *const ResolvedGraph as usize, Vec::new())),
     };
 
     // Description functions.
@@ -1082,5 +1124,6 @@ pub(crate) fn generate_pass(
         has_fragment,
         keywords_used,
         specular,
+        constants: gen.uniforms.map(|(_, found)| found).unwrap_or_default(),
     })
 }

@@ -12,6 +12,7 @@ use penumbra_shader::{
 use crate::codegen::{generate_pass, GeneratedPass, PassKind, PreviewTarget};
 use crate::error::{ErrorKind, GraphError, GraphErrors};
 use crate::format::GraphKind;
+use crate::preview::{add_properties, FoundConstant, PreviewConstants};
 use crate::resolve::{Keyword, ResolvedGraph};
 
 /// A compiled graph: the shader asset, plus what the asset type cannot hold yet.
@@ -244,6 +245,41 @@ pub fn compile_preview_with(
     graph: &Arc<ResolvedGraph>,
     options: PreviewOptions<'_>,
 ) -> Result<CompiledGraph, GraphErrors> {
+    preview(graph, options, false).map(|(compiled, _)| compiled)
+}
+
+/// A node preview whose shader reads the node constants from a uniform block.
+#[derive(Debug, Clone)]
+pub struct UniformPreview {
+    /// The preview shader: as [`compile_preview_with`]'s, with each unconnected input constant
+    /// of the nodes it depends on read from a material property (appended to the graph's
+    /// properties, the current value as its default) instead of written as a literal.
+    pub compiled: CompiledGraph,
+    /// Where each constant lives in the material's uniform block, and packing.
+    pub constants: PreviewConstants,
+}
+
+/// Compiles a node preview as [`compile_preview_with`] does, with the constants of every node
+/// the previewed node depends on as fields of the material block ([`crate::preview`]): the
+/// WGSL is the same whatever their values, so a changed constant needs
+/// [`PreviewConstants::pack`] and a buffer write, not a new shader or pipeline.
+pub fn compile_preview_uniforms(
+    graph: &Arc<ResolvedGraph>,
+    options: PreviewOptions<'_>,
+) -> Result<UniformPreview, GraphErrors> {
+    let (mut compiled, found) = preview(graph, options, true)?;
+    let constants = add_properties(&mut compiled.asset, found);
+    Ok(UniformPreview {
+        compiled,
+        constants,
+    })
+}
+
+fn preview(
+    graph: &Arc<ResolvedGraph>,
+    options: PreviewOptions<'_>,
+    uniform_constants: bool,
+) -> Result<(CompiledGraph, Vec<FoundConstant>), GraphErrors> {
     let g = graph.as_ref();
     let err = |m: String| -> GraphErrors {
         GraphError::new(ErrorKind::Invalid, &g.doc.path, m)
@@ -274,6 +310,7 @@ pub fn compile_preview_with(
         node: n,
         port,
         keep_alpha: options.keep_alpha,
+        uniform_constants,
     };
     let Some(mut p) = generate_pass(g, PassKind::Preview, Some(target), &mut errors) else {
         return Err(GraphErrors(errors));
@@ -318,12 +355,13 @@ pub fn compile_preview_with(
         || p.source.contains("IN.view_dir")
         || p.source.contains("get_main_light");
     let name = format!("{} / {} preview", g.doc.name, node.id);
+    let found = std::mem::take(&mut p.constants);
     let pass = pass_desc("Preview", LightMode::Unlit, p, state, decls);
     let mut properties = g.properties.clone();
     if g.doc.kind == GraphKind::SubGraph {
         properties.retain(|p| matches!(p.kind, penumbra_shader::PropertyKind::Sampler { .. }));
     }
-    Ok(CompiledGraph {
+    let compiled = CompiledGraph {
         asset: ShaderAsset {
             name,
             source: Some(g.doc.path.clone()),
@@ -334,7 +372,8 @@ pub fn compile_preview_with(
         warnings: Vec::new(),
         preview_3d: fields_3d,
         graph: graph.clone(),
-    })
+    };
+    Ok((compiled, found))
 }
 
 /// The report of [`check`].

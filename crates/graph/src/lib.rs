@@ -26,6 +26,7 @@ pub mod format;
 pub mod helpers;
 pub mod master;
 pub mod nodes;
+pub mod preview;
 pub mod resolve;
 pub mod subgraph;
 pub mod types;
@@ -34,12 +35,14 @@ use std::path::{Component, Path, PathBuf};
 use std::sync::Arc;
 
 pub use compile::{
-    check, compile_variant, CheckReport, CompileOptions, CompiledGraph, PreviewOptions,
+    check, compile_preview_uniforms, compile_variant, CheckReport, CompileOptions, CompiledGraph,
+    PreviewOptions, UniformPreview,
 };
 pub use error::{ErrorKind, GraphError, GraphErrors};
 pub use eval::EvalContext;
 pub use export::{ExportTarget, ExportedFile};
 pub use format::{GraphDocument, GraphKind};
+pub use preview::{PreviewConstant, PreviewConstants};
 pub use resolve::ResolvedGraph;
 pub use types::{Value, ValueType};
 

@@ -17,7 +17,7 @@ fn cel_graph_checks_and_every_variant_validates() {
         Err(e) => panic!("{e}"),
     };
     assert_eq!(compiled.graph.doc.kind, GraphKind::Lit);
-    let mut compiler = ShaderCompiler::new().unwrap();
+    let mut compiler = test_compiler();
     let report = match penumbra_graph::check(&compiled, &mut compiler) {
         Ok(r) => r,
         Err(e) => {
@@ -52,7 +52,7 @@ fn cel_graph_checks_and_every_variant_validates() {
 #[test]
 fn every_cel_node_previews() {
     let graph = penumbra_graph::load(&cel_path()).unwrap_or_else(|e| panic!("{e}"));
-    let mut compiler = ShaderCompiler::new().unwrap();
+    let mut compiler = test_compiler();
     for node in &graph.nodes {
         let preview = penumbra_graph::compile_preview(&graph, &node.id)
             .unwrap_or_else(|e| panic!("preview of `{}`: {e}", node.id));
@@ -71,4 +71,12 @@ fn every_cel_node_previews() {
         }
     }
     let _ = ErrorKind::Io;
+}
+
+/// A shader compiler whose variant cache is a folder under target/tmp (tests never write to
+/// the user's cache).
+fn test_compiler() -> ShaderCompiler {
+    penumbra_shader::ShaderCompiler::with_cache(penumbra_shader::CacheMode::Dir(
+        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("variant-cache"),
+    ))
 }

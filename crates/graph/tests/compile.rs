@@ -20,7 +20,7 @@ fn build(text: &str, extra: &[(&str, &str)]) -> (Arc<ResolvedGraph>, CompiledGra
 }
 
 fn check_all(c: &CompiledGraph) {
-    let mut compiler = ShaderCompiler::new().unwrap();
+    let mut compiler = test_compiler();
     if let Err(e) = penumbra_graph::check(c, &mut compiler) {
         for p in &c.asset.passes {
             eprintln!("==== {}\n{}", p.name, p.source);
@@ -267,7 +267,7 @@ fn sub_graphs_become_functions_and_preview() {
     assert!(p.asset.passes[0]
         .source
         .contains("var<private> in__In: vec3<f32> = vec3<f32>(1.0, 2.0, 3.0);"));
-    let mut compiler = ShaderCompiler::new().unwrap();
+    let mut compiler = test_compiler();
     compiler
         .compile(&p.asset, &p.asset.passes[0], &VariantKey::default(), &[])
         .unwrap_or_else(|e| panic!("{e}\n{}", p.asset.passes[0].source));
@@ -336,7 +336,7 @@ fn export_every_backend_without_decorated_names() {
     let path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/graphs/cel/cel.graph.json");
     let c = penumbra_graph::compile_file(&path).unwrap();
-    let mut compiler = ShaderCompiler::new().unwrap();
+    let mut compiler = test_compiler();
     let keywords = vec![
         "FRESNEL_ON".to_string(),
         "_MAIN_LIGHT_SHADOWS_CASCADE".into(),
@@ -438,4 +438,12 @@ fn textures_pass_into_sub_graphs_with_their_samplers() {
         src.contains("textureSample(in__Tex, in__Tex_sampler, IN.uv0.xy)"),
         "{src}"
     );
+}
+
+/// A shader compiler whose variant cache is a folder under target/tmp (tests never write to
+/// the user's cache).
+fn test_compiler() -> ShaderCompiler {
+    penumbra_shader::ShaderCompiler::with_cache(penumbra_shader::CacheMode::Dir(
+        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("variant-cache"),
+    ))
 }

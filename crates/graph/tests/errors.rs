@@ -389,7 +389,7 @@ fn wgsl_errors_in_custom_code_name_the_node() {
     );
     let g = penumbra_graph::parse(&text, "g/test.graph.json".as_ref(), &files(&[])).unwrap();
     let compiled = penumbra_graph::compile(&g).unwrap();
-    let mut compiler = penumbra_shader::ShaderCompiler::new().unwrap();
+    let mut compiler = test_compiler();
     let e = penumbra_graph::check(&compiled, &mut compiler).unwrap_err();
     let err = one(&e, ErrorKind::Wgsl);
     assert_eq!(err.node.as_deref(), Some("fn"), "{err}");
@@ -476,4 +476,12 @@ fn property_and_keyword_declarations_are_checked() {
     ] {
         assert!(text.contains(needle), "missing `{needle}` in:\n{text}");
     }
+}
+
+/// A shader compiler whose variant cache is a folder under target/tmp (tests never write to
+/// the user's cache).
+fn test_compiler() -> penumbra_shader::ShaderCompiler {
+    penumbra_shader::ShaderCompiler::with_cache(penumbra_shader::CacheMode::Dir(
+        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("variant-cache"),
+    ))
 }

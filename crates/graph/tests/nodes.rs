@@ -170,7 +170,7 @@ fn compile_all_outputs(
 
 #[test]
 fn every_node_compiles_for_every_setting_and_width() {
-    let mut compiler = ShaderCompiler::new().unwrap();
+    let mut compiler = test_compiler();
     let mut count = 0;
     for def in library().iter().filter(|d| !special(d.name)) {
         for settings in setting_variants(def.name) {
@@ -1070,4 +1070,12 @@ fn docs_describe_every_node() {
             def.name
         );
     }
+}
+
+/// A shader compiler whose variant cache is a folder under target/tmp (tests never write to
+/// the user's cache).
+fn test_compiler() -> penumbra_shader::ShaderCompiler {
+    penumbra_shader::ShaderCompiler::with_cache(penumbra_shader::CacheMode::Dir(
+        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("variant-cache"),
+    ))
 }

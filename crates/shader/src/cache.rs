@@ -314,11 +314,7 @@ impl VariantCache {
     }
 }
 
-fn encode(
-    key: &str,
-    module: &naga::Module,
-    info: &naga::valid::ModuleInfo,
-) -> io::Result<Vec<u8>> {
+fn encode(key: &str, module: &naga::Module, info: &naga::valid::ModuleInfo) -> io::Result<Vec<u8>> {
     let payload = bincode::serialize(&(module, info)).map_err(io::Error::other)?;
     let mut out = Vec::with_capacity(payload.len() + key.len() + 64);
     out.extend_from_slice(MAGIC);
@@ -341,7 +337,11 @@ fn header(bytes: &[u8]) -> Option<(u32, &str, &[u8])> {
         return None;
     }
     let (key, rest) = rest.split_at(key_len);
-    Some((u32::from_le_bytes(*format), std::str::from_utf8(key).ok()?, rest))
+    Some((
+        u32::from_le_bytes(*format),
+        std::str::from_utf8(key).ok()?,
+        rest,
+    ))
 }
 
 /// Decodes an entry whose key must be `key`; `None` for anything damaged or foreign.

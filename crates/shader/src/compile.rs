@@ -103,7 +103,14 @@ fn library_composer(decorations: &[(String, String)]) -> Result<Composer, Shader
             })
             .map(|_| ());
         if let Err(e) = added {
-            return Err(wgsl_error(&composer, decorations, &e, None, "<library>", ""));
+            return Err(wgsl_error(
+                &composer,
+                decorations,
+                &e,
+                None,
+                "<library>",
+                "",
+            ));
         }
     }
     Ok(composer)
@@ -227,10 +234,12 @@ impl ShaderCompiler {
         });
         if let Some((module, info)) = self.cache.load(&entry) {
             // Stored only after these checks passed; checked again as they cost nothing.
-            let entries_ok = module_has_entry(&module, &pass.vertex_entry, naga::ShaderStage::Vertex)
-                && pass.fragment_entry.as_deref().is_none_or(|f| {
-                    module_has_entry(&module, f, naga::ShaderStage::Fragment)
-                });
+            let entries_ok =
+                module_has_entry(&module, &pass.vertex_entry, naga::ShaderStage::Vertex)
+                    && pass
+                        .fragment_entry
+                        .as_deref()
+                        .is_none_or(|f| module_has_entry(&module, f, naga::ShaderStage::Fragment));
             if entries_ok {
                 return Ok(CompiledVariant { module, info });
             }

@@ -85,7 +85,10 @@ fn a_warm_compiler_loads_the_cold_modules_without_the_library() {
         !warm.library_loaded(),
         "every variant was cached: the composer must not be built"
     );
-    assert_eq!(loaded, composed, "a cached module must give the same SPIR-V");
+    assert_eq!(
+        loaded, composed,
+        "a cached module must give the same SPIR-V"
+    );
 
     // The cache stays out of the way of compiling without one.
     let mut none = ShaderCompiler::with_cache(CacheMode::Disabled);
@@ -103,9 +106,17 @@ fn what_the_module_depends_on_is_in_the_key() {
     let mut c = compiler(&root);
     let base = spirv(&c.compile(&asset, &pass, &key, &[]).unwrap());
     // Another define, another keyword set, another source: each its own entry.
-    let with_define = spirv(&c.compile(&asset, &pass, &key, &["SOFT_SHADOW_QUALITY_HIGH"]).unwrap());
-    c.compile(&asset, &pass, &VariantKey::new(["_MAIN_LIGHT_SHADOWS_CASCADE"]), &[])
-        .unwrap();
+    let with_define = spirv(
+        &c.compile(&asset, &pass, &key, &["SOFT_SHADOW_QUALITY_HIGH"])
+            .unwrap(),
+    );
+    c.compile(
+        &asset,
+        &pass,
+        &VariantKey::new(["_MAIN_LIGHT_SHADOWS_CASCADE"]),
+        &[],
+    )
+    .unwrap();
     let mut edited = pass.clone();
     edited.source.push_str("\n// an edit\n");
     c.compile(&asset, &edited, &key, &[]).unwrap();
@@ -119,11 +130,20 @@ fn what_the_module_depends_on_is_in_the_key() {
     // Keyword order does not matter (one key), and each entry answers only its own key.
     let mut warm = compiler(&root);
     let again = warm
-        .compile(&asset, &pass, &VariantKey::new(["_MAIN_LIGHT_SHADOWS", "_SHADOWS_SOFT"]), &[])
+        .compile(
+            &asset,
+            &pass,
+            &VariantKey::new(["_MAIN_LIGHT_SHADOWS", "_SHADOWS_SOFT"]),
+            &[],
+        )
         .unwrap();
     assert_eq!(spirv(&again), base);
     assert_eq!(
-        spirv(&warm.compile(&asset, &pass, &key, &["SOFT_SHADOW_QUALITY_HIGH"]).unwrap()),
+        spirv(
+            &warm
+                .compile(&asset, &pass, &key, &["SOFT_SHADOW_QUALITY_HIGH"])
+                .unwrap()
+        ),
         with_define
     );
     assert_eq!(warm.cache_stats().hits, 2);
@@ -137,7 +157,10 @@ fn what_the_module_depends_on_is_in_the_key() {
         .map(|(n, e, _)| (n.as_str(), *e))
         .collect();
     assert_eq!(names, [(asset.name.as_str(), 4), ("lit copy", 1)]);
-    let total: u64 = entries(&root).iter().map(|p| p.metadata().unwrap().len()).sum();
+    let total: u64 = entries(&root)
+        .iter()
+        .map(|p| p.metadata().unwrap().len())
+        .sum();
     assert_eq!(info.bytes, total);
     let removed = cache::clear(&root).unwrap();
     assert_eq!(removed.entries, 5);
@@ -187,14 +210,28 @@ fn a_truncated_entry_is_rewritten() {
     check_damage("truncated", |p| edit(p, |b| b.truncate(b.len() / 2)));
     check_damage("truncated-header", |p| edit(p, |b| b.truncate(10)));
     check_damage("empty", |p| edit(p, |b| b.clear()));
-    check_damage("one-byte-short", |p| edit(p, |b| { b.pop(); }));
+    check_damage("one-byte-short", |p| {
+        edit(p, |b| {
+            b.pop();
+        })
+    });
 }
 
 #[test]
 fn flipped_bytes_are_caught() {
     // In the payload (near the end), in its middle, and in the stored checksum.
-    check_damage("flip-end", |p| edit(p, |b| { let n = b.len(); b[n - 3] ^= 0x40; }));
-    check_damage("flip-middle", |p| edit(p, |b| { let n = b.len(); b[n / 2 + 7] ^= 0x01; }));
+    check_damage("flip-end", |p| {
+        edit(p, |b| {
+            let n = b.len();
+            b[n - 3] ^= 0x40;
+        })
+    });
+    check_damage("flip-middle", |p| {
+        edit(p, |b| {
+            let n = b.len();
+            b[n / 2 + 7] ^= 0x01;
+        })
+    });
     check_damage("appended", |p| edit(p, |b| b.extend_from_slice(b"extra")));
 }
 
@@ -233,7 +270,9 @@ fn an_unwritable_cache_still_compiles() {
     let root = folder("unwritable").join("a-file");
     fs::write(&root, b"not a folder").unwrap();
     let mut c = compiler(&root);
-    let v = c.compile(&asset, pass, &VariantKey::default(), &[]).unwrap();
+    let v = c
+        .compile(&asset, pass, &VariantKey::default(), &[])
+        .unwrap();
     assert_eq!(spirv(&v), reference);
     let s = c.cache_stats();
     assert_eq!((s.hits, s.writes, s.write_failures), (0, 0, 1), "{s:?}");
@@ -304,10 +343,14 @@ fn compile_errors_are_not_cached() {
     let root = folder("errors");
     let asset = lit();
     let mut pass = asset.pass(LightMode::ShadowCaster).unwrap().clone();
-    pass.source = pass.source.replace("@vertex", "@vertex\nfn broken( {}\n@vertex");
+    pass.source = pass
+        .source
+        .replace("@vertex", "@vertex\nfn broken( {}\n@vertex");
     for _ in 0..2 {
         let mut c = compiler(&root);
-        assert!(c.compile(&asset, &pass, &VariantKey::default(), &[]).is_err());
+        assert!(c
+            .compile(&asset, &pass, &VariantKey::default(), &[])
+            .is_err());
         assert_eq!(c.cache_stats().writes, 0);
     }
     assert!(entries(&root).is_empty());
@@ -338,7 +381,10 @@ fn the_environment_picks_the_folder() {
         CacheMode::Dir("/var/cache/me/penumbra".into())
     );
     std::env::set_var("PENUMBRA_CACHE_DIR", "/tmp/elsewhere");
-    assert_eq!(CacheMode::from_env(), CacheMode::Dir("/tmp/elsewhere".into()));
+    assert_eq!(
+        CacheMode::from_env(),
+        CacheMode::Dir("/tmp/elsewhere".into())
+    );
     std::env::set_var("PENUMBRA_CACHE_DIR", "");
     assert_eq!(
         CacheMode::from_env(),

@@ -4,9 +4,14 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-/// The `penumbra` binary under test.
+/// The `penumbra` binary under test, its variant cache in a folder under target/tmp.
 pub fn penumbra() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_penumbra"))
+    let mut command = Command::new(env!("CARGO_BIN_EXE_penumbra"));
+    command.env(
+        "PENUMBRA_CACHE_DIR",
+        Path::new(env!("CARGO_TARGET_TMPDIR")).join("variant-cache"),
+    );
+    command
 }
 
 /// The repository root.

@@ -8,8 +8,12 @@ use penumbra_render::{
 };
 use penumbra_scene::Scene;
 
-/// A device, or a failure that says how to get one (GPU tests never skip).
+/// A device, or a failure that says how to get one (GPU tests never skip). Also points the
+/// variant cache of every renderer these tests build at a folder under target/tmp.
 pub fn gpu() -> GpuContext {
+    penumbra_shader::cache::set_process_default(penumbra_shader::CacheMode::Dir(
+        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("variant-cache"),
+    ));
     GpuContext::new().unwrap_or_else(|e| panic!("GPU tests need an adapter: {e}"))
 }
 
