@@ -376,11 +376,9 @@ fn write_atomically(path: &Path, bytes: &[u8]) -> io::Result<()> {
         std::process::id(),
         TEMP_COUNTER.fetch_add(1, Ordering::Relaxed)
     ));
-    let written = (|| {
-        let mut file = fs::File::create(&temp)?;
-        file.write_all(bytes)?;
-        file.sync_data()
-    })();
+    // No fsync: an entry cut short by a crash fails its checksum and is rewritten, so
+    // durability is not worth a disk flush per variant.
+    let written = fs::File::create(&temp).and_then(|mut file| file.write_all(bytes));
     if let Err(e) = written {
         let _ = fs::remove_file(&temp);
         return Err(e);
