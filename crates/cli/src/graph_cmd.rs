@@ -297,6 +297,10 @@ mod tests {
 
     #[test]
     fn check_and_export_the_cel_graph() {
+        // `run` builds its own compilers: keep their variant cache out of the user's.
+        penumbra_shader::cache::set_process_default(penumbra_shader::CacheMode::Dir(
+            std::env::temp_dir().join("penumbra-test-variant-cache"),
+        ));
         run(GraphCommand::Check { graph: cel() }).unwrap();
         let dir = std::env::temp_dir().join(format!("penumbra-graph-cmd-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
