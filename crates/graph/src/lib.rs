@@ -9,7 +9,9 @@
 //! ```
 //!
 //! Everything runs on the CPU. Previews of single nodes ([`compile_preview`]) are ordinary
-//! `Unlit` shader assets that the renderer draws like any other.
+//! `Unlit` shader assets that the renderer draws like any other; [`compile_preview_uniforms`]
+//! reads their node constants from the material block instead, so an edited constant is a
+//! buffer write ([`PreviewConstants::pack`]), not a new shader.
 
 #![warn(missing_docs)]
 // GraphError carries the file, place, node, port and message a user needs; boxing it everywhere
