@@ -278,25 +278,24 @@ impl Gen {
         &mut self,
         g: &ResolvedGraph,
         n: usize,
-        i: usize,
+        port: &str,
         var: &str,
         v: &Value,
     ) -> String {
-        let Some((top, found)) = &mut self.uniforms else {
-            return v.wgsl();
-        };
-        if *top != g as *const ResolvedGraph as usize {
+        if !self.uniforms_for(g) {
             return v.wgsl();
         }
+        let Some((_, found)) = &mut self.uniforms else {
+            return v.wgsl();
+        };
         let node = &g.nodes[n];
-        let port = &node.spec.as_ref().expect("emitted nodes have specs").inputs[i].name;
         let reference = match found.iter().find(|f| f.variable == var) {
             Some(f) => f.reference.clone(),
             None => {
                 let reference = unique_reference(var, v.ty(), &g.properties, found);
                 found.push(FoundConstant {
                     node: node.id.clone(),
-                    port: port.clone(),
+                    port: port.to_string(),
                     variable: var.to_string(),
                     reference: reference.clone(),
                     value: *v,
@@ -305,6 +304,14 @@ impl Gen {
             }
         };
         uniform_expr(&reference, v.ty())
+    }
+
+    /// Whether `g`'s constants are read from the material block (a uniform-constant preview
+    /// of `g` itself, not of a sub graph it uses).
+    fn uniforms_for(&self, g: &ResolvedGraph) -> bool {
+        self.uniforms
+            .as_ref()
+            .is_some_and(|(top, _)| *top == g as *const ResolvedGraph as usize)
     }
 
     fn sub_name(&mut self, s: &Arc<SubGraphFunction>) -> String {
@@ -403,10 +410,17 @@ impl Gen {
             if let Source::Constant(v) = source {
                 if !node.input_types[i].is_handle() {
                     let var = Self::port_var(g, n, &spec.inputs[i].name, true);
-                    let value = self.constant_expr(g, n, i, &var, v);
+                    let value = self.constant_expr(g, n, &spec.inputs[i].name, &var, v);
                     let _ = writeln!(out, "    let {var} = {value};");
                 }
             }
+        }
+        // A Color, Boolean or Matrix node's value, in a uniform-constant preview.
+        if let Some(v) = spec.value_setting.filter(|_| self.uniforms_for(g)) {
+            let var = Self::port_var(g, n, &spec.outputs[0].name, false);
+            let value = self.constant_expr(g, n, "value", &var, &v);
+            let _ = writeln!(out, "    let {var} = {value};");
+            return;
         }
         let inputs = |name: &str| spec.input(name).map(|i| Self::input_expr(g, n, i).0);
         let outputs = |name: &str| spec.output(name).map(|_| Self::port_var(g, n, name, false));
@@ -573,7 +587,7 @@ impl Gen {
             for (i, source) in node.inputs.iter().enumerate() {
                 if let Source::Constant(v) = source {
                     let var = Self::port_var(g, n, &spec.inputs[i].name, true);
-                    let value = self.constant_expr(g, n, i, &var, v);
+                    let value = self.constant_expr(g, n, &spec.inputs[i].name, &var, v);
                     let _ = writeln!(out, "    let {var} = {value};");
                 }
             }

@@ -1,6 +1,6 @@
 //! Preview compilation with constants as uniforms (as Unity's preview shaders expose
 //! `_Node_Port` properties): the unconnected input constants of every node a preview depends
-//! on become fields of the preview material's uniform block instead of WGSL literals, so the
+//! on, and the values of its Color, Boolean and Matrix nodes, become fields of the preview material's uniform block instead of WGSL literals, so the
 //! shader's text does not depend on their values. Editing a constant is then: [`pack`] the
 //! graph's constants, rewrite the material's uniform buffer, re-render; same WGSL, same
 //! pipeline.
@@ -28,7 +28,8 @@ use crate::types::{Value, ValueType};
 pub struct PreviewConstant {
     /// The node id.
     pub node: String,
-    /// The input port.
+    /// The input port, or `value` for the value setting of a Color, Boolean, Matrix3x3 or
+    /// Matrix4x4 node (its output is that constant).
     pub port: String,
     /// Its type (the port's resolved type).
     pub ty: ValueType,
@@ -238,18 +239,24 @@ impl PreviewConstants {
                 .node(&c.node)
                 .ok_or_else(|| stale("belongs to a node the graph no longer has"))?;
             let node = &graph.nodes[n];
-            let port = node
+            let spec = node
                 .spec
                 .as_ref()
-                .and_then(|s| s.input(&c.port))
-                .ok_or_else(|| stale("is no longer an input of the node"))?;
-            match &node.inputs[port] {
-                Source::Constant(v) if v.ty() == c.ty => write_value(&mut bytes, c.offset, v),
-                Source::Constant(v) => {
-                    return Err(stale(&format!("is now a {}", v.ty())));
-                }
-                _ => return Err(stale("is connected now")),
+                .ok_or_else(|| stale("belongs to a node with errors"))?;
+            let current = match spec.input(&c.port) {
+                Some(port) => match &node.inputs[port] {
+                    Source::Constant(v) => *v,
+                    _ => return Err(stale("is connected now")),
+                },
+                None if c.port == "value" => spec
+                    .value_setting
+                    .ok_or_else(|| stale("is no longer the node's value"))?,
+                None => return Err(stale("is no longer an input of the node")),
+            };
+            if current.ty() != c.ty {
+                return Err(stale(&format!("is now a {}", current.ty())));
             }
+            write_value(&mut bytes, c.offset, &current);
         }
         Ok(bytes)
     }

@@ -574,6 +574,7 @@ static LIBRARY: &[NodeDef] = &[
         s.choice("mode", &["default", "hdr"], "default")?;
         Ok(
             NodeSpec::new(vec![], vec![out("Out", V4)], Code::expr(&v.wgsl()))
+                .value_setting(v)
                 .eval(move |_| Ok(vec![v])),
         )
     }),
@@ -584,6 +585,7 @@ static LIBRARY: &[NodeDef] = &[
             vec![out("Out", ValueType::Boolean)],
             Code::expr(if v { "true" } else { "false" }),
         )
+        .value_setting(Value::Boolean(v))
         .eval(move |_| Ok(vec![Value::Boolean(v)])))
     }),
     node!("Matrix3x3", Input, ["value"], |s| {
@@ -597,6 +599,7 @@ static LIBRARY: &[NodeDef] = &[
             vec![out("Out", ValueType::Matrix3)],
             Code::expr(&v.wgsl()),
         )
+        .value_setting(v)
         .eval(move |_| Ok(vec![v])))
     }),
     node!("Matrix4x4", Input, ["value"], |s| {
@@ -610,6 +613,7 @@ static LIBRARY: &[NodeDef] = &[
             vec![out("Out", ValueType::Matrix4)],
             Code::expr(&v.wgsl()),
         )
+        .value_setting(v)
         .eval(move |_| Ok(vec![v])))
     }),
     node!("TransformationMatrix", Input, ["matrix"], |s| {

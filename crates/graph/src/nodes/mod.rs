@@ -307,6 +307,9 @@ pub struct NodeSpec {
     pub helpers: Vec<&'static str>,
     /// A sampler state the node needs declared (SamplerState node): (filter, wrap) names.
     pub sampler_state: Option<(String, String)>,
+    /// The node's `value` setting when its one output is that constant (Color, Boolean,
+    /// Matrix3x3, Matrix4x4): uniform-constant previews read it from the material block.
+    pub value_setting: Option<Value>,
 }
 
 impl std::fmt::Debug for NodeSpec {
@@ -331,7 +334,14 @@ impl NodeSpec {
             requires: Vec::new(),
             helpers: Vec::new(),
             sampler_state: None,
+            value_setting: None,
         }
+    }
+
+    /// Marks the node's output as its `value` setting `v` (see [`NodeSpec::value_setting`]).
+    pub fn value_setting(mut self, v: Value) -> NodeSpec {
+        self.value_setting = Some(v);
+        self
     }
 
     /// Adds a CPU reference.
