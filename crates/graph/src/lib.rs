@@ -9,7 +9,9 @@
 //! ```
 //!
 //! Everything runs on the CPU. Previews of single nodes ([`compile_preview`]) are ordinary
-//! `Unlit` shader assets that the renderer draws like any other.
+//! `Unlit` shader assets that the renderer draws like any other; [`compile_preview_uniforms`]
+//! reads their node constants from the material block instead, so an edited constant is a
+//! buffer write ([`PreviewConstants::pack`]), not a new shader.
 
 #![warn(missing_docs)]
 // GraphError carries the file, place, node, port and message a user needs; boxing it everywhere
@@ -26,6 +28,7 @@ pub mod format;
 pub mod helpers;
 pub mod master;
 pub mod nodes;
+pub mod preview;
 pub mod resolve;
 pub mod subgraph;
 pub mod types;
@@ -34,12 +37,14 @@ use std::path::{Component, Path, PathBuf};
 use std::sync::Arc;
 
 pub use compile::{
-    check, compile_variant, CheckReport, CompileOptions, CompiledGraph, PreviewOptions,
+    check, compile_preview_uniforms, compile_variant, CheckReport, CompileOptions, CompiledGraph,
+    PreviewOptions, UniformPreview,
 };
 pub use error::{ErrorKind, GraphError, GraphErrors};
 pub use eval::EvalContext;
 pub use export::{ExportTarget, ExportedFile};
 pub use format::{GraphDocument, GraphKind};
+pub use preview::{PreviewConstant, PreviewConstants};
 pub use resolve::ResolvedGraph;
 pub use types::{Value, ValueType};
 

@@ -8,6 +8,7 @@
 #![warn(missing_docs)]
 
 pub mod asset;
+pub mod cache;
 pub mod compile;
 pub mod error;
 pub mod instancing;
@@ -20,6 +21,7 @@ pub mod prepared;
 pub mod variant;
 
 pub use asset::*;
+pub use cache::{CacheMode, CacheStats};
 pub use compile::{CompiledVariant, ShaderCompiler};
 pub use error::ShaderError;
 pub use keywords::{pipeline_keywords, PIPELINE_KEYWORDS};
