@@ -52,16 +52,22 @@ pub fn light_rotation(direction: Vec3) -> Mat4 {
 /// Camera-space far distance of each cascade: `splits` fractions of the shadow distance (which
 /// is clamped to the camera's far plane), the last cascade ending at the shadow distance.
 pub fn cascade_far_distances(settings: &ShadowSettings, camera_far: f32) -> Vec<f32> {
+    let (fars, count) = far_distances(settings, camera_far);
+    fars[..count].to_vec()
+}
+
+/// [`cascade_far_distances`] without allocating: the distances and how many there are.
+fn far_distances(settings: &ShadowSettings, camera_far: f32) -> ([f32; 4], usize) {
     let distance = settings.distance.min(camera_far);
     let count = settings.cascade_count.clamp(1, 4) as usize;
-    let mut fars: Vec<f32> = settings
-        .splits
-        .iter()
-        .take(count - 1)
-        .map(|f| f * distance)
-        .collect();
-    fars.push(distance);
-    fars
+    let mut fars = [distance; 4];
+    for (far, split) in fars.iter_mut().zip(settings.splits.iter().take(count - 1)) {
+        *far = split * distance;
+    }
+    // Fewer splits than cascades: the last far is the shadow distance, as before.
+    let given = settings.splits.len().min(count - 1);
+    fars[given] = distance;
+    (fars, given + 1)
 }
 
 /// The 8 world-space corners of the camera frustum between view distances `near` and `far`.
@@ -111,14 +117,36 @@ pub fn fit_cascades(
     settings: &ShadowSettings,
     towards_light_extent: f32,
 ) -> Vec<Cascade> {
+    let mut cascades = Vec::with_capacity(4);
+    fit_cascades_into(
+        &mut cascades,
+        camera,
+        aspect,
+        light_direction,
+        settings,
+        towards_light_extent,
+    );
+    cascades
+}
+
+/// [`fit_cascades`] into `out` (cleared first), allocating nothing once `out` holds four: the
+/// per-frame path.
+pub fn fit_cascades_into(
+    out: &mut Vec<Cascade>,
+    camera: &Camera,
+    aspect: f32,
+    light_direction: Vec3,
+    settings: &ShadowSettings,
+    towards_light_extent: f32,
+) {
+    out.clear();
     let (camera_near, camera_far) = camera.near_far();
     let rotation = light_rotation(light_direction);
     let inverse_rotation = rotation.inverse();
     let resolution = settings.resolution as f32;
     let mut near = camera_near;
-    cascade_far_distances(settings, camera_far)
-        .into_iter()
-        .map(|far| {
+    let (fars, count) = far_distances(settings, camera_far);
+    out.extend(fars[..count].iter().map(|&far| {
             let (center, radius) = slice_sphere(&slice_corners(camera, aspect, near, far));
             let texel_size = 2.0 * radius / resolution;
             // Snap the centre to whole texels in the light's view plane.
@@ -156,8 +184,7 @@ pub fn fit_cascades(
             };
             near = far;
             cascade
-        })
-        .collect()
+        }));
 }
 
 /// Whether a world-space sphere (a caster's bounds) can cast into a cascade: it overlaps the

@@ -6,7 +6,7 @@ use bytemuck::Zeroable;
 use glam::Vec3;
 use penumbra_scene::ShadowFilter;
 
-use crate::cascades::{caster_reaches_cascade, fit_cascades};
+use crate::cascades::{caster_reaches_cascade, fit_cascades_into};
 use crate::passes::DrawList;
 use crate::resources::{Draw, SceneResources};
 use crate::uniforms::FrameUniforms;
@@ -25,7 +25,7 @@ impl SceneResources {
     /// Recomputes the frame's uniforms, cascades, caster lists, draw order and object buffer,
     /// and writes them to the GPU.
     pub fn prepare_frame(&mut self, queue: &wgpu::Queue) {
-        self.write_frame_uniforms();
+        self.update_frame();
         for (slot, uniforms) in self.frame_uniforms.iter().enumerate() {
             queue.write_buffer(
                 &self.frame.buffer,
@@ -33,11 +33,18 @@ impl SceneResources {
                 bytemuck::bytes_of(uniforms),
             );
         }
-        self.build_draw_lists();
         let used = &self.objects.staging;
         if !used.is_empty() {
             queue.write_buffer(&self.objects.buffer, 0, bytemuck::cast_slice(used));
         }
+    }
+
+    /// Penumbra's own per-frame work, on the CPU only: frame uniforms, cascades, culling, draw
+    /// order and object packing, into storage sized when the scene was prepared (so it
+    /// allocates nothing; wgpu's buffer writes come after, in [`SceneResources::prepare_frame`]).
+    pub fn update_frame(&mut self) {
+        self.write_frame_uniforms();
+        self.build_draw_lists();
     }
 
     /// Frame uniforms: slot 0 for the forward pass, one slot per cascade for its casters.
@@ -55,13 +62,14 @@ impl SceneResources {
 
         self.cascades.clear();
         if shadows_on {
-            self.cascades.extend(fit_cascades(
+            fit_cascades_into(
+                &mut self.cascades,
                 &scene.camera,
                 aspect,
                 light.direction,
                 &scene.shadows,
                 light.shadow_near_plane,
-            ));
+            );
         }
         let resolution = scene.shadows.resolution as f32;
         let mut forward = FrameUniforms {

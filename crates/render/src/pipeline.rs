@@ -39,8 +39,23 @@ pub struct PipelineKey {
     pub targets: TargetFormats,
 }
 
-/// A module key: one composed variant of one pass.
-type ModuleKey = (usize, usize, VariantKey, Vec<&'static str>);
+/// A module key: one composed variant of one pass, by the pass's content (so an edited graph
+/// whose pass came out the same, its shadow caster say, reuses the module and pipelines).
+type ModuleKey = (u64, VariantKey, Vec<&'static str>);
+
+/// What composing a pass depends on and its pipeline state: the material block, the source,
+/// the entry points, the pass's own defines, the render state.
+pub fn pass_content_hash(layout: &penumbra_shader::MaterialLayout, asset: &ShaderAsset, pass: &PassDesc) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut hasher = std::collections::hash_map::DefaultHasher::new();
+    layout.wgsl(asset).hash(&mut hasher);
+    pass.source.hash(&mut hasher);
+    pass.vertex_entry.hash(&mut hasher);
+    pass.fragment_entry.hash(&mut hasher);
+    pass.keywords.defines.hash(&mut hasher);
+    pass.state.hash(&mut hasher);
+    hasher.finish()
+}
 
 /// Compiled variants and pipelines, kept as long as the renderer lives.
 pub struct PipelineCache {
@@ -48,7 +63,7 @@ pub struct PipelineCache {
     /// Modules by (shader, pass, variant, defines), with whether the fragment stage may discard
     /// or write depth (and so must run even when no colour is written).
     modules: HashMap<ModuleKey, (wgpu::ShaderModule, bool)>,
-    index: HashMap<PipelineKey, usize>,
+    index: HashMap<(u64, VariantKey, Vec<&'static str>, TargetFormats), usize>,
     /// Pipelines by index.
     pub pipelines: Vec<wgpu::RenderPipeline>,
     /// Keys by index (for captures and reports).
@@ -127,8 +142,8 @@ impl PipelineCache {
         self.driver_time += start.elapsed();
         let i = self.pipelines.len();
         self.pipelines.push(pipeline);
-        self.keys.push(key.clone());
-        self.index.insert(key, i);
+        self.keys.push(key);
+        self.index.insert(index_key, i);
         Ok(i)
     }
 }

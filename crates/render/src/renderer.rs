@@ -59,6 +59,8 @@ pub struct ShaderEntry {
     /// Group 0-2 pipeline layout.
     pub pipeline_layout: wgpu::PipelineLayout,
     bind_group_layout: wgpu::BindGroupLayout,
+    /// Each pass's content hash (the pipeline cache's key).
+    pass_hashes: Vec<u64>,
 }
 
 /// What the renderer has built since it was created, for tests and `--stats`: a value change
@@ -193,8 +195,14 @@ impl Renderer {
             ],
             immediate_size: 0,
         });
+        let pass_hashes = asset
+            .passes
+            .iter()
+            .map(|pass| crate::pipeline::pass_content_hash(&layout, asset, pass))
+            .collect();
         self.shaders.push(ShaderEntry {
             asset: asset.clone(),
+            pass_hashes,
             layout,
             pipeline_layout,
             bind_group_layout,
@@ -249,10 +257,14 @@ impl Renderer {
             defines: defines.to_vec(),
             targets,
         };
-        let layout = &self.shaders[shader].pipeline_layout;
-        let pipeline = self
-            .pipelines
-            .get_or_create(&self.ctx.device, &asset, layout, key)?;
+        let entry = &self.shaders[shader];
+        let pipeline = self.pipelines.get_or_create(
+            &self.ctx.device,
+            &asset,
+            &entry.pipeline_layout,
+            entry.pass_hashes[pass],
+            key,
+        )?;
         Ok(Some((pass, pipeline)))
     }
 

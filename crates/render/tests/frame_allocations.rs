@@ -1,0 +1,58 @@
+//! Penumbra's own per-frame work (frame uniforms, cascades, caster culling, draw lists, sorting,
+//! object packing: `SceneResources::update_frame`) allocates nothing in the steady state,
+//! counted by a global allocator around those calls. wgpu's own allocations (encoders,
+//! submits, buffer writes) are outside it and measured in docs/benchmarks.md instead.
+
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use penumbra_render::{OutputKind, RenderOptions, Renderer};
+use penumbra_shader::{prepare_scene, StandardShaders};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn steady_state_frames_allocate_nothing_in_penumbra() {
+    let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let scene = penumbra_scene::Scene::load(&repo.join("examples/scenes/reference.scene.toml"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let prepared = prepare_scene(scene, &mut StandardShaders).unwrap_or_else(|e| panic!("{e}"));
+    let mut renderer = Renderer::new(common::gpu());
+    let options = RenderOptions {
+        width: 64,
+        height: 36,
+        ..RenderOptions::from_scene(&prepared.scene, OutputKind::Png)
+    };
+    let mut res = renderer.prepare(prepared, options).unwrap();
+    renderer.render(&mut res);
+    assert_eq!(res.cascades.len(), 4, "the reference scene has four cascades");
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    for frame in 0..10 {
+        res.set_time(frame as f32 / 60.0);
+        res.update_frame();
+    }
+    let allocations = ALLOCATIONS.load(Ordering::Relaxed) - before;
+    assert!(res.forward_list.draws.len() > 100 && !res.cascade_lists[0].draws.is_empty());
+    assert_eq!(allocations, 0, "10 frames of update_frame allocated {allocations} times");
+}
