@@ -233,10 +233,13 @@ pub enum PassKind {
 }
 
 /// What to preview.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub(crate) struct PreviewTarget {
-    pub node: usize,
-    pub port: usize,
+    /// (node, output port) pairs: one for a node preview; several for a grid.
+    pub outputs: Vec<(usize, usize)>,
+    /// For a grid: its columns (cell `i` is pixel (i % columns, i / columns) of a
+    /// columns x columns image on the preview quad); 0 for a single preview.
+    pub columns: u32,
     pub keep_alpha: bool,
 }
 
@@ -709,12 +712,14 @@ pub(crate) fn generate_pass(
             .iter()
             .filter_map(|i| g.slots[*i].source.as_ref()),
     );
-    let preview_source = preview.map(|p| Source::Edge {
-        node: p.node,
-        port: p.port,
+    let preview_sources: Option<Vec<Source>> = preview.as_ref().map(|p| {
+        p.outputs
+            .iter()
+            .map(|&(node, port)| Source::Edge { node, port })
+            .collect()
     });
-    let fragment_nodes = match &preview_source {
-        Some(s) => reachable(g, std::iter::once(s)),
+    let fragment_nodes = match &preview_sources {
+        Some(s) => reachable(g, s.iter()),
         None => reachable(
             g,
             fragment_slots
@@ -767,8 +772,12 @@ pub(crate) fn generate_pass(
             fragment_fields.extend([Field::TangentWS, Field::BitangentWS]);
         }
     }
-    if let Some(p) = preview {
-        if g.nodes[p.node].output_types[p.port] == ValueType::Texture2D {
+    if let Some(p) = &preview {
+        let texture = p
+            .outputs
+            .iter()
+            .any(|&(n, port)| g.nodes[n].output_types[port] == ValueType::Texture2D);
+        if texture || p.columns > 0 {
             fragment_fields.insert(Field::Uv0);
         }
     }
@@ -824,8 +833,8 @@ pub(crate) fn generate_pass(
     if has_fragment {
         let _ = writeln!(functions, "// The fragment block.");
         functions.push_str("fn surface_description(IN: GraphInputs) -> SurfaceDescription {\n");
-        let roots: Vec<Source> = match &preview_source {
-            Some(s) => vec![s.clone()],
+        let roots: Vec<Source> = match &preview_sources {
+            Some(s) => s.clone(),
             None => fragment_slots
                 .iter()
                 .filter_map(|i| g.slots[*i].source.clone())
@@ -833,14 +842,33 @@ pub(crate) fn generate_pass(
         };
         gen.emit_nodes(g, &fragment_nodes, &roots, &mut functions);
         functions.push_str("    var surface: SurfaceDescription;\n");
-        if let Some(p) = preview {
-            let (e, s) = Gen::out_expr(g, p.node, p.port);
-            let ty = g.nodes[p.node].output_types[p.port];
-            let _ = writeln!(
-                functions,
-                "    surface.preview = {};",
+        if let Some(p) = &preview {
+            let colour = |&(n, port): &(usize, usize)| {
+                let (e, s) = Gen::out_expr(g, n, port);
+                let ty = g.nodes[n].output_types[port];
                 preview_color(&e, s.as_deref(), ty, p.keep_alpha)
-            );
+            };
+            if p.columns == 0 {
+                let _ = writeln!(
+                    functions,
+                    "    surface.preview = {};",
+                    colour(&p.outputs[0])
+                );
+            } else {
+                // A grid: the cell under this pixel picks its output (no control flow).
+                let c = p.columns;
+                let _ = writeln!(
+                    functions,
+                    "    let sg_cell = u32(floor(IN.uv0.x * {c}.0)) + {c}u * u32(floor(IN.uv0.y * {c}.0));\n    surface.preview = vec4<f32>(0.0);"
+                );
+                for (i, o) in p.outputs.iter().enumerate() {
+                    let _ = writeln!(
+                        functions,
+                        "    surface.preview = select(surface.preview, {}, sg_cell == {i}u);",
+                        colour(o)
+                    );
+                }
+            }
         }
         for &i in &fragment_slots {
             let s = &g.slots[i];
@@ -870,13 +898,15 @@ pub(crate) fn generate_pass(
         g.doc.name,
         g.doc.path.display()
     );
-    if let Some(p) = preview {
-        let _ = writeln!(
-            src,
-            "// Preview of node `{}`, output `{}`.",
-            g.nodes[p.node].id,
-            g.nodes[p.node].spec.as_ref().unwrap().outputs[p.port].name
-        );
+    if let Some(p) = &preview {
+        for &(n, port) in &p.outputs {
+            let _ = writeln!(
+                src,
+                "// Preview of node `{}`, output `{}`.",
+                g.nodes[n].id,
+                g.nodes[n].spec.as_ref().unwrap().outputs[port].name
+            );
+        }
     }
     src.push_str("#import penumbra::globals\n#import penumbra::transforms\n#import penumbra::shadows\n#import penumbra::lighting\n");
     let mut imports: Vec<String> = Vec::new();
@@ -1053,7 +1083,7 @@ pub(crate) fn generate_pass(
         used.push(name);
     }
     let custom_code: String = gen.customs.iter().map(|c| c.definition() + "\n").collect();
-    for (name, _, _) in crate::helpers::HELPERS {
+    for (name, _, _) in crate::helpers::all() {
         if body.contains(&format!("{name}(")) {
             add(name, &mut used);
         }

@@ -269,12 +269,89 @@ pub fn compile_preview_with(
     if spec.outputs.is_empty() {
         return Err(err(format!("node `{}` has no outputs to preview", node.id)));
     }
-    let mut errors = Vec::new();
-    let target = PreviewTarget {
-        node: n,
-        port,
-        keep_alpha: options.keep_alpha,
+    let name = format!("{} / {} preview", g.doc.name, node.id);
+    preview_pass(
+        graph,
+        PreviewTarget {
+            outputs: vec![(n, port)],
+            columns: 0,
+            keep_alpha: options.keep_alpha,
+        },
+        name,
+        &node.id,
+    )
+}
+
+/// Compiles a grid of previews into one `Preview` pass: cell `i` of `outputs` (node id, output
+/// port) fills pixel (i % columns, i / columns) of a `columns` x `columns` image of the preview
+/// quad (cells past the list are transparent black). Tests use it to check many node outputs
+/// with one pipeline and one render; the colours follow [`compile_preview_with`] (with
+/// `keep_alpha`).
+pub fn compile_preview_grid(
+    graph: &Arc<ResolvedGraph>,
+    outputs: &[(&str, &str)],
+    columns: u32,
+    keep_alpha: bool,
+) -> Result<CompiledGraph, GraphErrors> {
+    let g = graph.as_ref();
+    let err = |node: &str, m: String| -> GraphErrors {
+        GraphError::new(ErrorKind::Invalid, &g.doc.path, m)
+            .at_node(node)
+            .into()
     };
+    if columns == 0 || outputs.len() > (columns * columns) as usize {
+        return Err(err(
+            "",
+            format!(
+                "a preview grid of {columns} x {columns} cells cannot hold {} outputs",
+                outputs.len()
+            ),
+        ));
+    }
+    let mut targets = Vec::new();
+    for &(id, port) in outputs {
+        let n = g
+            .node(id)
+            .ok_or_else(|| err(id, format!("there is no node `{id}` to preview")))?;
+        let node = &g.nodes[n];
+        let spec = node.spec.as_ref().filter(|_| node.typed).ok_or_else(|| {
+            err(
+                id,
+                format!("node `{id}` has errors; fix them to preview it"),
+            )
+        })?;
+        let p = spec
+            .output(port)
+            .ok_or_else(|| err(id, format!("node `{id}` has no output `{port}`")))?;
+        targets.push((n, p));
+    }
+    let name = format!("{} / preview grid", g.doc.name);
+    let first = outputs.first().map(|o| o.0).unwrap_or("");
+    preview_pass(
+        graph,
+        PreviewTarget {
+            outputs: targets,
+            columns,
+            keep_alpha,
+        },
+        name,
+        first,
+    )
+}
+
+fn preview_pass(
+    graph: &Arc<ResolvedGraph>,
+    target: PreviewTarget,
+    name: String,
+    node_id: &str,
+) -> Result<CompiledGraph, GraphErrors> {
+    let g = graph.as_ref();
+    let err = |m: String| -> GraphErrors {
+        GraphError::new(ErrorKind::Invalid, &g.doc.path, m)
+            .at_node(node_id)
+            .into()
+    };
+    let mut errors = Vec::new();
     let Some(mut p) = generate_pass(g, PassKind::Preview, Some(target), &mut errors) else {
         return Err(GraphErrors(errors));
     };
@@ -294,8 +371,8 @@ pub fn compile_preview_with(
                 )),
                 None if p.source.contains(&input.param) => {
                     return Err(err(format!(
-                        "node `{}` reads sub-graph input `{}`, a {}, which has no default to preview with; preview it from a graph that uses the sub graph",
-                        node.id, input.name, input.ty
+                        "node `{node_id}` reads sub-graph input `{}`, a {}, which has no default to preview with; preview it from a graph that uses the sub graph",
+                        input.name, input.ty
                     )))
                 }
                 None => {}
@@ -317,7 +394,6 @@ pub fn compile_preview_with(
         || p.source.contains("IN.bitangent")
         || p.source.contains("IN.view_dir")
         || p.source.contains("get_main_light");
-    let name = format!("{} / {} preview", g.doc.name, node.id);
     let pass = pass_desc("Preview", LightMode::Unlit, p, state, decls);
     let mut properties = g.properties.clone();
     if g.doc.kind == GraphKind::SubGraph {

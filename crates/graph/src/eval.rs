@@ -314,6 +314,153 @@ pub fn hsv_to_rgb(c: Vec3) -> Vec3 {
     c.z * (kx * (1.0 - c.y) + sat * c.y)
 }
 
+// ---- Core RP's Hashes.hlsl and the noise nodes ----------------------------------------------
+
+/// Hashes.hlsl `Hash_Tchou_2_1_uint`: wrapping u32 arithmetic.
+pub fn hash_tchou_2_1_uint(v: [u32; 2]) -> u32 {
+    let y = v[1] ^ 1103515245;
+    let mut x = v[0].wrapping_add(y);
+    x = x.wrapping_mul(y);
+    x ^= x >> 5;
+    x.wrapping_mul(0x27d4eb2d)
+}
+
+/// Hashes.hlsl `Hash_Tchou_2_2_uint`.
+pub fn hash_tchou_2_2_uint(v: [u32; 2]) -> [u32; 2] {
+    let mut y = v[1] ^ 1103515245;
+    let mut x = v[0].wrapping_add(y);
+    x = x.wrapping_mul(y);
+    x ^= x >> 5;
+    x = x.wrapping_mul(0x27d4eb2d);
+    y ^= x << 3;
+    [x, y]
+}
+
+/// `(uint2)(int2)round(p)`: float to int (rounded), reinterpreted as unsigned.
+fn to_uint2(p: Vec2) -> [u32; 2] {
+    [
+        p.x.round_ties_even() as i32 as u32,
+        p.y.round_ties_even() as i32 as u32,
+    ]
+}
+
+/// `(r >> 8) * (1.0 / float(0x00ffffff))`: 24 bits to [0, 1].
+fn unit24(r: u32) -> f32 {
+    (r >> 8) as f32 * (1.0 / 16777215.0f32)
+}
+
+/// Hashes.hlsl `Hash_Tchou_2_1_float`.
+pub fn hash_tchou_2_1(p: Vec2) -> f32 {
+    unit24(hash_tchou_2_1_uint(to_uint2(p)))
+}
+
+/// Hashes.hlsl `Hash_Tchou_2_2_float`.
+pub fn hash_tchou_2_2(p: Vec2) -> Vec2 {
+    let r = hash_tchou_2_2_uint(to_uint2(p));
+    Vec2::new(unit24(r[0]), unit24(r[1]))
+}
+
+/// Hashes.hlsl `Hash_LegacySine_2_1_float` (desktop: no fmod of the angle).
+pub fn hash_legacy_sine_2_1(p: Vec2) -> f32 {
+    fract((p.x * 12.9898 + p.y * 78.233).sin() * 43758.5453)
+}
+
+/// Hashes.hlsl `Hash_LegacySine_2_2_float`: `frac(sin(mul(p, float2x2(15.27, 47.63, 99.41,
+/// 89.98))))`, with no multiplier.
+pub fn hash_legacy_sine_2_2(p: Vec2) -> Vec2 {
+    let a = Vec2::new(p.x * 15.27 + p.y * 99.41, p.x * 47.63 + p.y * 89.98);
+    Vec2::new(fract(a.x.sin()), fract(a.y.sin()))
+}
+
+/// Hashes.hlsl `Hash_LegacyMod_2_1_float` (the mod-289 permutation; `%` is HLSL's fmod).
+pub fn hash_legacy_mod_2_1(p: Vec2) -> f32 {
+    let i = Vec2::new(p.x % 289.0, p.y % 289.0);
+    let x = (34.0 * i.x + 1.0) * i.x % 289.0 + i.y;
+    let x = (34.0 * x + 1.0) * x % 289.0;
+    fract(x / 41.0) * 2.0 - 1.0
+}
+
+/// HLSL lerp: `a + t * (b - a)`.
+fn lerp(a: f32, b: f32, t: f32) -> f32 {
+    a + t * (b - a)
+}
+
+/// Unity's Gradient Noise (`Unity_GradientNoise_{Deterministic|LegacyMod}`).
+pub fn gradient_noise(uv: Vec2, scale: f32, legacy: bool) -> f32 {
+    let dir = |p: Vec2| {
+        let x = if legacy {
+            hash_legacy_mod_2_1(p)
+        } else {
+            hash_tchou_2_1(p)
+        };
+        Vec2::new(x - (x + 0.5).floor(), x.abs() - 0.5).normalize()
+    };
+    let p = uv * scale;
+    let ip = p.floor();
+    let mut fp = p - ip;
+    let d00 = dir(ip).dot(fp);
+    let d01 = dir(ip + Vec2::new(0.0, 1.0)).dot(fp - Vec2::new(0.0, 1.0));
+    let d10 = dir(ip + Vec2::new(1.0, 0.0)).dot(fp - Vec2::new(1.0, 0.0));
+    let d11 = dir(ip + Vec2::new(1.0, 1.0)).dot(fp - Vec2::new(1.0, 1.0));
+    fp = fp * fp * fp * (fp * (fp * 6.0 - 15.0) + 10.0);
+    lerp(lerp(d00, d01, fp.y), lerp(d10, d11, fp.y), fp.x) + 0.5
+}
+
+/// Unity's Simple Noise value noise at one octave (`Unity_SimpleNoise_ValueNoise_*`).
+pub fn value_noise(uv: Vec2, legacy: bool) -> f32 {
+    let hash = |p: Vec2| {
+        if legacy {
+            hash_legacy_sine_2_1(p)
+        } else {
+            hash_tchou_2_1(p)
+        }
+    };
+    let i = uv.floor();
+    let f = uv - i;
+    let f = f * f * (3.0 - 2.0 * f);
+    let r0 = hash(i);
+    let r1 = hash(i + Vec2::new(1.0, 0.0));
+    let r2 = hash(i + Vec2::new(0.0, 1.0));
+    let r3 = hash(i + Vec2::new(1.0, 1.0));
+    lerp(lerp(r0, r1, f.x), lerp(r2, r3, f.x), f.y)
+}
+
+/// Unity's Simple Noise: three octaves at UV × Scale / 1, 2, 4 weighted 1/8, 1/4, 1/2.
+pub fn simple_noise(uv: Vec2, scale: f32, legacy: bool) -> f32 {
+    let mut t = 0.0;
+    for (freq, amp) in [(1.0, 0.125), (2.0, 0.25), (4.0, 0.5)] {
+        t += value_noise(uv * (scale / freq), legacy) * amp;
+    }
+    t
+}
+
+/// Unity's Voronoi: (Out, Cells) from a 3 × 3 cell search with a strict `<`; each cell's point
+/// is `(sin(h.y × AngleOffset), cos(h.x × AngleOffset)) × 0.5 + 0.5` for its hash h.
+pub fn voronoi(uv: Vec2, angle_offset: f32, cell_density: f32, legacy: bool) -> (f32, f32) {
+    let g = (uv * cell_density).floor();
+    let f = uv * cell_density - g;
+    let mut res = (8.0f32, 0.0f32);
+    for y in -1..=1 {
+        for x in -1..=1 {
+            let lattice = Vec2::new(x as f32, y as f32);
+            let h = if legacy {
+                hash_legacy_sine_2_2(lattice + g)
+            } else {
+                hash_tchou_2_2(lattice + g)
+            };
+            let offset = Vec2::new(
+                (h.y * angle_offset).sin() * 0.5 + 0.5,
+                (h.x * angle_offset).cos() * 0.5 + 0.5,
+            );
+            let d = (lattice + offset - f).length();
+            if d < res.0 {
+                res = (d, offset.x);
+            }
+        }
+    }
+    res
+}
+
 /// Evaluates output `port` of node `node` of a resolved graph on the CPU (see
 /// [`crate::ResolvedGraph::evaluate`]).
 pub fn evaluate(

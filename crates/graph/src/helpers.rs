@@ -90,11 +90,199 @@ fn sg_view_to_world_position(p: vec3<f32>) -> vec3<f32> {
 }
 ",
     ),
+    (
+        "sg_hash_tchou_2_1",
+        &[],
+        "// Core RP Hashes.hlsl: Hash_Tchou_2_1_uint and _float (u32 arithmetic wraps, as HLSL's).
+fn sg_hash_tchou_2_1(p: vec2<f32>) -> f32 {
+    var v = vec2<u32>(vec2<i32>(round(p)));
+    v.y = v.y ^ 1103515245u;
+    v.x = v.x + v.y;
+    v.x = v.x * v.y;
+    v.x = v.x ^ (v.x >> 5u);
+    v.x = v.x * 0x27d4eb2du;
+    return f32(v.x >> 8u) * (1.0 / 16777215.0);
+}
+",
+    ),
+    (
+        "sg_hash_tchou_2_2",
+        &[],
+        "// Core RP Hashes.hlsl: Hash_Tchou_2_2_uint and _float.
+fn sg_hash_tchou_2_2(p: vec2<f32>) -> vec2<f32> {
+    var v = vec2<u32>(vec2<i32>(round(p)));
+    v.y = v.y ^ 1103515245u;
+    v.x = v.x + v.y;
+    v.x = v.x * v.y;
+    v.x = v.x ^ (v.x >> 5u);
+    v.x = v.x * 0x27d4eb2du;
+    v.y = v.y ^ (v.x << 3u);
+    return vec2<f32>(v >> vec2<u32>(8u)) * (1.0 / 16777215.0);
+}
+",
+    ),
+    (
+        "sg_hash_legacy_sine_2_1",
+        &[],
+        "// Core RP Hashes.hlsl: Hash_LegacySine_2_1_float (desktop: the angle is not wrapped).
+fn sg_hash_legacy_sine_2_1(p: vec2<f32>) -> f32 {
+    return fract(sin(dot(p, vec2<f32>(12.9898, 78.233))) * 43758.5453);
+}
+",
+    ),
+    (
+        "sg_hash_legacy_sine_2_2",
+        &[],
+        "// Core RP Hashes.hlsl: Hash_LegacySine_2_2_float: frac(sin(mul(p, float2x2(15.27, 47.63,
+// 99.41, 89.98)))); HLSL's rows are WGSL's columns here because mul(v, M) = transpose(M) v.
+fn sg_hash_legacy_sine_2_2(p: vec2<f32>) -> vec2<f32> {
+    let a = vec2<f32>(p.x * 15.27 + p.y * 99.41, p.x * 47.63 + p.y * 89.98);
+    return fract(sin(a));
+}
+",
+    ),
+    (
+        "sg_hash_legacy_mod_2_1",
+        &[],
+        "// Core RP Hashes.hlsl: Hash_LegacyMod_2_1_float (the mod-289 permutation).
+fn sg_hash_legacy_mod_2_1(p: vec2<f32>) -> f32 {
+    let i = p % vec2<f32>(289.0);
+    var x = (34.0 * i.x + 1.0) * i.x % 289.0 + i.y;
+    x = (34.0 * x + 1.0) * x % 289.0;
+    return fract(x / 41.0) * 2.0 - 1.0;
+}
+",
+    ),
 ];
 
+/// The WGSL of a noise node's function (`gradient`, `simple` or `voronoi`) for one hash helper,
+/// from one template per node so the hash types share their code.
+pub fn noise_helper_source(kind: &str, hash: &str) -> String {
+    match kind {
+        "gradient" => format!(
+            "// Unity_GradientNoise_Dir and Unity_GradientNoise with {hash}.
+fn sg_gradient_noise_dir_{hash}(p: vec2<f32>) -> vec2<f32> {{
+    let x = sg_{hash}(p);
+    return normalize(vec2<f32>(x - floor(x + 0.5), abs(x) - 0.5));
+}}
+
+fn sg_gradient_noise_{hash}(uv: vec2<f32>, scale: f32) -> f32 {{
+    let p = uv * scale;
+    let ip = floor(p);
+    var fp = fract(p);
+    let d00 = dot(sg_gradient_noise_dir_{hash}(ip), fp);
+    let d01 = dot(sg_gradient_noise_dir_{hash}(ip + vec2<f32>(0.0, 1.0)), fp - vec2<f32>(0.0, 1.0));
+    let d10 = dot(sg_gradient_noise_dir_{hash}(ip + vec2<f32>(1.0, 0.0)), fp - vec2<f32>(1.0, 0.0));
+    let d11 = dot(sg_gradient_noise_dir_{hash}(ip + vec2<f32>(1.0, 1.0)), fp - vec2<f32>(1.0, 1.0));
+    fp = fp * fp * fp * (fp * (fp * 6.0 - 15.0) + 10.0);
+    // HLSL lerp(a, b, t) = a + t (b - a).
+    let a = d00 + fp.y * (d01 - d00);
+    let b = d10 + fp.y * (d11 - d10);
+    return a + fp.x * (b - a) + 0.5;
+}}
+"
+        ),
+        "simple" => format!(
+            "// Unity_SimpleNoise_ValueNoise and Unity_SimpleNoise with {hash}.
+fn sg_value_noise_{hash}(uv: vec2<f32>) -> f32 {{
+    let i = floor(uv);
+    var f = fract(uv);
+    f = f * f * (3.0 - 2.0 * f);
+    let r0 = sg_{hash}(i);
+    let r1 = sg_{hash}(i + vec2<f32>(1.0, 0.0));
+    let r2 = sg_{hash}(i + vec2<f32>(0.0, 1.0));
+    let r3 = sg_{hash}(i + vec2<f32>(1.0, 1.0));
+    let bottom = r0 + f.x * (r1 - r0);
+    let top = r2 + f.x * (r3 - r2);
+    return bottom + f.y * (top - bottom);
+}}
+
+fn sg_simple_noise_{hash}(uv: vec2<f32>, scale: f32) -> f32 {{
+    // Octaves at frequencies pow(2, i) = 1, 2, 4 with amplitudes pow(0.5, 3 - i).
+    return sg_value_noise_{hash}(uv * (scale / 1.0)) * 0.125
+        + sg_value_noise_{hash}(uv * (scale / 2.0)) * 0.25
+        + sg_value_noise_{hash}(uv * (scale / 4.0)) * 0.5;
+}}
+"
+        ),
+        _ => format!(
+            "// Unity_Voronoi_RandomVector and Unity_Voronoi with {hash}: (Out, Cells).
+fn sg_voronoi_{hash}(uv: vec2<f32>, angle_offset: f32, cell_density: f32) -> vec2<f32> {{
+    let g = floor(uv * cell_density);
+    let f = fract(uv * cell_density);
+    var res = vec3<f32>(8.0, 0.0, 0.0);
+    for (var y = -1; y <= 1; y++) {{
+        for (var x = -1; x <= 1; x++) {{
+            let lattice = vec2<f32>(f32(x), f32(y));
+            let h = sg_{hash}(lattice + g);
+            let offset = vec2<f32>(sin(h.y * angle_offset), cos(h.x * angle_offset)) * 0.5 + 0.5;
+            let d = distance(lattice + offset, f);
+            if (d < res.x) {{
+                res = vec3<f32>(d, offset.x, offset.y);
+            }}
+        }}
+    }}
+    return res.xy;
+}}
+"
+        ),
+    }
+}
+
+/// The hash functions each noise node can use, by the node's `hash_type` setting: (hash type,
+/// helper).
+pub const NOISE_HASHES: &[(&str, &[(&str, &str)])] = &[
+    (
+        "gradient",
+        &[
+            ("Deterministic", "hash_tchou_2_1"),
+            ("LegacyMod", "hash_legacy_mod_2_1"),
+        ],
+    ),
+    (
+        "simple",
+        &[
+            ("Deterministic", "hash_tchou_2_1"),
+            ("LegacySine", "hash_legacy_sine_2_1"),
+        ],
+    ),
+    (
+        "voronoi",
+        &[
+            ("Deterministic", "hash_tchou_2_2"),
+            ("LegacySine", "hash_legacy_sine_2_2"),
+        ],
+    ),
+];
+
+type Helper = (&'static str, &'static [&'static str], &'static str);
+
+/// Every helper: [`HELPERS`] and the noise functions for each hash type.
+pub fn all() -> &'static [Helper] {
+    static ALL: std::sync::OnceLock<Vec<Helper>> = std::sync::OnceLock::new();
+    ALL.get_or_init(|| {
+        let mut all: Vec<Helper> = HELPERS.to_vec();
+        let prefix = |kind: &str| match kind {
+            "gradient" => "sg_gradient_noise_",
+            "simple" => "sg_simple_noise_",
+            _ => "sg_voronoi_",
+        };
+        for (kind, hashes) in NOISE_HASHES {
+            for (_, hash) in *hashes {
+                // Built once per process; the strings live as long as the helper table.
+                let name: &'static str =
+                    Box::leak(format!("{}{hash}", prefix(kind)).into_boxed_str());
+                let dep: &'static str = Box::leak(format!("sg_{hash}").into_boxed_str());
+                let deps: &'static [&'static str] = Box::leak(vec![dep].into_boxed_slice());
+                let src: &'static str = Box::leak(noise_helper_source(kind, hash).into_boxed_str());
+                all.push((name, deps, src));
+            }
+        }
+        all
+    })
+}
+
 /// The source of a helper.
-pub fn helper(
-    name: &str,
-) -> Option<&'static (&'static str, &'static [&'static str], &'static str)> {
-    HELPERS.iter().find(|(n, _, _)| *n == name)
+pub fn helper(name: &str) -> Option<&'static Helper> {
+    all().iter().find(|(n, _, _)| *n == name)
 }

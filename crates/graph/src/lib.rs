@@ -28,6 +28,7 @@ pub mod master;
 pub mod nodes;
 pub mod resolve;
 pub mod subgraph;
+pub mod test_support;
 pub mod types;
 
 use std::path::{Component, Path, PathBuf};
@@ -174,6 +175,16 @@ pub fn compile_preview_with(
     options: PreviewOptions<'_>,
 ) -> Result<CompiledGraph, GraphErrors> {
     compile::compile_preview_with(graph, options)
+}
+
+/// A grid of previews in one pass (see [`compile::compile_preview_grid`]).
+pub fn compile_preview_grid(
+    graph: &Arc<ResolvedGraph>,
+    outputs: &[(&str, &str)],
+    columns: u32,
+    keep_alpha: bool,
+) -> Result<CompiledGraph, GraphErrors> {
+    compile::compile_preview_grid(graph, outputs, columns, keep_alpha)
 }
 
 /// The main preview: the whole graph with `SHADERGRAPH_PREVIEW` defined.

@@ -4,131 +4,13 @@
 
 use penumbra_graph::eval::{close, values_close, EvalContext};
 use penumbra_graph::nodes::{library, PortType};
+use penumbra_graph::test_support::{is_special, required_inputs, setting_variants};
 use penumbra_graph::{single_node_graph, PreviewOptions, Value, ValueType};
 use penumbra_shader::ShaderCompiler;
 use serde_json::{json, Map, Value as J};
 
 fn obj(v: J) -> Map<String, J> {
     v.as_object().cloned().unwrap_or_default()
-}
-
-/// Setting combinations worth compiling for each node type.
-fn setting_variants(name: &str) -> Vec<Map<String, J>> {
-    let spaces5 = ["object", "world", "view", "tangent", "absolute_world"];
-    let spaces4 = ["object", "world", "view", "tangent"];
-    let each = |key: &str, values: &[&str]| -> Vec<Map<String, J>> {
-        values.iter().map(|v| obj(json!({ key: v }))).collect()
-    };
-    match name {
-        "Transform" => {
-            let mut out = Vec::new();
-            for from in spaces5 {
-                for to in spaces5 {
-                    for conversion in ["position", "direction", "normal"] {
-                        out.push(obj(
-                            json!({"from": from, "to": to, "conversion": conversion}),
-                        ));
-                    }
-                }
-            }
-            out.push(obj(json!({"from": "object", "to": "view", "conversion": "direction", "normalize": false})));
-            out
-        }
-        "Position" => each("space", &spaces5),
-        "NormalVector" | "TangentVector" | "BitangentVector" | "ViewDirection" => {
-            each("space", &spaces4)
-        }
-        "ScreenPosition" => each("mode", &["default", "raw", "center", "tiled"]),
-        "SampleTexture2D" | "SampleTexture2DLOD" => {
-            let mut v = each("texture_type", &["default", "normal"]);
-            v.push(obj(json!({"texture_type": "normal", "space": "object"})));
-            v
-        }
-        "SamplerState" => {
-            let mut out = Vec::new();
-            for f in ["point", "linear", "trilinear"] {
-                for w in ["repeat", "clamp", "mirror"] {
-                    out.push(obj(json!({"filter": f, "wrap": w})));
-                }
-            }
-            out
-        }
-        "ColorspaceConversion" => {
-            let mut out = Vec::new();
-            for from in ["rgb", "linear", "hsv"] {
-                for to in ["rgb", "linear", "hsv"] {
-                    out.push(obj(json!({"from": from, "to": to})));
-                }
-            }
-            out
-        }
-        "Blend" => each(
-            "mode",
-            &[
-                "Burn",
-                "Darken",
-                "Difference",
-                "Dodge",
-                "Divide",
-                "Exclusion",
-                "HardLight",
-                "HardMix",
-                "Lighten",
-                "LinearBurn",
-                "LinearDodge",
-                "LinearLight",
-                "LinearLightAddSub",
-                "Multiply",
-                "Negation",
-                "Overlay",
-                "PinLight",
-                "Screen",
-                "SoftLight",
-                "Subtract",
-                "VividLight",
-                "Overwrite",
-            ],
-        ),
-        "Hue" => each("range", &["degrees", "normalized"]),
-        "Comparison" => each(
-            "operation",
-            &[
-                "Equal",
-                "NotEqual",
-                "Less",
-                "LessOrEqual",
-                "Greater",
-                "GreaterOrEqual",
-            ],
-        ),
-        "NormalBlend" => each("mode", &["default", "reoriented"]),
-        "NormalUnpack" => each("space", &["tangent", "object"]),
-        "Exponential" => each("base", &["BaseE", "Base2"]),
-        "Log" => each("base", &["BaseE", "Base2", "Base10"]),
-        "Reciprocal" => each("method", &["default", "fast"]),
-        "Swizzle" => each("mask", &["x", "yx", "zyx", "wzyx", "rgba", "bgr"]),
-        "TransformationMatrix" => each(
-            "matrix",
-            &[
-                "model",
-                "inverse_model",
-                "view",
-                "projection",
-                "view_projection",
-            ],
-        ),
-        "Color" => vec![
-            obj(json!({"value": [1, 0.5, 0.25, 1]})),
-            obj(json!({"value": [2, 0, 0], "mode": "hdr"})),
-        ],
-        "Boolean" => vec![obj(json!({"value": true})), obj(json!({}))],
-        "Matrix3x3" => vec![obj(json!({"value": [[1, 2, 3], [4, 5, 6], [7, 8, 9]]}))],
-        _ => vec![Map::new()],
-    }
-}
-
-fn special(name: &str) -> bool {
-    matches!(name, "Property" | "Keyword" | "CustomFunction" | "SubGraph")
 }
 
 fn compile_all_outputs(
@@ -172,12 +54,9 @@ fn compile_all_outputs(
 fn every_node_compiles_for_every_setting_and_width() {
     let mut compiler = ShaderCompiler::new().unwrap();
     let mut count = 0;
-    for def in library().iter().filter(|d| !special(d.name)) {
+    for def in library().iter().filter(|d| !is_special(d.name)) {
         for settings in setting_variants(def.name) {
-            let mut inputs: Vec<(&str, Value)> = Vec::new();
-            if def.name == "Swizzle" {
-                inputs.push(("In", Value::Vector4([0.1, 0.2, 0.3, 0.4])));
-            }
+            let inputs = required_inputs(def.name);
             count += compile_all_outputs(&mut compiler, def.name, settings.clone(), &inputs);
             // Dynamic nodes: every width through their first dynamic input.
             let graph = single_node_graph(def.name, settings.clone(), &inputs).unwrap();
@@ -185,7 +64,7 @@ fn every_node_compiles_for_every_setting_and_width() {
                 .spec
                 .clone()
                 .unwrap();
-            if def.name == "Swizzle" {
+            if !inputs.is_empty() {
                 continue;
             }
             if let Some(port) = spec.inputs.iter().find(|p| p.ty == PortType::Dynamic) {

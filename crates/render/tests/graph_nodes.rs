@@ -1,6 +1,8 @@
-//! Shader graph nodes on the GPU: every pure node's one-node preview (constant inputs bound with
-//! `let`), rendered to an 8 x 8 EXR on the preview quad, against its CPU reference
-//! (`ResolvedGraph::evaluate`) within 1e-4 x max(1, |v|), NaN and infinity by class; type rules
+//! Shader graph nodes on the GPU: every pure node's outputs over generated inputs and edge cases
+//! (penumbra_graph::test_support; constant inputs bound with `let`), 256 one-node cases per
+//! preview grid rendered to a 16 x 16 EXR on the preview quad, against their CPU reference
+//! (`ResolvedGraph::evaluate`) within 1e-4 x max(1, |v|) (looser for sine hashes), NaN and
+//! infinity by class; type rules
 //! (promotion, truncation) on the GPU; and the cel graph (ramp rows, diffuse bands, Use Fresnel,
 //! every node's preview). Needs a GPU adapter (lavapipe on CPU-only machines); fails without one.
 
@@ -12,10 +14,11 @@ use std::sync::Arc;
 
 use common::gpu;
 use penumbra_graph::eval::{preview_color, values_close, EvalContext};
-use penumbra_graph::nodes::{library, PortType};
+use penumbra_graph::nodes::library;
+use penumbra_graph::test_support::{self, close_within, gpu_not_generated};
 use penumbra_graph::{
-    compile_preview_with, single_node_graph, CompiledGraph, PreviewOptions, ResolvedGraph, Value,
-    ValueType,
+    compile_preview_grid, compile_preview_with, single_node_graph, CompiledGraph, PreviewOptions,
+    ResolvedGraph, Value,
 };
 use penumbra_render::preview::{render_graph_preview, PreviewMesh};
 use penumbra_render::{GpuContext, OutputImage, OutputKind};
@@ -55,526 +58,83 @@ fn colour_close(got: [f32; 4], want: [f32; 4]) -> bool {
 
 // ---- every node ---------------------------------------------------------------------------------
 
-/// Nodes not compared here, and why:
-/// - Property, Keyword, CustomFunction, SubGraph: built from a graph's declarations, not a
-///   one-node graph (the cel graph tests below render all four kinds).
-/// - Time, Position, NormalVector, TangentVector, BitangentVector, ViewDirection, ScreenPosition,
-///   Ambient, MainLight, TransformationMatrix: read geometry, camera, frame or light values that
-///   `EvalContext` only approximates for the preview scene (UV is predicted exactly and tested).
-///   All but TransformationMatrix are checked against the preview scene's exact values in
-///   `geometry_and_scene_input_nodes_match_the_preview_scene` below.
-/// - Matrix3x3, Matrix4x4: matrix outputs have no preview colour (their values reach the GPU
-///   through Multiply, which is tested with matrices).
-/// - SampleTexture2D, SampleTexture2DLOD, SamplerState, DDX, DDY, DDXY: no CPU reference
-///   (textures, samplers, derivatives); DDX/DDY/DDXY of a constant are checked to be 0 and the
-///   white default texture to sample (1, 1, 1, 1).
-const UNTESTED: &[&str] = &[
-    "Property",
-    "Keyword",
-    "CustomFunction",
-    "SubGraph",
-    "Time",
-    "Position",
-    "NormalVector",
-    "TangentVector",
-    "BitangentVector",
-    "ViewDirection",
-    "ScreenPosition",
-    "Ambient",
-    "MainLight",
-    "TransformationMatrix",
-    "Matrix3x3",
-    "Matrix4x4",
-    "SamplerState",
-];
+/// Cells per side of a comparison grid: one pipeline and one render check up to 256 outputs.
+const GRID: u32 = 16;
 
-/// Setting combinations per node type.
-fn settings_for(name: &str) -> Vec<Map<String, J>> {
-    let each = |key: &str, values: &[&str]| -> Vec<Map<String, J>> {
-        values.iter().map(|v| obj(json!({ key: v }))).collect()
-    };
-    match name {
-        "Transform" => {
-            // Spaces whose transforms do not depend on the shaded point.
-            let spaces = ["object", "world", "view", "absolute_world"];
-            let mut out = Vec::new();
-            for from in spaces {
-                for to in spaces {
-                    for conversion in ["position", "direction", "normal"] {
-                        out.push(obj(
-                            json!({"from": from, "to": to, "conversion": conversion}),
-                        ));
-                    }
-                }
-            }
-            out.push(obj(
-                json!({"from": "object", "to": "view", "conversion": "direction", "normalize": false}),
-            ));
-            out
-        }
-        "ColorspaceConversion" => {
-            let mut out = Vec::new();
-            for from in ["rgb", "linear", "hsv"] {
-                for to in ["rgb", "linear", "hsv"] {
-                    out.push(obj(json!({"from": from, "to": to})));
-                }
-            }
-            out
-        }
-        "Blend" => each(
-            "mode",
-            &[
-                "Burn",
-                "Darken",
-                "Difference",
-                "Dodge",
-                "Divide",
-                "Exclusion",
-                "HardLight",
-                "HardMix",
-                "Lighten",
-                "LinearBurn",
-                "LinearDodge",
-                "LinearLight",
-                "LinearLightAddSub",
-                "Multiply",
-                "Negation",
-                "Overlay",
-                "PinLight",
-                "Screen",
-                "SoftLight",
-                "Subtract",
-                "VividLight",
-                "Overwrite",
-            ],
-        ),
-        "Hue" => each("range", &["degrees", "normalized"]),
-        "Comparison" => each(
-            "operation",
-            &[
-                "Equal",
-                "NotEqual",
-                "Less",
-                "LessOrEqual",
-                "Greater",
-                "GreaterOrEqual",
-            ],
-        ),
-        "NormalBlend" => each("mode", &["default", "reoriented"]),
-        "NormalUnpack" => each("space", &["tangent", "object"]),
-        "Exponential" => each("base", &["BaseE", "Base2"]),
-        "Log" => each("base", &["BaseE", "Base2", "Base10"]),
-        "Reciprocal" => each("method", &["default", "fast"]),
-        "Swizzle" => each("mask", &["x", "yx", "zyx", "wzyx", "rgba", "bgr", "xxyy"]),
-        "Color" => vec![
-            obj(json!({"value": [1, 0.5, 0.25, 0.75]})),
-            obj(json!({"value": [2, 0, 0], "mode": "hdr"})),
-        ],
-        "Boolean" => vec![obj(json!({"value": true})), obj(json!({}))],
-        _ => vec![Map::new()],
-    }
-}
-
-/// Ordinary input values, cycled through ports and channels.
-const POOL: &[f32] = &[
-    0.5, -1.25, 2.0, 0.0, 0.3, 1.0, -0.6, 3.5, 0.9, -2.0, 0.125, 1.7,
-];
-
-/// Generated input sets for a node: several sets per dynamic width, values from `POOL`.
-fn generated_inputs(name: &str, ports: &[(String, PortType)]) -> Vec<Vec<(String, Value)>> {
-    let dynamic = |t: &PortType| {
-        matches!(
-            t,
-            PortType::Dynamic | PortType::DynamicMatrix | PortType::Any
-        )
-    };
-    let has_dynamic = ports.iter().any(|(_, t)| dynamic(t));
-    let widths: &[usize] = if has_dynamic { &[1, 2, 3, 4] } else { &[0] };
-    let mut sets = Vec::new();
-    for &width in widths {
-        for k in 0..3 {
-            let mut set = Vec::new();
-            for (j, (port, ty)) in ports.iter().enumerate() {
-                let ty = match ty {
-                    PortType::Fixed(t) => *t,
-                    t if dynamic(t) => ValueType::vector(width),
-                    _ => continue,
-                };
-                let start = k * 5 + j * 3 + width;
-                let channel = |c: usize| POOL[(start + c * 7) % POOL.len()];
-                let v = match ty {
-                    ValueType::Boolean => Value::Boolean((k + j) % 2 == 0),
-                    ValueType::Float
-                    | ValueType::Vector2
-                    | ValueType::Vector3
-                    | ValueType::Vector4 => {
-                        let n = ty.width().unwrap();
-                        Value::vector(&(0..n).map(channel).collect::<Vec<_>>())
-                    }
-                    _ => continue,
-                };
-                // Swizzle's mask may read any channel: give it a vector4.
-                if name == "Swizzle" && port == "In" {
-                    set.push((port.clone(), Value::Vector4([0.1, -0.2, 0.3, 0.4])));
-                    continue;
-                }
-                set.push((port.clone(), v));
-            }
-            sets.push(set);
-        }
-        if name == "Swizzle" {
-            break;
-        }
-    }
-    sets
-}
-
-fn f(x: f32) -> Value {
-    Value::Float(x)
-}
-fn v2(x: f32, y: f32) -> Value {
-    Value::Vector2([x, y])
-}
-fn v3(x: f32, y: f32, z: f32) -> Value {
-    Value::Vector3([x, y, z])
-}
-fn v4(x: f32, y: f32, z: f32, w: f32) -> Value {
-    Value::Vector4([x, y, z, w])
-}
-
-/// Edge cases per node type, as docs/nodes.md defines them (undefined ones left out).
-fn edge_cases(name: &str) -> Vec<Vec<(&'static str, Value)>> {
-    // Constants are JSON numbers, so infinities and NaN come from the node's own arithmetic.
-    match name {
-        "Add" => vec![
-            vec![("A", f(3e38)), ("B", f(3e38))],
-            vec![("A", v3(0.0, 0.0, 0.0)), ("B", v3(0.0, 0.0, 0.0))],
-        ],
-        "Multiply" => vec![
-            vec![("A", f(1e30)), ("B", f(-1e30))],
-            vec![
-                (
-                    "A",
-                    Value::Matrix3([[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.5, 0.0, 3.0]]),
-                ),
-                ("B", v3(1.0, 2.0, 3.0)),
-            ],
-            vec![
-                ("A", v3(1.0, 2.0, 3.0)),
-                (
-                    "B",
-                    Value::Matrix3([[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.5, 0.0, 3.0]]),
-                ),
-            ],
-            vec![
-                (
-                    "A",
-                    Value::Matrix4([
-                        [1.0, 0.0, 0.0, 0.0],
-                        [0.0, 1.0, 0.0, 0.0],
-                        [0.0, 0.0, 1.0, 0.0],
-                        [1.0, 2.0, 3.0, 1.0],
-                    ]),
-                ),
-                ("B", v4(0.5, 0.25, -1.0, 1.0)),
-            ],
-        ],
-        "Divide" => vec![
-            vec![("A", f(1.0)), ("B", f(0.0))],
-            vec![("A", f(-1.0)), ("B", f(0.0))],
-            vec![("A", f(0.0)), ("B", f(0.0))],
-        ],
-        "Power" => vec![
-            vec![("A", f(2.0)), ("B", f(-1.0))],
-            vec![("A", f(0.0)), ("B", f(2.0))],
-            vec![("A", f(0.0)), ("B", f(-1.0))],
-            vec![("A", f(-2.0)), ("B", f(2.0))],
-            vec![("A", v3(4.0, 0.25, 9.0)), ("B", f(-0.5))],
-        ],
-        "SquareRoot" => vec![
-            vec![("In", f(-1.0))],
-            vec![("In", f(0.0))],
-            vec![("In", f(4.0))],
-        ],
-        "Reciprocal" => vec![
-            vec![("In", f(0.0))],
-            vec![("In", f(-0.0))],
-            vec![("In", f(4.0))],
-        ],
-        "Clamp" => vec![vec![("In", f(0.5)), ("Min", f(2.0)), ("Max", f(1.0))]],
-        "Saturate" => vec![vec![("In", f(-0.5))], vec![("In", f(1.5))]],
-        "Lerp" => vec![vec![("A", f(1.0)), ("B", f(3.0)), ("T", f(1.5))]],
-        "InverseLerp" => vec![
-            vec![("A", f(1.0)), ("B", f(1.0)), ("T", f(2.0))],
-            vec![("A", f(1.0)), ("B", f(1.0)), ("T", f(0.0))],
-            vec![("A", f(1.0)), ("B", f(1.0)), ("T", f(1.0))],
-        ],
-        "Remap" => vec![
-            vec![
-                ("In", f(0.5)),
-                ("InMinMax", v2(1.0, 1.0)),
-                ("OutMinMax", v2(0.0, 1.0)),
-            ],
-            vec![
-                ("In", f(1.0)),
-                ("InMinMax", v2(1.0, 1.0)),
-                ("OutMinMax", v2(0.0, 1.0)),
-            ],
-            vec![
-                ("In", f(3.0)),
-                ("InMinMax", v2(0.0, 2.0)),
-                ("OutMinMax", v2(-1.0, 1.0)),
-            ],
-        ],
-        "Step" => vec![
-            vec![("Edge", f(0.5)), ("In", f(0.5))],
-            vec![("Edge", f(0.5)), ("In", f(0.25))],
-        ],
-        "Smoothstep" => vec![
-            vec![("Edge1", f(1.0)), ("Edge2", f(1.0)), ("In", f(0.5))],
-            vec![("Edge1", f(1.0)), ("Edge2", f(1.0)), ("In", f(1.5))],
-            vec![("Edge1", f(1.0)), ("Edge2", f(0.0)), ("In", f(0.25))],
-            vec![("Edge1", f(0.0)), ("Edge2", f(1.0)), ("In", f(0.25))],
-        ],
-        "Ceiling" => vec![vec![("In", f(-0.5))]],
-        "Round" => vec![
-            vec![("In", f(2.5))],
-            vec![("In", f(3.5))],
-            vec![("In", f(-2.5))],
-        ],
-        "Fraction" => vec![vec![("In", f(-0.25))]],
-        "Modulo" => vec![
-            vec![("A", f(-3.5)), ("B", f(2.0))],
-            vec![("A", f(3.0)), ("B", f(0.0))],
-        ],
-        "Exponential" => vec![vec![("In", f(200.0))]],
-        "Log" => vec![
-            vec![("In", f(0.0))],
-            vec![("In", f(-1.0))],
-            vec![("In", f(100.0))],
-        ],
-        "Posterize" => vec![
-            vec![("In", f(0.3)), ("Steps", f(0.0))],
-            vec![("In", f(0.7)), ("Steps", f(4.0))],
-        ],
-        "Normalize" => vec![vec![("In", v3(0.0, 0.0, 0.0))], vec![("In", f(-3.0))]],
-        "Length" => vec![
-            vec![("In", v3(0.0, 0.0, 0.0))],
-            vec![("In", v4(1.0, 2.0, 2.0, 4.0))],
-        ],
-        "CrossProduct" => vec![vec![("A", v3(1.0, 0.0, 0.0)), ("B", v3(0.0, 1.0, 0.0))]],
-        "Reflect" => vec![vec![
-            ("In", v3(1.0, -1.0, 0.0)),
-            ("Normal", v3(0.0, 1.0, 0.0)),
-        ]],
-        "FresnelEffect" => vec![
-            vec![
-                ("Normal", v3(0.0, 0.0, 1.0)),
-                ("ViewDir", v3(0.0, 0.0, -1.0)),
-                ("Power", f(2.0)),
-            ],
-            vec![
-                ("Normal", v3(0.0, 0.0, 2.0)),
-                ("ViewDir", v3(0.0, 1.0, 1.0)),
-                ("Power", f(3.0)),
-            ],
-            vec![
-                ("Normal", v3(0.0, 0.0, 0.0)),
-                ("ViewDir", v3(0.0, 0.0, 1.0)),
-                ("Power", f(1.0)),
-            ],
-        ],
-        "NormalBlend" => vec![
-            vec![("A", v3(0.0, 0.0, -1.0)), ("B", v3(0.0, 0.0, 1.0))],
-            vec![("A", v3(0.3, 0.1, 0.9)), ("B", v3(-0.2, 0.4, 0.8))],
-        ],
-        "NormalStrength" => vec![vec![("In", v3(0.2, 0.3, 0.9)), ("Strength", f(0.0))]],
-        "ColorspaceConversion" => vec![
-            vec![("In", v3(0.5, 0.5, 0.5))],
-            vec![("In", v3(-0.2, 0.02, 1.0))],
-            vec![("In", v3(0.0, 0.0, 0.0))],
-        ],
-        "Blend" => vec![
-            vec![("Base", f(0.0)), ("Blend", f(0.5)), ("Opacity", f(1.0))],
-            vec![("Base", f(0.5)), ("Blend", f(1.0)), ("Opacity", f(0.5))],
-            vec![("Base", f(0.6)), ("Blend", f(0.25)), ("Opacity", f(0.0))],
-            vec![
-                ("Base", v3(0.2, 0.6, 0.9)),
-                ("Blend", v3(0.7, 0.3, 0.5)),
-                ("Opacity", f(0.8)),
-            ],
-        ],
-        "Hue" => vec![
-            vec![("In", v3(1.0, 0.0, 0.0)), ("Offset", f(120.0))],
-            vec![("In", v3(0.5, 0.5, 0.5)), ("Offset", f(-90.0))],
-        ],
-        "Saturation" => vec![
-            vec![("In", v3(0.2, 0.6, 0.9)), ("Saturation", f(0.0))],
-            vec![("In", v3(0.2, 0.6, 0.9)), ("Saturation", f(2.0))],
-        ],
-        "Contrast" => vec![vec![("In", v3(0.2, 0.6, 0.9)), ("Contrast", f(0.0))]],
-        "Comparison" => vec![vec![("A", f(1.0)), ("B", f(1.0))]],
-        "Split" => vec![vec![("In", v2(0.25, -0.5))]],
-        "DotProduct" => vec![vec![("A", v3(0.0, 0.0, 0.0)), ("B", v3(1.0, 2.0, 3.0))]],
-        "Distance" => vec![vec![("A", v3(1.0, 2.0, 3.0)), ("B", v3(1.0, 2.0, 3.0))]],
-        _ => Vec::new(),
-    }
-}
-
-/// Cases docs/nodes.md calls undefined (not compared), and generated inputs outside a
-/// formula's well-conditioned range.
-fn skip(name: &str, settings: &Map<String, J>, inputs: &[(String, Value)]) -> bool {
-    let get = |p: &str| {
-        inputs
-            .iter()
-            .find(|(n, _)| n == p)
-            .map(|(_, v)| v.channels())
-    };
-    let any2 = |a: &str, b: &str, pred: &dyn Fn(f32, f32) -> bool| -> bool {
-        match (get(a), get(b)) {
-            (Some(x), Some(y)) => {
-                let n = x.len().max(y.len());
-                (0..n).any(|i| {
-                    let xi = x[if x.len() == 1 { 0 } else { i }];
-                    let yi = y[if y.len() == 1 { 0 } else { i }];
-                    pred(xi, yi)
-                })
-            }
-            _ => false,
-        }
-    };
-    match name {
-        // pow(0, 0) is undefined. DISCREPANCY: docs/nodes.md defines pow(A < 0, B) as NaN, but
-        // lavapipe's pow gives the real power for integer exponents (pow(-2, 2) = 4,
-        // pow(-0.6, -2) = 2.78); WGSL leaves negative bases indeterminate, so they are not
-        // compared until the docs mark them undefined (or the code guards them).
-        "Power" => any2("A", "B", &|a, b| (a == 0.0 && b == 0.0) || a < 0.0),
-        // Power 0 with dot = 1 is pow(0, 0). Zero vectors: normalize gives NaN, and
-        // saturate(NaN) is undefined (lavapipe gives 0, so the result is 1, not the NaN the
-        // docs list): not compared.
-        "FresnelEffect" => {
-            get("Power").is_some_and(|p| p[0] == 0.0)
-                || ["Normal", "ViewDir"]
-                    .iter()
-                    .any(|p| get(p).is_some_and(|v| v.iter().all(|x| *x == 0.0)))
-        }
-        // Exactly at equal edges: 0 / 0, undefined.
-        "Smoothstep" => {
-            let (e1, e2, x) = (get("Edge1"), get("Edge2"), get("In"));
-            match (e1, e2, x) {
-                (Some(a), Some(b), Some(x)) => (0..a.len().max(b.len()).max(x.len())).any(|i| {
-                    let c = |v: &Vec<f32>| v[if v.len() == 1 { 0 } else { i }];
-                    c(&a) == c(&b) && c(&a) == c(&x)
-                }),
-                _ => false,
-            }
-        }
-        // SoftLight takes sqrt(Base) of negative generated bases (NaN in one branch, multiplied
-        // by 0): the CPU and GPU agree only where Base >= 0; edge cases cover the mode.
-        "Blend" => {
-            settings.get("mode").and_then(|m| m.as_str()) == Some("SoftLight")
-                && get("Base").is_some_and(|b| b.iter().any(|x| *x < 0.0))
-        }
-        _ => false,
-    }
-}
-
-struct NodeCase {
-    label: String,
-    graph: Arc<ResolvedGraph>,
-}
-
-fn input_ports(name: &str, settings: &Map<String, J>) -> Vec<(String, PortType)> {
-    let first: &[(&str, Value)] = if name == "Swizzle" {
-        &[("In", Value::Vector4([0.0; 4]))]
-    } else {
-        &[]
-    };
-    let graph = single_node_graph(name, settings.clone(), first)
-        .unwrap_or_else(|e| panic!("{name} {settings:?}: {e}"));
-    let spec = graph.nodes[graph.node("node").unwrap()]
-        .spec
-        .clone()
-        .unwrap();
-    spec.inputs.iter().map(|p| (p.name.clone(), p.ty)).collect()
-}
-
-/// Renders every output of a one-node graph and compares it with the CPU reference. Returns the
-/// number of (output, case) comparisons and the failures.
-fn check_node(ctx: &GpuContext, case: &NodeCase, failures: &mut Vec<String>) -> usize {
-    let graph = &case.graph;
-    let spec = graph.nodes[graph.node("node").unwrap()]
-        .spec
-        .clone()
-        .unwrap();
-    let mut checked = 0;
-    for port in &spec.outputs {
+/// Renders a grid of (node id, output) previews of `graph` and compares each cell with the CPU
+/// reference. Returns the number of comparisons.
+fn check_grid(
+    ctx: &GpuContext,
+    graph: &Arc<ResolvedGraph>,
+    cells: &[(String, String, String, f32)],
+    failures: &mut Vec<String>,
+) -> usize {
+    let outputs: Vec<(&str, &str)> = cells
+        .iter()
+        .map(|(n, p, _, _)| (n.as_str(), p.as_str()))
+        .collect();
+    let compiled = compile_preview_grid(graph, &outputs, GRID, true)
+        .unwrap_or_else(|e| panic!("grid of {}: {e}", cells[0].2));
+    let rgba = render(ctx, compiled, PreviewMesh::Quad, GRID);
+    for (i, (node, port, label, tol)) in cells.iter().enumerate() {
         let want = graph
-            .evaluate("node", &port.name, &EvalContext::default())
-            .unwrap_or_else(|e| panic!("{} {}: CPU reference: {e}", case.label, port.name));
-        let compiled = compile_preview_with(
-            graph,
-            PreviewOptions {
-                node: "node",
-                port: Some(&port.name),
-                keep_alpha: true,
-            },
-        )
-        .unwrap_or_else(|e| panic!("{} {}: {e}", case.label, port.name));
-        let rgba = render(ctx, compiled, PreviewMesh::Quad, SIZE);
-        let got = pixel(&rgba, SIZE, SIZE / 2, SIZE / 2);
+            .evaluate(node, port, &EvalContext::default())
+            .unwrap_or_else(|e| panic!("{label} {port}: CPU reference: {e}"));
         let expected = preview_color(&want, true);
-        if !colour_close(got, expected) {
+        let got = pixel(&rgba, GRID, i as u32 % GRID, i as u32 / GRID);
+        if !(0..4).all(|c| close_within(got[c], expected[c], *tol)) {
             failures.push(format!(
-                "{} port {}: GPU {got:?}, CPU {expected:?} ({want:?})",
-                case.label, port.name
+                "{label} port {port}: GPU {got:?}, CPU {expected:?} ({want:?})"
             ));
         }
-        checked += 1;
     }
-    checked
+    cells.len()
 }
 
+/// Every node's outputs over generated inputs and edge cases (test_support's tables) against
+/// its CPU reference, many cases per grid render.
 #[test]
 fn every_node_matches_its_cpu_reference_on_the_gpu() {
     let ctx = gpu();
-    let mut cases = Vec::new();
     let mut covered = BTreeSet::new();
+    let mut cases = Vec::new();
     for def in library() {
-        if UNTESTED.contains(&def.name)
-            || matches!(
-                def.name,
-                "SampleTexture2D" | "SampleTexture2DLOD" | "DDX" | "DDY" | "DDXY" | "UV"
-            )
-        {
+        if gpu_not_generated(def.name).is_some() {
             continue;
         }
-        for settings in settings_for(def.name) {
-            let ports = input_ports(def.name, &settings);
-            let mut sets = generated_inputs(def.name, &ports);
-            for edge in edge_cases(def.name) {
-                sets.push(edge.into_iter().map(|(p, v)| (p.to_string(), v)).collect());
-            }
-            for set in sets {
-                if skip(def.name, &settings, &set) {
-                    continue;
-                }
-                let inputs: Vec<(&str, Value)> =
-                    set.iter().map(|(p, v)| (p.as_str(), *v)).collect();
-                let graph = single_node_graph(def.name, settings.clone(), &inputs)
-                    .unwrap_or_else(|e| panic!("{} {settings:?} {inputs:?}: {e}", def.name));
-                cases.push(NodeCase {
-                    label: format!("{} {settings:?} {inputs:?}", def.name),
-                    graph,
-                });
-            }
-        }
+        cases.extend(test_support::gpu_cases(def.name));
         covered.insert(def.name);
     }
+    // Pack cases into grids of at most GRID x GRID outputs.
     let mut failures = Vec::new();
     let mut checked = 0;
-    for case in &cases {
-        checked += check_node(&ctx, case, &mut failures);
+    let mut grids = 0;
+    let mut start = 0;
+    while start < cases.len() {
+        let mut end = start;
+        let mut cells = 0;
+        while end < cases.len() {
+            let n = outputs_of(&cases[end]);
+            if cells + n > (GRID * GRID) as usize {
+                break;
+            }
+            cells += n;
+            end += 1;
+        }
+        let chunk = &cases[start..end];
+        let graph = test_support::grid_graph(chunk).unwrap_or_else(|e| panic!("{e}"));
+        let mut cells = Vec::new();
+        for (i, case) in chunk.iter().enumerate() {
+            let id = format!("c{i}");
+            let spec = graph.nodes[graph.node(&id).unwrap()].spec.clone().unwrap();
+            let tol = test_support::gpu_tolerance(case.node_type, &case.settings);
+            for port in &spec.outputs {
+                cells.push((id.clone(), port.name.clone(), case.label(), tol));
+            }
+        }
+        checked += check_grid(&ctx, &graph, &cells, &mut failures);
+        grids += 1;
+        start = end;
     }
 
     // UV on the quad: uv (0, 0) is the top-left, so pixel (x, y) has uv ((x + .5) / 8, (y + .5) / 8).
@@ -603,14 +163,19 @@ fn every_node_matches_its_cpu_reference_on_the_gpu() {
     }
     covered.insert("UV");
 
-    // No CPU reference: derivatives of a constant are 0; the white default texture samples 1.
+    // No CPU reference: derivatives of a constant are 0; the white default texture samples 1;
+    // the preview quad faces the camera.
     for (name, want) in [
         ("DDX", [0.0, 0.0, 0.0, 1.0]),
         ("DDY", [0.0, 0.0, 0.0, 1.0]),
         ("DDXY", [0.0, 0.0, 0.0, 1.0]),
         ("SampleTexture2D", [1.0; 4]),
         ("SampleTexture2DLOD", [1.0; 4]),
+        ("IsFrontFace", [1.0; 4]),
     ] {
+        if penumbra_graph::nodes::node_def(name).is_none() {
+            continue;
+        }
         let inputs = if name.starts_with("DD") {
             vec![("In", v3(0.5, -2.0, 3.0))]
         } else {
@@ -638,27 +203,37 @@ fn every_node_matches_its_cpu_reference_on_the_gpu() {
     let library_names: BTreeSet<&str> = library().iter().map(|d| d.name).collect();
     let missing: Vec<&&str> = library_names
         .iter()
-        .filter(|n| !covered.contains(*n) && !UNTESTED.contains(*n))
+        .filter(|n| !covered.contains(*n) && gpu_not_generated(n).is_none())
         .collect();
     println!(
-        "graph nodes on the GPU: {} of {} node types, {} one-node graphs, {checked} comparisons; \
-         not compared: {UNTESTED:?}",
+        "graph nodes on the GPU: {} of {} node types compared, {} one-node cases in {grids} grid \
+         renders, {checked} comparisons; checked otherwise: {:?}",
         covered.len(),
         library_names.len(),
-        cases.len() + 9,
+        cases.len(),
+        test_support::GPU_NOT_GENERATED
     );
     assert!(
         missing.is_empty(),
         "node types neither tested nor listed: {missing:?}"
     );
-    assert!(covered.len() + UNTESTED.len() == library_names.len());
-    assert!(checked > 500, "only {checked} comparisons");
+    assert!(checked > 1000, "only {checked} comparisons");
     assert!(
         failures.is_empty(),
         "{} of {checked} GPU values differ from the CPU reference:\n{}",
         failures.len(),
         failures.join("\n")
     );
+}
+
+fn v3(x: f32, y: f32, z: f32) -> Value {
+    Value::Vector3([x, y, z])
+}
+
+fn outputs_of(case: &test_support::NodeCase) -> usize {
+    let def = penumbra_graph::nodes::node_def(case.node_type).unwrap();
+    let spec = (def.build)(&penumbra_graph::nodes::Settings::new(&case.settings)).unwrap();
+    spec.outputs.len()
 }
 
 // ---- type rules -----------------------------------------------------------------------------------

@@ -15,6 +15,7 @@ use crate::eval::{
 use crate::types::{Value, ValueType};
 
 /// A node type of the library.
+#[derive(Clone, Copy)]
 pub struct NodeDef {
     /// Unity's node name without spaces (`FresnelEffect`).
     pub name: &'static str,
@@ -27,54 +28,73 @@ pub struct NodeDef {
     pub build: fn(&Settings<'_>) -> Result<NodeSpec, String>,
 }
 
-/// Every node type.
+/// Every node type: this file's table, then the tables of the other node files.
 pub fn library() -> &'static [NodeDef] {
-    LIBRARY
+    static ALL: std::sync::OnceLock<Vec<NodeDef>> = std::sync::OnceLock::new();
+    ALL.get_or_init(|| {
+        let mut all: Vec<NodeDef> = Vec::new();
+        for table in [
+            LIBRARY,
+            super::math::NODES,
+            super::uv::NODES,
+            super::procedural::NODES,
+            super::artistic::NODES,
+            super::utility::NODES,
+        ] {
+            all.extend(table.iter().copied());
+        }
+        all
+    })
 }
 
 /// The node type with this name.
 pub fn node_def(name: &str) -> Option<&'static NodeDef> {
-    LIBRARY.iter().find(|d| d.name == name)
+    library().iter().find(|d| d.name == name)
 }
 
 // ---- port helpers ---------------------------------------------------------------------------
 
-const F: ValueType = ValueType::Float;
-const V2: ValueType = ValueType::Vector2;
-const V3: ValueType = ValueType::Vector3;
-const V4: ValueType = ValueType::Vector4;
+pub(super) const F: ValueType = ValueType::Float;
+pub(super) const V2: ValueType = ValueType::Vector2;
+pub(super) const V3: ValueType = ValueType::Vector3;
+pub(super) const V4: ValueType = ValueType::Vector4;
 
-fn dynv(name: &str, x: f32) -> PortSpec {
+pub(super) fn dynv(name: &str, x: f32) -> PortSpec {
     PortSpec::new(name, PortType::Dynamic, PortDefault::Value(Value::Float(x)))
 }
-fn fixed(name: &str, v: Value) -> PortSpec {
+pub(super) fn fixed(name: &str, v: Value) -> PortSpec {
     PortSpec::new(name, PortType::Fixed(v.ty()), PortDefault::Value(v))
 }
-fn float(name: &str, x: f32) -> PortSpec {
+pub(super) fn float(name: &str, x: f32) -> PortSpec {
     fixed(name, Value::Float(x))
 }
-fn vec3p(name: &str, v: [f32; 3]) -> PortSpec {
+pub(super) fn vec3p(name: &str, v: [f32; 3]) -> PortSpec {
     fixed(name, Value::Vector3(v))
 }
-fn bound(name: &str, b: Binding) -> PortSpec {
+pub(super) fn bound(name: &str, b: Binding) -> PortSpec {
     PortSpec::new(name, PortType::Fixed(b.ty()), PortDefault::Binding(b))
 }
-fn required(name: &str, ty: ValueType) -> PortSpec {
+pub(super) fn required(name: &str, ty: ValueType) -> PortSpec {
     PortSpec::new(name, PortType::Fixed(ty), PortDefault::Required)
 }
-fn out(name: &str, ty: ValueType) -> PortSpec {
+pub(super) fn out(name: &str, ty: ValueType) -> PortSpec {
     PortSpec::new(name, PortType::Fixed(ty), PortDefault::Required)
 }
-fn dout(name: &str) -> PortSpec {
+pub(super) fn dout(name: &str) -> PortSpec {
     PortSpec::new(name, PortType::Dynamic, PortDefault::Required)
 }
 
-fn unary(expr: &str, f: fn(f32) -> f32) -> NodeSpec {
+pub(super) fn unary(expr: &str, f: fn(f32) -> f32) -> NodeSpec {
     NodeSpec::new(vec![dynv("In", 0.0)], vec![dout("Out")], Code::expr(expr))
         .eval(move |a| Ok(vec![map1(&a.inputs[0], f)]))
 }
 
-fn binary(a: (&str, f32), b: (&str, f32), expr: &str, f: fn(f32, f32) -> f32) -> NodeSpec {
+pub(super) fn binary(
+    a: (&str, f32),
+    b: (&str, f32),
+    expr: &str,
+    f: fn(f32, f32) -> f32,
+) -> NodeSpec {
     NodeSpec::new(
         vec![dynv(a.0, a.1), dynv(b.0, b.1)],
         vec![dout("Out")],
@@ -83,7 +103,11 @@ fn binary(a: (&str, f32), b: (&str, f32), expr: &str, f: fn(f32, f32) -> f32) ->
     .eval(move |a| Ok(vec![map2(&a.inputs[0], &a.inputs[1], f)]))
 }
 
-fn ternary(ports: [(&str, f32); 3], expr: &str, f: fn(f32, f32, f32) -> f32) -> NodeSpec {
+pub(super) fn ternary(
+    ports: [(&str, f32); 3],
+    expr: &str,
+    f: fn(f32, f32, f32) -> f32,
+) -> NodeSpec {
     NodeSpec::new(
         ports.iter().map(|(n, d)| dynv(n, *d)).collect(),
         vec![dout("Out")],
@@ -93,7 +117,7 @@ fn ternary(ports: [(&str, f32); 3], expr: &str, f: fn(f32, f32, f32) -> f32) -> 
 }
 
 /// A node with no inputs reading one `GraphInputs` field or uniform.
-fn input_node(outputs: Vec<PortSpec>, exprs: &[&str], fields: &[Field]) -> NodeSpec {
+pub(super) fn input_node(outputs: Vec<PortSpec>, exprs: &[&str], fields: &[Field]) -> NodeSpec {
     NodeSpec::new(vec![], outputs, Code::exprs(exprs)).requires(fields)
 }
 
@@ -103,7 +127,7 @@ fn field_eval(field: Field) -> impl Fn(&EvalArgs<'_>) -> Result<Vec<Value>, Stri
 
 // ---- vector helpers for dynamic-width code ------------------------------------------------------
 
-fn dot_values(a: &Value, b: &Value) -> f32 {
+pub(super) fn dot_values(a: &Value, b: &Value) -> f32 {
     a.channels()
         .iter()
         .zip(b.channels())
@@ -111,7 +135,7 @@ fn dot_values(a: &Value, b: &Value) -> f32 {
         .sum()
 }
 
-fn length_value(a: &Value) -> f32 {
+pub(super) fn length_value(a: &Value) -> f32 {
     dot_values(a, a).sqrt()
 }
 
@@ -119,6 +143,85 @@ fn length_value(a: &Value) -> f32 {
 
 const SPACES: &[&str] = &["object", "world", "view", "tangent", "absolute_world"];
 const SPACES3: &[&str] = &["object", "world", "view", "tangent"];
+const CONVERSIONS: &[&str] = &["position", "direction", "normal"];
+const COLOR_SPACES: &[&str] = &["rgb", "linear", "hsv"];
+const COLOR_MODES: &[&str] = &["default", "hdr"];
+const MATRICES: &[&str] = &[
+    "model",
+    "inverse_model",
+    "view",
+    "projection",
+    "view_projection",
+];
+const UV_CHANNELS: &[&str] = &["UV0"];
+const SCREEN_MODES: &[&str] = &["default", "raw", "center", "tiled"];
+const TEXTURE_TYPES: &[&str] = &["default", "normal"];
+const NORMAL_SPACES: &[&str] = &["tangent", "object"];
+const FILTERS: &[&str] = &["Point", "Linear", "Trilinear"];
+const WRAPS: &[&str] = &["Repeat", "Clamp", "Mirror"];
+const RECIPROCAL_METHODS: &[&str] = &["default", "fast"];
+const EXP_BASES: &[&str] = &["BaseE", "Base2"];
+const LOG_BASES: &[&str] = &["BaseE", "Base2", "Base10"];
+const NORMAL_BLEND_MODES: &[&str] = &["default", "reoriented"];
+const HUE_RANGES: &[&str] = &["degrees", "normalized"];
+const COMPARISONS: &[&str] = &[
+    "Equal",
+    "NotEqual",
+    "Less",
+    "LessOrEqual",
+    "Greater",
+    "GreaterOrEqual",
+];
+
+/// Every choice setting: (node type, setting, its options). The builders read the same lists,
+/// and `choices_match_the_builders` checks this table against them.
+pub(super) static CHOICES: &[(&str, &str, &[&str])] = &[
+    ("Position", "space", SPACES),
+    ("NormalVector", "space", SPACES3),
+    ("TangentVector", "space", SPACES3),
+    ("BitangentVector", "space", SPACES3),
+    ("ViewDirection", "space", SPACES3),
+    ("Transform", "from", SPACES),
+    ("Transform", "to", SPACES),
+    ("Transform", "conversion", CONVERSIONS),
+    ("ColorspaceConversion", "from", COLOR_SPACES),
+    ("ColorspaceConversion", "to", COLOR_SPACES),
+    ("Blend", "mode", BLEND_MODES),
+    ("Color", "mode", COLOR_MODES),
+    ("TransformationMatrix", "matrix", MATRICES),
+    ("UV", "channel", UV_CHANNELS),
+    ("ScreenPosition", "mode", SCREEN_MODES),
+    ("SampleTexture2D", "texture_type", TEXTURE_TYPES),
+    ("SampleTexture2D", "space", NORMAL_SPACES),
+    ("SampleTexture2DLOD", "texture_type", TEXTURE_TYPES),
+    ("SampleTexture2DLOD", "space", NORMAL_SPACES),
+    ("SamplerState", "filter", FILTERS),
+    ("SamplerState", "wrap", WRAPS),
+    ("Reciprocal", "method", RECIPROCAL_METHODS),
+    ("Exponential", "base", EXP_BASES),
+    ("Log", "base", LOG_BASES),
+    ("NormalBlend", "mode", NORMAL_BLEND_MODES),
+    ("NormalUnpack", "space", NORMAL_SPACES),
+    ("Hue", "range", HUE_RANGES),
+    ("Comparison", "operation", COMPARISONS),
+];
+
+/// The choice settings of a node type and their options, in table order.
+pub fn choices(node: &str) -> Vec<(&'static str, &'static [&'static str])> {
+    [
+        CHOICES,
+        super::math::CHOICES,
+        super::uv::CHOICES,
+        super::procedural::CHOICES,
+        super::artistic::CHOICES,
+        super::utility::CHOICES,
+    ]
+    .iter()
+    .flat_map(|t| t.iter())
+    .filter(|(n, _, _)| *n == node)
+    .map(|(_, k, o)| (*k, *o))
+    .collect()
+}
 
 /// (expression, field) of a Position/Normal/Tangent/Bitangent/ViewDirection node in a space.
 fn space_expr(vector: &str, space: &str) -> (&'static str, Option<Field>) {
@@ -179,11 +282,7 @@ fn geometry_node(vector: &'static str, s: &Settings<'_>) -> Result<NodeSpec, Str
 fn transform_node(s: &Settings<'_>) -> Result<NodeSpec, String> {
     let from = s.choice("from", SPACES, "object")?;
     let to = s.choice("to", SPACES, "world")?;
-    let conversion = s.choice(
-        "conversion",
-        &["position", "direction", "normal"],
-        "position",
-    )?;
+    let conversion = s.choice("conversion", CONVERSIONS, "position")?;
     let normalize = s.boolean("normalize", true)?;
     let canon = |sp: &'static str| if sp == "absolute_world" { "world" } else { sp };
     let (from, to) = (canon(from), canon(to));
@@ -330,9 +429,8 @@ fn transform_node(s: &Settings<'_>) -> Result<NodeSpec, String> {
 // ---- colour -----------------------------------------------------------------------------------
 
 fn colorspace_node(s: &Settings<'_>) -> Result<NodeSpec, String> {
-    const SPACES: &[&str] = &["rgb", "linear", "hsv"];
-    let from = s.choice("from", SPACES, "rgb")?;
-    let to = s.choice("to", SPACES, "linear")?;
+    let from = s.choice("from", COLOR_SPACES, "rgb")?;
+    let to = s.choice("to", COLOR_SPACES, "linear")?;
     let (expr, helpers): (&str, &[&'static str]) = match (from, to) {
         (a, b) if a == b => ("{In}", &[]),
         ("rgb", "linear") => ("sg_srgb_to_linear({In})", &["sg_srgb_to_linear"]),
@@ -501,18 +599,7 @@ fn blend_node(s: &Settings<'_>) -> Result<NodeSpec, String> {
 
 // ---- the table --------------------------------------------------------------------------------
 
-macro_rules! node {
-    ($name:literal, $cat:ident, [$($s:literal),*], $build:expr) => {
-        NodeDef {
-            name: $name,
-            category: Category::$cat,
-            settings: &[$($s),*],
-            build: $build,
-        }
-    };
-}
-
-fn special(_: &Settings<'_>) -> Result<NodeSpec, String> {
+pub(super) fn special(_: &Settings<'_>) -> Result<NodeSpec, String> {
     Err("this node is built by the compiler".into())
 }
 
@@ -571,7 +658,7 @@ static LIBRARY: &[NodeDef] = &[
     ])])))),
     node!("Color", Input, ["value", "mode"], |s| {
         let v = s.value("value", V4, Value::Vector4([1.0; 4]))?;
-        s.choice("mode", &["default", "hdr"], "default")?;
+        s.choice("mode", COLOR_MODES, "default")?;
         Ok(
             NodeSpec::new(vec![], vec![out("Out", V4)], Code::expr(&v.wgsl()))
                 .eval(move |_| Ok(vec![v])),
@@ -613,17 +700,7 @@ static LIBRARY: &[NodeDef] = &[
         .eval(move |_| Ok(vec![v])))
     }),
     node!("TransformationMatrix", Input, ["matrix"], |s| {
-        let m = s.choice(
-            "matrix",
-            &[
-                "model",
-                "inverse_model",
-                "view",
-                "projection",
-                "view_projection",
-            ],
-            "model",
-        )?;
+        let m = s.choice("matrix", MATRICES, "model")?;
         let expr = match m {
             "model" => "globals::object.object_to_world",
             "inverse_model" => "globals::object.world_to_object",
@@ -675,7 +752,7 @@ static LIBRARY: &[NodeDef] = &[
             .collect())
     }))),
     node!("UV", Input, ["channel"], |s| {
-        s.choice("channel", &["UV0"], "UV0")?;
+        s.choice("channel", UV_CHANNELS, "UV0")?;
         Ok(input_node(vec![out("Out", V4)], &["IN.uv0"], &[Field::Uv0])
             .eval(field_eval(Field::Uv0)))
     }),
@@ -696,7 +773,7 @@ static LIBRARY: &[NodeDef] = &[
         "view", s
     )),
     node!("ScreenPosition", Input, ["mode"], |s| {
-        let mode = s.choice("mode", &["default", "raw", "center", "tiled"], "default")?;
+        let mode = s.choice("mode", SCREEN_MODES, "default")?;
         let lines = match mode {
             "default" => "let {@Out} = vec4<f32>(IN.screen_position.xy / IN.screen_position.w, 0.0, 0.0);",
             "raw" => "let {@Out} = IN.screen_position;",
@@ -767,8 +844,8 @@ static LIBRARY: &[NodeDef] = &[
     ])))
     }),
     node!("SampleTexture2D", Input, ["texture_type", "space"], |s| {
-        let normal = s.choice("texture_type", &["default", "normal"], "default")? == "normal";
-        s.choice("space", &["tangent", "object"], "tangent")?;
+        let normal = s.choice("texture_type", TEXTURE_TYPES, "default")? == "normal";
+        s.choice("space", NORMAL_SPACES, "tangent")?;
         let sample = "textureSample({Texture}, {Sampler}, {UV})";
         Ok(texture_node(sample, normal, false).fragment_only(
             "samples with an implicit LOD (screen-space derivatives); use SampleTexture2DLOD in the vertex stage",
@@ -779,8 +856,8 @@ static LIBRARY: &[NodeDef] = &[
         Input,
         ["texture_type", "space"],
         |s| {
-            let normal = s.choice("texture_type", &["default", "normal"], "default")? == "normal";
-            s.choice("space", &["tangent", "object"], "tangent")?;
+            let normal = s.choice("texture_type", TEXTURE_TYPES, "default")? == "normal";
+            s.choice("space", NORMAL_SPACES, "tangent")?;
             Ok(texture_node(
                 "textureSampleLevel({Texture}, {Sampler}, {UV}, {LOD})",
                 normal,
@@ -789,13 +866,13 @@ static LIBRARY: &[NodeDef] = &[
         }
     ),
     node!("SamplerState", Input, ["filter", "wrap"], |s| {
-        let filter = s.choice("filter", &["Point", "Linear", "Trilinear"], "Linear")?;
+        let filter = s.choice("filter", FILTERS, "Linear")?;
         let filter = if filter == "Trilinear" {
             "Linear"
         } else {
             filter
         };
-        let wrap = s.choice("wrap", &["Repeat", "Clamp", "Mirror"], "Repeat")?;
+        let wrap = s.choice("wrap", WRAPS, "Repeat")?;
         let mut spec = NodeSpec::new(
             vec![],
             vec![out("Out", ValueType::Sampler)],
@@ -862,7 +939,7 @@ static LIBRARY: &[NodeDef] = &[
     node!("Absolute", Math, [], |_| Ok(unary("abs({In})", f32::abs))),
     node!("Negate", Math, [], |_| Ok(unary("-({In})", |x| -x))),
     node!("Reciprocal", Math, ["method"], |s| {
-        s.choice("method", &["default", "fast"], "default")?;
+        s.choice("method", RECIPROCAL_METHODS, "default")?;
         Ok(unary("1.0 / {In}", |x| 1.0 / x))
     }),
     node!("OneMinus", Math, [], |_| Ok(
@@ -942,21 +1019,19 @@ static LIBRARY: &[NodeDef] = &[
     node!("Sine", Math, [], |_| Ok(unary("sin({In})", f32::sin))),
     node!("Cosine", Math, [], |_| Ok(unary("cos({In})", f32::cos))),
     node!("Exponential", Math, ["base"], |s| {
-        Ok(match s.choice("base", &["BaseE", "Base2"], "BaseE")? {
+        Ok(match s.choice("base", EXP_BASES, "BaseE")? {
             "BaseE" => unary("exp({In})", f32::exp),
             _ => unary("exp2({In})", f32::exp2),
         })
     }),
     node!("Log", Math, ["base"], |s| {
-        Ok(
-            match s.choice("base", &["BaseE", "Base2", "Base10"], "BaseE")? {
-                "BaseE" => unary("log({In})", f32::ln),
-                "Base2" => unary("log2({In})", f32::log2),
-                _ => unary("log2({In}) * 0.30102999566398120", |x| {
-                    x.log2() * std::f32::consts::LOG10_2
-                }),
-            },
-        )
+        Ok(match s.choice("base", LOG_BASES, "BaseE")? {
+            "BaseE" => unary("log({In})", f32::ln),
+            "Base2" => unary("log2({In})", f32::log2),
+            _ => unary("log2({In}) * 0.30102999566398120", |x| {
+                x.log2() * std::f32::consts::LOG10_2
+            }),
+        })
     }),
     node!("Posterize", Math, [], |_| Ok(binary(
         ("In", 0.0),
@@ -965,7 +1040,7 @@ static LIBRARY: &[NodeDef] = &[
         |x, s| (x / (1.0 / s)).floor() * (1.0 / s)
     ))),
     // ---- Vector
-    node!("DotProduct", Vector, [], |_| Ok(NodeSpec::new(
+    node!("DotProduct", Math, [], |_| Ok(NodeSpec::new(
         vec![dynv("A", 0.0), dynv("B", 1.0)],
         vec![out("Out", F)],
         Code::Exprs(Arc::new(|ty| Ok(vec![if ty == F {
@@ -978,7 +1053,7 @@ static LIBRARY: &[NodeDef] = &[
         &a.inputs[0],
         &a.inputs[1]
     ))])))),
-    node!("CrossProduct", Vector, [], |_| Ok(NodeSpec::new(
+    node!("CrossProduct", Math, [], |_| Ok(NodeSpec::new(
         vec![vec3p("A", [0.0; 3]), vec3p("B", [0.0, 1.0, 0.0])],
         vec![out("Out", V3)],
         Code::expr("cross({A}, {B})")
@@ -986,7 +1061,7 @@ static LIBRARY: &[NodeDef] = &[
     .eval(|a| Ok(vec![val3(
         v3(&a.inputs[0]).cross(v3(&a.inputs[1]))
     )])))),
-    node!("Normalize", Vector, [], |_| Ok(NodeSpec::new(
+    node!("Normalize", Math, [], |_| Ok(NodeSpec::new(
         vec![dynv("In", 0.0)],
         vec![dout("Out")],
         Code::Exprs(Arc::new(|ty| Ok(vec![if ty == F {
@@ -999,13 +1074,13 @@ static LIBRARY: &[NodeDef] = &[
         let inv = 1.0 / length_value(&a.inputs[0]);
         Ok(vec![map1(&a.inputs[0], |x| x * inv)])
     }))),
-    node!("Length", Vector, [], |_| Ok(NodeSpec::new(
+    node!("Length", Math, [], |_| Ok(NodeSpec::new(
         vec![dynv("In", 0.0)],
         vec![out("Out", F)],
         Code::expr("length({In})")
     )
     .eval(|a| Ok(vec![Value::Float(length_value(&a.inputs[0]))])))),
-    node!("Distance", Vector, [], |_| Ok(NodeSpec::new(
+    node!("Distance", Math, [], |_| Ok(NodeSpec::new(
         vec![dynv("A", 0.0), dynv("B", 1.0)],
         vec![out("Out", F)],
         Code::expr("distance({A}, {B})")
@@ -1014,7 +1089,7 @@ static LIBRARY: &[NodeDef] = &[
         let d = map2(&a.inputs[0], &a.inputs[1], |x, y| x - y);
         Ok(vec![Value::Float(length_value(&d))])
     }))),
-    node!("Reflect", Vector, [], |_| Ok(NodeSpec::new(
+    node!("Reflect", Math, [], |_| Ok(NodeSpec::new(
         vec![dynv("In", 0.0), dynv("Normal", 0.0)],
         vec![dout("Out")],
         Code::Exprs(Arc::new(|ty| Ok(vec![if ty == F {
@@ -1031,11 +1106,11 @@ static LIBRARY: &[NodeDef] = &[
     }))),
     node!(
         "Transform",
-        Vector,
+        Math,
         ["from", "to", "conversion", "normalize"],
         transform_node
     ),
-    node!("FresnelEffect", Vector, [], |_| Ok(NodeSpec::new(
+    node!("FresnelEffect", Math, [], |_| Ok(NodeSpec::new(
         vec![
             bound("Normal", Binding::NormalWS),
             bound("ViewDir", Binding::ViewDirWS),
@@ -1052,8 +1127,8 @@ static LIBRARY: &[NodeDef] = &[
             a.inputs[2].x(),
         ))])
     }))),
-    node!("NormalBlend", Vector, ["mode"], |s| {
-        let reoriented = s.choice("mode", &["default", "reoriented"], "default")? == "reoriented";
+    node!("NormalBlend", Artistic, ["mode"], |s| {
+        let reoriented = s.choice("mode", NORMAL_BLEND_MODES, "default")? == "reoriented";
         let code = if reoriented {
             Code::lines(
                 "let {$}t = {A} + vec3<f32>(0.0, 0.0, 1.0);\n\
@@ -1080,8 +1155,8 @@ static LIBRARY: &[NodeDef] = &[
             Ok(vec![val3(r)])
         }))
     }),
-    node!("NormalUnpack", Vector, ["space"], |s| {
-        s.choice("space", &["tangent", "object"], "tangent")?;
+    node!("NormalUnpack", Artistic, ["space"], |s| {
+        s.choice("space", NORMAL_SPACES, "tangent")?;
         Ok(NodeSpec::new(
             vec![fixed("In", Value::Vector4([0.0; 4]))],
             vec![out("Out", V3)],
@@ -1089,7 +1164,7 @@ static LIBRARY: &[NodeDef] = &[
         )
         .eval(|a| Ok(vec![val3(v3(&a.inputs[0]) * 2.0 - Vec3::ONE)])))
     }),
-    node!("NormalStrength", Vector, [], |_| Ok(NodeSpec::new(
+    node!("NormalStrength", Artistic, [], |_| Ok(NodeSpec::new(
         vec![vec3p("In", [0.0, 0.0, 1.0]), float("Strength", 1.0)],
         vec![out("Out", V3)],
         Code::expr("vec3<f32>({In}.xy * {Strength}, mix(1.0, {In}.z, saturate({Strength})))")
@@ -1099,7 +1174,7 @@ static LIBRARY: &[NodeDef] = &[
         let t = saturate(s);
         Ok(vec![val3(Vec3::new(n.x * s, n.y * s, (1.0 - t) + n.z * t))])
     }))),
-    node!("Split", Vector, [], |_| Ok(NodeSpec::new(
+    node!("Split", Channel, [], |_| Ok(NodeSpec::new(
         vec![dynv("In", 0.0)],
         vec![out("R", F), out("G", F), out("B", F), out("A", F)],
         Code::Exprs(Arc::new(|ty| {
@@ -1127,7 +1202,7 @@ static LIBRARY: &[NodeDef] = &[
             .map(|i| Value::Float(*c.get(i).unwrap_or(&0.0)))
             .collect())
     }))),
-    node!("Combine", Vector, [], |_| Ok(NodeSpec::new(
+    node!("Combine", Channel, [], |_| Ok(NodeSpec::new(
         vec![
             float("R", 0.0),
             float("G", 0.0),
@@ -1149,7 +1224,7 @@ static LIBRARY: &[NodeDef] = &[
             Value::vector(&c[..2]),
         ])
     }))),
-    node!("Swizzle", Vector, ["mask"], |s| {
+    node!("Swizzle", Channel, ["mask"], |s| {
         let mask = s.string("mask")?.unwrap_or("xyzw").to_string();
         let indices: Option<Vec<usize>> = mask.chars().map(swizzle_index).collect();
         let indices = match indices {
@@ -1194,13 +1269,13 @@ static LIBRARY: &[NodeDef] = &[
     // ---- Colour
     node!(
         "ColorspaceConversion",
-        Colour,
+        Artistic,
         ["from", "to"],
         colorspace_node
     ),
-    node!("Blend", Colour, ["mode"], blend_node),
-    node!("Hue", Colour, ["range"], |s| {
-        let degrees = s.choice("range", &["degrees", "normalized"], "degrees")? == "degrees";
+    node!("Blend", Artistic, ["mode"], blend_node),
+    node!("Hue", Artistic, ["range"], |s| {
+        let degrees = s.choice("range", HUE_RANGES, "degrees")? == "degrees";
         let expr = if degrees {
             "sg_hue({In}, {Offset} / 360.0)"
         } else {
@@ -1226,7 +1301,7 @@ static LIBRARY: &[NodeDef] = &[
             Ok(vec![val3(hsv_to_rgb(hsv))])
         }))
     }),
-    node!("Saturation", Colour, [], |_| Ok(NodeSpec::new(
+    node!("Saturation", Artistic, [], |_| Ok(NodeSpec::new(
         vec![vec3p("In", [0.0; 3]), float("Saturation", 1.0)],
         vec![out("Out", V3)],
         Code::lines(
@@ -1241,7 +1316,7 @@ static LIBRARY: &[NodeDef] = &[
             Vec3::splat(luma) + a.inputs[1].x() * (c - Vec3::splat(luma)),
         )])
     }))),
-    node!("Contrast", Colour, [], |_| Ok(NodeSpec::new(
+    node!("Contrast", Artistic, [], |_| Ok(NodeSpec::new(
         vec![vec3p("In", [0.0; 3]), float("Contrast", 1.0)],
         vec![out("Out", V3)],
         Code::lines(
@@ -1272,18 +1347,7 @@ static LIBRARY: &[NodeDef] = &[
         a.inputs[2]
     }])))),
     node!("Comparison", Utility, ["operation"], |s| {
-        let op = s.choice(
-            "operation",
-            &[
-                "Equal",
-                "NotEqual",
-                "Less",
-                "LessOrEqual",
-                "Greater",
-                "GreaterOrEqual",
-            ],
-            "Equal",
-        )?;
+        let op = s.choice("operation", COMPARISONS, "Equal")?;
         let symbol = match op {
             "Equal" => "==",
             "NotEqual" => "!=",
@@ -1333,19 +1397,19 @@ static LIBRARY: &[NodeDef] = &[
         Code::PassThrough
     )
     .eval(|a| Ok(vec![a.inputs[0]])))),
-    node!("DDX", Utility, [], |_| Ok(NodeSpec::new(
+    node!("DDX", Math, [], |_| Ok(NodeSpec::new(
         vec![dynv("In", 0.0)],
         vec![dout("Out")],
         Code::expr("dpdx({In})")
     )
     .fragment_only("uses screen-space derivatives (dpdx)"))),
-    node!("DDY", Utility, [], |_| Ok(NodeSpec::new(
+    node!("DDY", Math, [], |_| Ok(NodeSpec::new(
         vec![dynv("In", 0.0)],
         vec![dout("Out")],
         Code::expr("dpdy({In})")
     )
     .fragment_only("uses screen-space derivatives (dpdy)"))),
-    node!("DDXY", Utility, [], |_| Ok(NodeSpec::new(
+    node!("DDXY", Math, [], |_| Ok(NodeSpec::new(
         vec![dynv("In", 0.0)],
         vec![dout("Out")],
         Code::expr("fwidth({In})")

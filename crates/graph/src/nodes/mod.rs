@@ -4,39 +4,62 @@
 //! Node and port names are Unity Shader Graph's (without spaces); docs/nodes.md lists every node
 //! with its formula and edge cases.
 
+/// A node table entry: name, category, settings, builder.
+macro_rules! node {
+    ($name:literal, $cat:ident, [$($s:literal),*], $build:expr) => {
+        NodeDef {
+            name: $name,
+            category: Category::$cat,
+            settings: &[$($s),*],
+            build: $build,
+        }
+    };
+}
+
+mod artistic;
 mod library;
+mod math;
+mod procedural;
+mod utility;
+mod uv;
 
 use std::sync::Arc;
 
 use crate::eval::EvalContext;
 use crate::types::{Value, ValueType};
 
-pub use library::{library, node_def, NodeDef};
+pub use library::{choices, library, node_def, NodeDef};
 
-/// Node categories, as Unity's node menu groups them.
+/// Node categories: the top level of Unity's Node Library (docs/nodes.md has one section each).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Category {
-    /// Constants, geometry, properties, lights, textures.
+    /// Adjustment, blend, filter, mask, normal and colour-space nodes.
+    Artistic,
+    /// Split, combine, swizzle, flip, append.
+    Channel,
+    /// Constants, geometry, gradients, matrices, PBR values, properties, scene, textures.
     Input,
-    /// Arithmetic and range functions.
+    /// Arithmetic, trigonometry, vectors, waves, derivatives, matrices.
     Math,
-    /// Vector operations, transforms, normals, channels.
-    Vector,
-    /// Colour conversions and adjustments.
-    Colour,
-    /// Keywords, branches, custom functions, sub graphs.
+    /// Noise and shapes.
+    Procedural,
+    /// Logic, keywords, custom functions, sub graphs.
     Utility,
+    /// UV transformations.
+    Uv,
 }
 
 impl Category {
-    /// Display name.
+    /// Display name (Unity's).
     pub fn name(self) -> &'static str {
         match self {
+            Category::Artistic => "Artistic",
+            Category::Channel => "Channel",
             Category::Input => "Input",
             Category::Math => "Math",
-            Category::Vector => "Vector",
-            Category::Colour => "Colour",
+            Category::Procedural => "Procedural",
             Category::Utility => "Utility",
+            Category::Uv => "UV",
         }
     }
 }

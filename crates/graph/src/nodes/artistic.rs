@@ -1,0 +1,435 @@
+//! Unity's Artistic nodes added for parity (Channel Mixer, Invert Colors, Replace Color, White
+//! Balance, Channel Mask, Color Mask, Normal Reconstruct Z, Fade Transition), the Channel node
+//! Flip, and the Input nodes Constant, Integer, Slider, Dielectric Specular, Metal Reflectance
+//! and Blackbody.
+
+use std::sync::Arc;
+
+use glam::{Mat3, Vec3};
+
+use super::library::{dout, dynv, fixed, float, out, vec3p, F, V3};
+use super::{Category, Code, NodeDef, NodeSpec, Settings};
+use crate::eval::{saturate, v3, val3};
+use crate::types::{Value, ValueType};
+
+pub(super) const CONSTANTS: &[&str] = &["PI", "TAU", "PHI", "E", "SQRT2"];
+pub(super) const DIELECTRICS: &[&str] =
+    &["Common", "RustedMetal", "Water", "Ice", "Glass", "Custom"];
+pub(super) const METALS: &[&str] = &[
+    "Iron",
+    "Silver",
+    "Aluminium",
+    "Gold",
+    "Copper",
+    "Chromium",
+    "Nickel",
+    "Titanium",
+    "Cobalt",
+    "Platinum",
+];
+
+pub(super) static CHOICES: &[(&str, &str, &[&str])] = &[
+    ("Constant", "constant", CONSTANTS),
+    ("DielectricSpecular", "material", DIELECTRICS),
+    ("MetalReflectance", "material", METALS),
+];
+
+/// Unity's Constant node values (as its generated code writes them).
+pub fn constant_value(name: &str) -> f32 {
+    match name {
+        "PI" => 3.1415926,
+        "TAU" => 6.28318530,
+        "PHI" => 1.618034,
+        "E" => 2.718282,
+        _ => 1.414214,
+    }
+}
+
+/// Unity's Metal Reflectance values.
+pub fn metal_reflectance(name: &str) -> [f32; 3] {
+    match name {
+        "Iron" => [0.560, 0.570, 0.580],
+        "Silver" => [0.972, 0.960, 0.915],
+        "Aluminium" => [0.913, 0.921, 0.925],
+        "Gold" => [1.000, 0.766, 0.336],
+        "Copper" => [0.955, 0.637, 0.538],
+        "Chromium" => [0.550, 0.556, 0.554],
+        "Nickel" => [0.660, 0.609, 0.526],
+        "Titanium" => [0.542, 0.497, 0.449],
+        "Cobalt" => [0.662, 0.655, 0.634],
+        _ => [0.672, 0.637, 0.585],
+    }
+}
+
+/// Unity's White Balance (LMS, D65 white point).
+pub fn white_balance(c: Vec3, temperature: f32, tint: f32) -> Vec3 {
+    let t1 = temperature * 10.0 / 6.0;
+    let t2 = tint * 10.0 / 6.0;
+    let x = 0.31271 - t1 * if t1 < 0.0 { 0.1 } else { 0.05 };
+    let standard_y = 2.87 * x - 3.0 * x * x - 0.27509507;
+    let y = standard_y + t2 * 0.05;
+    let w1 = Vec3::new(0.949237, 1.03542, 1.08728);
+    let (cy, cx) = (1.0, 1.0 * x / y);
+    let cz = 1.0 * (1.0 - x - y) / y;
+    let l = 0.7328 * cx + 0.4296 * cy - 0.1624 * cz;
+    let m = -0.7036 * cx + 1.6975 * cy + 0.0061 * cz;
+    let s = 0.0030 * cx + 0.0136 * cy + 0.9834 * cz;
+    let balance = w1 / Vec3::new(l, m, s);
+    // Unity's matrices are written as rows.
+    let lin_2_lms = Mat3::from_cols_array(&[
+        3.90405e-1, 5.49941e-1, 8.92632e-3, 7.08416e-2, 9.63172e-1, 1.35775e-3, 2.31082e-2,
+        1.28021e-1, 9.36245e-1,
+    ])
+    .transpose();
+    let lms_2_lin = Mat3::from_cols_array(&[
+        2.85847e+0,
+        -1.62879e+0,
+        -2.48910e-2,
+        -2.10182e-1,
+        1.15820e+0,
+        3.24281e-4,
+        -4.18120e-2,
+        -1.18169e-1,
+        1.06867e+0,
+    ])
+    .transpose();
+    lms_2_lin * ((lin_2_lms * c) * balance)
+}
+
+/// Unity's Blackbody (Mitchell Charity's fit, in 0..1, darkened below 1000 K).
+pub fn blackbody(t: f32) -> Vec3 {
+    let mut c = Vec3::new(
+        56100000.0 * crate::eval::pow_gpu(t, -3.0 / 2.0) + 148.0,
+        100.04 * t.ln() - 623.6,
+        194.18 * t.ln() - 1448.6,
+    );
+    if t > 6500.0 {
+        c.y = 35200000.0 * crate::eval::pow_gpu(t, -3.0 / 2.0) + 184.0;
+    }
+    let mut c = c.clamp(Vec3::ZERO, Vec3::splat(255.0)) / 255.0;
+    if t < 1000.0 {
+        c *= t / 1000.0;
+    }
+    c
+}
+
+/// A channel-flag vector (1 where the setting is true) of the width of `ty`.
+fn flags(s: &Settings<'_>, default: bool) -> Result<[f32; 4], String> {
+    let mut f = [0.0; 4];
+    for (i, key) in ["red", "green", "blue", "alpha"].iter().enumerate() {
+        f[i] = if s.boolean(key, default)? { 1.0 } else { 0.0 };
+    }
+    Ok(f)
+}
+
+fn flags_expr(f: [f32; 4], ty: ValueType) -> String {
+    let n = ty.width().unwrap_or(1);
+    if n == 1 {
+        format!("{:?}", f[0])
+    } else {
+        let parts: Vec<String> = f[..n].iter().map(|x| format!("{x:?}")).collect();
+        format!("{}({})", ty.wgsl(), parts.join(", "))
+    }
+}
+
+fn per_channel(v: &Value, f: impl Fn(usize, f32) -> f32) -> Value {
+    let c: Vec<f32> = v
+        .channels()
+        .iter()
+        .enumerate()
+        .map(|(i, x)| f(i, *x))
+        .collect();
+    Value::vector(&c)
+}
+
+fn dielectric(material: &str, range: f32, ior: f32) -> f32 {
+    match material {
+        "Common" => 0.034 + range * (0.048 - 0.034),
+        "RustedMetal" => 0.030,
+        "Water" => 0.020,
+        "Ice" => 0.018,
+        "Glass" => 0.040,
+        _ => (ior - 1.0) * (ior - 1.0) / ((ior + 1.0) * (ior + 1.0)),
+    }
+}
+
+fn vec3_setting(s: &Settings<'_>, key: &str, default: [f32; 3]) -> Result<[f32; 3], String> {
+    match s.value(key, ValueType::Vector3, Value::Vector3(default))? {
+        Value::Vector3(v) => Ok(v),
+        _ => Ok(default),
+    }
+}
+
+pub(super) static NODES: &[NodeDef] = &[
+    // ---- Channel
+    node!("Flip", Channel, ["red", "green", "blue", "alpha"], |s| {
+        let f = flags(s, false)?;
+        Ok(NodeSpec::new(
+            vec![dynv("In", 0.0)],
+            vec![dout("Out")],
+            Code::Exprs(Arc::new(move |ty| {
+                Ok(vec![format!(
+                    "({} * -2.0 + 1.0) * {{In}}",
+                    flags_expr(f, ty)
+                )])
+            })),
+        )
+        .eval(move |a| {
+            Ok(vec![per_channel(&a.inputs[0], |i, x| {
+                (f[i] * -2.0 + 1.0) * x
+            })])
+        }))
+    }),
+    // ---- Artistic
+    node!("ChannelMixer", Artistic, ["red", "green", "blue"], |s| {
+        let r = vec3_setting(s, "red", [1.0, 0.0, 0.0])?;
+        let g = vec3_setting(s, "green", [0.0, 1.0, 0.0])?;
+        let b = vec3_setting(s, "blue", [0.0, 0.0, 1.0])?;
+        let w = |v: [f32; 3]| Value::Vector3(v).wgsl();
+        Ok(NodeSpec::new(
+            vec![vec3p("In", [0.0; 3])],
+            vec![out("Out", V3)],
+            Code::expr(&format!(
+                "vec3<f32>(dot({{In}}, {}), dot({{In}}, {}), dot({{In}}, {}))",
+                w(r),
+                w(g),
+                w(b)
+            )),
+        )
+        .eval(move |a| {
+            let c = v3(&a.inputs[0]);
+            let d = |v: [f32; 3]| c.dot(Vec3::from_array(v));
+            Ok(vec![val3(Vec3::new(d(r), d(g), d(b)))])
+        }))
+    }),
+    node!(
+        "InvertColors",
+        Artistic,
+        ["red", "green", "blue", "alpha"],
+        |s| {
+            let f = flags(s, false)?;
+            Ok(NodeSpec::new(
+                vec![dynv("In", 0.0)],
+                vec![dout("Out")],
+                Code::Exprs(Arc::new(move |ty| {
+                    Ok(vec![format!("abs({} - {{In}})", flags_expr(f, ty))])
+                })),
+            )
+            .eval(move |a| Ok(vec![per_channel(&a.inputs[0], |i, x| (f[i] - x).abs())])))
+        }
+    ),
+    node!("ReplaceColor", Artistic, [], |_| {
+        Ok(NodeSpec::new(
+        vec![
+            vec3p("In", [0.0; 3]),
+            vec3p("From", [0.0; 3]),
+            vec3p("To", [0.0; 3]),
+            float("Range", 0.0),
+            float("Fuzziness", 0.0)
+        ],
+        vec![out("Out", V3)],
+        Code::lines(
+            "let {$}d = distance({From}, {In});\n\
+             let {@Out} = mix({To}, {In}, vec3<f32>(saturate(({$}d - {Range}) / max({Fuzziness}, 1e-5))));"
+        )
+    )
+    .eval(|a| {
+        let (c, from, to) = (v3(&a.inputs[0]), v3(&a.inputs[1]), v3(&a.inputs[2]));
+        let t = saturate((from.distance(c) - a.inputs[3].x()) / a.inputs[4].x().max(1e-5));
+        Ok(vec![val3(to * (1.0 - t) + c * t)])
+    }))
+    }),
+    node!("WhiteBalance", Artistic, [], |_| {
+        Ok(NodeSpec::new(
+        vec![
+            vec3p("In", [0.0; 3]),
+            float("Temperature", 0.0),
+            float("Tint", 0.0)
+        ],
+        vec![out("Out", V3)],
+        Code::lines(
+            "let {$}t1 = {Temperature} * 10.0 / 6.0;\n\
+             let {$}t2 = {Tint} * 10.0 / 6.0;\n\
+             let {$}x = 0.31271 - {$}t1 * select(0.05, 0.1, {$}t1 < 0.0);\n\
+             let {$}sy = 2.87 * {$}x - 3.0 * {$}x * {$}x - 0.27509507;\n\
+             let {$}y = {$}sy + {$}t2 * 0.05;\n\
+             let {$}w1 = vec3<f32>(0.949237, 1.03542, 1.08728);\n\
+             let {$}cx = 1.0 * {$}x / {$}y;\n\
+             let {$}cz = 1.0 * (1.0 - {$}x - {$}y) / {$}y;\n\
+             let {$}w2 = vec3<f32>(0.7328 * {$}cx + 0.4296 - 0.1624 * {$}cz, -0.7036 * {$}cx + 1.6975 + 0.0061 * {$}cz, 0.0030 * {$}cx + 0.0136 + 0.9834 * {$}cz);\n\
+             let {$}balance = {$}w1 / {$}w2;\n\
+             // Unity's row-major matrices, transposed into WGSL's columns.\n\
+             let {$}lin_2_lms = transpose(mat3x3<f32>(3.90405e-1, 5.49941e-1, 8.92632e-3, 7.08416e-2, 9.63172e-1, 1.35775e-3, 2.31082e-2, 1.28021e-1, 9.36245e-1));\n\
+             let {$}lms_2_lin = transpose(mat3x3<f32>(2.85847e+0, -1.62879e+0, -2.48910e-2, -2.10182e-1, 1.15820e+0, 3.24281e-4, -4.18120e-2, -1.18169e-1, 1.06867e+0));\n\
+             let {@Out} = {$}lms_2_lin * (({$}lin_2_lms * {In}) * {$}balance);"
+        )
+    )
+    .eval(|a| Ok(vec![val3(white_balance(
+        v3(&a.inputs[0]),
+        a.inputs[1].x(),
+        a.inputs[2].x()
+    ))])))
+    }),
+    node!("ChannelMask", Artistic, ["channels"], |s| {
+        let text = s.string("channels")?.unwrap_or("").to_string();
+        let mut mask = [false; 4];
+        for ch in text.chars() {
+            let i = match ch {
+                'r' | 'R' | 'x' => 0,
+                'g' | 'G' | 'y' => 1,
+                'b' | 'B' | 'z' => 2,
+                'a' | 'A' | 'w' => 3,
+                _ => {
+                    return Err(format!(
+                        "setting `channels` is `{text}`; write the channels to mask as letters of `rgba`, such as `\"rg\"` (empty masks nothing)"
+                    ))
+                }
+            };
+            mask[i] = true;
+        }
+        // Unity sets the selected channels to 0.
+        let keep: [f32; 4] = mask.map(|m| if m { 0.0 } else { 1.0 });
+        Ok(NodeSpec::new(
+            vec![dynv("In", 0.0)],
+            vec![dout("Out")],
+            Code::Exprs(Arc::new(move |ty| {
+                Ok(vec![format!("{} * {{In}}", flags_expr(keep, ty))])
+            })),
+        )
+        .eval(move |a| {
+            Ok(vec![per_channel(&a.inputs[0], |i, x| {
+                if keep[i] == 0.0 {
+                    0.0
+                } else {
+                    x
+                }
+            })])
+        }))
+    }),
+    node!("ColorMask", Artistic, [], |_| Ok(NodeSpec::new(
+        vec![
+            vec3p("In", [0.0; 3]),
+            vec3p("MaskColor", [0.0; 3]),
+            float("Range", 0.0),
+            float("Fuzziness", 0.0)
+        ],
+        vec![out("Out", F)],
+        Code::expr(
+            "saturate(1.0 - (distance({MaskColor}, {In}) - {Range}) / max({Fuzziness}, 1e-5))"
+        )
+    )
+    .eval(|a| {
+        let d = v3(&a.inputs[1]).distance(v3(&a.inputs[0]));
+        Ok(vec![Value::Float(saturate(
+            1.0 - (d - a.inputs[2].x()) / a.inputs[3].x().max(1e-5),
+        ))])
+    }))),
+    node!("NormalReconstructZ", Artistic, [], |_| Ok(NodeSpec::new(
+        vec![fixed("In", Value::Vector2([0.0, 0.0]))],
+        vec![out("Out", V3)],
+        Code::expr("normalize(vec3<f32>({In}, sqrt(1.0 - saturate(dot({In}, {In})))))")
+    )
+    .eval(|a| {
+        let c = a.inputs[0].channels();
+        let z = (1.0 - saturate(c[0] * c[0] + c[1] * c[1])).sqrt();
+        Ok(vec![val3(Vec3::new(c[0], c[1], z).normalize())])
+    }))),
+    node!("FadeTransition", Artistic, [], |_| {
+        Ok(NodeSpec::new(
+        vec![
+            float("NoiseValue", 0.5),
+            float("FadeValue", 0.5),
+            float("FadeContrast", 1.0)
+        ],
+        vec![out("Fade", F)],
+        Code::expr(
+            "saturate({FadeValue} * ({FadeContrast} + 1.0) + ({NoiseValue} - 1.0) * {FadeContrast})"
+        )
+    )
+    .eval(|a| {
+        let (n, f, c) = (a.inputs[0].x(), a.inputs[1].x(), a.inputs[2].x());
+        Ok(vec![Value::Float(saturate(f * (c + 1.0) + (n - 1.0) * c))])
+    }))
+    }),
+    // ---- Input
+    node!("Constant", Input, ["constant"], |s| {
+        let v = constant_value(s.choice("constant", CONSTANTS, "PI")?);
+        Ok(
+            NodeSpec::new(vec![], vec![out("Out", F)], Code::expr(&format!("{v:?}")))
+                .eval(move |_| Ok(vec![Value::Float(v)])),
+        )
+    }),
+    node!("Integer", Input, ["value"], |s| {
+        let v = match s.get("value") {
+            None => 0,
+            Some(serde_json::Value::Number(n)) if n.is_i64() => n.as_i64().unwrap_or(0),
+            Some(other) => {
+                return Err(format!(
+                    "setting `value` must be a whole number, found `{other}`; write e.g. `\"value\": 3`"
+                ))
+            }
+        };
+        let v = i32::try_from(v)
+            .map_err(|_| format!("setting `value` is {v}, outside a 32-bit integer"))?
+            as f32;
+        Ok(
+            NodeSpec::new(vec![], vec![out("Out", F)], Code::expr(&format!("{v:?}")))
+                .eval(move |_| Ok(vec![Value::Float(v)])),
+        )
+    }),
+    node!("Slider", Input, ["value", "min", "max"], |s| {
+        let get =
+            |k: &str, d: f32| -> Result<f32, String> { Ok(s.value(k, F, Value::Float(d))?.x()) };
+        let (v, lo, hi) = (get("value", 0.0)?, get("min", 0.0)?, get("max", 1.0)?);
+        if lo > hi {
+            return Err(format!(
+                "setting `min` ({lo}) is above `max` ({hi}); swap them"
+            ));
+        }
+        if !(lo..=hi).contains(&v) {
+            return Err(format!(
+                "setting `value` ({v}) is outside the slider's range [{lo}, {hi}]; move it inside or widen `min`/`max`"
+            ));
+        }
+        Ok(
+            NodeSpec::new(vec![], vec![out("Out", F)], Code::expr(&format!("{v:?}")))
+                .eval(move |_| Ok(vec![Value::Float(v)])),
+        )
+    }),
+    node!(
+        "DielectricSpecular",
+        Input,
+        ["material", "range", "ior"],
+        |s| {
+            let material = s.choice("material", DIELECTRICS, "Common")?;
+            let range = s.value("range", F, Value::Float(0.5))?.x();
+            let ior = s.value("ior", F, Value::Float(1.0))?.x();
+            let v = dielectric(material, range, ior);
+            Ok(
+                NodeSpec::new(vec![], vec![out("Out", F)], Code::expr(&format!("{v:?}")))
+                    .eval(move |_| Ok(vec![Value::Float(v)])),
+            )
+        }
+    ),
+    node!("MetalReflectance", Input, ["material"], |s| {
+        let v = metal_reflectance(s.choice("material", METALS, "Iron")?);
+        let value = Value::Vector3(v);
+        Ok(
+            NodeSpec::new(vec![], vec![out("Out", V3)], Code::expr(&value.wgsl()))
+                .eval(move |_| Ok(vec![value])),
+        )
+    }),
+    node!("Blackbody", Input, [], |_| {
+        Ok(NodeSpec::new(
+        vec![float("Temperature", 512.0)],
+        vec![out("Out", V3)],
+        Code::lines(
+            "var {$}c = vec3<f32>(56100000.0 * pow({Temperature}, -3.0 / 2.0) + 148.0, 100.04 * log({Temperature}) - 623.6, 194.18 * log({Temperature}) - 1448.6);\n\
+             {$}c.y = select({$}c.y, 35200000.0 * pow({Temperature}, -3.0 / 2.0) + 184.0, {Temperature} > 6500.0);\n\
+             {$}c = clamp({$}c, vec3<f32>(0.0), vec3<f32>(255.0)) / 255.0;\n\
+             let {@Out} = select({$}c, {$}c * ({Temperature} / 1000.0), {Temperature} < 1000.0);"
+        )
+    )
+    .eval(|a| Ok(vec![val3(blackbody(a.inputs[0].x()))])))
+    }),
+];

@@ -1,0 +1,94 @@
+//! Unity's Utility/Logic nodes: All, Any, And, Or, Not, Nand, Is Infinite, Is NaN.
+
+use std::sync::Arc;
+
+use super::library::{dynv, fixed, out, F};
+use super::{Category, Code, NodeDef, NodeSpec};
+use crate::types::{Value, ValueType};
+
+pub(super) static CHOICES: &[(&str, &str, &[&str])] = &[];
+
+const B: ValueType = ValueType::Boolean;
+
+fn boolean(name: &str) -> super::PortSpec {
+    fixed(name, Value::Boolean(false))
+}
+
+/// All / Any: a float or vector compared with 0 channel by channel (HLSL's all/any; NaN is
+/// non-zero).
+fn reduce(all: bool) -> NodeSpec {
+    let f = if all { "all" } else { "any" };
+    NodeSpec::new(
+        vec![dynv("In", 0.0)],
+        vec![out("Out", B)],
+        Code::Exprs(Arc::new(move |ty| {
+            Ok(vec![if ty == F {
+                "{In} != 0.0".to_string()
+            } else {
+                format!("{f}({{In}} != {}(0.0))", ty.wgsl())
+            }])
+        })),
+    )
+    .eval(move |a| {
+        let c = a.inputs[0].channels();
+        let nonzero = |x: &f32| *x != 0.0;
+        Ok(vec![Value::Boolean(if all {
+            c.iter().all(nonzero)
+        } else {
+            c.iter().any(nonzero)
+        })])
+    })
+}
+
+fn logic2(expr: &str, f: fn(bool, bool) -> bool) -> NodeSpec {
+    NodeSpec::new(
+        vec![boolean("A"), boolean("B")],
+        vec![out("Out", B)],
+        Code::expr(expr),
+    )
+    .eval(move |a| {
+        Ok(vec![Value::Boolean(f(
+            a.inputs[0].as_bool(),
+            a.inputs[1].as_bool(),
+        ))])
+    })
+}
+
+/// Float classification by bits (WGSL has no isnan/isinf, and a compiler may fold `x != x`).
+fn classify(expr: &str, f: fn(f32) -> bool) -> NodeSpec {
+    NodeSpec::new(
+        vec![super::library::float("In", 0.0)],
+        vec![out("Out", B)],
+        Code::expr(expr),
+    )
+    .eval(move |a| Ok(vec![Value::Boolean(f(a.inputs[0].x()))]))
+}
+
+pub(super) static NODES: &[NodeDef] = &[
+    node!("All", Utility, [], |_| Ok(reduce(true))),
+    node!("Any", Utility, [], |_| Ok(reduce(false))),
+    node!("And", Utility, [], |_| Ok(
+        logic2("{A} && {B}", |a, b| a && b)
+    )),
+    node!("Or", Utility, [], |_| Ok(
+        logic2("{A} || {B}", |a, b| a || b)
+    )),
+    node!("Nand", Utility, [], |_| Ok(logic2(
+        "!({A} && {B})",
+        |a, b| !(a && b)
+    ))),
+    node!("Not", Utility, [], |_| Ok(NodeSpec::new(
+        vec![boolean("In")],
+        vec![out("Out", B)],
+        Code::expr("!{In}")
+    )
+    .eval(|a| Ok(vec![Value::Boolean(!a.inputs[0].as_bool())])))),
+    node!("IsInfinite", Utility, [], |_| Ok(classify(
+        "(bitcast<u32>({In}) & 0x7fffffffu) == 0x7f800000u",
+        f32::is_infinite
+    ))),
+    node!("IsNaN", Utility, [], |_| Ok(classify(
+        "(bitcast<u32>({In}) & 0x7fffffffu) > 0x7f800000u",
+        f32::is_nan
+    ))),
+];

@@ -1,0 +1,623 @@
+//! What the node tests share: the setting combinations worth trying per node type, generated
+//! inputs and edge cases per node, the cases left out of GPU comparisons (and why), the GPU
+//! tolerance per node, and a grid graph that puts many one-node cases into one preview pass.
+//!
+//! Used by `crates/graph/tests/nodes.rs` (every node compiles for every setting and width; CPU
+//! references) and the GPU comparison of every node with its CPU reference
+//! (`crates/render/tests/graph_nodes.rs`). The choice settings come from the node table
+//! ([`crate::nodes::choices`]), so a new option is tried everywhere without editing a test.
+
+use std::sync::Arc;
+
+use serde_json::{json, Map, Value as J};
+
+use crate::nodes::{choices, PortType};
+use crate::types::{Value, ValueType};
+use crate::{single_node_graph, GraphErrors, ResolvedGraph};
+
+fn obj(v: J) -> Map<String, J> {
+    v.as_object().cloned().unwrap_or_default()
+}
+
+/// Every combination of a node type's choice settings (the cartesian product of
+/// [`crate::nodes::choices`]), plus values of its other settings worth compiling. One empty
+/// map for a node without settings.
+pub fn setting_variants(name: &str) -> Vec<Map<String, J>> {
+    let mut out = vec![Map::new()];
+    for (key, options) in choices(name) {
+        let mut next = Vec::new();
+        for base in &out {
+            for o in options {
+                let mut m = base.clone();
+                m.insert(key.to_string(), J::from(*o));
+                next.push(m);
+            }
+        }
+        out = next;
+    }
+    out.extend(extra_settings(name));
+    out
+}
+
+/// Settings besides the choices: values, booleans, masks.
+fn extra_settings(name: &str) -> Vec<Map<String, J>> {
+    let each = |key: &str, values: &[J]| -> Vec<Map<String, J>> {
+        values.iter().map(|v| obj(json!({ key: v }))).collect()
+    };
+    match name {
+        "Transform" => vec![obj(
+            json!({"from": "object", "to": "view", "conversion": "direction", "normalize": false}),
+        )],
+        "Swizzle" => each(
+            "mask",
+            &["x", "yx", "zyx", "wzyx", "rgba", "bgr", "xxyy"].map(J::from),
+        ),
+        "Color" => vec![
+            obj(json!({"value": [1, 0.5, 0.25, 0.75]})),
+            obj(json!({"value": [2, 0, 0], "mode": "hdr"})),
+        ],
+        "Boolean" => each("value", &[json!(true), json!(false)]),
+        "Matrix3x3" => vec![obj(json!({"value": [[1, 2, 3], [4, 5, 6], [7, 8, 9]]}))],
+        "Flip" => vec![
+            obj(json!({"red": true, "green": false, "blue": true, "alpha": false})),
+            obj(json!({"red": false, "green": true, "blue": false, "alpha": true})),
+        ],
+        "InvertColors" => vec![
+            obj(json!({"red": true, "green": true, "blue": true, "alpha": true})),
+            obj(json!({"red": false, "green": true, "blue": false, "alpha": true})),
+        ],
+        "ChannelMask" => each("channels", &["r", "gb", "rba", "rgba", ""].map(J::from)),
+        "ChannelMixer" => vec![obj(
+            json!({"red": [0.5, 0.25, 0.0], "green": [0.0, 1.0, -1.0], "blue": [2.0, 0.0, 0.5]}),
+        )],
+        "Flipbook" => vec![
+            obj(json!({"invert_x": true, "invert_y": false})),
+            obj(json!({"invert_x": true, "invert_y": true})),
+        ],
+        "Integer" => each("value", &[json!(3), json!(-7)]),
+        "Slider" => vec![obj(json!({"value": 0.25, "min": -1, "max": 2}))],
+        "DielectricSpecular" => vec![
+            obj(json!({"material": "Common", "range": 0.25})),
+            obj(json!({"material": "Custom", "ior": 1.8})),
+        ],
+        _ => Vec::new(),
+    }
+}
+
+/// The settings compared on the GPU: all of [`setting_variants`] except Transform's tangent
+/// space, which depends on the shaded point (the preview scene's values are checked instead).
+pub fn gpu_setting_variants(name: &str) -> Vec<Map<String, J>> {
+    setting_variants(name)
+        .into_iter()
+        .filter(|m| {
+            name != "Transform"
+                || !["from", "to"]
+                    .iter()
+                    .any(|k| m.get(*k).and_then(|v| v.as_str()) == Some("tangent"))
+        })
+        .collect()
+}
+
+/// Constant inputs a node needs for its settings to apply (Swizzle's mask may read any channel,
+/// so its input is a vector4).
+pub fn required_inputs(name: &str) -> Vec<(&'static str, Value)> {
+    match name {
+        "Swizzle" => vec![("In", Value::Vector4([0.1, -0.2, 0.3, 0.4]))],
+        _ => Vec::new(),
+    }
+}
+
+/// Node types built from a graph's declarations (not as one-node graphs).
+pub fn is_special(name: &str) -> bool {
+    matches!(name, "Property" | "Keyword" | "CustomFunction" | "SubGraph")
+}
+
+/// Nodes not compared with a CPU reference over generated inputs on the GPU, and why. The GPU
+/// test checks each of them another way (named in the reason) and fails on a node type that is
+/// neither compared nor listed here.
+pub const GPU_NOT_GENERATED: &[(&str, &str)] = &[
+    (
+        "Property",
+        "built from a graph's declarations: the cel graph tests render it",
+    ),
+    (
+        "Keyword",
+        "built from a graph's declarations: the cel graph tests render it",
+    ),
+    ("CustomFunction", "user code: the cel graph tests render it"),
+    (
+        "SubGraph",
+        "built from another file: the cel graph tests render it",
+    ),
+    ("Time", "frame value: checked against the preview scene"),
+    ("Position", "geometry: checked against the preview scene"),
+    (
+        "NormalVector",
+        "geometry: checked against the preview scene",
+    ),
+    (
+        "TangentVector",
+        "geometry: checked against the preview scene",
+    ),
+    (
+        "BitangentVector",
+        "geometry: checked against the preview scene",
+    ),
+    ("ViewDirection", "camera: checked against the preview scene"),
+    (
+        "ScreenPosition",
+        "camera: checked against the preview scene",
+    ),
+    ("Ambient", "frame value: checked against the preview scene"),
+    ("MainLight", "light: checked against the preview scene"),
+    (
+        "TransformationMatrix",
+        "camera: checked through Multiply against the preview camera",
+    ),
+    (
+        "Matrix3x3",
+        "a matrix has no preview colour: reaches the GPU through Multiply",
+    ),
+    (
+        "Matrix4x4",
+        "a matrix has no preview colour: reaches the GPU through Multiply",
+    ),
+    ("SamplerState", "a sampler has no preview colour"),
+    ("UV", "mesh value: checked per pixel on the preview quad"),
+    (
+        "SampleTexture2D",
+        "samples a texture: the white default is checked",
+    ),
+    (
+        "SampleTexture2DLOD",
+        "samples a texture: the white default is checked",
+    ),
+    ("DDX", "derivatives: checked on a constant and on UV"),
+    ("DDY", "derivatives: checked on a constant and on UV"),
+    ("DDXY", "derivatives: checked on a constant and on UV"),
+    (
+        "IsFrontFace",
+        "rasterizer value: checked on the preview quad",
+    ),
+];
+
+/// The reason a node type is in [`GPU_NOT_GENERATED`].
+pub fn gpu_not_generated(name: &str) -> Option<&'static str> {
+    GPU_NOT_GENERATED
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, why)| *why)
+}
+
+/// The GPU-vs-CPU tolerance of a node's outputs: 1e-4 x max(1, |value|) unless listed. Nodes
+/// that hash with `fract(sin(x) * 43758.5453)` amplify the GPU's sine error (a few ulps of an
+/// argument in the hundreds) by 43758, so their values agree only to ~1e-2.
+pub fn gpu_tolerance(name: &str, settings: &Map<String, J>) -> f32 {
+    let legacy = settings
+        .get("hash_type")
+        .and_then(|v| v.as_str())
+        .is_some_and(|h| h.starts_with("Legacy"));
+    match name {
+        "RandomRange" | "NoiseSineWave" => 2e-2,
+        "SimpleNoise" | "Voronoi" if legacy => 2e-2,
+        _ => 1e-4,
+    }
+}
+
+/// Whether `got` matches `want` within `tol` x max(1, |want|); NaN and infinities by class.
+pub fn close_within(got: f32, want: f32, tol: f32) -> bool {
+    if got.is_nan() || want.is_nan() {
+        return got.is_nan() && want.is_nan();
+    }
+    if got.is_infinite() || want.is_infinite() {
+        return got == want;
+    }
+    (got - want).abs() <= tol * 1f32.max(want.abs())
+}
+
+/// Ordinary input values, cycled through ports and channels.
+pub const POOL: &[f32] = &[
+    0.5, -1.25, 2.0, 0.0, 0.3, 1.0, -0.6, 3.5, 0.9, -2.0, 0.125, 1.7,
+];
+
+/// A node's input ports (name and type rule) for these settings.
+pub fn input_ports(name: &str, settings: &Map<String, J>) -> Vec<(String, PortType)> {
+    let graph = single_node_graph(name, settings.clone(), &required_inputs(name))
+        .unwrap_or_else(|e| panic!("{name} {settings:?}: {e}"));
+    let spec = graph.nodes[graph.node("node").unwrap()]
+        .spec
+        .clone()
+        .unwrap();
+    spec.inputs.iter().map(|p| (p.name.clone(), p.ty)).collect()
+}
+
+/// Generated input sets for a node: three sets per dynamic width (one set of three for nodes
+/// without dynamic ports), values from [`POOL`]; boolean ports alternate.
+pub fn generated_inputs(name: &str, ports: &[(String, PortType)]) -> Vec<Vec<(String, Value)>> {
+    let dynamic = |t: &PortType| {
+        matches!(
+            t,
+            PortType::Dynamic | PortType::DynamicMatrix | PortType::Any
+        )
+    };
+    let has_dynamic = ports.iter().any(|(_, t)| dynamic(t));
+    let widths: &[usize] = if has_dynamic { &[1, 2, 3, 4] } else { &[0] };
+    let required = required_inputs(name);
+    let mut sets = Vec::new();
+    for &width in widths {
+        for k in 0..3 {
+            let mut set = Vec::new();
+            for (j, (port, ty)) in ports.iter().enumerate() {
+                if let Some((_, v)) = required.iter().find(|(p, _)| p == port) {
+                    set.push((port.clone(), *v));
+                    continue;
+                }
+                let ty = match ty {
+                    PortType::Fixed(t) => *t,
+                    t if dynamic(t) => ValueType::vector(width),
+                    _ => continue,
+                };
+                let start = k * 5 + j * 3 + width;
+                let channel = |c: usize| POOL[(start + c * 7) % POOL.len()];
+                let v = match ty {
+                    ValueType::Boolean => Value::Boolean((k + j) % 2 == 0),
+                    ValueType::Float
+                    | ValueType::Vector2
+                    | ValueType::Vector3
+                    | ValueType::Vector4 => {
+                        let n = ty.width().unwrap();
+                        Value::vector(&(0..n).map(channel).collect::<Vec<_>>())
+                    }
+                    _ => continue,
+                };
+                set.push((port.clone(), v));
+            }
+            sets.push(set);
+        }
+        if !required.is_empty() {
+            break;
+        }
+    }
+    sets
+}
+
+fn f(x: f32) -> Value {
+    Value::Float(x)
+}
+fn v2(x: f32, y: f32) -> Value {
+    Value::Vector2([x, y])
+}
+fn v3(x: f32, y: f32, z: f32) -> Value {
+    Value::Vector3([x, y, z])
+}
+fn v4(x: f32, y: f32, z: f32, w: f32) -> Value {
+    Value::Vector4([x, y, z, w])
+}
+
+/// Edge cases per node type, as docs/nodes.md defines them (undefined ones left out).
+/// Constants are JSON numbers, so infinities and NaN come from the node's own arithmetic.
+pub fn edge_cases(name: &str) -> Vec<Vec<(&'static str, Value)>> {
+    let m3 = Value::Matrix3([[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.5, 0.0, 3.0]]);
+    match name {
+        "Add" => vec![
+            vec![("A", f(3e38)), ("B", f(3e38))],
+            vec![("A", v3(0.0, 0.0, 0.0)), ("B", v3(0.0, 0.0, 0.0))],
+        ],
+        "Multiply" => vec![
+            vec![("A", f(1e30)), ("B", f(-1e30))],
+            vec![("A", m3), ("B", v3(1.0, 2.0, 3.0))],
+            vec![("A", v3(1.0, 2.0, 3.0)), ("B", m3)],
+            vec![
+                (
+                    "A",
+                    Value::Matrix4([
+                        [1.0, 0.0, 0.0, 0.0],
+                        [0.0, 1.0, 0.0, 0.0],
+                        [0.0, 0.0, 1.0, 0.0],
+                        [1.0, 2.0, 3.0, 1.0],
+                    ]),
+                ),
+                ("B", v4(0.5, 0.25, -1.0, 1.0)),
+            ],
+        ],
+        "Divide" => vec![
+            vec![("A", f(1.0)), ("B", f(0.0))],
+            vec![("A", f(-1.0)), ("B", f(0.0))],
+            vec![("A", f(0.0)), ("B", f(0.0))],
+        ],
+        "Power" => vec![
+            vec![("A", f(2.0)), ("B", f(-1.0))],
+            vec![("A", f(0.0)), ("B", f(2.0))],
+            vec![("A", f(0.0)), ("B", f(-1.0))],
+            vec![("A", f(-2.0)), ("B", f(2.0))],
+            vec![("A", v3(4.0, 0.25, 9.0)), ("B", f(-0.5))],
+        ],
+        "SquareRoot" => vec![
+            vec![("In", f(-1.0))],
+            vec![("In", f(0.0))],
+            vec![("In", f(4.0))],
+        ],
+        "Reciprocal" => vec![
+            vec![("In", f(0.0))],
+            vec![("In", f(-0.0))],
+            vec![("In", f(4.0))],
+        ],
+        "Clamp" => vec![vec![("In", f(0.5)), ("Min", f(2.0)), ("Max", f(1.0))]],
+        "Saturate" => vec![vec![("In", f(-0.5))], vec![("In", f(1.5))]],
+        "Lerp" => vec![vec![("A", f(1.0)), ("B", f(3.0)), ("T", f(1.5))]],
+        "InverseLerp" => vec![
+            vec![("A", f(1.0)), ("B", f(1.0)), ("T", f(2.0))],
+            vec![("A", f(1.0)), ("B", f(1.0)), ("T", f(0.0))],
+            vec![("A", f(1.0)), ("B", f(1.0)), ("T", f(1.0))],
+        ],
+        "Remap" => vec![
+            vec![
+                ("In", f(0.5)),
+                ("InMinMax", v2(1.0, 1.0)),
+                ("OutMinMax", v2(0.0, 1.0)),
+            ],
+            vec![
+                ("In", f(1.0)),
+                ("InMinMax", v2(1.0, 1.0)),
+                ("OutMinMax", v2(0.0, 1.0)),
+            ],
+            vec![
+                ("In", f(3.0)),
+                ("InMinMax", v2(0.0, 2.0)),
+                ("OutMinMax", v2(-1.0, 1.0)),
+            ],
+        ],
+        "Step" => vec![
+            vec![("Edge", f(0.5)), ("In", f(0.5))],
+            vec![("Edge", f(0.5)), ("In", f(0.25))],
+        ],
+        "Smoothstep" => vec![
+            vec![("Edge1", f(1.0)), ("Edge2", f(1.0)), ("In", f(0.5))],
+            vec![("Edge1", f(1.0)), ("Edge2", f(1.0)), ("In", f(1.5))],
+            vec![("Edge1", f(1.0)), ("Edge2", f(0.0)), ("In", f(0.25))],
+            vec![("Edge1", f(0.0)), ("Edge2", f(1.0)), ("In", f(0.25))],
+        ],
+        "Ceiling" => vec![vec![("In", f(-0.5))]],
+        "Round" => vec![
+            vec![("In", f(2.5))],
+            vec![("In", f(3.5))],
+            vec![("In", f(-2.5))],
+        ],
+        "Fraction" => vec![vec![("In", f(-0.25))]],
+        "Modulo" => vec![
+            vec![("A", f(-3.5)), ("B", f(2.0))],
+            vec![("A", f(3.0)), ("B", f(0.0))],
+        ],
+        "Exponential" => vec![vec![("In", f(200.0))]],
+        "Log" => vec![
+            vec![("In", f(0.0))],
+            vec![("In", f(-1.0))],
+            vec![("In", f(100.0))],
+        ],
+        "Posterize" => vec![
+            vec![("In", f(0.3)), ("Steps", f(0.0))],
+            vec![("In", f(0.7)), ("Steps", f(4.0))],
+        ],
+        "Normalize" => vec![vec![("In", v3(0.0, 0.0, 0.0))], vec![("In", f(-3.0))]],
+        "Length" => vec![
+            vec![("In", v3(0.0, 0.0, 0.0))],
+            vec![("In", v4(1.0, 2.0, 2.0, 4.0))],
+        ],
+        "CrossProduct" => vec![vec![("A", v3(1.0, 0.0, 0.0)), ("B", v3(0.0, 1.0, 0.0))]],
+        "Reflect" => vec![vec![
+            ("In", v3(1.0, -1.0, 0.0)),
+            ("Normal", v3(0.0, 1.0, 0.0)),
+        ]],
+        "FresnelEffect" => vec![
+            vec![
+                ("Normal", v3(0.0, 0.0, 1.0)),
+                ("ViewDir", v3(0.0, 0.0, -1.0)),
+                ("Power", f(2.0)),
+            ],
+            vec![
+                ("Normal", v3(0.0, 0.0, 2.0)),
+                ("ViewDir", v3(0.0, 1.0, 1.0)),
+                ("Power", f(3.0)),
+            ],
+            vec![
+                ("Normal", v3(0.0, 0.0, 0.0)),
+                ("ViewDir", v3(0.0, 0.0, 1.0)),
+                ("Power", f(1.0)),
+            ],
+        ],
+        "NormalBlend" => vec![
+            vec![("A", v3(0.0, 0.0, -1.0)), ("B", v3(0.0, 0.0, 1.0))],
+            vec![("A", v3(0.3, 0.1, 0.9)), ("B", v3(-0.2, 0.4, 0.8))],
+        ],
+        "NormalStrength" => vec![vec![("In", v3(0.2, 0.3, 0.9)), ("Strength", f(0.0))]],
+        "NormalUnpack" => vec![
+            vec![("In", v4(0.5, 0.5, 1.0, 1.0))],
+            vec![("In", v4(1.0, 1.0, 0.0, 0.0))],
+            vec![("In", v4(0.75, 0.25, 0.9, 1.0))],
+        ],
+        "ColorspaceConversion" => vec![
+            vec![("In", v3(0.5, 0.5, 0.5))],
+            vec![("In", v3(-0.2, 0.02, 1.0))],
+            vec![("In", v3(0.0, 0.0, 0.0))],
+        ],
+        "Blend" => vec![
+            vec![("Base", f(0.0)), ("Blend", f(0.5)), ("Opacity", f(1.0))],
+            vec![("Base", f(0.5)), ("Blend", f(1.0)), ("Opacity", f(0.5))],
+            vec![("Base", f(0.6)), ("Blend", f(0.25)), ("Opacity", f(0.0))],
+            vec![
+                ("Base", v3(0.2, 0.6, 0.9)),
+                ("Blend", v3(0.7, 0.3, 0.5)),
+                ("Opacity", f(0.8)),
+            ],
+        ],
+        "Hue" => vec![
+            vec![("In", v3(1.0, 0.0, 0.0)), ("Offset", f(120.0))],
+            vec![("In", v3(0.5, 0.5, 0.5)), ("Offset", f(-90.0))],
+        ],
+        "Saturation" => vec![
+            vec![("In", v3(0.2, 0.6, 0.9)), ("Saturation", f(0.0))],
+            vec![("In", v3(0.2, 0.6, 0.9)), ("Saturation", f(2.0))],
+        ],
+        "Contrast" => vec![vec![("In", v3(0.2, 0.6, 0.9)), ("Contrast", f(0.0))]],
+        "Comparison" => vec![vec![("A", f(1.0)), ("B", f(1.0))]],
+        "Split" => vec![vec![("In", v2(0.25, -0.5))]],
+        "DotProduct" => vec![vec![("A", v3(0.0, 0.0, 0.0)), ("B", v3(1.0, 2.0, 3.0))]],
+        "Distance" => vec![vec![("A", v3(1.0, 2.0, 3.0)), ("B", v3(1.0, 2.0, 3.0))]],
+        _ => more_edge_cases(name),
+    }
+}
+
+/// Edge cases of the nodes added for Unity parity.
+fn more_edge_cases(name: &str) -> Vec<Vec<(&'static str, Value)>> {
+    match name {
+        _ => Vec::new(),
+    }
+}
+
+/// Cases docs/nodes.md calls undefined (not compared), and generated inputs outside a
+/// formula's well-conditioned range.
+pub fn skip(name: &str, settings: &Map<String, J>, inputs: &[(String, Value)]) -> bool {
+    let get = |p: &str| {
+        inputs
+            .iter()
+            .find(|(n, _)| n == p)
+            .map(|(_, v)| v.channels())
+    };
+    let any2 = |a: &str, b: &str, pred: &dyn Fn(f32, f32) -> bool| -> bool {
+        match (get(a), get(b)) {
+            (Some(x), Some(y)) => {
+                let n = x.len().max(y.len());
+                (0..n).any(|i| {
+                    let xi = x[if x.len() == 1 { 0 } else { i }];
+                    let yi = y[if y.len() == 1 { 0 } else { i }];
+                    pred(xi, yi)
+                })
+            }
+            _ => false,
+        }
+    };
+    match name {
+        // pow(0, 0) and negative bases are undefined (docs/nodes.md): lavapipe's pow gives the
+        // real power for integer exponents (pow(-2, 2) = 4).
+        "Power" => any2("A", "B", &|a, b| (a == 0.0 && b == 0.0) || a < 0.0),
+        // Power 0 with dot = 1 is pow(0, 0). Zero vectors: normalize gives NaN, and
+        // saturate(NaN) is undefined (lavapipe gives 0, so the result is 1).
+        "FresnelEffect" => {
+            get("Power").is_some_and(|p| p[0] == 0.0)
+                || ["Normal", "ViewDir"]
+                    .iter()
+                    .any(|p| get(p).is_some_and(|v| v.iter().all(|x| *x == 0.0)))
+        }
+        // Exactly at equal edges: 0 / 0, undefined.
+        "Smoothstep" => {
+            let (e1, e2, x) = (get("Edge1"), get("Edge2"), get("In"));
+            match (e1, e2, x) {
+                (Some(a), Some(b), Some(x)) => (0..a.len().max(b.len()).max(x.len())).any(|i| {
+                    let c = |v: &Vec<f32>| v[if v.len() == 1 { 0 } else { i }];
+                    c(&a) == c(&b) && c(&a) == c(&x)
+                }),
+                _ => false,
+            }
+        }
+        // SoftLight takes sqrt(Base) of negative generated bases (NaN in one branch, multiplied
+        // by 0): the CPU and GPU agree only where Base >= 0; edge cases cover the mode.
+        "Blend" => {
+            settings.get("mode").and_then(|m| m.as_str()) == Some("SoftLight")
+                && get("Base").is_some_and(|b| b.iter().any(|x| *x < 0.0))
+        }
+        _ => more_skips(name, settings, &get),
+    }
+}
+
+fn more_skips(
+    name: &str,
+    _settings: &Map<String, J>,
+    _get: &dyn Fn(&str) -> Option<Vec<f32>>,
+) -> bool {
+    match name {
+        _ => false,
+    }
+}
+
+/// One one-node case: a node type, its settings and constant inputs.
+#[derive(Debug, Clone)]
+pub struct NodeCase {
+    /// The node type.
+    pub node_type: &'static str,
+    /// Its settings.
+    pub settings: Map<String, J>,
+    /// Constant inputs by port.
+    pub inputs: Vec<(String, Value)>,
+}
+
+impl NodeCase {
+    /// A label for failure messages.
+    pub fn label(&self) -> String {
+        format!("{} {:?} {:?}", self.node_type, self.settings, self.inputs)
+    }
+}
+
+/// The cases the GPU compares for a node type: every GPU setting variant with the generated
+/// inputs and the edge cases, less the skipped ones.
+pub fn gpu_cases(node_type: &'static str) -> Vec<NodeCase> {
+    let mut cases = Vec::new();
+    for settings in gpu_setting_variants(node_type) {
+        let ports = input_ports(node_type, &settings);
+        let mut sets = generated_inputs(node_type, &ports);
+        for edge in edge_cases(node_type) {
+            let mut set: Vec<(String, Value)> =
+                edge.into_iter().map(|(p, v)| (p.to_string(), v)).collect();
+            for (p, v) in required_inputs(node_type) {
+                if !set.iter().any(|(q, _)| q == p) {
+                    set.push((p.to_string(), v));
+                }
+            }
+            sets.push(set);
+        }
+        for inputs in sets {
+            if skip(node_type, &settings, &inputs) {
+                continue;
+            }
+            cases.push(NodeCase {
+                node_type,
+                settings: settings.clone(),
+                inputs,
+            });
+        }
+    }
+    cases
+}
+
+/// One graph holding every case as node `c{i}` (its settings and constant inputs), for
+/// [`crate::compile_preview_grid`] and [`ResolvedGraph::evaluate`].
+pub fn grid_graph(cases: &[NodeCase]) -> Result<Arc<ResolvedGraph>, GraphErrors> {
+    let nodes: Vec<J> = cases
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let mut node = c.settings.clone();
+            node.insert("id".into(), format!("c{i}").into());
+            node.insert("type".into(), c.node_type.into());
+            let constants: Map<String, J> = c
+                .inputs
+                .iter()
+                .map(|(p, v)| (p.clone(), v.to_json()))
+                .collect();
+            node.insert("inputs".into(), J::Object(constants));
+            J::Object(node)
+        })
+        .collect();
+    let doc = json!({
+        "format": 1,
+        "kind": "unlit",
+        "name": "node grid",
+        "nodes": nodes,
+        "edges": [],
+    });
+    let text = serde_json::to_string_pretty(&doc).expect("JSON");
+    crate::parse(
+        &text,
+        std::path::Path::new("node_grid.graph.json"),
+        &crate::FsFiles,
+    )
+}
