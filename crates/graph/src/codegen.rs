@@ -29,12 +29,16 @@ pub(crate) fn binding_field(b: Binding) -> Field {
         Binding::PositionWS => Field::PositionWS,
         Binding::NormalWS => Field::NormalWS,
         Binding::ViewDirWS => Field::ViewDirWS,
+        Binding::ScreenPosition => Field::ScreenPosition,
     }
 }
 
 fn binding_expr(b: Binding) -> String {
     match b {
         Binding::Uv0 => "IN.uv0.xy".to_string(),
+        Binding::ScreenPosition => {
+            "vec4<f32>(IN.screen_position.xy / IN.screen_position.w, 0.0, 0.0)".to_string()
+        }
         other => format!("IN.{}", binding_field(other).member()),
     }
 }
@@ -198,6 +202,9 @@ fn field_expr(f: Field, stage: Stage, two_sided: bool) -> &'static str {
         Uv0 => "vec4<f32>(input.uv, 0.0, 0.0)",
         ScreenPosition if v => "sg_screen_position(transforms::world_to_clip(IN.position_ws))",
         ScreenPosition => "input.screen_position",
+        // Fragment-only node; the vertex stage never asks for it.
+        FrontFace if v => "true",
+        FrontFace => "front_facing",
     }
 }
 
@@ -1018,7 +1025,7 @@ pub(crate) fn generate_pass(
     entries.push_str("    return output;\n}\n\n");
 
     if has_fragment {
-        let front = if two_sided {
+        let front = if two_sided || fragment_order.contains(&Field::FrontFace) {
             ", @builtin(front_facing) front_facing: bool"
         } else {
             ""

@@ -138,6 +138,17 @@ impl EvalContext {
         let c = self.projection * self.view * self.position_ws().extend(1.0);
         Vec4::new(0.5 * (c.x + c.w), 0.5 * (c.w - c.y), c.z, c.w)
     }
+    /// A port binding's value, as the compiled shader computes it.
+    pub fn binding(&self, b: crate::nodes::Binding) -> Value {
+        match b {
+            crate::nodes::Binding::ScreenPosition => {
+                let s = self.screen_position();
+                Value::Vector4([s.x / s.w, s.y / s.w, 0.0, 0.0])
+            }
+            other => self.field(crate::codegen::binding_field(other)),
+        }
+    }
+
     /// A field's value, as the compiled shader computes it.
     pub fn field(&self, field: crate::nodes::Field) -> Value {
         use crate::nodes::Field::*;
@@ -161,6 +172,8 @@ impl EvalContext {
             ViewDirTS => v3(self.to_tangent(self.view_dir_ws()).normalize()),
             Uv0 => Value::Vector4([self.uv.x, self.uv.y, 0.0, 0.0]),
             ScreenPosition => Value::Vector4(self.screen_position().to_array()),
+            // The context's point faces the camera.
+            FrontFace => Value::Boolean(true),
         }
     }
 }

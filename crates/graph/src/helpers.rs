@@ -91,6 +91,17 @@ fn sg_view_to_world_position(p: vec3<f32>) -> vec3<f32> {
 ",
     ),
     (
+        "sg_unpack_normal_rg",
+        &[],
+        "// Core RP's UnpackNormalmapRGorAG for a texture stored as it is (no DXT5nm alpha to fold in):
+// x and y from rg, z rebuilt.
+fn sg_unpack_normal_rg(packed: vec4<f32>) -> vec3<f32> {
+    let xy = packed.xy * 2.0 - 1.0;
+    return vec3<f32>(xy, max(1.0e-16, sqrt(1.0 - saturate(dot(xy, xy)))));
+}
+",
+    ),
+    (
         "sg_hash_tchou_2_1",
         &[],
         "// Core RP Hashes.hlsl: Hash_Tchou_2_1_uint and _float (u32 arithmetic wraps, as HLSL's).

@@ -1990,7 +1990,7 @@ impl ResolvedGraph {
                     outs[*port]
                 }
                 Source::Constant(v) => *v,
-                Source::Binding(b) => ctx.field(crate::codegen::binding_field(*b)),
+                Source::Binding(b) => ctx.binding(*b),
                 Source::TextureSampler | Source::Missing => {
                     return Err(format!("node `{}` reads a texture or sampler", node.id))
                 }

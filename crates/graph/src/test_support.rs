@@ -191,7 +191,8 @@ pub fn gpu_not_generated(name: &str) -> Option<&'static str> {
 
 /// The GPU-vs-CPU tolerance of a node's outputs: 1e-4 x max(1, |value|) unless listed. Nodes
 /// that hash with `fract(sin(x) * 43758.5453)` amplify the GPU's sine error (a few ulps of an
-/// argument in the hundreds) by 43758, so their values agree only to ~1e-2.
+/// argument in the hundreds) by 43758, so their values agree only to ~1e-2; lavapipe's inverse
+/// sine and cosine are accurate to ~3e-4.
 pub fn gpu_tolerance(name: &str, settings: &Map<String, J>) -> f32 {
     let legacy = settings
         .get("hash_type")
@@ -199,6 +200,8 @@ pub fn gpu_tolerance(name: &str, settings: &Map<String, J>) -> f32 {
         .is_some_and(|h| h.starts_with("Legacy"));
     match name {
         "RandomRange" | "NoiseSineWave" => 2e-2,
+        // lavapipe's asin/acos are polynomial fits good to ~3e-4 (absolute).
+        "Arcsine" | "Arccosine" => 1e-3,
         "SimpleNoise" | "Voronoi" if legacy => 2e-2,
         _ => 1e-4,
     }
@@ -469,10 +472,119 @@ pub fn edge_cases(name: &str) -> Vec<Vec<(&'static str, Value)>> {
 
 /// Edge cases of the nodes added for Unity parity.
 fn more_edge_cases(name: &str) -> Vec<Vec<(&'static str, Value)>> {
+    let uv = |x: f32, y: f32| vec![("UV", v2(x, y))];
     match name {
+        "Arccosine" | "Arcsine" => vec![vec![("In", f(1.0))], vec![("In", f(-1.0))]],
+        "Arctangent2" => vec![
+            vec![("A", f(0.0)), ("B", f(-1.0))],
+            vec![("A", f(-1.0)), ("B", f(0.0))],
+        ],
+        "HyperbolicCosine" | "HyperbolicSine" => vec![vec![("In", f(100.0))]],
+        "Sign" => vec![vec![("In", v3(0.0, -0.0, -3.0))]],
+        "Truncate" => vec![vec![("In", v3(-1.5, 1.5, -0.25))]],
+        "ReciprocalSquareRoot" => vec![vec![("In", f(0.25))]],
+        "SquareWave" => vec![vec![("In", f(0.5))], vec![("In", f(-0.25))]],
+        "SawtoothWave" | "TriangleWave" => vec![vec![("In", f(0.5))], vec![("In", f(-0.5))]],
+        "Projection" | "Rejection" => {
+            vec![vec![("A", v3(1.0, 2.0, 3.0)), ("B", v3(0.0, 0.0, 0.0))]]
+        }
+        "SphereMask" => vec![vec![
+            ("Coords", v2(0.5, 0.9)),
+            ("Center", v2(0.5, 0.5)),
+            ("Hardness", f(1.0)),
+        ]],
+        "RotateAboutAxis" => vec![vec![
+            ("In", v3(1.0, 0.0, 0.0)),
+            ("Axis", v3(0.0, 0.0, 2.0)),
+            ("Rotation", f(1.5707964)),
+        ]],
+        "Refract" => vec![
+            // Past the critical angle (glass to air) and straight through.
+            vec![
+                ("Incident", v3(0.995, -0.0995, 0.0)),
+                ("Normal", v3(0.0, 1.0, 0.0)),
+                ("IORSource", f(1.5)),
+                ("IORMedium", f(1.0)),
+            ],
+            vec![
+                ("Incident", v3(0.0, -1.0, 0.0)),
+                ("Normal", v3(0.0, 1.0, 0.0)),
+                ("IORSource", f(1.0)),
+                ("IORMedium", f(1.33)),
+            ],
+        ],
+        "Flipbook" => vec![
+            vec![
+                ("UV", v2(0.25, 0.5)),
+                ("Width", f(4.0)),
+                ("Height", f(2.0)),
+                ("Tile", f(5.0)),
+            ],
+            vec![
+                ("UV", v2(0.25, 0.5)),
+                ("Width", f(4.0)),
+                ("Height", f(2.0)),
+                ("Tile", f(9.0)),
+            ],
+            vec![
+                ("UV", v2(0.25, 0.5)),
+                ("Width", f(4.0)),
+                ("Height", f(2.0)),
+                ("Tile", f(-1.0)),
+            ],
+        ],
+        "GradientNoise" | "SimpleNoise" | "Voronoi" => {
+            vec![
+                uv(0.3, 0.7),
+                uv(0.0, 0.0),
+                uv(-2.37, 5.81),
+                uv(12.5, -0.125),
+            ]
+        }
+        "Ellipse" | "Polygon" | "Rectangle" | "RoundedRectangle" | "Checkerboard" => {
+            vec![uv(0.5, 0.5), uv(0.0, 0.0), uv(0.9, 0.5), uv(0.6, 0.3)]
+        }
+        "WhiteBalance" => vec![
+            vec![
+                ("In", v3(0.2, 0.5, 0.8)),
+                ("Temperature", f(0.0)),
+                ("Tint", f(0.0)),
+            ],
+            vec![
+                ("In", v3(0.2, 0.5, 0.8)),
+                ("Temperature", f(-1.0)),
+                ("Tint", f(0.5)),
+            ],
+        ],
+        "ReplaceColor" | "ColorMask" => vec![vec![
+            ("In", v3(0.5, 0.5, 0.5)),
+            ("Range", f(0.0)),
+            ("Fuzziness", f(0.0)),
+        ]],
+        "NormalReconstructZ" => vec![vec![("In", v2(0.8, 0.8))], vec![("In", v2(0.0, 0.0))]],
+        "Blackbody" => vec![
+            vec![("Temperature", f(500.0))],
+            vec![("Temperature", f(6500.0))],
+            vec![("Temperature", f(12000.0))],
+        ],
+        "IsNaN" | "IsInfinite" => vec![vec![("In", f(3e38))]],
         _ => Vec::new(),
     }
 }
+
+/// Nodes whose NaN results come from `saturate(NaN)` or `min(x, NaN)` (undefined on GPUs).
+const NAN_UNDEFINED: &[&str] = &[
+    "Ellipse",
+    "Polygon",
+    "Rectangle",
+    "RoundedRectangle",
+    "Checkerboard",
+    "SphereMask",
+    "ReplaceColor",
+    "ColorMask",
+    "NormalReconstructZ",
+    "FadeTransition",
+];
 
 /// Cases docs/nodes.md calls undefined (not compared), and generated inputs outside a
 /// formula's well-conditioned range.
@@ -531,10 +643,32 @@ pub fn skip(name: &str, settings: &Map<String, J>, inputs: &[(String, Value)]) -
 
 fn more_skips(
     name: &str,
-    _settings: &Map<String, J>,
-    _get: &dyn Fn(&str) -> Option<Vec<f32>>,
+    settings: &Map<String, J>,
+    get: &dyn Fn(&str) -> Option<Vec<f32>>,
 ) -> bool {
+    let any =
+        |p: &str, pred: &dyn Fn(f32) -> bool| get(p).is_some_and(|v| v.iter().any(|x| pred(*x)));
+    let _ = settings;
     match name {
+        // Outside the domain: indeterminate in WGSL.
+        "Arccosine" | "Arcsine" => any("In", &|x| x.abs() > 1.0),
+        "ReciprocalSquareRoot" => any("In", &|x| x <= 0.0),
+        "Blackbody" => any("Temperature", &|t| t <= 0.0),
+        // fmod(x, 0) is undefined (lavapipe: inf; IEEE: NaN).
+        "Flipbook" => match (get("Width"), get("Height")) {
+            (Some(w), Some(h)) => w[0] * h[0] == 0.0,
+            (Some(w), None) => w[0] == 0.0,
+            (None, Some(h)) => h[0] == 0.0,
+            _ => false,
+        },
+        // atan2(0, 0) is undefined.
+        "Arctangent2" => match (get("A"), get("B")) {
+            (Some(a), Some(b)) => (0..a.len().max(b.len())).any(|i| {
+                a[if a.len() == 1 { 0 } else { i }] == 0.0
+                    && b[if b.len() == 1 { 0 } else { i }] == 0.0
+            }),
+            _ => false,
+        },
         _ => false,
     }
 }
@@ -578,6 +712,9 @@ pub fn gpu_cases(node_type: &'static str) -> Vec<NodeCase> {
             if skip(node_type, &settings, &inputs) {
                 continue;
             }
+            if NAN_UNDEFINED.contains(&node_type) && cpu_has_nan(node_type, &settings, &inputs) {
+                continue;
+            }
             cases.push(NodeCase {
                 node_type,
                 settings: settings.clone(),
@@ -586,6 +723,23 @@ pub fn gpu_cases(node_type: &'static str) -> Vec<NodeCase> {
         }
     }
     cases
+}
+
+/// Whether any output of the one-node case is NaN on the CPU reference.
+fn cpu_has_nan(node_type: &str, settings: &Map<String, J>, inputs: &[(String, Value)]) -> bool {
+    let refs: Vec<(&str, Value)> = inputs.iter().map(|(p, v)| (p.as_str(), *v)).collect();
+    let Ok(graph) = single_node_graph(node_type, settings.clone(), &refs) else {
+        return false;
+    };
+    let spec = graph.nodes[graph.node("node").unwrap()]
+        .spec
+        .clone()
+        .unwrap();
+    spec.outputs.iter().any(|p| {
+        graph
+            .evaluate("node", &p.name, &crate::EvalContext::default())
+            .is_ok_and(|v| v.channels().iter().any(|x| x.is_nan()))
+    })
 }
 
 /// One graph holding every case as node `c{i}` (its settings and constant inputs), for

@@ -950,3 +950,619 @@ fn docs_describe_every_node() {
         );
     }
 }
+
+#[test]
+fn docs_count_the_node_types() {
+    let docs = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/nodes.md"))
+        .unwrap();
+    let want = format!("**{} node types.**", library().len());
+    assert!(docs.contains(&want), "docs/nodes.md should say {want}");
+}
+
+/// The choice table (`nodes::choices`, which test_support tries every option of) agrees with the
+/// builders: every option builds, a wrong value is refused naming the options, and every setting
+/// a builder treats as a choice is in the table.
+#[test]
+fn choices_match_the_builders() {
+    use penumbra_graph::nodes::{choices, Settings};
+    for def in library().iter().filter(|d| !is_special(d.name)) {
+        let table = choices(def.name);
+        for (key, options) in &table {
+            assert!(
+                def.settings.contains(key),
+                "{} has no setting {key}",
+                def.name
+            );
+            for o in *options {
+                let m = obj(json!({ *key: o }));
+                (def.build)(&Settings::new(&m))
+                    .unwrap_or_else(|e| panic!("{} {key} = {o}: {e}", def.name));
+            }
+        }
+        for key in def.settings {
+            let m = obj(json!({ *key: "no such option" }));
+            if let Err(e) = (def.build)(&Settings::new(&m)) {
+                if e.contains("expected one of") {
+                    let (_, options) = table.iter().find(|(k, _)| k == key).unwrap_or_else(|| {
+                        panic!("{}.{key} is a choice missing from the table", def.name)
+                    });
+                    for o in *options {
+                        assert!(e.contains(&format!("`{o}`")), "{}.{key}: {e}", def.name);
+                    }
+                }
+            }
+        }
+    }
+}
+
+fn v2(x: f32, y: f32) -> Value {
+    Value::Vector2([x, y])
+}
+
+/// Hashes.hlsl's functions at chosen points, computed by hand from the published code (u32
+/// arithmetic wrapping mod 2^32), against the CPU reference; then the noise nodes at chosen
+/// points against the published node formulas evaluated from those hashes.
+#[test]
+fn noise_hashes_match_core_rp_hashes_at_chosen_points() {
+    use glam::Vec2;
+    use penumbra_graph::eval::*;
+    // Hash_Tchou_2_1_uint((0, 0)): y = 0 ^ 1103515245 = 1103515245; x = 0 + y = 1103515245;
+    // x *= y: 1103515245^2 mod 2^32 = 3265436265 (0xC2A29A69); x ^= x >> 5 = 3265436265 ^
+    // 102044883 = 3363474906 (0xC87A6ADA)... computed here with u64 arithmetic.
+    let by_hand = |x0: u64, y0: u64| -> u32 {
+        let m = 1u64 << 32;
+        let y = y0 ^ 1103515245;
+        let mut x = (x0 + y) % m;
+        x = (x * y) % m;
+        x ^= x >> 5;
+        ((x * 0x27d4eb2d) % m) as u32
+    };
+    for (x, y) in [(0u32, 0u32), (1, 0), (0, 1), (7, 3), (u32::MAX, 5)] {
+        assert_eq!(
+            hash_tchou_2_1_uint([x, y]),
+            by_hand(x as u64, y as u64),
+            "({x}, {y})"
+        );
+    }
+    // The float version: (r >> 8) / (2^24 - 1); negative coordinates wrap through int -> uint.
+    let r = by_hand(3, (-2i32) as u32 as u64);
+    assert_eq!(
+        hash_tchou_2_1(Vec2::new(3.0, -2.0)),
+        (r >> 8) as f32 * (1.0 / 16777215.0)
+    );
+    // Hash_Tchou_2_2: x as 2_1; y = (y ^ 1103515245) ^ (x << 3).
+    let x = by_hand(4, 9);
+    let y = (9u32 ^ 1103515245) ^ (x << 3);
+    assert_eq!(hash_tchou_2_2_uint([4, 9]), [x, y]);
+    // LegacySine 2_1 at (1, 2): frac(sin(12.9898 + 156.466) * 43758.5453).
+    let a = 12.9898f32 + 2.0 * 78.233;
+    assert_eq!(
+        hash_legacy_sine_2_1(Vec2::new(1.0, 2.0)),
+        fract(a.sin() * 43758.5453)
+    );
+    // LegacySine 2_2 at (1, 2): frac(sin((15.27 + 2 * 99.41, 47.63 + 2 * 89.98))), no multiplier.
+    let h = hash_legacy_sine_2_2(Vec2::new(1.0, 2.0));
+    assert_eq!(h.x, fract((15.27f32 + 2.0 * 99.41).sin()));
+    assert_eq!(h.y, fract((47.63f32 + 2.0 * 89.98).sin()));
+    // LegacyMod at (3, 5): i = (3, 5); x = (34*3 + 1) * 3 % 289 + 5 = 309 % 289 + 5 = 25;
+    // x = (34*25 + 1) * 25 % 289 = 21275 % 289 = 178; frac(178 / 41) * 2 - 1.
+    assert!(close(
+        hash_legacy_mod_2_1(Vec2::new(3.0, 5.0)),
+        fract(178.0 / 41.0) * 2.0 - 1.0
+    ));
+    // fmod keeps the dividend's sign: (-3, 0): i.x = -3; x = (34 * -3 + 1) * -3 % 289 = 303 % 289
+    // = 14; x = (34 * 14 + 1) * 14 % 289 = 6678 % 289 = 31.
+    assert!(close(
+        hash_legacy_mod_2_1(Vec2::new(-3.0, 0.0)),
+        fract(31.0 / 41.0) * 2.0 - 1.0
+    ));
+
+    // Gradient noise at a lattice point is 0.5 (every corner term is dot(g, 0) or weighted 0).
+    for legacy in [false, true] {
+        assert!(close(
+            gradient_noise(Vec2::new(0.3, 0.7), 10.0, legacy),
+            0.5
+        ));
+    }
+    // Halfway along x in cell (0, 0), y = 0: fp = (0.5, 0); fade(0.5) = 0.5; the d01/d11 terms
+    // are weighted by fade(0) = 0: Out = lerp(d00, d10, 0.5) + 0.5 with d00 = g00.x * 0.5 and
+    // d10 = g10.x * -0.5.
+    let dir = |h: f32| Vec2::new(h - (h + 0.5).floor(), h.abs() - 0.5).normalize();
+    for legacy in [false, true] {
+        let hash = |p: Vec2| {
+            if legacy {
+                hash_legacy_mod_2_1(p)
+            } else {
+                hash_tchou_2_1(p)
+            }
+        };
+        let g00 = dir(hash(Vec2::new(0.0, 0.0)));
+        let g10 = dir(hash(Vec2::new(1.0, 0.0)));
+        let want = 0.5 * (g00.x * 0.5) + 0.5 * (g10.x * -0.5) + 0.5;
+        let got = gradient_noise(Vec2::new(0.05, 0.0), 10.0, legacy);
+        assert!(close(got, want), "legacy {legacy}: {got} vs {want}");
+    }
+    // Simple noise at a lattice point of every octave (uv * scale / 4 integral): each octave is
+    // its corner hash; weights 1/8, 1/4, 1/2.
+    for legacy in [false, true] {
+        let hash = |p: Vec2| {
+            if legacy {
+                hash_legacy_sine_2_1(p)
+            } else {
+                hash_tchou_2_1(p)
+            }
+        };
+        let uv = Vec2::new(0.08, 0.16); // x Scale 100: (8, 16), (4, 8), (2, 4).
+        let want = hash(Vec2::new(8.0, 16.0)) * 0.125
+            + hash(Vec2::new(4.0, 8.0)) * 0.25
+            + hash(Vec2::new(2.0, 4.0)) * 0.5;
+        assert!(
+            close(simple_noise(uv, 100.0, legacy), want),
+            "legacy {legacy}"
+        );
+    }
+    // Voronoi: the minimum over the 3 x 3 cells, computed here from the published formula.
+    for legacy in [false, true] {
+        let (uv, angle, density) = (Vec2::new(0.37, 0.81), 2.0, 5.0);
+        let g = (uv * density).floor();
+        let f = uv * density - g;
+        let mut best = (8.0f32, 0.0f32);
+        for y in -1..=1 {
+            for x in -1..=1 {
+                let l = Vec2::new(x as f32, y as f32);
+                let h = if legacy {
+                    hash_legacy_sine_2_2(l + g)
+                } else {
+                    hash_tchou_2_2(l + g)
+                };
+                let p =
+                    Vec2::new((h.y * angle).sin(), (h.x * angle).cos()) * 0.5 + Vec2::splat(0.5);
+                let d = (l + p - f).length();
+                if d < best.0 {
+                    best = (d, p.x);
+                }
+            }
+        }
+        let (o, c) = voronoi(uv, angle, density, legacy);
+        assert!(close(o, best.0) && close(c, best.1), "legacy {legacy}");
+        assert!(o < 1.5 && (0.0..=1.0).contains(&c));
+    }
+    // Through the nodes: the hash type setting picks the hash; a bad one is refused naming it.
+    let det = eval("GradientNoise", json!({}), &[("UV", v2(0.05, 0.0))], "Out");
+    let leg = eval(
+        "GradientNoise",
+        json!({"hash_type": "LegacyMod"}),
+        &[("UV", v2(0.05, 0.0))],
+        "Out",
+    );
+    expect(det, f(gradient_noise(Vec2::new(0.05, 0.0), 10.0, false)));
+    expect(leg, f(gradient_noise(Vec2::new(0.05, 0.0), 10.0, true)));
+    let err = single_node_graph("Voronoi", obj(json!({"hash_type": "LegacyMod"})), &[])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("node") && err.contains("LegacySine"), "{err}");
+}
+
+#[test]
+fn parity_node_references() {
+    let none = json!({});
+    use std::f32::consts::{FRAC_PI_2, PI};
+    expect(
+        eval(
+            "Arctangent2",
+            none.clone(),
+            &[("A", f(1.0)), ("B", f(0.0))],
+            "Out",
+        ),
+        f(FRAC_PI_2),
+    );
+    expect(
+        eval("Sign", none.clone(), &[("In", v3(-2.0, 0.0, 3.0))], "Out"),
+        v3(-1.0, 0.0, 1.0),
+    );
+    expect(
+        eval("Truncate", none.clone(), &[("In", f(-1.5))], "Out"),
+        f(-1.0),
+    );
+    expect(
+        eval(
+            "ReciprocalSquareRoot",
+            none.clone(),
+            &[("In", f(4.0))],
+            "Out",
+        ),
+        f(0.5),
+    );
+    expect(
+        eval("DegreesToRadians", none.clone(), &[("In", f(180.0))], "Out"),
+        f(PI),
+    );
+    expect(
+        eval("SquareWave", none.clone(), &[("In", f(0.25))], "Out"),
+        f(1.0),
+    );
+    expect(
+        eval("SquareWave", none.clone(), &[("In", f(0.75))], "Out"),
+        f(-1.0),
+    );
+    expect(
+        eval("TriangleWave", none.clone(), &[("In", f(0.5))], "Out"),
+        f(1.0),
+    );
+    expect(
+        eval("TriangleWave", none.clone(), &[("In", f(1.0))], "Out"),
+        f(-1.0),
+    );
+    expect(
+        eval("SawtoothWave", none.clone(), &[("In", f(0.25))], "Out"),
+        f(0.5),
+    );
+    expect(
+        eval(
+            "Projection",
+            none.clone(),
+            &[("A", v3(1.0, 2.0, 0.0)), ("B", v3(0.0, 2.0, 0.0))],
+            "Out",
+        ),
+        v3(0.0, 2.0, 0.0),
+    );
+    expect(
+        eval(
+            "Rejection",
+            none.clone(),
+            &[("A", v3(1.0, 2.0, 0.0)), ("B", v3(0.0, 2.0, 0.0))],
+            "Out",
+        ),
+        v3(1.0, 0.0, 0.0),
+    );
+    // Sphere mask: inside the radius 1; at radius + (1 - hardness) 0.
+    expect(
+        eval(
+            "SphereMask",
+            none.clone(),
+            &[("Coords", v2(0.5, 0.55)), ("Center", v2(0.5, 0.5))],
+            "Out",
+        ),
+        Value::Vector2([1.0, 1.0]),
+    );
+    expect(
+        eval(
+            "SphereMask",
+            none.clone(),
+            &[("Coords", v2(0.5, 0.8)), ("Center", v2(0.5, 0.5))],
+            "Out",
+        ),
+        Value::Vector2([0.0, 0.0]),
+    );
+    expect(
+        eval(
+            "RotateAboutAxis",
+            json!({"unit": "Degrees"}),
+            &[
+                ("In", v3(1.0, 0.0, 0.0)),
+                ("Axis", v3(0.0, 0.0, 1.0)),
+                ("Rotation", f(90.0)),
+            ],
+            "Out",
+        ),
+        v3(0.0, 1.0, 0.0),
+    );
+    // Logic.
+    assert_eq!(
+        eval("All", none.clone(), &[("In", v3(1.0, 0.0, 2.0))], "Out"),
+        Value::Boolean(false)
+    );
+    assert_eq!(
+        eval("Any", none.clone(), &[("In", v3(1.0, 0.0, 2.0))], "Out"),
+        Value::Boolean(true)
+    );
+    assert_eq!(
+        eval(
+            "Nand",
+            none.clone(),
+            &[("A", Value::Boolean(true)), ("B", Value::Boolean(true))],
+            "Out"
+        ),
+        Value::Boolean(false)
+    );
+    assert_eq!(eval("Not", none.clone(), &[], "Out"), Value::Boolean(true));
+    assert_eq!(
+        eval("IsNaN", none.clone(), &[("In", f(1.0))], "Out"),
+        Value::Boolean(false)
+    );
+    // UV nodes.
+    expect(
+        eval(
+            "TilingAndOffset",
+            none.clone(),
+            &[
+                ("UV", v2(0.5, 0.25)),
+                ("Tiling", v2(2.0, 4.0)),
+                ("Offset", v2(0.1, 0.0)),
+            ],
+            "Out",
+        ),
+        v2(1.1, 1.0),
+    );
+    expect(
+        eval(
+            "Rotate",
+            json!({"unit": "Degrees"}),
+            &[("UV", v2(1.0, 0.5)), ("Rotation", f(90.0))],
+            "Out",
+        ),
+        v2(0.5, 0.0),
+    );
+    // Polar: straight "up" in +v from the centre is angle 0, radius 2 |d|.
+    expect(
+        eval(
+            "PolarCoordinates",
+            none.clone(),
+            &[("UV", v2(0.5, 0.75))],
+            "Out",
+        ),
+        v2(0.5, 0.0),
+    );
+    expect(
+        eval("Twirl", none.clone(), &[("UV", v2(0.5, 0.5))], "Out"),
+        v2(0.5, 0.5),
+    );
+    expect(
+        eval(
+            "Flipbook",
+            json!({"invert_y": false}),
+            &[
+                ("UV", v2(0.0, 0.0)),
+                ("Width", f(4.0)),
+                ("Height", f(2.0)),
+                ("Tile", f(6.0)),
+            ],
+            "Out",
+        ),
+        v2(0.5, 0.5),
+    );
+    // Shapes with zero derivatives: inside 1, outside 0.
+    expect(
+        eval("Ellipse", none.clone(), &[("UV", v2(0.5, 0.5))], "Out"),
+        f(1.0),
+    );
+    expect(
+        eval("Ellipse", none.clone(), &[("UV", v2(0.0, 0.0))], "Out"),
+        f(0.0),
+    );
+    for mode in ["Fastest", "Nicest"] {
+        expect(
+            eval(
+                "Rectangle",
+                json!({"mode": mode}),
+                &[("UV", v2(0.5, 0.5))],
+                "Out",
+            ),
+            f(1.0),
+        );
+        expect(
+            eval(
+                "Rectangle",
+                json!({"mode": mode}),
+                &[("UV", v2(0.9, 0.5))],
+                "Out",
+            ),
+            f(0.0),
+        );
+    }
+    expect(
+        eval("Polygon", none.clone(), &[("UV", v2(0.5, 0.5))], "Out"),
+        f(1.0),
+    );
+    expect(
+        eval(
+            "RoundedRectangle",
+            none.clone(),
+            &[("UV", v2(0.74, 0.74))],
+            "Out",
+        ),
+        f(0.0),
+    );
+    expect(
+        eval(
+            "RoundedRectangle",
+            none.clone(),
+            &[("UV", v2(0.7, 0.5))],
+            "Out",
+        ),
+        f(1.0),
+    );
+    // Checkerboard (hard edges): uv (0.1, 0.1) with frequency 1 lies in ColorB's square, (0.6,
+    // 0.1) in ColorA's; on a square's edge (uv (0, 0)) 0 x inf is NaN (undefined).
+    expect(
+        eval("Checkerboard", none.clone(), &[("UV", v2(0.1, 0.1))], "Out"),
+        v3(0.7, 0.7, 0.7),
+    );
+    expect(
+        eval("Checkerboard", none.clone(), &[("UV", v2(0.6, 0.1))], "Out"),
+        v3(0.2, 0.2, 0.2),
+    );
+    // Artistic.
+    expect(
+        eval(
+            "InvertColors",
+            json!({"red": true}),
+            &[("In", v3(0.25, 0.5, -1.0))],
+            "Out",
+        ),
+        v3(0.75, 0.5, 1.0),
+    );
+    expect(
+        eval(
+            "ChannelMask",
+            json!({"channels": "rb"}),
+            &[("In", v3(0.25, 0.5, 0.75))],
+            "Out",
+        ),
+        v3(0.0, 0.5, 0.0),
+    );
+    expect(
+        eval(
+            "Flip",
+            json!({"green": true}),
+            &[("In", v3(0.25, 0.5, 0.75))],
+            "Out",
+        ),
+        v3(0.25, -0.5, 0.75),
+    );
+    expect(
+        eval(
+            "ColorMask",
+            none.clone(),
+            &[("In", v3(0.5, 0.5, 0.5)), ("MaskColor", v3(0.5, 0.5, 0.5))],
+            "Out",
+        ),
+        f(1.0),
+    );
+    expect(
+        eval(
+            "ReplaceColor",
+            none.clone(),
+            &[
+                ("In", v3(0.5, 0.5, 0.5)),
+                ("From", v3(0.5, 0.5, 0.5)),
+                ("To", v3(1.0, 0.0, 0.0)),
+            ],
+            "Out",
+        ),
+        v3(1.0, 0.0, 0.0),
+    );
+    let wb = eval(
+        "WhiteBalance",
+        none.clone(),
+        &[("In", v3(0.2, 0.5, 0.8))],
+        "Out",
+    )
+    .channels();
+    assert!(
+        wb.iter()
+            .zip([0.2, 0.5, 0.8])
+            .all(|(a, b)| (a - b).abs() < 1e-2),
+        "{wb:?}"
+    );
+    expect(
+        eval(
+            "NormalReconstructZ",
+            none.clone(),
+            &[("In", v2(0.0, 0.0))],
+            "Out",
+        ),
+        v3(0.0, 0.0, 1.0),
+    );
+    expect(
+        eval(
+            "FadeTransition",
+            none.clone(),
+            &[("FadeValue", f(0.0))],
+            "Fade",
+        ),
+        f(0.0),
+    );
+    expect(
+        eval(
+            "FadeTransition",
+            none.clone(),
+            &[("FadeValue", f(1.0)), ("NoiseValue", f(0.0))],
+            "Fade",
+        ),
+        f(1.0),
+    );
+    // Input.
+    expect(
+        eval("Constant", json!({"constant": "TAU"}), &[], "Out"),
+        f(6.2831853),
+    );
+    expect(eval("Integer", json!({"value": -7}), &[], "Out"), f(-7.0));
+    expect(
+        eval(
+            "Slider",
+            json!({"value": 0.25, "min": -1, "max": 2}),
+            &[],
+            "Out",
+        ),
+        f(0.25),
+    );
+    expect(
+        eval(
+            "DielectricSpecular",
+            json!({"material": "Custom", "ior": 1.5}),
+            &[],
+            "Out",
+        ),
+        f(0.04),
+    );
+    expect(
+        eval("DielectricSpecular", none.clone(), &[], "Out"),
+        f(0.041),
+    );
+    expect(
+        eval("MetalReflectance", json!({"material": "Gold"}), &[], "Out"),
+        v3(1.0, 0.766, 0.336),
+    );
+    // Blackbody at 6500 K is near white; at 500 K dark red scaled by 0.5.
+    let b = eval(
+        "Blackbody",
+        none.clone(),
+        &[("Temperature", f(6500.0))],
+        "Out",
+    )
+    .channels();
+    assert!(b.iter().all(|c| *c > 0.9), "{b:?}");
+    let b = eval(
+        "Blackbody",
+        none.clone(),
+        &[("Temperature", f(500.0))],
+        "Out",
+    )
+    .channels();
+    assert!(b[0] <= 0.5 + 1e-6 && b[1] == 0.0 && b[2] == 0.0, "{b:?}");
+    // Normal Unpack (tangent): Unity's desktop decode rebuilds z from xy.
+    expect(
+        eval(
+            "NormalUnpack",
+            none.clone(),
+            &[("In", Value::Vector4([0.5, 0.5, 0.0, 1.0]))],
+            "Out",
+        ),
+        v3(0.0, 0.0, 1.0),
+    );
+    let n = eval(
+        "NormalUnpack",
+        none.clone(),
+        &[("In", Value::Vector4([0.75, 0.5, 0.2, 1.0]))],
+        "Out",
+    );
+    expect(n, v3(0.5, 0.0, 0.75f32.sqrt()));
+    expect(
+        eval(
+            "NormalUnpack",
+            json!({"space": "object"}),
+            &[("In", Value::Vector4([0.75, 0.5, 0.2, 1.0]))],
+            "Out",
+        ),
+        v3(0.5, 0.0, -0.6),
+    );
+}
+
+#[test]
+fn bad_parity_settings_are_refused_naming_the_node() {
+    for (node, settings) in [
+        ("ChannelMask", json!({"channels": "rgbq"})),
+        ("Slider", json!({"value": 3, "min": 0, "max": 1})),
+        ("Slider", json!({"min": 2, "max": 1})),
+        ("Integer", json!({"value": 1.5})),
+        ("Constant", json!({"constant": "GOLDEN"})),
+        ("UV", json!({"channel": "UV7"})),
+        ("Rectangle", json!({"mode": "Best"})),
+    ] {
+        let err = single_node_graph(node, obj(settings.clone()), &[])
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("`node`"), "{node} {settings}: {err}");
+    }
+}

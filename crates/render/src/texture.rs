@@ -17,7 +17,8 @@ pub enum DefaultTexture {
     Black,
     /// sRGB (0.5, 0.5, 0.5, 0.5), as Unity's "grey".
     Grey,
-    /// Flat tangent-space normal (0.5, 0.5, 1, 1), always linear.
+    /// Flat tangent-space normal, exactly (0.5, 0.5, 1, 1): a half-float texture, always linear
+    /// (8-bit 128 / 255 would tilt the unpacked normal by 0.32 degrees).
     Bump,
 }
 
@@ -38,6 +39,7 @@ impl DefaultTexture {
             DefaultTexture::White => [255, 255, 255, 255],
             DefaultTexture::Black => [0, 0, 0, 0],
             DefaultTexture::Grey => [128, 128, 128, 128],
+            // Unused: `bump` is a float texture (upload_bump).
             DefaultTexture::Bump => [128, 128, 255, 255],
         }
     }
@@ -65,6 +67,9 @@ impl TextureCache {
         self.defaults
             .entry((kind, srgb))
             .or_insert_with(|| {
+                if kind == DefaultTexture::Bump {
+                    return upload_bump(device, queue);
+                }
                 let image = ImageData {
                     width: 1,
                     height: 1,
@@ -212,6 +217,50 @@ fn downsample(src: &ImageData, srgb: bool) -> ImageData {
         height,
         rgba8: out,
     }
+}
+
+/// The 1 x 1 `bump` default as Rgba16Float holding exactly (0.5, 0.5, 1, 1) (filterable, like
+/// the 8-bit textures, so it binds where they do).
+fn upload_bump(device: &wgpu::Device, queue: &wgpu::Queue) -> wgpu::TextureView {
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("default Bump"),
+        size: wgpu::Extent3d {
+            width: 1,
+            height: 1,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba16Float,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    // IEEE half floats: 0.5 = 0x3800, 1.0 = 0x3C00.
+    let texel: Vec<u8> = [0x3800u16, 0x3800, 0x3C00, 0x3C00]
+        .iter()
+        .flat_map(|h| h.to_le_bytes())
+        .collect();
+    queue.write_texture(
+        wgpu::TexelCopyTextureInfo {
+            texture: &texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        &texel,
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(8),
+            rows_per_image: Some(1),
+        },
+        wgpu::Extent3d {
+            width: 1,
+            height: 1,
+            depth_or_array_layers: 1,
+        },
+    );
+    texture.create_view(&wgpu::TextureViewDescriptor::default())
 }
 
 fn upload(

@@ -26,10 +26,6 @@ use serde_json::{json, Map, Value as J};
 
 const SIZE: u32 = 8;
 
-fn obj(v: J) -> Map<String, J> {
-    v.as_object().cloned().unwrap_or_default()
-}
-
 /// Renders a compiled preview to float RGBA (width, rgba).
 fn render(ctx: &GpuContext, compiled: CompiledGraph, mesh: PreviewMesh, size: u32) -> Vec<f32> {
     match render_graph_preview(ctx, compiled, Some(mesh), size, OutputKind::Exr)
@@ -827,5 +823,112 @@ fn transformation_matrix_nodes_match_the_preview_camera() {
             colour_close(got, want),
             "{matrix}: got {got:?}, want {want:?}"
         );
+    }
+}
+
+// ---- nodes that need more than constant inputs ---------------------------------------------------
+
+/// Is NaN / Is Infinite on values only arithmetic makes (graph constants are JSON numbers), the
+/// `bump` default texture unpacked by SampleTexture2D's Normal type (exactly (0, 0, 1): the
+/// texture is half-float (0.5, 0.5, 1, 1)), and a shape node anti-aliased over UV0 on the quad.
+#[test]
+fn chained_texture_and_shape_nodes_on_the_gpu() {
+    let ctx = gpu();
+    let graph = graph_from(json!({
+        "format": 1, "kind": "unlit", "name": "chained",
+        "properties": [{"name": "Normal", "reference": "_Normal", "type": "texture2d", "default": "bump"}],
+        "nodes": [
+            {"id": "nan", "type": "Divide", "inputs": {"A": 0.0, "B": 0.0}},
+            {"id": "inf", "type": "Divide", "inputs": {"A": -1.0, "B": 0.0}},
+            {"id": "is_nan", "type": "IsNaN"},
+            {"id": "is_inf", "type": "IsInfinite"},
+            {"id": "nan_inf", "type": "IsInfinite"},
+            {"id": "inf_nan", "type": "IsNaN"},
+            {"id": "tex", "type": "Property", "property": "_Normal"},
+            {"id": "unpack", "type": "SampleTexture2D", "texture_type": "normal"},
+            {"id": "unpack_obj", "type": "SampleTexture2D", "texture_type": "normal", "space": "object"},
+            {"id": "ellipse", "type": "Ellipse", "inputs": {"Width": 0.75, "Height": 0.75}}
+        ],
+        "edges": [
+            {"from": "nan.Out", "to": "is_nan.In"},
+            {"from": "inf.Out", "to": "is_inf.In"},
+            {"from": "nan.Out", "to": "nan_inf.In"},
+            {"from": "inf.Out", "to": "inf_nan.In"},
+            {"from": "tex.Out", "to": "unpack.Texture"},
+            {"from": "tex.Out", "to": "unpack_obj.Texture"}
+        ]
+    }));
+    let cells = [
+        ("is_nan", "Out", [1.0; 4]),
+        ("is_inf", "Out", [1.0; 4]),
+        ("nan_inf", "Out", [0.0, 0.0, 0.0, 1.0]),
+        ("inf_nan", "Out", [0.0, 0.0, 0.0, 1.0]),
+        ("unpack", "RGBA", [0.0, 0.0, 1.0, 1.0]),
+        ("unpack_obj", "RGBA", [0.0, 0.0, 1.0, 1.0]),
+    ];
+    let outputs: Vec<(&str, &str)> = cells.iter().map(|(n, p, _)| (*n, *p)).collect();
+    let compiled =
+        compile_preview_grid(&graph, &outputs, 4, true).unwrap_or_else(|e| panic!("{e}"));
+    let rgba = render(&ctx, compiled, PreviewMesh::Quad, 4);
+    for (i, (node, port, want)) in cells.iter().enumerate() {
+        let got = pixel(&rgba, 4, i as u32 % 4, i as u32 / 4);
+        // Exact: the flat normal must not tilt (the 8-bit 128 / 255 texel gave x = y = 0.0039).
+        assert!(
+            (0..4).all(|c| (got[c] - want[c]).abs() <= 1e-6),
+            "{node}.{port}: got {got:?}, want {want:?}"
+        );
+    }
+    // The ellipse (radius 0.75 in the quad's [-1, 1] square) anti-aliased over UV0: 1 at the
+    // centre, 0 in the corners, falling monotonically along the middle row towards the edge.
+    let compiled = compile_preview_with(
+        &graph,
+        PreviewOptions {
+            node: "ellipse",
+            port: None,
+            keep_alpha: true,
+        },
+    )
+    .unwrap();
+    let n = 16;
+    let rgba = render(&ctx, compiled, PreviewMesh::Quad, n);
+    let at = |x: u32, y: u32| pixel(&rgba, n, x, y)[0];
+    assert_eq!(at(8, 8), 1.0);
+    assert_eq!(at(0, 0), 0.0);
+    let row: Vec<f32> = (8..n).map(|x| at(x, 8)).collect();
+    assert!(row.windows(2).all(|w| w[1] <= w[0]), "{row:?}");
+    // The edge (|uv * 2 - 1| = 0.75 at x = 14) is within a pixel or so of the 0.5 crossing.
+    let crossing = row.iter().position(|v| *v < 0.5).unwrap() + 8;
+    assert!((13..=15).contains(&crossing), "{row:?}");
+}
+
+/// Dither on an 8 x 8 target matches Unity pixel for pixel: Unity's pixel (x, y) counts y up from
+/// the bottom row, so Penumbra's row `r` (counted down) is Unity's row 7 - r.
+#[test]
+fn dither_matches_unitys_bayer_matrix_pixel_for_pixel() {
+    let ctx = gpu();
+    let graph = single_node_graph("Dither", Map::new(), &[("In", v3(0.5, 0.5, 0.5))]).unwrap();
+    let compiled = compile_preview_with(
+        &graph,
+        PreviewOptions {
+            node: "node",
+            port: None,
+            keep_alpha: true,
+        },
+    )
+    .unwrap();
+    let rgba = render(&ctx, compiled, PreviewMesh::Quad, SIZE);
+    let bayer = [
+        1.0, 9.0, 3.0, 11.0, 13.0, 5.0, 15.0, 7.0, 4.0, 12.0, 2.0, 10.0, 16.0, 8.0, 14.0, 6.0,
+    ];
+    for y in 0..SIZE {
+        for x in 0..SIZE {
+            let unity_y = SIZE - 1 - y;
+            let want = 0.5 - bayer[((x % 4) * 4 + unity_y % 4) as usize] / 17.0;
+            let got = pixel(&rgba, SIZE, x, y)[0];
+            assert!(
+                (got - want).abs() < 1e-6,
+                "pixel ({x}, {y}): got {got}, want {want}"
+            );
+        }
     }
 }

@@ -9,7 +9,7 @@ use glam::{Mat3, Vec3};
 
 use super::library::{dout, dynv, fixed, float, out, vec3p, F, V3};
 use super::{Category, Code, NodeDef, NodeSpec, Settings};
-use crate::eval::{saturate, v3, val3};
+use crate::eval::{map1, saturate, v3, val3};
 use crate::types::{Value, ValueType};
 
 pub(super) const CONSTANTS: &[&str] = &["PI", "TAU", "PHI", "E", "SQRT2"];
@@ -111,6 +111,16 @@ pub fn blackbody(t: f32) -> Vec3 {
         c *= t / 1000.0;
     }
     c
+}
+
+/// Unity's 4 x 4 Bayer threshold at Unity pixel coordinates (x right, y up).
+pub fn dither_threshold(x: f32, y: f32) -> f32 {
+    const T: [f32; 16] = [
+        1.0, 9.0, 3.0, 11.0, 13.0, 5.0, 15.0, 7.0, 4.0, 12.0, 2.0, 10.0, 16.0, 8.0, 14.0, 6.0,
+    ];
+    // uint() of a negative value clamps to 0 in WGSL.
+    let (xi, yi) = (x.max(0.0) as u32, y.max(0.0) as u32);
+    T[((xi % 4) * 4 + yi % 4) as usize] / 17.0
 }
 
 /// A channel-flag vector (1 where the setting is true) of the width of `ty`.
@@ -349,6 +359,29 @@ pub(super) static NODES: &[NodeDef] = &[
     .eval(|a| {
         let (n, f, c) = (a.inputs[0].x(), a.inputs[1].x(), a.inputs[2].x());
         Ok(vec![Value::Float(saturate(f * (c + 1.0) + (n - 1.0) * c))])
+    }))
+    }),
+    node!("Dither", Artistic, [], |_| {
+        Ok(NodeSpec::new(
+        vec![
+            dynv("In", 0.0),
+            super::library::bound("ScreenPosition", super::Binding::ScreenPosition)
+        ],
+        vec![dout("Out")],
+        Code::lines(
+            "var {$}t = array<f32, 16>(1.0 / 17.0, 9.0 / 17.0, 3.0 / 17.0, 11.0 / 17.0, 13.0 / 17.0, 5.0 / 17.0, 15.0 / 17.0, 7.0 / 17.0, 4.0 / 17.0, 12.0 / 17.0, 2.0 / 17.0, 10.0 / 17.0, 16.0 / 17.0, 8.0 / 17.0, 14.0 / 17.0, 6.0 / 17.0);\n\
+             // Unity's pixel y runs up from the bottom of the target, Penumbra's down: flip it so\n\
+             // each pixel gets Unity's threshold.\n\
+             let {$}p = vec2<f32>({ScreenPosition}.x, 1.0 - {ScreenPosition}.y) * globals::frame.screen_size.xy;\n\
+             let {$}i = (u32({$}p.x) % 4u) * 4u + u32({$}p.y) % 4u;\n\
+             let {@Out} = {In} - {:T}({$}t[{$}i]);"
+        )
+    )
+    .eval(|a| {
+        let sp = a.inputs[1].channels();
+        let size = a.ctx.screen_size;
+        let t = dither_threshold(sp[0] * size.x, (1.0 - sp[1]) * size.y);
+        Ok(vec![map1(&a.inputs[0], |x| x - t)])
     }))
     }),
     // ---- Input

@@ -845,9 +845,9 @@ static LIBRARY: &[NodeDef] = &[
     }),
     node!("SampleTexture2D", Input, ["texture_type", "space"], |s| {
         let normal = s.choice("texture_type", TEXTURE_TYPES, "default")? == "normal";
-        s.choice("space", NORMAL_SPACES, "tangent")?;
+        let object = s.choice("space", NORMAL_SPACES, "tangent")? == "object";
         let sample = "textureSample({Texture}, {Sampler}, {UV})";
-        Ok(texture_node(sample, normal, false).fragment_only(
+        Ok(texture_node(sample, normal, object, false).fragment_only(
             "samples with an implicit LOD (screen-space derivatives); use SampleTexture2DLOD in the vertex stage",
         ))
     }),
@@ -857,10 +857,11 @@ static LIBRARY: &[NodeDef] = &[
         ["texture_type", "space"],
         |s| {
             let normal = s.choice("texture_type", TEXTURE_TYPES, "default")? == "normal";
-            s.choice("space", NORMAL_SPACES, "tangent")?;
+            let object = s.choice("space", NORMAL_SPACES, "tangent")? == "object";
             Ok(texture_node(
                 "textureSampleLevel({Texture}, {Sampler}, {UV}, {LOD})",
                 normal,
+                object,
                 true,
             ))
         }
@@ -1156,13 +1157,29 @@ static LIBRARY: &[NodeDef] = &[
         }))
     }),
     node!("NormalUnpack", Artistic, ["space"], |s| {
-        s.choice("space", NORMAL_SPACES, "tangent")?;
+        let object = s.choice("space", NORMAL_SPACES, "tangent")? == "object";
         Ok(NodeSpec::new(
             vec![fixed("In", Value::Vector4([0.0; 4]))],
             vec![out("Out", V3)],
-            Code::expr("{In}.xyz * 2.0 - 1.0"),
+            Code::expr(if object {
+                "{In}.xyz * 2.0 - 1.0"
+            } else {
+                "sg_unpack_normal_rg({In})"
+            }),
         )
-        .eval(|a| Ok(vec![val3(v3(&a.inputs[0]) * 2.0 - Vec3::ONE)])))
+        .helpers(if object {
+            &[]
+        } else {
+            &["sg_unpack_normal_rg"]
+        })
+        .eval(move |a| {
+            let c = v3(&a.inputs[0]);
+            Ok(vec![val3(if object {
+                c * 2.0 - Vec3::ONE
+            } else {
+                unpack_normal_rg(c.x, c.y)
+            })])
+        }))
     }),
     node!("NormalStrength", Artistic, [], |_| Ok(NodeSpec::new(
         vec![vec3p("In", [0.0, 0.0, 1.0]), float("Strength", 1.0)],
@@ -1417,7 +1434,14 @@ static LIBRARY: &[NodeDef] = &[
     .fragment_only("uses screen-space derivatives (fwidth)"))),
 ];
 
-fn texture_node(sample: &str, normal: bool, lod: bool) -> NodeSpec {
+/// Unity's desktop `UnpackNormalmapRGorAG` for a texture loaded as it is (never DXT5nm-packed,
+/// so no alpha is folded into x): x, y = rg × 2 − 1, z = max(1e−16, sqrt(1 − saturate(x² + y²))).
+pub fn unpack_normal_rg(r: f32, g: f32) -> Vec3 {
+    let (x, y) = (r * 2.0 - 1.0, g * 2.0 - 1.0);
+    Vec3::new(x, y, (1.0 - saturate(x * x + y * y)).sqrt().max(1e-16))
+}
+
+fn texture_node(sample: &str, normal: bool, object: bool, lod: bool) -> NodeSpec {
     let mut inputs = vec![
         required("Texture", ValueType::Texture2D),
         bound("UV", Binding::Uv0),
@@ -1430,16 +1454,24 @@ fn texture_node(sample: &str, normal: bool, lod: bool) -> NodeSpec {
     if lod {
         inputs.push(float("LOD", 0.0));
     }
+    let unpack = if object {
+        "{$}s.xyz * 2.0 - 1.0"
+    } else {
+        "sg_unpack_normal_rg({$}s)"
+    };
     let first = if normal {
-        format!(
-            "let {{$}}s = {sample};\nlet {{@RGBA}} = vec4<f32>({{$}}s.xyz * 2.0 - 1.0, {{$}}s.w);"
-        )
+        format!("let {{$}}s = {sample};\nlet {{@RGBA}} = vec4<f32>({unpack}, {{$}}s.w);")
     } else {
         format!("let {{@RGBA}} = {sample};")
     };
     let lines = format!(
         "{first}\nlet {{@R}} = {{@RGBA}}.x;\nlet {{@G}} = {{@RGBA}}.y;\nlet {{@B}} = {{@RGBA}}.z;\nlet {{@A}} = {{@RGBA}}.w;"
     );
+    let helpers: &[&'static str] = if normal && !object {
+        &["sg_unpack_normal_rg"]
+    } else {
+        &[]
+    };
     NodeSpec::new(
         inputs,
         vec![
@@ -1451,6 +1483,7 @@ fn texture_node(sample: &str, normal: bool, lod: bool) -> NodeSpec {
         ],
         Code::lines(&lines),
     )
+    .helpers(helpers)
 }
 
 /// Unity's Multiply on values: componentwise for vectors, matrix products otherwise.

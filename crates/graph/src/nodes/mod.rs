@@ -107,6 +107,8 @@ pub enum Binding {
     NormalWS,
     /// World-space view direction (normalized, towards the camera).
     ViewDirWS,
+    /// Screen Position in its default mode: (x / w, y / w, 0, 0), (0, 0) at the top-left.
+    ScreenPosition,
 }
 
 impl Binding {
@@ -114,6 +116,7 @@ impl Binding {
     pub fn ty(self) -> ValueType {
         match self {
             Binding::Uv0 => ValueType::Vector2,
+            Binding::ScreenPosition => ValueType::Vector4,
             _ => ValueType::Vector3,
         }
     }
@@ -128,6 +131,7 @@ impl Binding {
             Binding::PositionWS => "World Space Position",
             Binding::NormalWS => "World Space Normal",
             Binding::ViewDirWS => "World Space View Direction",
+            Binding::ScreenPosition => "Screen Position",
         }
     }
 }
@@ -195,6 +199,8 @@ pub enum Field {
     Uv0,
     /// Raw screen position (clip xy remapped to [0, w], y down; z; w).
     ScreenPosition,
+    /// Whether the fragment's triangle faces the camera (fragment stage only).
+    FrontFace,
 }
 
 impl Field {
@@ -219,6 +225,7 @@ impl Field {
             Field::ViewDirTS => "view_dir_ts",
             Field::Uv0 => "uv0",
             Field::ScreenPosition => "screen_position",
+            Field::FrontFace => "front_face",
         }
     }
 
@@ -226,6 +233,7 @@ impl Field {
     pub fn ty(self) -> ValueType {
         match self {
             Field::Uv0 | Field::ScreenPosition => ValueType::Vector4,
+            Field::FrontFace => ValueType::Boolean,
             _ => ValueType::Vector3,
         }
     }

@@ -1,4 +1,4 @@
-//! Unity's Utility/Logic nodes: All, Any, And, Or, Not, Nand, Is Infinite, Is NaN.
+//! Unity's Utility/Logic nodes: All, Any, And, Or, Not, Nand, Is Front Face, Is Infinite, Is NaN.
 
 use std::sync::Arc;
 
@@ -83,6 +83,14 @@ pub(super) static NODES: &[NodeDef] = &[
         Code::expr("!{In}")
     )
     .eval(|a| Ok(vec![Value::Boolean(!a.inputs[0].as_bool())])))),
+    node!("IsFrontFace", Utility, [], |_| Ok(NodeSpec::new(
+        vec![],
+        vec![out("Out", B)],
+        Code::expr("IN.front_face")
+    )
+    .requires(&[super::Field::FrontFace])
+    .fragment_only("reads the rasterizer's front-facing flag")
+    .eval(|a| Ok(vec![a.ctx.field(super::Field::FrontFace)])))),
     node!("IsInfinite", Utility, [], |_| Ok(classify(
         "(bitcast<u32>({In}) & 0x7fffffffu) == 0x7f800000u",
         f32::is_infinite
