@@ -568,6 +568,21 @@ fn more_edge_cases(name: &str) -> Vec<Vec<(&'static str, Value)>> {
             vec![("Temperature", f(12000.0))],
         ],
         "IsNaN" | "IsInfinite" => vec![vec![("In", f(3e38))]],
+        "MatrixSplit" | "MatrixDeterminant" => vec![
+            vec![(
+                "In",
+                Value::Matrix4([
+                    [1.0, 2.0, 0.5, 0.0],
+                    [0.0, 3.0, -1.0, 0.25],
+                    [2.0, 0.0, 1.0, 0.0],
+                    [0.5, 1.5, -2.0, 1.0],
+                ]),
+            )],
+            vec![(
+                "In",
+                Value::Matrix3([[2.0, 0.0, 1.0], [1.0, 3.0, 0.0], [0.0, -1.0, 4.0]]),
+            )],
+        ],
         _ => Vec::new(),
     }
 }

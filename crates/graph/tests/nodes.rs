@@ -1566,3 +1566,72 @@ fn bad_parity_settings_are_refused_naming_the_node() {
         assert!(err.contains("`node`"), "{node} {settings}: {err}");
     }
 }
+
+#[test]
+fn matrix_node_references() {
+    let rows = json!({});
+    let m = |c: [[f32; 4]; 4]| Value::Matrix4(c);
+    // Rows (1, 2, 0, 0), (0, 1, 0, 0), (0, 0, 2, 0), (0, 0, 0, 1): determinant 2.
+    let inputs = [
+        ("M0", Value::Vector4([1.0, 2.0, 0.0, 0.0])),
+        ("M1", Value::Vector4([0.0, 1.0, 0.0, 0.0])),
+        ("M2", Value::Vector4([0.0, 0.0, 2.0, 0.0])),
+    ];
+    let built = eval("MatrixConstruction", rows.clone(), &inputs, "4x4");
+    // Stored as columns: column 1 is (2, 1, 0, 0).
+    assert_eq!(
+        built,
+        m([
+            [1.0, 0.0, 0.0, 0.0],
+            [2.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 2.0, 0.0],
+            [0.0, 0.0, 0.0, 1.0]
+        ])
+    );
+    let columns = eval(
+        "MatrixConstruction",
+        json!({"axis": "Column"}),
+        &inputs,
+        "4x4",
+    );
+    assert_eq!(
+        columns,
+        m([
+            [1.0, 2.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 2.0, 0.0],
+            [0.0, 0.0, 0.0, 1.0]
+        ])
+    );
+    expect(
+        eval("MatrixDeterminant", json!({}), &[("In", built)], "Out"),
+        f(2.0),
+    );
+    // A matrix3 keeps its determinant when promoted.
+    let m3 = Value::Matrix3([[2.0, 0.0, 1.0], [1.0, 3.0, 0.0], [0.0, -1.0, 4.0]]);
+    let d3 = glam::Mat3::from_cols_array_2d(&[[2.0, 0.0, 1.0], [1.0, 3.0, 0.0], [0.0, -1.0, 4.0]])
+        .determinant();
+    expect(
+        eval("MatrixDeterminant", json!({}), &[("In", m3)], "Out"),
+        f(d3),
+    );
+    // Split by rows gives the construction's inputs back; by columns, the columns.
+    expect(
+        eval("MatrixSplit", json!({}), &[("In", built)], "M0"),
+        Value::Vector4([1.0, 2.0, 0.0, 0.0]),
+    );
+    expect(
+        eval(
+            "MatrixSplit",
+            json!({"axis": "Column"}),
+            &[("In", built)],
+            "M1",
+        ),
+        Value::Vector4([2.0, 1.0, 0.0, 0.0]),
+    );
+    let t = eval("MatrixTranspose", json!({}), &[("In", built)], "Out");
+    expect(
+        eval("MatrixSplit", json!({}), &[("In", t)], "M1"),
+        Value::Vector4([2.0, 1.0, 0.0, 0.0]),
+    );
+}

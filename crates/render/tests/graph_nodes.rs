@@ -847,7 +847,12 @@ fn chained_texture_and_shape_nodes_on_the_gpu() {
             {"id": "tex", "type": "Property", "property": "_Normal"},
             {"id": "unpack", "type": "SampleTexture2D", "texture_type": "normal"},
             {"id": "unpack_obj", "type": "SampleTexture2D", "texture_type": "normal", "space": "object"},
-            {"id": "ellipse", "type": "Ellipse", "inputs": {"Width": 0.75, "Height": 0.75}}
+            {"id": "ellipse", "type": "Ellipse", "inputs": {"Width": 0.75, "Height": 0.75}},
+            {"id": "build", "type": "MatrixConstruction", "inputs": {"M0": [1.0, 2.0, 0.5, 0.0], "M1": [0.0, 3.0, -1.0, 0.25]}},
+            {"id": "transpose", "type": "MatrixTranspose"},
+            {"id": "rows", "type": "MatrixSplit"},
+            {"id": "build3", "type": "MatrixConstruction", "axis": "Column", "inputs": {"M2": [4.0, 5.0, 6.0, 7.0]}},
+            {"id": "cols3", "type": "MatrixSplit", "axis": "Column"}
         ],
         "edges": [
             {"from": "nan.Out", "to": "is_nan.In"},
@@ -855,7 +860,10 @@ fn chained_texture_and_shape_nodes_on_the_gpu() {
             {"from": "nan.Out", "to": "nan_inf.In"},
             {"from": "inf.Out", "to": "inf_nan.In"},
             {"from": "tex.Out", "to": "unpack.Texture"},
-            {"from": "tex.Out", "to": "unpack_obj.Texture"}
+            {"from": "tex.Out", "to": "unpack_obj.Texture"},
+            {"from": "build.4x4", "to": "transpose.In"},
+            {"from": "transpose.Out", "to": "rows.In"},
+            {"from": "build3.3x3", "to": "cols3.In"}
         ]
     }));
     let cells = [
@@ -865,6 +873,14 @@ fn chained_texture_and_shape_nodes_on_the_gpu() {
         ("inf_nan", "Out", [0.0, 0.0, 0.0, 1.0]),
         ("unpack", "RGBA", [0.0, 0.0, 1.0, 1.0]),
         ("unpack_obj", "RGBA", [0.0, 0.0, 1.0, 1.0]),
+        // Rows of the transpose are the columns of the constructed matrix.
+        ("rows", "M0", [1.0, 0.0, 0.0, 0.0]),
+        ("rows", "M1", [2.0, 3.0, 0.0, 0.0]),
+        ("rows", "M2", [0.5, -1.0, 1.0, 0.0]),
+        ("rows", "M3", [0.0, 0.25, 0.0, 1.0]),
+        // A matrix3 output promoted into Matrix Split: its column 2 is M2.xyz, padded with 0.
+        ("cols3", "M2", [4.0, 5.0, 6.0, 0.0]),
+        ("cols3", "M3", [0.0, 0.0, 0.0, 1.0]),
     ];
     let outputs: Vec<(&str, &str)> = cells.iter().map(|(n, p, _)| (*n, *p)).collect();
     let compiled =
@@ -930,5 +946,58 @@ fn dither_matches_unitys_bayer_matrix_pixel_for_pixel() {
                 "pixel ({x}, {y}): got {got}, want {want}"
             );
         }
+    }
+}
+
+/// The procedural example graph: its Voronoi (through Tiling And Offset, time 0) and Simple
+/// Noise previews on a 16 x 16 quad match the CPU reference at every pixel's UV, so the noise
+/// nodes agree with Unity's formulas over a varying UV, not just constants.
+#[test]
+fn procedural_example_matches_its_cpu_reference_per_pixel() {
+    let ctx = gpu();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples/graphs/procedural/dissolve.graph.json");
+    let graph = penumbra_graph::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let n = 16u32;
+    for (node, port) in [
+        ("cells", "Out"),
+        ("cells", "Cells"),
+        ("noise", "Out"),
+        ("edge", "Out"),
+    ] {
+        let compiled = compile_preview_with(
+            &graph,
+            PreviewOptions {
+                node,
+                port: Some(port),
+                keep_alpha: true,
+            },
+        )
+        .unwrap_or_else(|e| panic!("{node}: {e}"));
+        let rgba = render(&ctx, compiled, PreviewMesh::Quad, n);
+        let mut distinct = BTreeSet::new();
+        for y in 0..n {
+            for x in 0..n {
+                let eval_ctx = EvalContext {
+                    uv: glam::Vec2::new((x as f32 + 0.5) / n as f32, (y as f32 + 0.5) / n as f32),
+                    time: glam::Vec4::new(0.0, 0.0, 1.0, 0.0),
+                    ..EvalContext::default()
+                };
+                let want = graph.evaluate(node, port, &eval_ctx).unwrap();
+                let want = preview_color(&want, true);
+                let got = pixel(&rgba, n, x, y);
+                assert!(
+                    colour_close(got, want),
+                    "{node}.{port} at pixel ({x}, {y}): GPU {got:?}, CPU {want:?}"
+                );
+                distinct.insert((got[0] * 1000.0) as i32);
+            }
+        }
+        // Noise, not a constant (the edge band is mostly 0 or 1).
+        assert!(
+            node == "edge" || distinct.len() > 8,
+            "{node}.{port}: only {} distinct values",
+            distinct.len()
+        );
     }
 }

@@ -7,15 +7,36 @@ use glam::{Mat3, Vec3};
 use super::library::{binary, dot_values, dout, dynv, fixed, float, out, unary, vec3p, F, V3};
 use super::{Category, Code, NodeDef, NodeSpec};
 use crate::eval::{fract, map1, map2, saturate, v3, val3};
-use crate::types::Value;
+use crate::types::{Value, ValueType};
 
 pub(super) const ANGLE_UNITS: &[&str] = &["Radians", "Degrees"];
 pub(super) const REFRACT_MODES: &[&str] = &["Safe", "CriticalAngle"];
+pub(super) const MATRIX_AXES: &[&str] = &["Row", "Column"];
 
 pub(super) static CHOICES: &[(&str, &str, &[&str])] = &[
     ("RotateAboutAxis", "unit", ANGLE_UNITS),
     ("Refract", "mode", REFRACT_MODES),
+    ("MatrixConstruction", "axis", MATRIX_AXES),
+    ("MatrixSplit", "axis", MATRIX_AXES),
 ];
+
+const M4: ValueType = ValueType::Matrix4;
+
+fn identity4() -> Value {
+    Value::Matrix4(glam::Mat4::IDENTITY.to_cols_array_2d())
+}
+
+fn mat4(v: &Value) -> glam::Mat4 {
+    match v {
+        Value::Matrix4(m) => glam::Mat4::from_cols_array_2d(m),
+        _ => glam::Mat4::IDENTITY,
+    }
+}
+
+fn vec4v(v: &Value) -> glam::Vec4 {
+    let c = v.channels();
+    glam::Vec4::new(c[0], c[1], c[2], c[3])
+}
 
 /// HLSL sign: -1, 0 or 1 (0 for ±0).
 pub fn sign(x: f32) -> f32 {
@@ -87,6 +108,87 @@ fn projection_of(a: &Value, b: &Value) -> Value {
 }
 
 pub(super) static NODES: &[NodeDef] = &[
+    // ---- Math/Matrix (matrix3 inputs promote to matrix4 with a 1 at w, so their determinant
+    // and their 3 x 3 part are unchanged)
+    node!("MatrixConstruction", Math, ["axis"], |s| {
+        let row = s.choice("axis", MATRIX_AXES, "Row")? == "Row";
+        let ports = (0..4)
+            .map(|i| {
+                let mut v = [0.0; 4];
+                v[i] = 1.0;
+                fixed(&format!("M{i}"), Value::Vector4(v))
+            })
+            .collect();
+        let (m4, m3) = if row {
+            (
+                "transpose(mat4x4<f32>({M0}, {M1}, {M2}, {M3}))",
+                "transpose(mat3x3<f32>({M0}.xyz, {M1}.xyz, {M2}.xyz))",
+            )
+        } else {
+            (
+                "mat4x4<f32>({M0}, {M1}, {M2}, {M3})",
+                "mat3x3<f32>({M0}.xyz, {M1}.xyz, {M2}.xyz)",
+            )
+        };
+        Ok(NodeSpec::new(
+            ports,
+            vec![out("4x4", M4), out("3x3", ValueType::Matrix3)],
+            Code::exprs(&[m4, m3]),
+        )
+        .eval(move |a| {
+            let v: Vec<glam::Vec4> = a.inputs.iter().map(vec4v).collect();
+            let m = glam::Mat4::from_cols(v[0], v[1], v[2], v[3]);
+            let m = if row { m.transpose() } else { m };
+            let m3 = glam::Mat3::from_mat4(m);
+            Ok(vec![
+                Value::Matrix4(m.to_cols_array_2d()),
+                Value::Matrix3(m3.to_cols_array_2d()),
+            ])
+        }))
+    }),
+    node!("MatrixSplit", Math, ["axis"], |s| {
+        let row = s.choice("axis", MATRIX_AXES, "Row")? == "Row";
+        let exprs: Vec<String> = (0..4)
+            .map(|i| {
+                if row {
+                    format!("transpose({{In}})[{i}]")
+                } else {
+                    format!("{{In}}[{i}]")
+                }
+            })
+            .collect();
+        let refs: Vec<&str> = exprs.iter().map(String::as_str).collect();
+        Ok(NodeSpec::new(
+            vec![fixed("In", identity4())],
+            (0..4)
+                .map(|i| out(&format!("M{i}"), super::library::V4))
+                .collect(),
+            Code::exprs(&refs),
+        )
+        .eval(move |a| {
+            let m = mat4(&a.inputs[0]);
+            let m = if row { m.transpose() } else { m };
+            Ok((0..4)
+                .map(|i| Value::Vector4(m.col(i).to_array()))
+                .collect())
+        }))
+    }),
+    node!("MatrixDeterminant", Math, [], |_| Ok(NodeSpec::new(
+        vec![fixed("In", identity4())],
+        vec![out("Out", F)],
+        Code::expr("determinant({In})")
+    )
+    .eval(|a| Ok(vec![Value::Float(
+        mat4(&a.inputs[0]).determinant()
+    )])))),
+    node!("MatrixTranspose", Math, [], |_| Ok(NodeSpec::new(
+        vec![fixed("In", identity4())],
+        vec![out("Out", M4)],
+        Code::expr("transpose({In})")
+    )
+    .eval(|a| Ok(vec![Value::Matrix4(
+        mat4(&a.inputs[0]).transpose().to_cols_array_2d()
+    )])))),
     node!("Arccosine", Math, [], |_| Ok(unary(
         "acos({In})",
         f32::acos
