@@ -387,7 +387,11 @@ impl Gen {
             );
         };
         match &spec.code {
-            Code::Exprs(f) => match f(node.ty) {
+            Code::Exprs(_) | Code::Typed(_) => match match &spec.code {
+                Code::Typed(f) => f(&node.input_types, node.output_types[0]),
+                Code::Exprs(f) => f(node.ty),
+                _ => unreachable!(),
+            } {
                 Ok(exprs) => {
                     for (p, e) in exprs.iter().enumerate() {
                         match substitute(e, &inputs, &outputs, node.ty, &prefix) {

@@ -1581,8 +1581,28 @@ fn resolve_node_types(b: &mut Builder<'_>, nodes: &mut [ResolvedNode], n: usize)
                 }
             }
             PortType::Any => source_types[i].unwrap_or(ValueType::Float),
+            PortType::Appended => ValueType::Float,
         };
         input_types.push(t);
+    }
+    // Append: both inputs must be floats or vectors; the second is cut to what fits in 4.
+    let mut appended = None;
+    if spec.outputs.iter().any(|p| p.ty == PortType::Appended) {
+        if let Some((i, bad)) = input_types.iter().enumerate().find(|(_, t)| !t.is_vector()) {
+            b.error(
+                ErrorKind::TypeMismatch,
+                Some(&id),
+                Some(&input_port_name(i)),
+                format!("Append joins floats and vectors, but this source is a {bad}; connect a float or vector"),
+            );
+            return;
+        }
+        let wa = input_types[0].width().unwrap_or(1);
+        let wb = input_types[1].width().unwrap_or(1);
+        if wa < 4 {
+            input_types[1] = ValueType::vector(wb.min(4 - wa));
+        }
+        appended = Some(ValueType::vector((wa + wb).min(4)));
     }
     let mut failed = false;
     for (i, port) in spec.inputs.iter().enumerate() {
@@ -1660,11 +1680,13 @@ fn resolve_node_types(b: &mut Builder<'_>, nodes: &mut [ResolvedNode], n: usize)
             PortType::Dynamic => ty,
             PortType::DynamicMatrix => mul.unwrap().2,
             PortType::Any => input_types.first().copied().unwrap_or(ValueType::Float),
+            PortType::Appended => appended.unwrap_or(ValueType::Float),
         })
         .collect();
     // Code that depends on the resolved type (Swizzle's mask, say).
     let code_check = match &spec.code {
         Code::Exprs(f) => f(ty).err(),
+        Code::Typed(f) => f(&input_types, output_types.first().copied().unwrap_or(ty)).err(),
         Code::Lines(f) => f(ty).err(),
         _ => None,
     };

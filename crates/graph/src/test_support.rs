@@ -172,12 +172,24 @@ pub const GPU_NOT_GENERATED: &[(&str, &str)] = &[
         "SampleTexture2DLOD",
         "samples a texture: the white default is checked",
     ),
-    ("DDX", "derivatives: checked on a constant and on UV"),
-    ("DDY", "derivatives: checked on a constant and on UV"),
-    ("DDXY", "derivatives: checked on a constant and on UV"),
+    ("DDX", "derivatives: checked on a constant (0)"),
+    ("DDY", "derivatives: checked on a constant (0)"),
+    ("DDXY", "derivatives: checked on a constant (0)"),
     (
         "IsFrontFace",
         "rasterizer value: checked on the preview quad",
+    ),
+    (
+        "MatrixConstruction",
+        "matrix outputs: checked through MatrixSplit in a chained graph",
+    ),
+    (
+        "MatrixTranspose",
+        "a matrix output: checked through MatrixSplit in a chained graph",
+    ),
+    (
+        "Dither",
+        "screen pixels: checked pixel by pixel against Unity's Bayer matrix",
     ),
 ];
 
@@ -568,6 +580,13 @@ fn more_edge_cases(name: &str) -> Vec<Vec<(&'static str, Value)>> {
             vec![("Temperature", f(12000.0))],
         ],
         "IsNaN" | "IsInfinite" => vec![vec![("In", f(3e38))]],
+        "Append" => vec![
+            vec![("A", f(0.5)), ("B", v3(1.0, 2.0, 3.0))],
+            vec![("A", v2(0.5, -1.0)), ("B", v2(2.0, 3.0))],
+            vec![("A", v3(0.5, -1.0, 0.25)), ("B", v2(2.0, 3.0))],
+            vec![("A", v4(0.5, -1.0, 0.25, 4.0)), ("B", f(9.0))],
+            vec![("A", v2(0.5, -1.0)), ("B", f(7.0))],
+        ],
         "MatrixSplit" | "MatrixDeterminant" => vec![
             vec![(
                 "In",

@@ -1635,3 +1635,56 @@ fn matrix_node_references() {
         Value::Vector4([2.0, 1.0, 0.0, 0.0]),
     );
 }
+
+#[test]
+fn append_joins_widths_and_refuses_non_vectors() {
+    let none = json!({});
+    expect(
+        eval(
+            "Append",
+            none.clone(),
+            &[("A", f(0.5)), ("B", v3(1.0, 2.0, 3.0))],
+            "Out",
+        ),
+        Value::Vector4([0.5, 1.0, 2.0, 3.0]),
+    );
+    expect(
+        eval(
+            "Append",
+            none.clone(),
+            &[("A", v3(0.5, -1.0, 0.25)), ("B", v2(2.0, 3.0))],
+            "Out",
+        ),
+        Value::Vector4([0.5, -1.0, 0.25, 2.0]),
+    );
+    expect(
+        eval(
+            "Append",
+            none.clone(),
+            &[("A", f(0.5)), ("B", f(2.0))],
+            "Out",
+        ),
+        v2(0.5, 2.0),
+    );
+    let g = single_node_graph("Append", Map::new(), &[("A", v2(1.0, 2.0)), ("B", f(3.0))]).unwrap();
+    assert_eq!(g.nodes[0].output_types[0], ValueType::Vector3);
+    let err = penumbra_graph::parse(
+        &json!({
+            "format": 1, "kind": "unlit", "name": "bad append",
+            "nodes": [
+                {"id": "m", "type": "Matrix4x4"},
+                {"id": "join", "type": "Append"}
+            ],
+            "edges": [{"from": "m.Out", "to": "join.B"}]
+        })
+        .to_string(),
+        std::path::Path::new("bad.graph.json"),
+        &penumbra_graph::FsFiles,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("node `join`") && err.contains("port `B`"),
+        "{err}"
+    );
+}

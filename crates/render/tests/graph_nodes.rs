@@ -124,7 +124,15 @@ fn every_node_matches_its_cpu_reference_on_the_gpu() {
             let id = format!("c{i}");
             let spec = graph.nodes[graph.node(&id).unwrap()].spec.clone().unwrap();
             let tol = test_support::gpu_tolerance(case.node_type, &case.settings);
-            for port in &spec.outputs {
+            let node = &graph.nodes[graph.node(&id).unwrap()];
+            for (port, ty) in spec.outputs.iter().zip(&node.output_types) {
+                // A matrix or handle has no preview colour: comparing it would prove nothing.
+                assert!(
+                    !ty.is_matrix() && !ty.is_handle(),
+                    "{} output {} is a {ty}: list the node in GPU_NOT_GENERATED with how it is checked",
+                    case.node_type,
+                    port.name
+                );
                 cells.push((id.clone(), port.name.clone(), case.label(), tol));
             }
         }

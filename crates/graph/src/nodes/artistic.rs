@@ -190,6 +190,39 @@ pub(super) static NODES: &[NodeDef] = &[
             })])
         }))
     }),
+    node!("Append", Channel, [], |_| Ok(NodeSpec::new(
+        vec![
+            super::PortSpec::new(
+                "A",
+                super::PortType::Any,
+                super::PortDefault::Value(Value::Float(0.0))
+            ),
+            super::PortSpec::new(
+                "B",
+                super::PortType::Any,
+                super::PortDefault::Value(Value::Float(0.0))
+            )
+        ],
+        vec![super::PortSpec::new(
+            "Out",
+            super::PortType::Appended,
+            super::PortDefault::Required
+        )],
+        Code::Typed(Arc::new(|inputs, out| {
+            // A vector4 A leaves no room: Unity's Append then returns A.
+            Ok(vec![if inputs[0].width() == Some(4) {
+                "{A}".to_string()
+            } else {
+                format!("{}({{A}}, {{B}})", out.wgsl())
+            }])
+        }))
+    )
+    .eval(|a| {
+        let mut c = a.inputs[0].channels();
+        c.extend(a.inputs[1].channels());
+        c.truncate(4);
+        Ok(vec![Value::vector(&c)])
+    }))),
     // ---- Artistic
     node!("ChannelMixer", Artistic, ["red", "green", "blue"], |s| {
         let r = vec3_setting(s, "red", [1.0, 0.0, 0.0])?;

@@ -75,6 +75,9 @@ pub enum PortType {
     DynamicMatrix,
     /// Any type, passed through (Redirect): the output has the input's type.
     Any,
+    /// Append's output: a float or vector as wide as its (`Any`, float or vector) inputs
+    /// together, at most 4; the second input is truncated to what fits.
+    Appended,
 }
 
 /// What an unconnected input port uses.
@@ -245,6 +248,11 @@ pub type CodeFn = Arc<dyn Fn(ValueType) -> Result<String, String> + Send + Sync>
 /// A multi-output expression generator.
 pub type ExprsFn = Arc<dyn Fn(ValueType) -> Result<Vec<String>, String> + Send + Sync>;
 
+/// A generator that needs the resolved input types: (input types, first output type) to one
+/// expression per output.
+pub type TypedFn =
+    Arc<dyn Fn(&[ValueType], ValueType) -> Result<Vec<String>, String> + Send + Sync>;
+
 /// How a node's WGSL is written.
 ///
 /// Templates substitute `{Port}` with the input port's expression (converted to the port's
@@ -254,6 +262,8 @@ pub type ExprsFn = Arc<dyn Fn(ValueType) -> Result<Vec<String>, String> + Send +
 pub enum Code {
     /// One expression per output, each bound to a `let`.
     Exprs(ExprsFn),
+    /// As `Exprs`, from the resolved input types (Append).
+    Typed(TypedFn),
     /// Statements that define every output with `let {@Port} = ...;`.
     Lines(CodeFn),
     /// A handle (texture or sampler) expression with the texture's own sampler; no `let`.
@@ -277,6 +287,7 @@ impl std::fmt::Debug for Code {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Code::Exprs(_) => f.write_str("Exprs"),
+            Code::Typed(_) => f.write_str("Typed"),
             Code::Lines(_) => f.write_str("Lines"),
             Code::Handle { expr, .. } => write!(f, "Handle({expr})"),
             Code::PassThrough => f.write_str("PassThrough"),
