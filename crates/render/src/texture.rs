@@ -7,15 +7,17 @@ use std::sync::Arc;
 use penumbra_scene::ImageData;
 use penumbra_shader::{DefaultTexture, SamplerFilter, SamplerWrap};
 
-/// The texel of a default texture, as Unity's.
+/// The 8-bit texel of a default texture, as Unity's. `bump` is not 8-bit: see `upload_bump`.
 fn default_texel(kind: DefaultTexture) -> [u8; 4] {
     match kind {
         DefaultTexture::White => [255, 255, 255, 255],
         DefaultTexture::Black => [0, 0, 0, 0],
         DefaultTexture::Grey => [128, 128, 128, 128],
+        // Unused: `bump` is a float texture holding exactly (0.5, 0.5, 1, 1) (upload_bump).
         DefaultTexture::Bump => [128, 128, 255, 255],
     }
 }
+
 /// Loads and caches textures: files by (path, sRGB), defaults by (kind, sRGB).
 #[derive(Default)]
 pub struct TextureCache {
@@ -38,6 +40,9 @@ impl TextureCache {
         self.defaults
             .entry((kind, srgb))
             .or_insert_with(|| {
+                if kind == DefaultTexture::Bump {
+                    return upload_bump(device, queue);
+                }
                 let image = ImageData {
                     width: 1,
                     height: 1,
@@ -170,6 +175,50 @@ fn downsample(src: &ImageData, srgb: bool) -> ImageData {
         height,
         rgba8: out,
     }
+}
+
+/// The 1 x 1 `bump` default as Rgba16Float holding exactly (0.5, 0.5, 1, 1) (filterable, like
+/// the 8-bit textures, so it binds where they do).
+fn upload_bump(device: &wgpu::Device, queue: &wgpu::Queue) -> wgpu::TextureView {
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("default Bump"),
+        size: wgpu::Extent3d {
+            width: 1,
+            height: 1,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba16Float,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    // IEEE half floats: 0.5 = 0x3800, 1.0 = 0x3C00.
+    let texel: Vec<u8> = [0x3800u16, 0x3800, 0x3C00, 0x3C00]
+        .iter()
+        .flat_map(|h| h.to_le_bytes())
+        .collect();
+    queue.write_texture(
+        wgpu::TexelCopyTextureInfo {
+            texture: &texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        &texel,
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(8),
+            rows_per_image: Some(1),
+        },
+        wgpu::Extent3d {
+            width: 1,
+            height: 1,
+            depth_or_array_layers: 1,
+        },
+    );
+    texture.create_view(&wgpu::TextureViewDescriptor::default())
 }
 
 fn upload(

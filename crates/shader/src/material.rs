@@ -21,7 +21,8 @@ pub enum DefaultTexture {
     Black,
     /// sRGB (0.5, 0.5, 0.5, 0.5), as Unity's "grey".
     Grey,
-    /// Flat tangent-space normal (0.5, 0.5, 1, 1), always linear.
+    /// Flat tangent-space normal, exactly (0.5, 0.5, 1, 1): a half-float texture, always linear
+    /// (8-bit 128 / 255 would tilt the unpacked normal by 0.32 degrees).
     Bump,
 }
 

@@ -4,39 +4,62 @@
 //! Node and port names are Unity Shader Graph's (without spaces); docs/nodes.md lists every node
 //! with its formula and edge cases.
 
+/// A node table entry: name, category, settings, builder.
+macro_rules! node {
+    ($name:literal, $cat:ident, [$($s:literal),*], $build:expr) => {
+        NodeDef {
+            name: $name,
+            category: Category::$cat,
+            settings: &[$($s),*],
+            build: $build,
+        }
+    };
+}
+
+mod artistic;
 mod library;
+mod math;
+mod procedural;
+mod utility;
+mod uv;
 
 use std::sync::Arc;
 
 use crate::eval::EvalContext;
 use crate::types::{Value, ValueType};
 
-pub use library::{library, node_def, NodeDef};
+pub use library::{choices, library, node_def, NodeDef};
 
-/// Node categories, as Unity's node menu groups them.
+/// Node categories: the top level of Unity's Node Library (docs/nodes.md has one section each).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Category {
-    /// Constants, geometry, properties, lights, textures.
+    /// Adjustment, blend, filter, mask, normal and colour-space nodes.
+    Artistic,
+    /// Split, combine, swizzle, flip, append.
+    Channel,
+    /// Constants, geometry, gradients, matrices, PBR values, properties, scene, textures.
     Input,
-    /// Arithmetic and range functions.
+    /// Arithmetic, trigonometry, vectors, waves, derivatives, matrices.
     Math,
-    /// Vector operations, transforms, normals, channels.
-    Vector,
-    /// Colour conversions and adjustments.
-    Colour,
-    /// Keywords, branches, custom functions, sub graphs.
+    /// Noise and shapes.
+    Procedural,
+    /// Logic, keywords, custom functions, sub graphs.
     Utility,
+    /// UV transformations.
+    Uv,
 }
 
 impl Category {
-    /// Display name.
+    /// Display name (Unity's).
     pub fn name(self) -> &'static str {
         match self {
+            Category::Artistic => "Artistic",
+            Category::Channel => "Channel",
             Category::Input => "Input",
             Category::Math => "Math",
-            Category::Vector => "Vector",
-            Category::Colour => "Colour",
+            Category::Procedural => "Procedural",
             Category::Utility => "Utility",
+            Category::Uv => "UV",
         }
     }
 }
@@ -52,6 +75,9 @@ pub enum PortType {
     DynamicMatrix,
     /// Any type, passed through (Redirect): the output has the input's type.
     Any,
+    /// Append's output: a float or vector as wide as its (`Any`, float or vector) inputs
+    /// together, at most 4; the second input is truncated to what fits.
+    Appended,
 }
 
 /// What an unconnected input port uses.
@@ -84,6 +110,8 @@ pub enum Binding {
     NormalWS,
     /// World-space view direction (normalized, towards the camera).
     ViewDirWS,
+    /// Screen Position in its default mode: (x / w, y / w, 0, 0), (0, 0) at the top-left.
+    ScreenPosition,
 }
 
 impl Binding {
@@ -91,6 +119,7 @@ impl Binding {
     pub fn ty(self) -> ValueType {
         match self {
             Binding::Uv0 => ValueType::Vector2,
+            Binding::ScreenPosition => ValueType::Vector4,
             _ => ValueType::Vector3,
         }
     }
@@ -105,6 +134,7 @@ impl Binding {
             Binding::PositionWS => "World Space Position",
             Binding::NormalWS => "World Space Normal",
             Binding::ViewDirWS => "World Space View Direction",
+            Binding::ScreenPosition => "Screen Position",
         }
     }
 }
@@ -172,6 +202,8 @@ pub enum Field {
     Uv0,
     /// Raw screen position (clip xy remapped to [0, w], y down; z; w).
     ScreenPosition,
+    /// Whether the fragment's triangle faces the camera (fragment stage only).
+    FrontFace,
 }
 
 impl Field {
@@ -196,6 +228,7 @@ impl Field {
             Field::ViewDirTS => "view_dir_ts",
             Field::Uv0 => "uv0",
             Field::ScreenPosition => "screen_position",
+            Field::FrontFace => "front_face",
         }
     }
 
@@ -203,6 +236,7 @@ impl Field {
     pub fn ty(self) -> ValueType {
         match self {
             Field::Uv0 | Field::ScreenPosition => ValueType::Vector4,
+            Field::FrontFace => ValueType::Boolean,
             _ => ValueType::Vector3,
         }
     }
@@ -214,6 +248,11 @@ pub type CodeFn = Arc<dyn Fn(ValueType) -> Result<String, String> + Send + Sync>
 /// A multi-output expression generator.
 pub type ExprsFn = Arc<dyn Fn(ValueType) -> Result<Vec<String>, String> + Send + Sync>;
 
+/// A generator that needs the resolved input types: (input types, first output type) to one
+/// expression per output.
+pub type TypedFn =
+    Arc<dyn Fn(&[ValueType], ValueType) -> Result<Vec<String>, String> + Send + Sync>;
+
 /// How a node's WGSL is written.
 ///
 /// Templates substitute `{Port}` with the input port's expression (converted to the port's
@@ -223,6 +262,8 @@ pub type ExprsFn = Arc<dyn Fn(ValueType) -> Result<Vec<String>, String> + Send +
 pub enum Code {
     /// One expression per output, each bound to a `let`.
     Exprs(ExprsFn),
+    /// As `Exprs`, from the resolved input types (Append).
+    Typed(TypedFn),
     /// Statements that define every output with `let {@Port} = ...;`.
     Lines(CodeFn),
     /// A handle (texture or sampler) expression with the texture's own sampler; no `let`.
@@ -246,6 +287,7 @@ impl std::fmt::Debug for Code {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Code::Exprs(_) => f.write_str("Exprs"),
+            Code::Typed(_) => f.write_str("Typed"),
             Code::Lines(_) => f.write_str("Lines"),
             Code::Handle { expr, .. } => write!(f, "Handle({expr})"),
             Code::PassThrough => f.write_str("PassThrough"),
