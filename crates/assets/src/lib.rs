@@ -99,8 +99,16 @@ pub fn used_variants(
     let used: BTreeSet<VariantKey> = prepared
         .materials
         .iter()
-        .filter(|m| *m.material.shader == *asset)
+        .filter(|m| same_shader(&m.material.shader, asset))
         .map(|m| prepared.material_variant(m, pass))
         .collect();
     used.into_iter().collect()
+}
+
+fn same_shader(a: &ShaderAsset, b: &ShaderAsset) -> bool {
+    let canonical = |p: &Path| p.canonicalize().unwrap_or_else(|_| p.to_path_buf());
+    match (&a.source, &b.source) {
+        (Some(x), Some(y)) => canonical(x) == canonical(y) && a.passes.len() == b.passes.len(),
+        _ => a == b,
+    }
 }

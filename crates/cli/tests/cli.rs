@@ -99,6 +99,32 @@ fn variants_used_by_a_scene() {
     );
 }
 
+#[test]
+fn graph_variants_used_by_the_demo_scene_with_no_adapter() {
+    // The graph is named by another path than the scene's `../graphs/cel/...`; the demo's cel
+    // materials use Use Fresnel on (red, model) and off (gold), with 4 soft cascades. No GPU
+    // adapter exists for this command: the CPU answers alone.
+    let out = penumbra()
+        .current_dir(repo())
+        .env("WGPU_ADAPTER_NAME", "no such adapter")
+        .args([
+            "shader",
+            "variants",
+            "examples/graphs/cel/cel.graph.json",
+            "--pass",
+            "ForwardLit",
+            "--scene",
+            "examples/scenes/demo.scene.toml",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", text(&out));
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout),
+        "ForwardLit FRESNEL_ON _MAIN_LIGHT_SHADOWS_CASCADE _SHADOWS_SOFT\nForwardLit _MAIN_LIGHT_SHADOWS_CASCADE _SHADOWS_SOFT\n2 variants\n"
+    );
+}
+
 /// Runs `penumbra render SCENE --out OUT` on bad input and checks the error and that no
 /// output was written.
 fn assert_render_fails(name: &str, scene_text: &str, expected: &[&str]) {

@@ -868,6 +868,7 @@ pub(crate) fn generate_pass(
         keywords_used: BTreeSet::new(),
         errors: Vec::new(),
         uniforms: preview
+            .as_ref()
             .filter(|p| p.uniform_constants)
             .map(|_| (g as *const ResolvedGraph as usize, Vec::new())),
     };

@@ -94,23 +94,22 @@ impl PipelineCache {
     }
 
     /// The pipeline for a key, compiling the variant and building the pipeline on first use.
+    /// `content` is the pass's [`pass_content_hash`]: equal passes share modules and pipelines
+    /// whatever shader they belong to.
     pub fn get_or_create(
         &mut self,
         device: &wgpu::Device,
         asset: &ShaderAsset,
         layout: &wgpu::PipelineLayout,
+        content: u64,
         key: PipelineKey,
     ) -> Result<usize, RenderError> {
-        if let Some(&i) = self.index.get(&key) {
+        let index_key = (content, key.variant.clone(), key.defines.clone(), key.targets);
+        if let Some(&i) = self.index.get(&index_key) {
             return Ok(i);
         }
         let pass = &asset.passes[key.pass];
-        let module_key = (
-            key.shader,
-            key.pass,
-            key.variant.clone(),
-            key.defines.clone(),
-        );
+        let module_key = (content, key.variant.clone(), key.defines.clone());
         if !self.modules.contains_key(&module_key) {
             let start = Instant::now();
             let compiler = match &mut self.compiler {
