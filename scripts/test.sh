@@ -1,9 +1,14 @@
 #!/usr/bin/env bash
-# Runs the whole test suite, CPU and GPU tests. GPU tests run on whatever adapter wgpu finds;
-# without a GPU that is Mesa's lavapipe, which scripts/setup.sh installs.
+# Runs the whole test suite, CPU and GPU tests, then the editor's browser tests. GPU tests run on
+# whatever adapter wgpu finds; without a GPU that is Mesa's lavapipe, which scripts/setup.sh
+# installs (with Debian's chromium for the capture page and the editor tests).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh chromium "$@"
 [ -f "$HOME/.cargo/env" ] && . "$HOME/.cargo/env"
 # Two test threads: the GPU tests share the machine's cores with the software rasterizer.
 cargo test --workspace -- --test-threads=2
+# The editor's page: built with Node.js, tested in chromium against the real server.
+bash scripts/editor-page.sh
+cargo build -p penumbra
+(cd editor && npm test)

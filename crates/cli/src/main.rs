@@ -13,6 +13,7 @@ use penumbra_scene::Scene;
 use penumbra_shader::{ShaderAsset, ShaderCompiler, VariantKey};
 
 mod demo;
+mod edit_cmd;
 mod graph_cmd;
 mod preview;
 
@@ -36,6 +37,8 @@ enum Command {
     /// Shader graphs: compile, check, preview.
     #[command(subcommand)]
     Graph(GraphCommands),
+    /// Edit shader graphs in the browser: a local server with live node previews.
+    Edit(edit_cmd::EditArgs),
 }
 
 #[derive(Subcommand)]
@@ -157,6 +160,7 @@ fn main() -> ExitCode {
         Command::Bench(args) => bench(args),
         Command::Graph(GraphCommands::Compile(cmd)) => graph_cmd::run(cmd),
         Command::Graph(GraphCommands::Preview(args)) => preview::run(args),
+        Command::Edit(args) => edit_cmd::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

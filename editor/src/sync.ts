@@ -1,0 +1,100 @@
+// Keeps the server's view in step with the document: previews right after each edit, the
+// check (errors, warnings, resolved port types) shortly after, and the server's events.
+
+import { api, GraphDoc, ServerEvent } from "./api";
+import { isDirty, openGraph, toast, useEditor } from "./store";
+
+let previewSeq = 0;
+let checkSeq = 0;
+let checkTimer: ReturnType<typeof setTimeout> | undefined;
+
+/** Preview timings for the benchmark: when each key was requested and when its image loaded. */
+export const timings: { requested: Map<string, number>; draw: Map<string, number> } = {
+  requested: new Map(),
+  draw: new Map(),
+};
+
+async function refreshPreviews(path: string, doc: GraphDoc): Promise<void> {
+  const seq = ++previewSeq;
+  const s = useEditor.getState();
+  try {
+    const result = await api.previews(path, doc, {
+      mesh: s.nodeMesh,
+      main_mesh: s.mainMesh,
+      keywords: s.mainKeywords ?? undefined,
+    });
+    if (seq !== previewSeq) return;
+    const now = performance.now();
+    for (const slot of Object.values(result.nodes)) {
+      if (slot.key && !timings.requested.has(slot.key)) timings.requested.set(slot.key, now);
+    }
+    useEditor.setState({ previews: result.nodes, main: result.main });
+  } catch (e) {
+    if (seq !== previewSeq) return;
+    useEditor.setState({ previews: {}, main: null });
+    toast(e instanceof Error ? e.message : String(e), "error");
+  }
+}
+
+async function refreshCheck(path: string, doc: GraphDoc): Promise<void> {
+  const seq = ++checkSeq;
+  try {
+    const result = await api.check(path, doc, true);
+    if (seq === checkSeq) useEditor.setState({ check: result });
+  } catch (e) {
+    if (seq === checkSeq) toast(e instanceof Error ? e.message : String(e), "error");
+  }
+}
+
+/** Re-requests the previews now (mesh or keyword changes). */
+export function previewsNow(): void {
+  const s = useEditor.getState();
+  if (s.path && s.doc) void refreshPreviews(s.path, s.doc);
+}
+
+/** Starts following the store. */
+export function startSync(): void {
+  let lastDoc: GraphDoc | null = null;
+  useEditor.subscribe((s) => {
+    if (s.doc === lastDoc || !s.path || !s.doc) return;
+    lastDoc = s.doc;
+    const { path, doc } = s;
+    void refreshPreviews(path, doc);
+    // Resolution and variant validation take longer than a preview; wait for a pause.
+    clearTimeout(checkTimer);
+    checkTimer = setTimeout(() => void refreshCheck(path, doc), 150);
+  });
+  connectEvents();
+}
+
+function connectEvents(): void {
+  const ws = new WebSocket(`ws://${window.location.host}/api/events`);
+  ws.onmessage = (m) => {
+    const event = JSON.parse(String(m.data)) as ServerEvent;
+    if (event.type === "file_changed") onFileChanged(event.path, event.version);
+    if (event.type === "preview_ready") timings.draw.set(event.key, event.draw_ms);
+  };
+  ws.onclose = () => setTimeout(connectEvents, 1000);
+}
+
+function onFileChanged(path: string, version: string | null): void {
+  const s = useEditor.getState();
+  if (path !== s.path || version === s.version || version === null) {
+    // Sub graphs and custom-function files feed this graph's previews and check.
+    if (s.path && s.doc && path !== s.path && /\.(json|wgsl)$/.test(path)) {
+      void refreshPreviews(s.path, s.doc);
+      void refreshCheck(s.path, s.doc);
+    }
+    return;
+  }
+  if (isDirty(s)) {
+    useEditor.setState({
+      conflict: {
+        kind: "disk",
+        message: `${path} changed on disk (another program wrote it) while you have unsaved changes.`,
+      },
+    });
+  } else {
+    void openGraph(path, true).then(() => toast(`${path} changed on disk: reloaded`));
+  }
+}

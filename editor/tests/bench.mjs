@@ -1,0 +1,75 @@
+// Benchmark (docs/benchmarks.md, not a timed test): in headless chromium against `penumbra edit`,
+// (1) from opening the cel graph until every preview in the viewport is shown, with the
+// per-preview compile and draw times, and (2) from editing a constant until that node's preview
+// has updated in the page, median of 20.
+//
+//   node editor/tests/bench.mjs          (after building the page and `cargo build --release -p penumbra`)
+
+import { celProject, launchBrowser, startEditor, waitForPreviews } from "./harness.mjs";
+
+const median = (xs) => {
+  const s = [...xs].sort((a, b) => a - b);
+  return s.length % 2 ? s[(s.length - 1) / 2] : (s[s.length / 2 - 1] + s[s.length / 2]) / 2;
+};
+const fmt = (x) => `${x.toFixed(1)} ms`;
+
+const dir = celProject();
+const { child, url } = await startEditor(dir);
+const browser = await launchBrowser();
+try {
+  const page = await browser.newPage({ viewport: { width: 1600, height: 1000 } });
+  const t0 = Date.now();
+  await page.goto(url);
+  await page.waitForSelector(".react-flow__node-graph");
+  await waitForPreviews(page);
+  const open = Date.now() - t0;
+  const stats = await page.evaluate(() => {
+    const s = window.penumbra.useEditor.getState();
+    const slots = Object.values(s.previews).filter((p) => p.key);
+    const compile = slots.map((p) => p.compile_ms);
+    const draw = slots.map((p) => window.penumbra.timings.draw.get(p.key)).filter((x) => x !== undefined);
+    const visible = [...document.querySelectorAll("img.preview")].filter((i) => {
+      const r = i.getBoundingClientRect();
+      return r.right > 0 && r.bottom > 0 && r.left < innerWidth && r.top < innerHeight;
+    }).length;
+    return { compile, draw, visible, total: slots.length };
+  });
+  console.log(`open to all previews in the viewport: ${open} ms (${stats.visible} visible of ${stats.total} node previews, plus the main preview)`);
+  console.log(`per preview: compile median ${fmt(median(stats.compile))} (max ${fmt(Math.max(...stats.compile))}), draw median ${fmt(median(stats.draw))} (max ${fmt(Math.max(...stats.draw))})`);
+
+  // Edit the constant B of `gloss` (smoothness x 100) 20 times; time until its new image shows.
+  await page.evaluate(() => window.penumbra.useEditor.setState({ selection: ["gloss"] }));
+  await page.locator(".canvas").focus();
+  await page.keyboard.press("f");
+  await page.waitForTimeout(500);
+  await waitForPreviews(page);
+  const times = [];
+  for (let i = 0; i < 20; i++) {
+    const value = 60 + i * 3;
+    const ms = await page.evaluate(async (value) => {
+      const input = document.querySelector('.react-flow__node[data-id="gloss"] [data-port="B"] input');
+      const img = () => document.querySelector('.react-flow__node[data-id="gloss"] img.preview');
+      const before = img().dataset.key;
+      const t = performance.now();
+      input.focus();
+      Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, "value").set.call(input, String(value));
+      input.dispatchEvent(new Event("input", { bubbles: true }));
+      input.blur();
+      await new Promise((resolve) => {
+        const poll = () => {
+          const i = img();
+          if (i && i.dataset.key !== before && i.complete && i.naturalWidth > 0) resolve();
+          else requestAnimationFrame(poll);
+        };
+        poll();
+      });
+      return performance.now() - t;
+    }, value);
+    times.push(ms);
+  }
+  console.log(`edit to preview (gloss.B, 20 edits): median ${fmt(median(times))}, min ${fmt(Math.min(...times))}, max ${fmt(Math.max(...times))}`);
+  console.log(`adapter: ${await page.evaluate(async () => (await (await fetch("/api/project")).json()).adapter)}`);
+} finally {
+  await browser.close();
+  child.kill("SIGINT");
+}

@@ -1,0 +1,162 @@
+// The editor in a real browser (Debian's chromium, headless, through playwright-core): open the
+// cel graph, count nodes and edges, add a node through the search, wire it, change a constant
+// and see the preview change, undo, refuse an invalid connection, save and check the file with
+// `penumbra graph check`, compare a preview with `penumbra graph preview --node`, and no
+// console errors. Saves the screenshot docs/editor.png.
+
+import assert from "node:assert/strict";
+import { readFileSync, mkdirSync } from "node:fs";
+import path from "node:path";
+import { celProject, cli, launchBrowser, penumbraBinary, repo, startEditor, waitForPreviews } from "./harness.mjs";
+
+const bin = penumbraBinary();
+const dir = celProject();
+const graphFile = path.join(dir, "cel/cel.graph.json");
+const { child, url } = await startEditor(dir, bin);
+const browser = await launchBrowser();
+const consoleErrors = [];
+let step = "start";
+const log = (s) => {
+  step = s;
+  console.log(`  ${s}`);
+};
+
+try {
+  const page = await browser.newPage({ viewport: { width: 1600, height: 1000 } });
+  page.on("console", (m) => m.type() === "error" && consoleErrors.push(m.text()));
+  page.on("pageerror", (e) => consoleErrors.push(String(e)));
+
+  log("open the cel graph");
+  await page.goto(url);
+  const doc = JSON.parse(readFileSync(graphFile, "utf8"));
+  await page.waitForSelector(".react-flow__node-graph");
+  const nodeCount = await page.locator(".react-flow__node-graph").count();
+  assert.equal(nodeCount, doc.nodes.length, "nodes on the canvas");
+  const outputEdges = Object.values(doc.outputs).filter((v) => typeof v === "string").length;
+  await page.waitForFunction((n) => document.querySelectorAll(".react-flow__edge").length === n, doc.edges.length + outputEdges);
+  assert.equal(await page.locator(".react-flow__node-group").count(), doc.editor.groups.length, "groups");
+  await waitForPreviews(page);
+  await page.waitForSelector(".problems.ok");
+
+  log("screenshot");
+  await page.keyboard.press("a");
+  await page.waitForTimeout(400);
+  await waitForPreviews(page);
+  mkdirSync(path.join(repo, "docs"), { recursive: true });
+  await page.screenshot({ path: path.join(repo, "docs/editor.png") });
+
+  const store = (expr) => page.evaluate(expr);
+  const previewKey = (id) =>
+    page.locator(`.react-flow__node[data-id="${id}"] img.preview`).getAttribute("data-key");
+  const imageBytes = (id) =>
+    page.evaluate(async (id) => {
+      const img = document.querySelector(`.react-flow__node[data-id="${id}"] img.preview`);
+      const r = await fetch(img.src);
+      return [...new Uint8Array(await r.arrayBuffer())];
+    }, id);
+  const frame = async (ids) => {
+    await page.evaluate((ids) => window.penumbra.useEditor.setState({ selection: ids }), ids);
+    await page.locator(".canvas").focus();
+    await page.keyboard.press("f");
+    await page.waitForTimeout(400);
+  };
+  const handle = (node, port, type) =>
+    page.locator(`.react-flow__node[data-id="${node}"] .react-flow__handle-${type === "source" ? "right" : "left"}[data-handleid="${port}"]`);
+  const drag = async (from, to) => {
+    const a = await from.boundingBox();
+    const b = await to.boundingBox();
+    await page.mouse.move(a.x + a.width / 2, a.y + a.height / 2);
+    await page.mouse.down();
+    await page.mouse.move((a.x + b.x) / 2, (a.y + b.y) / 2, { steps: 5 });
+    await page.mouse.move(b.x + b.width / 2, b.y + b.height / 2, { steps: 5 });
+    await page.mouse.up();
+  };
+
+  log("add a node through the search");
+  await frame(["gloss", "smoothness"]);
+  await page.locator(".canvas").focus();
+  await page.keyboard.press(" ");
+  await page.locator(".search-input").fill("float");
+  await page.keyboard.press("Enter");
+  await page.waitForSelector('.react-flow__node[data-id="float"]');
+  assert.equal(await store(() => window.penumbra.useEditor.getState().doc.nodes.length), doc.nodes.length + 1);
+
+  log("wire it into gloss.B");
+  await frame(["float", "gloss"]);
+  const glossBefore = await previewKey("gloss");
+  await drag(handle("float", "Out", "source"), handle("gloss", "B", "target"));
+  await page.waitForFunction(() =>
+    window.penumbra.useEditor.getState().doc.edges.some((e) => e.from === "float.Out" && e.to === "gloss.B"),
+  );
+
+  log("change a constant: the preview changes");
+  await waitForPreviews(page);
+  const floatBefore = await previewKey("float");
+  const floatBytesBefore = await imageBytes("float");
+  const field = page.locator('.react-flow__node[data-id="float"] [data-port="X"] input');
+  await field.fill("0.75");
+  await field.press("Enter");
+  await page.waitForFunction(
+    (k) => document.querySelector('.react-flow__node[data-id="float"] img.preview')?.dataset.key !== k,
+    floatBefore,
+  );
+  await waitForPreviews(page);
+  const floatAfter = await previewKey("float");
+  assert.notEqual(floatAfter, floatBefore);
+  assert.notDeepEqual(await imageBytes("float"), floatBytesBefore, "the image itself changed");
+  assert.notEqual(await previewKey("gloss"), glossBefore, "the node it feeds changed too");
+
+  log("undo restores the image");
+  await page.locator(".canvas").focus();
+  await page.keyboard.press("Control+z");
+  await page.waitForFunction(
+    (k) => document.querySelector('.react-flow__node[data-id="float"] img.preview')?.dataset.key === k,
+    floatBefore,
+  );
+  await waitForPreviews(page);
+  assert.deepEqual(await imageBytes("float"), floatBytesBefore);
+  await page.keyboard.press("Control+Shift+z");
+  await page.waitForFunction(
+    (k) => document.querySelector('.react-flow__node[data-id="float"] img.preview')?.dataset.key === k,
+    floatAfter,
+  );
+
+  log("an invalid connection is refused with its reason");
+  await frame(["ramp", "exponent"]);
+  const edgesBefore = await store(() => window.penumbra.useEditor.getState().doc.edges.length);
+  await drag(handle("ramp", "Out", "source"), handle("exponent", "B", "target"));
+  const toast = page.locator(".toast.error");
+  await toast.waitFor();
+  const reason = await toast.textContent();
+  assert.match(reason, /connection refused: .*exponent/, reason);
+  assert.equal(await store(() => window.penumbra.useEditor.getState().doc.edges.length), edgesBefore);
+
+  log("save; the file passes `penumbra graph check`");
+  await page.locator(".canvas").focus();
+  await page.keyboard.press("Control+s");
+  await page.waitForFunction(() => !document.querySelector(".dirty"));
+  const saved = JSON.parse(readFileSync(graphFile, "utf8"));
+  assert.ok(saved.edges.some((e) => e.from === "float.Out" && e.to === "gloss.B"));
+  assert.equal(saved.nodes.find((n) => n.id === "float").inputs.X, 0.75);
+  const checkOut = cli(bin, ["graph", "check", graphFile]);
+  assert.match(checkOut, /: ok/);
+
+  log("a preview is byte-identical to `penumbra graph preview --node`");
+  await frame(["n_dot_l"]);
+  await waitForPreviews(page);
+  const out = path.join(dir, "n_dot_l.png");
+  cli(bin, ["graph", "preview", graphFile, "--node", "n_dot_l", "--size", "128", "--out", out]);
+  assert.deepEqual(await imageBytes("n_dot_l"), [...readFileSync(out)]);
+
+  log("no console errors");
+  assert.deepEqual(consoleErrors, []);
+  console.log("browser tests: ok");
+} catch (e) {
+  console.error(`browser test failed at step "${step}"`);
+  console.error(e);
+  if (consoleErrors.length) console.error("console errors:", consoleErrors);
+  process.exitCode = 1;
+} finally {
+  await browser.close();
+  child.kill("SIGINT");
+}
