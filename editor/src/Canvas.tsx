@@ -345,7 +345,7 @@ export function Canvas() {
       >
         <Background />
         <Controls />
-        <MiniMap pannable zoomable nodeColor={(n) => (n.type === "group" ? "transparent" : "#666")} />
+        <MiniMap pannable zoomable maskColor="rgba(20, 20, 20, 0.6)" nodeColor={(n) => (n.type === "group" ? "transparent" : "#777")} />
       </ReactFlow>
       {search && (
         <NodeSearch
