@@ -341,10 +341,11 @@ export function Canvas() {
         minZoom={0.05}
         maxZoom={2}
         fitView
+        colorMode="dark"
         proOptions={{ hideAttribution: true }}
       >
         <Background />
-        <Controls />
+        <Controls showInteractive={false} />
         <MiniMap pannable zoomable maskColor="rgba(20, 20, 20, 0.6)" nodeColor={(n) => (n.type === "group" ? "transparent" : "#777")} />
       </ReactFlow>
       {search && (

@@ -538,6 +538,10 @@ export function CodePanel(props: { onClose: () => void }) {
   const lines = useMemo(() => text.split("\n"), [text]);
   const marks = useMemo(() => nodeLines(lines), [lines]);
   const passInfo = result?.passes.find((p) => p.name === result.pass);
+  useEffect(() => {
+    // Scroll the selected node's first line into view.
+    document.querySelector("pre.code .hl")?.scrollIntoView({ block: "center" });
+  }, [selected, text]);
   return (
     <div className="code-panel">
       <div className="section-head">

@@ -297,7 +297,7 @@ export const api = {
   previews: (
     path: string,
     doc: GraphDoc,
-    options: { mesh?: string | null; main_mesh?: string; size?: number; keywords?: string[] },
+    options: { mesh?: string | null; main_mesh?: string; size?: number; keywords?: string[]; priority?: string[] },
   ) => call<PreviewsResult>("POST", "/api/previews", { path, doc, ...options }),
   save: (path: string, doc: GraphDoc, base_version: string | null, force = false) =>
     call<Saved>("POST", "/api/save", { path, doc, base_version, force }),

@@ -53,6 +53,8 @@ export interface EditorState {
   mainKeywords: string[] | null;
   dragging: { [id: string]: [number, number] };
   loadError: string | null;
+  /** The nodes of the latest edit: their previews are drawn first. */
+  edited: string[];
 }
 
 export const useEditor = create<EditorState>()(
@@ -77,6 +79,7 @@ export const useEditor = create<EditorState>()(
       mainKeywords: null,
       dragging: {},
       loadError: null,
+      edited: [],
     }),
     {
       partialize: (s) => ({ doc: s.doc }),
@@ -290,6 +293,7 @@ export function duplicateNodes(nodes: DocNode[], edges: { from: string; to: stri
 
 /** Sets a constant input of a node. */
 export function setInput(id: string, port: string, value: Json): void {
+  set({ edited: [id] });
   edit((d) => {
     const n = d.nodes.find((n) => n.id === id);
     if (!n) return;
@@ -299,6 +303,7 @@ export function setInput(id: string, port: string, value: Json): void {
 
 /** Sets (or with `undefined` removes) a setting of a node. */
 export function setSetting(id: string, key: string, value: Json | undefined): void {
+  set({ edited: [id] });
   edit((d) => {
     const n = d.nodes.find((n) => n.id === id);
     if (!n) return;

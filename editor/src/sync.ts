@@ -7,6 +7,7 @@ import { isDirty, openGraph, toast, useEditor } from "./store";
 let previewSeq = 0;
 let checkSeq = 0;
 let checkTimer: ReturnType<typeof setTimeout> | undefined;
+let validateTimer: ReturnType<typeof setTimeout> | undefined;
 
 /** Preview timings for the benchmark: when each key was requested and when its image loaded. */
 export const timings: { requested: Map<string, number>; draw: Map<string, number> } = {
@@ -22,6 +23,7 @@ async function refreshPreviews(path: string, doc: GraphDoc): Promise<void> {
       mesh: s.nodeMesh,
       main_mesh: s.mainMesh,
       keywords: s.mainKeywords ?? undefined,
+      priority: [...s.edited, ...s.selection],
     });
     if (seq !== previewSeq) return;
     const now = performance.now();
@@ -36,10 +38,12 @@ async function refreshPreviews(path: string, doc: GraphDoc): Promise<void> {
   }
 }
 
-async function refreshCheck(path: string, doc: GraphDoc): Promise<void> {
+async function refreshCheck(path: string, doc: GraphDoc, validate = true): Promise<void> {
   const seq = ++checkSeq;
   try {
-    const result = await api.check(path, doc, true);
+    const result = await api.check(path, doc, validate);
+    // A quick check (no variant validation) keeps the last validation's pass counts.
+    if (!validate) result.passes = useEditor.getState().check?.passes ?? [];
     if (seq === checkSeq) useEditor.setState({ check: result });
   } catch (e) {
     if (seq === checkSeq) toast(e instanceof Error ? e.message : String(e), "error");
@@ -60,9 +64,12 @@ export function startSync(): void {
     lastDoc = s.doc;
     const { path, doc } = s;
     void refreshPreviews(path, doc);
-    // Resolution and variant validation take longer than a preview; wait for a pause.
+    // Resolution (errors, port types) soon after an edit; validating every variant with the
+    // shader compiler takes CPU time the previews need, so it waits for a pause in editing.
     clearTimeout(checkTimer);
-    checkTimer = setTimeout(() => void refreshCheck(path, doc), 150);
+    clearTimeout(validateTimer);
+    checkTimer = setTimeout(() => void refreshCheck(path, doc, false), 100);
+    validateTimer = setTimeout(() => void refreshCheck(path, doc, true), 1200);
   });
   connectEvents();
 }

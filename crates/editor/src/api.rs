@@ -40,7 +40,10 @@ impl<S: Send + Sync, T: serde::de::DeserializeOwned> FromRequest<S> for Body<T> 
                     JsonRejection::BytesRejection(_) if status == StatusCode::PAYLOAD_TOO_LARGE => {
                         format!("the request body is over the limit of {BODY_LIMIT} bytes")
                     }
-                    _ => format!("the request body is not what this call takes: {}", rejection.body_text()),
+                    _ => format!(
+                        "the request body is not what this call takes: {}",
+                        rejection.body_text()
+                    ),
                 };
                 Err(ApiError::new(status, message))
             }
@@ -167,8 +170,12 @@ fn read_graph(state: &State, rel: &str) -> Result<Loaded, ApiError> {
     let path = graph_path(state, rel)?;
     let bytes = std::fs::read(&path)
         .map_err(|e| ApiError::not_found(format!("{rel}: cannot read ({e})")))?;
-    let text = String::from_utf8(bytes.clone())
-        .map_err(|_| ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, format!("{rel}: not UTF-8 text")))?;
+    let text = String::from_utf8(bytes.clone()).map_err(|_| {
+        ApiError::new(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            format!("{rel}: not UTF-8 text"),
+        )
+    })?;
     let doc: Value = serde_json::from_str(&text).map_err(|e| {
         ApiError::new(
             StatusCode::UNPROCESSABLE_ENTITY,
@@ -383,7 +390,12 @@ fn ports(graph: &ResolvedGraph) -> BTreeMap<String, NodePorts> {
                 let source = n.inputs.get(i);
                 ResolvedPort {
                     name: p.name.clone(),
-                    ty: n.input_types.get(i).map(|t| t.name()).unwrap_or("float").to_string(),
+                    ty: n
+                        .input_types
+                        .get(i)
+                        .map(|t| t.name())
+                        .unwrap_or("float")
+                        .to_string(),
                     connected: matches!(source, Some(Source::Edge { .. })),
                     value: match source {
                         Some(Source::Constant(v)) => Some(v.to_json()),
@@ -402,7 +414,12 @@ fn ports(graph: &ResolvedGraph) -> BTreeMap<String, NodePorts> {
             .enumerate()
             .map(|(i, p)| ResolvedPort {
                 name: p.name.clone(),
-                ty: n.output_types.get(i).map(|t| t.name()).unwrap_or("float").to_string(),
+                ty: n
+                    .output_types
+                    .get(i)
+                    .map(|t| t.name())
+                    .unwrap_or("float")
+                    .to_string(),
                 connected: false,
                 value: None,
                 binding: None,
@@ -415,7 +432,12 @@ fn ports(graph: &ResolvedGraph) -> BTreeMap<String, NodePorts> {
 
 /// Checks a document as `penumbra graph check` does: every error at once, then (when it
 /// compiles) every variant of every pass validated.
-pub fn check_doc(state: &State, rel: &str, doc: &Value, validate: bool) -> Result<CheckResult, ApiError> {
+pub fn check_doc(
+    state: &State,
+    rel: &str,
+    doc: &Value,
+    validate: bool,
+) -> Result<CheckResult, ApiError> {
     let resolved = resolve_doc(state, rel, doc)?;
     let mut result = CheckResult {
         errors: resolved.errors.iter().map(|e| problem(state, e)).collect(),
@@ -431,7 +453,9 @@ pub fn check_doc(state: &State, rel: &str, doc: &Value, validate: bool) -> Resul
         return Ok(result);
     }
     match compile_with(&graph, CompileOptions::default()) {
-        Err(errors) => result.errors.extend(errors.0.iter().map(|e| problem(state, e))),
+        Err(errors) => result
+            .errors
+            .extend(errors.0.iter().map(|e| problem(state, e))),
         Ok(compiled) => {
             result.warnings = compiled.warnings.iter().map(|w| warning(w)).collect();
             if validate {
@@ -439,7 +463,9 @@ pub fn check_doc(state: &State, rel: &str, doc: &Value, validate: bool) -> Resul
                     .map_err(|e| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()))?;
                 match penumbra_graph::check(&compiled, &mut compiler) {
                     Ok(report) => result.passes = report.passes,
-                    Err(errors) => result.errors.extend(errors.0.iter().map(|e| problem(state, e))),
+                    Err(errors) => result
+                        .errors
+                        .extend(errors.0.iter().map(|e| problem(state, e))),
                 }
             }
         }
@@ -525,16 +551,25 @@ fn connect_doc(state: &State, req: &ConnectRequest) -> Result<ConnectResult, Api
     let new = after
         .errors
         .iter()
-        .find(|e| !old.contains(&e.to_string()) && (e.node.as_deref() == Some(to_node) || e.node.is_none() || e.kind == penumbra_graph::ErrorKind::Cycle))
+        .find(|e| {
+            !old.contains(&e.to_string())
+                && (e.node.as_deref() == Some(to_node)
+                    || e.node.is_none()
+                    || e.kind == penumbra_graph::ErrorKind::Cycle)
+        })
         .or_else(|| after.errors.iter().find(|e| !old.contains(&e.to_string())));
     Ok(match new {
         Some(e) => ConnectResult {
             ok: false,
-            reason: Some(format!("{}{}", e.message, match (&e.node, &e.port) {
-                (Some(n), Some(p)) => format!(" (node `{n}`, port `{p}`)"),
-                (Some(n), None) => format!(" (node `{n}`)"),
-                _ => String::new(),
-            })),
+            reason: Some(format!(
+                "{}{}",
+                e.message,
+                match (&e.node, &e.port) {
+                    (Some(n), Some(p)) => format!(" (node `{n}`, port `{p}`)"),
+                    (Some(n), None) => format!(" (node `{n}`)"),
+                    _ => String::new(),
+                }
+            )),
             doc: None,
         },
         None => ConnectResult {
@@ -601,14 +636,19 @@ fn compile_doc(state: &State, req: &CompileRequest) -> Result<CompileResult, Api
     let unprocessable = |errors: &[GraphError]| {
         ApiError::new(
             StatusCode::UNPROCESSABLE_ENTITY,
-            errors.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("\n"),
+            errors
+                .iter()
+                .map(|e| e.to_string())
+                .collect::<Vec<_>>()
+                .join("\n"),
         )
     };
     if !resolved.errors.is_empty() {
         return Err(unprocessable(&resolved.errors));
     }
     let graph = resolved.graph.expect("resolved without errors");
-    let compiled = compile_with(&graph, CompileOptions::default()).map_err(|e| unprocessable(&e.0))?;
+    let compiled =
+        compile_with(&graph, CompileOptions::default()).map_err(|e| unprocessable(&e.0))?;
     let passes: Vec<PassInfo> = compiled
         .asset
         .passes
@@ -627,7 +667,11 @@ fn compile_doc(state: &State, req: &CompileRequest) -> Result<CompileResult, Api
             .ok_or_else(|| {
                 ApiError::bad_request(format!(
                     "the graph has no pass `{name}`; its passes are {}",
-                    passes.iter().map(|p| p.name.as_str()).collect::<Vec<_>>().join(", ")
+                    passes
+                        .iter()
+                        .map(|p| p.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ))
             })?,
         None => compiled
@@ -657,8 +701,9 @@ fn compile_doc(state: &State, req: &CompileRequest) -> Result<CompileResult, Api
     if let Some(target) = target {
         let mut compiler = penumbra_shader::ShaderCompiler::new()
             .map_err(|e| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()))?;
-        let files = penumbra_graph::export(&compiled, &pass.name, &req.keywords, target, &mut compiler)
-            .map_err(|e| ApiError::bad_request(e.to_string()))?;
+        let files =
+            penumbra_graph::export(&compiled, &pass.name, &req.keywords, target, &mut compiler)
+                .map_err(|e| ApiError::bad_request(e.to_string()))?;
         exported = files
             .into_iter()
             .map(|f| ExportedText {
@@ -696,6 +741,9 @@ struct PreviewRequest {
     nodes: Option<Vec<String>>,
     /// Keywords enabled in the main preview (default: the graph's defaults).
     keywords: Option<Vec<String>>,
+    /// Nodes to draw first (the one just edited).
+    #[serde(default)]
+    priority: Vec<String>,
 }
 
 /// A preview's key, or why there is none.
@@ -721,49 +769,56 @@ pub struct PreviewsResult {
 fn previews_doc(state: &State, req: PreviewRequest) -> Result<PreviewsResult, ApiError> {
     let size = req.size.unwrap_or(128);
     if !(8..=1024).contains(&size) {
-        return Err(ApiError::bad_request(format!("`size` must be 8 to 1024, not {size}")));
+        return Err(ApiError::bad_request(format!(
+            "`size` must be 8 to 1024, not {size}"
+        )));
     }
     let resolved = resolve_doc(state, &req.path, &req.doc)?;
     let Some(graph) = resolved.graph else {
         let e = &resolved.errors[0];
-        return Err(ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, e.to_string()));
+        return Err(ApiError::new(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            e.to_string(),
+        ));
     };
+    // Compile every preview first, then queue them as one batch: the nodes named in
+    // `priority` (the one just edited) first, the main preview last.
+    let mut order: Vec<&penumbra_graph::resolve::ResolvedNode> = graph
+        .nodes
+        .iter()
+        .filter(|n| !(n.output_types.is_empty() && n.spec.is_some()))
+        .filter(|n| req.nodes.as_ref().is_none_or(|only| only.contains(&n.id)))
+        .collect();
+    order.sort_by_key(|n| !req.priority.contains(&n.id));
     let mut nodes = BTreeMap::new();
-    for n in &graph.nodes {
-        if n.output_types.is_empty() && n.spec.is_some() {
-            continue;
-        }
-        if let Some(only) = &req.nodes {
-            if !only.contains(&n.id) {
-                continue;
-            }
-        }
+    let mut batch = Vec::new();
+    let mut queued = Vec::new();
+    for n in order {
         let start = Instant::now();
         // A graph with errors still previews the nodes that compile.
         let compiled = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             penumbra_graph::compile_preview(&graph, &n.id)
         }));
         let compile_ms = start.elapsed().as_secs_f64() * 1000.0;
-        let slot = match compiled {
-            Ok(Ok(c)) => PreviewSlot {
-                key: Some(state.previews.request(c, req.mesh, size)),
-                error: None,
-                compile_ms,
-            },
-            Ok(Err(e)) => PreviewSlot {
-                key: None,
-                error: Some(e.0.first().map(|e| e.message.clone()).unwrap_or_default()),
-                compile_ms,
-            },
-            Err(_) => PreviewSlot {
-                key: None,
-                error: Some("the preview compiler failed on this node".into()),
-                compile_ms,
-            },
+        let error = match compiled {
+            Ok(Ok(c)) => {
+                batch.push((c, req.mesh, size));
+                queued.push(n.id.clone());
+                None
+            }
+            Ok(Err(e)) => Some(e.0.first().map(|e| e.message.clone()).unwrap_or_default()),
+            Err(_) => Some("the preview compiler failed on this node".to_string()),
         };
-        nodes.insert(n.id.clone(), slot);
+        nodes.insert(
+            n.id.clone(),
+            PreviewSlot {
+                key: None,
+                error,
+                compile_ms,
+            },
+        );
     }
-    let main = if graph.doc.kind == GraphKind::SubGraph || !resolved.errors.is_empty() {
+    let mut main = if graph.doc.kind == GraphKind::SubGraph || !resolved.errors.is_empty() {
         None
     } else {
         let start = Instant::now();
@@ -772,13 +827,14 @@ fn previews_doc(state: &State, req: PreviewRequest) -> Result<PreviewsResult, Ap
                 if let Some(k) = req.keywords {
                     c.default_keywords = k;
                 }
+                batch.push((
+                    c,
+                    Some(req.main_mesh.unwrap_or(MeshChoice::Sphere)),
+                    size.max(256),
+                ));
                 PreviewSlot {
                     compile_ms: start.elapsed().as_secs_f64() * 1000.0,
-                    key: Some(state.previews.request(
-                        c,
-                        Some(req.main_mesh.unwrap_or(MeshChoice::Sphere)),
-                        size.max(256),
-                    )),
+                    key: None,
                     error: None,
                 }
             }
@@ -789,6 +845,13 @@ fn previews_doc(state: &State, req: PreviewRequest) -> Result<PreviewsResult, Ap
             },
         })
     };
+    let mut keys = state.previews.request_batch(batch).into_iter();
+    for id in queued {
+        nodes.get_mut(&id).expect("queued node").key = keys.next();
+    }
+    if let Some(m) = main.as_mut().filter(|m| m.error.is_none()) {
+        m.key = keys.next();
+    }
     Ok(PreviewsResult { nodes, main })
 }
 
@@ -800,16 +863,24 @@ async fn previews(state: Shared, Body(req): Body<PreviewRequest>) -> ApiResult<P
 async fn preview_image(state: Shared, UrlPath(key): UrlPath<String>) -> Response {
     let key = key.trim_end_matches(".png").to_string();
     if !state.previews.known(&key) {
-        return ApiError::not_found(format!("no preview `{key}`; request it with POST /api/previews"))
-            .into_response();
+        return ApiError::not_found(format!(
+            "no preview `{key}`; request it with POST /api/previews"
+        ))
+        .into_response();
     }
     match state.previews.wait(&key, Duration::from_secs(120)).await {
         Ok(r) => (
             [
                 (header::CONTENT_TYPE, "image/png".to_string()),
                 // The key is the content: the image never changes.
-                (header::CACHE_CONTROL, "private, max-age=31536000, immutable".to_string()),
-                (header::HeaderName::from_static("x-draw-ms"), format!("{:.2}", r.draw_ms)),
+                (
+                    header::CACHE_CONTROL,
+                    "private, max-age=31536000, immutable".to_string(),
+                ),
+                (
+                    header::HeaderName::from_static("x-draw-ms"),
+                    format!("{:.2}", r.draw_ms),
+                ),
             ],
             r.png.as_ref().clone(),
         )
@@ -874,15 +945,26 @@ fn save_doc(state: &State, req: &SaveRequest) -> Result<Saved, ApiError> {
         };
         return Err(ApiError::new(StatusCode::CONFLICT, message)
             .with("conflict", true)
-            .with("disk_version", disk.map(Value::String).unwrap_or(Value::Null)));
+            .with(
+                "disk_version",
+                disk.map(Value::String).unwrap_or(Value::Null),
+            ));
     }
     let text = to_canonical(&req.doc);
     if let Some(parent) = path.parent() {
-        std::fs::create_dir_all(parent)
-            .map_err(|e| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, format!("{}: {e}", req.path)))?;
+        std::fs::create_dir_all(parent).map_err(|e| {
+            ApiError::new(
+                StatusCode::INTERNAL_SERVER_ERROR,
+                format!("{}: {e}", req.path),
+            )
+        })?;
     }
-    write_atomic(&path, &text)
-        .map_err(|e| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, format!("{}: cannot write ({e})", req.path)))?;
+    write_atomic(&path, &text).map_err(|e| {
+        ApiError::new(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            format!("{}: cannot write ({e})", req.path),
+        )
+    })?;
     Ok(Saved {
         path: req.path.clone(),
         version: version_of(text.as_bytes()),
@@ -930,7 +1012,10 @@ fn new_doc(state: &State, req: &NewRequest) -> Result<Loaded, ApiError> {
     let path = graph_path(state, &req.path)?;
     let name = penumbra_graph::format::default_name(&path);
     let doc = template(&req.kind, &name).ok_or_else(|| {
-        ApiError::bad_request(format!("`kind` is `{}`; expected `lit`, `unlit` or `subgraph`", req.kind))
+        ApiError::bad_request(format!(
+            "`kind` is `{}`; expected `lit`, `unlit` or `subgraph`",
+            req.kind
+        ))
     })?;
     let sub = req.path.ends_with(".subgraph.json");
     if sub != (req.kind == "subgraph") {
@@ -962,7 +1047,10 @@ async fn events(state: Shared, ws: WebSocketUpgrade) -> Response {
     ws.on_upgrade(move |socket| forward_events(socket, receiver))
 }
 
-async fn forward_events(mut socket: WebSocket, mut events: tokio::sync::broadcast::Receiver<crate::Event>) {
+async fn forward_events(
+    mut socket: WebSocket,
+    mut events: tokio::sync::broadcast::Receiver<crate::Event>,
+) {
     loop {
         tokio::select! {
             event = events.recv() => match event {

@@ -36,7 +36,7 @@ pub const BODY_LIMIT: usize = 4 * 1024 * 1024;
 #[derive(Debug, thiserror::Error)]
 pub enum EditorError {
     /// The page has not been built.
-    #[error("the editor's page is not built ({} has no index.html); build it with `npm ci && npm run build` in the editor/ folder (or run `bash scripts/editor.sh`), or point PENUMBRA_EDITOR_PAGE at a built page", .0.display())]
+    #[error("the editor's page is not built ({} has no index.html); build it with `npm ci && npm run build` in the editor/ folder (or run `bash scripts/editor-page.sh`), or point PENUMBRA_EDITOR_PAGE at a built page", .0.display())]
     PageMissing(PathBuf),
     /// The project folder or graph cannot be opened.
     #[error("{}: {message}", .path.display())]
@@ -187,8 +187,11 @@ pub fn open_project(path: &Path) -> Result<(Project, Option<String>), EditorErro
         path: path.to_path_buf(),
         message: message.to_string(),
     };
-    let meta = std::fs::metadata(path)
-        .map_err(|e| fail(&format!("cannot open ({e}); give a project folder or a .graph.json file")))?;
+    let meta = std::fs::metadata(path).map_err(|e| {
+        fail(&format!(
+            "cannot open ({e}); give a project folder or a .graph.json file"
+        ))
+    })?;
     if meta.is_dir() {
         let project = Project::new(path)?;
         return Ok((project, None));
@@ -259,7 +262,11 @@ impl Server {
 
     /// The address to open: the page with the token.
     pub fn url(&self) -> String {
-        let mut url = format!("http://127.0.0.1:{}/?token={}", self.addr.port(), self.state.token);
+        let mut url = format!(
+            "http://127.0.0.1:{}/?token={}",
+            self.addr.port(),
+            self.state.token
+        );
         if let Some(open) = &self.state.open {
             url.push_str("&graph=");
             url.push_str(&open.replace(' ', "%20"));
@@ -268,7 +275,10 @@ impl Server {
     }
 
     /// Serves until `shutdown` completes.
-    pub async fn run(self, shutdown: impl std::future::Future<Output = ()> + Send + 'static) -> std::io::Result<()> {
+    pub async fn run(
+        self,
+        shutdown: impl std::future::Future<Output = ()> + Send + 'static,
+    ) -> std::io::Result<()> {
         let app = api::router(self.state.clone());
         axum::serve(self.listener, app)
             .with_graceful_shutdown(shutdown)

@@ -128,7 +128,10 @@ pub fn unity_name(name: &str) -> String {
 
 /// What kind of value a setting takes, found by asking the node's own builder: a value no
 /// setting accepts makes `Settings::choice` list its options and `Settings::boolean` say so.
-fn probe_setting(build: fn(&Settings<'_>) -> Result<NodeSpec, String>, key: &'static str) -> SettingInfo {
+fn probe_setting(
+    build: fn(&Settings<'_>) -> Result<NodeSpec, String>,
+    key: &'static str,
+) -> SettingInfo {
     let mut map = serde_json::Map::new();
     map.insert(key.into(), serde_json::Value::String("\u{1}".into()));
     let result = build(&Settings::new(&map));

@@ -143,27 +143,47 @@ impl Previews {
         )
     }
 
-    /// Queues a preview unless its image is cached or queued; returns its key. Requests queued
-    /// later are drawn first (the node the user just edited).
-    pub fn request(&self, compiled: CompiledGraph, mesh: Option<MeshChoice>, size: u32) -> String {
-        let key = self.key(&compiled, mesh, size);
-        let mut entries = self.shared.entries.lock().unwrap();
-        let redo = matches!(entries.get(&key), None | Some(Entry::Failed(_)));
-        if redo {
-            if entries.len() >= MAX_ENTRIES {
-                entries.retain(|_, e| matches!(e, Entry::Pending));
+    /// Queues previews unless their images are cached or queued; returns their keys. A batch
+    /// goes ahead of the batches queued before it (the user's latest edit is drawn first), in
+    /// its own order.
+    pub fn request_batch(
+        &self,
+        batch: Vec<(CompiledGraph, Option<MeshChoice>, u32)>,
+    ) -> Vec<String> {
+        let mut keys = Vec::with_capacity(batch.len());
+        let mut jobs = Vec::new();
+        {
+            let mut entries = self.shared.entries.lock().unwrap();
+            for (compiled, mesh, size) in batch {
+                let key = self.key(&compiled, mesh, size);
+                if matches!(entries.get(&key), None | Some(Entry::Failed(_))) {
+                    if entries.len() >= MAX_ENTRIES {
+                        entries.retain(|_, e| matches!(e, Entry::Pending));
+                    }
+                    entries.insert(key.clone(), Entry::Pending);
+                    jobs.push(Job {
+                        key: key.clone(),
+                        compiled,
+                        mesh,
+                        size,
+                    });
+                }
+                keys.push(key);
             }
-            entries.insert(key.clone(), Entry::Pending);
-            drop(entries);
-            self.shared.queue.lock().unwrap().push_front(Job {
-                key: key.clone(),
-                compiled,
-                mesh,
-                size,
-            });
+        }
+        if !jobs.is_empty() {
+            let mut queue = self.shared.queue.lock().unwrap();
+            for job in jobs.into_iter().rev() {
+                queue.push_front(job);
+            }
             self.shared.wake.notify_one();
         }
-        key
+        keys
+    }
+
+    /// Queues one preview (see [`Previews::request_batch`]); returns its key.
+    pub fn request(&self, compiled: CompiledGraph, mesh: Option<MeshChoice>, size: u32) -> String {
+        self.request_batch(vec![(compiled, mesh, size)]).remove(0)
     }
 
     /// Whether `key` is known (cached, queued or failed).
@@ -177,7 +197,11 @@ impl Previews {
         let mut events = self.shared.events.subscribe();
         loop {
             match self.shared.entries.lock().unwrap().get(key) {
-                None => return Err(format!("no preview `{key}`; request it with POST /api/previews")),
+                None => {
+                    return Err(format!(
+                        "no preview `{key}`; request it with POST /api/previews"
+                    ))
+                }
                 Some(Entry::Ready(r)) => return Ok(r.clone()),
                 Some(Entry::Failed(m)) => return Err(m.clone()),
                 Some(Entry::Pending) => {}

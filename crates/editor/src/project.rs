@@ -68,7 +68,8 @@ impl Project {
             }
         }
         let joined = self.root.join(path);
-        self.confine(&joined).map_err(|_| refuse("it leads out of the project (a symlink)"))?;
+        self.confine(&joined)
+            .map_err(|_| refuse("it leads out of the project (a symlink)"))?;
         Ok(joined)
     }
 
@@ -135,7 +136,10 @@ impl Project {
                     listing.subgraphs.push(rel);
                 } else if lower.ends_with(".graph.json") {
                     listing.graphs.push(rel);
-                } else if lower.ends_with(".png") || lower.ends_with(".exr") || lower.ends_with(".jpg") {
+                } else if lower.ends_with(".png")
+                    || lower.ends_with(".exr")
+                    || lower.ends_with(".jpg")
+                {
                     listing.textures.push(rel);
                 } else if lower.ends_with(".scene.toml") {
                     listing.scenes.push(rel);

@@ -33,7 +33,10 @@ pub fn request_token(headers: &HeaderMap, query: Option<&str>) -> Option<String>
             }
         }
     }
-    if let Some(t) = headers.get("x-penumbra-token").and_then(|v| v.to_str().ok()) {
+    if let Some(t) = headers
+        .get("x-penumbra-token")
+        .and_then(|v| v.to_str().ok())
+    {
         return Some(t.to_string());
     }
     for cookies in headers.get_all(header::COOKIE) {
@@ -51,14 +54,25 @@ pub fn request_token(headers: &HeaderMap, query: Option<&str>) -> Option<String>
 
 /// Compares without stopping at the first difference (no timing hint about the token).
 fn same(a: &str, b: &str) -> bool {
-    a.len() == b.len() && a.bytes().zip(b.bytes()).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
+    a.len() == b.len()
+        && a.bytes()
+            .zip(b.bytes())
+            .fold(0u8, |acc, (x, y)| acc | (x ^ y))
+            == 0
 }
 
 /// The middleware.
-pub async fn guard(AxumState(state): AxumState<Arc<State>>, request: Request, next: Next) -> Response {
+pub async fn guard(
+    AxumState(state): AxumState<Arc<State>>,
+    request: Request,
+    next: Next,
+) -> Response {
     let headers = request.headers();
     let hosts = allowed_hosts(state.port);
-    let host = headers.get(header::HOST).and_then(|h| h.to_str().ok()).unwrap_or("");
+    let host = headers
+        .get(header::HOST)
+        .and_then(|h| h.to_str().ok())
+        .unwrap_or("");
     if !hosts.iter().any(|h| h == host) {
         return ApiError::forbidden(format!(
             "Host `{host}` is refused: the editor answers only to http://127.0.0.1:{} (this protects against DNS rebinding); open the address `penumbra edit` printed",
@@ -113,7 +127,12 @@ pub async fn guard(AxumState(state): AxumState<Arc<State>>, request: Request, ne
     if set_cookie {
         // The page's later requests (and its WebSocket) carry the token as a cookie that no
         // other site's page can send or read.
-        if let Ok(v) = format!("{COOKIE}={}; Path=/; HttpOnly; SameSite=Strict", state.token).parse() {
+        if let Ok(v) = format!(
+            "{COOKIE}={}; Path=/; HttpOnly; SameSite=Strict",
+            state.token
+        )
+        .parse()
+        {
             response.headers_mut().insert(header::SET_COOKIE, v);
         }
     }

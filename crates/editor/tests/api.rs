@@ -31,7 +31,11 @@ fn project(name: &str) -> (PathBuf, Arc<State>) {
     }
     let page = dir.join("page");
     std::fs::create_dir_all(&page).unwrap();
-    std::fs::write(page.join("index.html"), "<!doctype html><title>page</title>").unwrap();
+    std::fs::write(
+        page.join("index.html"),
+        "<!doctype html><title>page</title>",
+    )
+    .unwrap();
     let config = Config {
         path: proj.clone(),
         port: PORT,
@@ -53,7 +57,10 @@ impl Reply {
             .unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(&self.bytes)))
     }
     fn error(&self) -> String {
-        self.json()["error"].as_str().expect("an error message").to_string()
+        self.json()["error"]
+            .as_str()
+            .expect("an error message")
+            .to_string()
     }
 }
 
@@ -61,7 +68,13 @@ async fn send(state: &Arc<State>, request: Request<Body>) -> Reply {
     let response = api::router(state.clone()).oneshot(request).await.unwrap();
     let status = response.status();
     let headers = response.headers().clone();
-    let bytes = response.into_body().collect().await.unwrap().to_bytes().to_vec();
+    let bytes = response
+        .into_body()
+        .collect()
+        .await
+        .unwrap()
+        .to_bytes()
+        .to_vec();
     Reply {
         status,
         headers,
@@ -89,7 +102,12 @@ fn post(uri: &str, body: &Value) -> Request<Body> {
 
 async fn load(state: &Arc<State>, path: &str) -> Value {
     let r = send(state, get(&format!("/api/graph?path={path}"))).await;
-    assert_eq!(r.status, StatusCode::OK, "{}", String::from_utf8_lossy(&r.bytes));
+    assert_eq!(
+        r.status,
+        StatusCode::OK,
+        "{}",
+        String::from_utf8_lossy(&r.bytes)
+    );
     r.json()
 }
 
@@ -108,8 +126,10 @@ async fn list_load_metadata() {
 
     let g = load(&state, "cel/cel.graph.json").await;
     assert_eq!(g["doc"]["name"], "Cel");
-    let on_disk_doc: Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("project/cel/cel.graph.json")).unwrap()).unwrap();
+    let on_disk_doc: Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("project/cel/cel.graph.json")).unwrap(),
+    )
+    .unwrap();
     assert_eq!(g["doc"], on_disk_doc);
     let on_disk = std::fs::read(dir.join("project/cel/cel.graph.json")).unwrap();
     assert_eq!(g["text"].as_str().unwrap().as_bytes(), on_disk.as_slice());
@@ -122,7 +142,10 @@ async fn list_load_metadata() {
     assert_eq!(fresnel["unity_name"], "Fresnel Effect");
     assert_eq!(
         fresnel["category"],
-        penumbra_graph::nodes::node_def("FresnelEffect").unwrap().category.name()
+        penumbra_graph::nodes::node_def("FresnelEffect")
+            .unwrap()
+            .category
+            .name()
     );
     let ports: Vec<&str> = fresnel["inputs"]
         .as_array()
@@ -133,7 +156,11 @@ async fn list_load_metadata() {
     assert_eq!(ports, ["Normal", "ViewDir", "Power"]);
     assert_eq!(fresnel["inputs"][0]["binding"], "World Space Normal");
     assert_eq!(fresnel["inputs"][2]["default"], json!(1.0));
-    assert!(fresnel["docs"].as_str().unwrap().contains("pow"), "{}", fresnel["docs"]);
+    assert!(
+        fresnel["docs"].as_str().unwrap().contains("pow"),
+        "{}",
+        fresnel["docs"]
+    );
     // Settings with choices come from the node's own builder.
     let transform = nodes.iter().find(|n| n["name"] == "Transform").unwrap();
     let from = transform["settings"]
@@ -143,7 +170,13 @@ async fn list_load_metadata() {
         .find(|s| s["name"] == "from")
         .unwrap();
     assert_eq!(from["kind"], "choice");
-    assert!(from["choices"].as_array().unwrap().contains(&json!("tangent")), "{from}");
+    assert!(
+        from["choices"]
+            .as_array()
+            .unwrap()
+            .contains(&json!("tangent")),
+        "{from}"
+    );
     // Every type has a colour.
     assert_eq!(lib["types"].as_array().unwrap().len(), 9);
 }
@@ -153,7 +186,14 @@ async fn check_compile_and_connect() {
     let (_dir, state) = project("check");
     let g = load(&state, "cel/cel.graph.json").await;
     let doc = g["doc"].clone();
-    let r = send(&state, post("/api/check", &json!({"path": "cel/cel.graph.json", "doc": doc}))).await;
+    let r = send(
+        &state,
+        post(
+            "/api/check",
+            &json!({"path": "cel/cel.graph.json", "doc": doc}),
+        ),
+    )
+    .await;
     assert_eq!(r.status, StatusCode::OK);
     let c = r.json();
     assert_eq!(c["errors"], json!([]), "{c}");
@@ -164,7 +204,11 @@ async fn check_compile_and_connect() {
     assert_eq!(passes, report.passes);
     assert_eq!(c["nodes"]["rim"]["outputs"][0]["type"], "float");
     assert_eq!(c["nodes"]["diffuse_uv"]["inputs"][1]["value"], json!(1.0));
-    assert!(c["slots"].as_array().unwrap().iter().any(|s| s["name"] == "Emission" && s["connected"] == true));
+    assert!(c["slots"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|s| s["name"] == "Emission" && s["connected"] == true));
 
     // A broken edge: the error names the node and port.
     let mut bad = doc.clone();
@@ -172,7 +216,15 @@ async fn check_compile_and_connect() {
         .as_array_mut()
         .unwrap()
         .push(json!({"from": "rim.Nope", "to": "emission.A"}));
-    let c = send(&state, post("/api/check", &json!({"path": "cel/cel.graph.json", "doc": bad}))).await.json();
+    let c = send(
+        &state,
+        post(
+            "/api/check",
+            &json!({"path": "cel/cel.graph.json", "doc": bad}),
+        ),
+    )
+    .await
+    .json();
     let e = &c["errors"][0];
     assert_eq!(e["node"], "rim", "{c}");
     assert_eq!(e["port"], "Nope");
@@ -186,14 +238,34 @@ async fn check_compile_and_connect() {
         ),
     )
     .await;
-    assert_eq!(r.status, StatusCode::OK, "{}", String::from_utf8_lossy(&r.bytes));
+    assert_eq!(
+        r.status,
+        StatusCode::OK,
+        "{}",
+        String::from_utf8_lossy(&r.bytes)
+    );
     let k = r.json();
     assert_eq!(k["pass"], "ForwardLit");
     assert!(k["source"].as_str().unwrap().contains("// node `rim`"));
-    let exts: Vec<&str> = k["exported"].as_array().unwrap().iter().map(|f| f["extension"].as_str().unwrap()).collect();
+    let exts: Vec<&str> = k["exported"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["extension"].as_str().unwrap())
+        .collect();
     assert_eq!(exts, ["vert", "frag"]);
-    assert!(k["exported"][1]["text"].as_str().unwrap().contains("void main"));
-    let r = send(&state, post("/api/compile", &json!({"path": "cel/cel.graph.json", "doc": doc, "pass": "Nope"}))).await;
+    assert!(k["exported"][1]["text"]
+        .as_str()
+        .unwrap()
+        .contains("void main"));
+    let r = send(
+        &state,
+        post(
+            "/api/compile",
+            &json!({"path": "cel/cel.graph.json", "doc": doc, "pass": "Nope"}),
+        ),
+    )
+    .await;
     assert_eq!(r.status, StatusCode::BAD_REQUEST);
     assert!(r.error().contains("ForwardLit"), "{}", r.error());
 
@@ -201,7 +273,10 @@ async fn check_compile_and_connect() {
     // replaces the input's old one.
     let r = send(
         &state,
-        post("/api/connect", &json!({"path": "cel/cel.graph.json", "doc": doc, "from": "ramp.Out", "to": "gloss.A"})),
+        post(
+            "/api/connect",
+            &json!({"path": "cel/cel.graph.json", "doc": doc, "from": "ramp.Out", "to": "gloss.A"}),
+        ),
     )
     .await
     .json();
@@ -216,7 +291,10 @@ async fn check_compile_and_connect() {
     assert_eq!(r["ok"], true, "{r}");
     let edges = r["doc"]["edges"].as_array().unwrap();
     let into_gloss: Vec<&Value> = edges.iter().filter(|e| e["to"] == "gloss.A").collect();
-    assert_eq!(into_gloss, [&json!({"from": "rim_strength.Out", "to": "gloss.A"})]);
+    assert_eq!(
+        into_gloss,
+        [&json!({"from": "rim_strength.Out", "to": "gloss.A"})]
+    );
     // A cycle is refused.
     let r = send(
         &state,
@@ -234,10 +312,18 @@ async fn previews_are_cached_by_content_and_match_the_cli() {
     let doc = load(&state, "cel/cel.graph.json").await["doc"].clone();
     let req = json!({"path": "cel/cel.graph.json", "doc": doc, "mesh": "sphere", "size": 64, "nodes": ["n_dot_l", "gloss"]});
     let p = send(&state, post("/api/previews", &req)).await.json();
-    let key = p["nodes"]["n_dot_l"]["key"].as_str().expect("a key").to_string();
+    let key = p["nodes"]["n_dot_l"]["key"]
+        .as_str()
+        .expect("a key")
+        .to_string();
     assert!(p["main"]["key"].is_string(), "{p}");
     let img = send(&state, get(&format!("/api/preview/{key}"))).await;
-    assert_eq!(img.status, StatusCode::OK, "{}", String::from_utf8_lossy(&img.bytes));
+    assert_eq!(
+        img.status,
+        StatusCode::OK,
+        "{}",
+        String::from_utf8_lossy(&img.bytes)
+    );
     assert_eq!(img.headers["content-type"], "image/png");
     assert_eq!(&img.bytes[1..4], b"PNG");
 
@@ -259,23 +345,47 @@ async fn previews_are_cached_by_content_and_match_the_cli() {
 
     // The same content gives the same key; a changed constant changes only the nodes it feeds.
     let again = send(&state, post("/api/previews", &req)).await.json();
-    assert_eq!(again["nodes"]["n_dot_l"]["key"], p["nodes"]["n_dot_l"]["key"]);
+    assert_eq!(
+        again["nodes"]["n_dot_l"]["key"],
+        p["nodes"]["n_dot_l"]["key"]
+    );
     assert_eq!(again["nodes"]["gloss"]["key"], p["nodes"]["gloss"]["key"]);
     let mut edited = doc.clone();
-    let gloss = edited["nodes"].as_array_mut().unwrap().iter_mut().find(|n| n["id"] == "gloss").unwrap();
+    let gloss = edited["nodes"]
+        .as_array_mut()
+        .unwrap()
+        .iter_mut()
+        .find(|n| n["id"] == "gloss")
+        .unwrap();
     gloss["inputs"]["B"] = json!(50);
     let req2 = json!({"path": "cel/cel.graph.json", "doc": edited, "mesh": "sphere", "size": 64, "nodes": ["n_dot_l", "gloss"]});
     let changed = send(&state, post("/api/previews", &req2)).await.json();
-    assert_eq!(changed["nodes"]["n_dot_l"]["key"], p["nodes"]["n_dot_l"]["key"]);
+    assert_eq!(
+        changed["nodes"]["n_dot_l"]["key"],
+        p["nodes"]["n_dot_l"]["key"]
+    );
     assert_ne!(changed["nodes"]["gloss"]["key"], p["nodes"]["gloss"]["key"]);
-    let gloss_img = send(&state, get(&format!("/api/preview/{}", changed["nodes"]["gloss"]["key"].as_str().unwrap()))).await;
+    let gloss_img = send(
+        &state,
+        get(&format!(
+            "/api/preview/{}",
+            changed["nodes"]["gloss"]["key"].as_str().unwrap()
+        )),
+    )
+    .await;
     assert_eq!(gloss_img.status, StatusCode::OK);
 
     // A graph with an error still previews the nodes that compile.
     let mut broken = doc.clone();
-    broken["nodes"].as_array_mut().unwrap().push(json!({"id": "bad", "type": "NoSuchNode"}));
+    broken["nodes"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"id": "bad", "type": "NoSuchNode"}));
     let b = send(&state, post("/api/previews", &json!({"path": "cel/cel.graph.json", "doc": broken, "mesh": "sphere", "size": 64, "nodes": ["n_dot_l", "bad"]}))).await.json();
-    assert_eq!(b["nodes"]["n_dot_l"]["key"], p["nodes"]["n_dot_l"]["key"], "{b}");
+    assert_eq!(
+        b["nodes"]["n_dot_l"]["key"], p["nodes"]["n_dot_l"]["key"],
+        "{b}"
+    );
     assert!(b["nodes"]["bad"]["key"].is_null(), "{b}");
     assert!(b["main"].is_null());
 
@@ -292,10 +402,18 @@ async fn save_round_trip_and_conflicts() {
     // Saving an unchanged document writes the canonical layout...
     let r = send(
         &state,
-        post("/api/save", &json!({"path": "cel/cel.graph.json", "doc": g["doc"], "base_version": g["version"]})),
+        post(
+            "/api/save",
+            &json!({"path": "cel/cel.graph.json", "doc": g["doc"], "base_version": g["version"]}),
+        ),
     )
     .await;
-    assert_eq!(r.status, StatusCode::OK, "{}", String::from_utf8_lossy(&r.bytes));
+    assert_eq!(
+        r.status,
+        StatusCode::OK,
+        "{}",
+        String::from_utf8_lossy(&r.bytes)
+    );
     let first = std::fs::read(&path).unwrap();
     penumbra_graph::check_file(&path).unwrap();
     // ...and loading and saving that gives the same bytes.
@@ -303,7 +421,10 @@ async fn save_round_trip_and_conflicts() {
     assert_eq!(g2["version"], r.json()["version"]);
     let r2 = send(
         &state,
-        post("/api/save", &json!({"path": "cel/cel.graph.json", "doc": g2["doc"], "base_version": g2["version"]})),
+        post(
+            "/api/save",
+            &json!({"path": "cel/cel.graph.json", "doc": g2["doc"], "base_version": g2["version"]}),
+        ),
     )
     .await;
     assert_eq!(r2.status, StatusCode::OK);
@@ -311,25 +432,49 @@ async fn save_round_trip_and_conflicts() {
     // Moving a node changes one line.
     let mut moved = g2["doc"].clone();
     moved["editor"]["positions"]["rim"] = json!([-250, 950]);
-    send(&state, post("/api/save", &json!({"path": "cel/cel.graph.json", "doc": moved, "base_version": g2["version"]}))).await;
+    send(
+        &state,
+        post(
+            "/api/save",
+            &json!({"path": "cel/cel.graph.json", "doc": moved, "base_version": g2["version"]}),
+        ),
+    )
+    .await;
     let after = std::fs::read_to_string(&path).unwrap();
     let before = String::from_utf8(first.clone()).unwrap();
-    let diff: Vec<(&str, &str)> = before.lines().zip(after.lines()).filter(|(a, b)| a != b).collect();
+    let diff: Vec<(&str, &str)> = before
+        .lines()
+        .zip(after.lines())
+        .filter(|(a, b)| a != b)
+        .collect();
     assert_eq!(before.lines().count(), after.lines().count());
     assert_eq!(diff.len(), 1, "{diff:?}");
     assert!(diff[0].1.contains("\"rim\": [-250, 950]"), "{diff:?}");
 
     // Another program changes the file: a save from the old version is refused.
-    std::fs::write(&path, before.replace("\"Cel\"", "\"Cel (edited elsewhere)\"")).unwrap();
+    std::fs::write(
+        &path,
+        before.replace("\"Cel\"", "\"Cel (edited elsewhere)\""),
+    )
+    .unwrap();
     let r = send(
         &state,
-        post("/api/save", &json!({"path": "cel/cel.graph.json", "doc": g2["doc"], "base_version": g2["version"]})),
+        post(
+            "/api/save",
+            &json!({"path": "cel/cel.graph.json", "doc": g2["doc"], "base_version": g2["version"]}),
+        ),
     )
     .await;
     assert_eq!(r.status, StatusCode::CONFLICT);
     assert_eq!(r.json()["conflict"], true);
-    assert!(r.error().contains("reload") && r.error().contains("overwrite"), "{}", r.error());
-    assert!(std::fs::read_to_string(&path).unwrap().contains("edited elsewhere"));
+    assert!(
+        r.error().contains("reload") && r.error().contains("overwrite"),
+        "{}",
+        r.error()
+    );
+    assert!(std::fs::read_to_string(&path)
+        .unwrap()
+        .contains("edited elsewhere"));
     // Overwrite on purpose.
     let r = send(
         &state,
@@ -339,9 +484,23 @@ async fn save_round_trip_and_conflicts() {
     assert_eq!(r.status, StatusCode::OK);
     assert_eq!(std::fs::read(&path).unwrap(), first);
     // Save as onto an existing file is refused too; a new file is written.
-    let r = send(&state, post("/api/save", &json!({"path": "cel/cel.graph.json", "doc": g2["doc"], "base_version": null}))).await;
+    let r = send(
+        &state,
+        post(
+            "/api/save",
+            &json!({"path": "cel/cel.graph.json", "doc": g2["doc"], "base_version": null}),
+        ),
+    )
+    .await;
     assert_eq!(r.status, StatusCode::CONFLICT);
-    let r = send(&state, post("/api/save", &json!({"path": "cel/copy.graph.json", "doc": g2["doc"], "base_version": null}))).await;
+    let r = send(
+        &state,
+        post(
+            "/api/save",
+            &json!({"path": "cel/copy.graph.json", "doc": g2["doc"], "base_version": null}),
+        ),
+    )
+    .await;
     assert_eq!(r.status, StatusCode::OK);
     penumbra_graph::check_file(&dir.join("project/cel/copy.graph.json")).unwrap();
     // No temporary file is left behind.
@@ -353,10 +512,29 @@ async fn save_round_trip_and_conflicts() {
     assert!(leftovers.is_empty());
 
     // New graphs from templates check clean.
-    let r = send(&state, post("/api/new", &json!({"path": "made.graph.json", "kind": "lit"}))).await;
-    assert_eq!(r.status, StatusCode::OK, "{}", String::from_utf8_lossy(&r.bytes));
+    let r = send(
+        &state,
+        post(
+            "/api/new",
+            &json!({"path": "made.graph.json", "kind": "lit"}),
+        ),
+    )
+    .await;
+    assert_eq!(
+        r.status,
+        StatusCode::OK,
+        "{}",
+        String::from_utf8_lossy(&r.bytes)
+    );
     penumbra_graph::check_file(&dir.join("project/made.graph.json")).unwrap();
-    let r = send(&state, post("/api/new", &json!({"path": "made.subgraph.json", "kind": "subgraph"}))).await;
+    let r = send(
+        &state,
+        post(
+            "/api/new",
+            &json!({"path": "made.subgraph.json", "kind": "subgraph"}),
+        ),
+    )
+    .await;
     assert_eq!(r.status, StatusCode::OK);
     penumbra_graph::load(&dir.join("project/made.subgraph.json")).unwrap();
 }
@@ -386,7 +564,10 @@ async fn refusals() {
     let r = send(&state, first).await;
     assert_eq!(r.status, StatusCode::OK);
     let cookie = r.headers["set-cookie"].to_str().unwrap().to_string();
-    assert!(cookie.contains("HttpOnly") && cookie.contains("SameSite=Strict"), "{cookie}");
+    assert!(
+        cookie.contains("HttpOnly") && cookie.contains("SameSite=Strict"),
+        "{cookie}"
+    );
     let with_cookie = Request::get("/api/project")
         .header("host", format!("127.0.0.1:{PORT}"))
         .header("cookie", cookie.split(';').next().unwrap())
@@ -406,7 +587,10 @@ async fn refusals() {
         assert!(r.error().contains("Host"));
     }
     for origin in ["http://evil.example", "http://127.0.0.1:1234", "null"] {
-        let mut req = post("/api/check", &json!({"path": "cel/cel.graph.json", "doc": {}}));
+        let mut req = post(
+            "/api/check",
+            &json!({"path": "cel/cel.graph.json", "doc": {}}),
+        );
         req.headers_mut().insert("origin", origin.parse().unwrap());
         let r = send(&state, req).await;
         assert_eq!(r.status, StatusCode::FORBIDDEN, "{origin}");
@@ -415,7 +599,11 @@ async fn refusals() {
 
     // Path traversal: `..`, absolute, a symlink out of the project.
     std::fs::write(dir.join("outside.graph.json"), "{}").unwrap();
-    std::os::unix::fs::symlink(dir.join("outside.graph.json"), dir.join("project/link.graph.json")).unwrap();
+    std::os::unix::fs::symlink(
+        dir.join("outside.graph.json"),
+        dir.join("project/link.graph.json"),
+    )
+    .unwrap();
     std::os::unix::fs::symlink(&dir, dir.join("project/up")).unwrap();
     let outside = dir.join("outside.graph.json").display().to_string();
     for (path, why) in [
@@ -428,22 +616,57 @@ async fn refusals() {
         let r = send(&state, get(&format!("/api/graph?path={path}"))).await;
         assert_eq!(r.status, StatusCode::FORBIDDEN, "{path}");
         assert!(r.error().contains(why), "{path}: {}", r.error());
-        let r = send(&state, post("/api/save", &json!({"path": path, "doc": {"format": 1}, "base_version": null, "force": true}))).await;
+        let r = send(
+            &state,
+            post(
+                "/api/save",
+                &json!({"path": path, "doc": {"format": 1}, "base_version": null, "force": true}),
+            ),
+        )
+        .await;
         assert_eq!(r.status, StatusCode::FORBIDDEN, "{path}");
     }
-    assert_eq!(std::fs::read_to_string(dir.join("outside.graph.json")).unwrap(), "{}");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("outside.graph.json")).unwrap(),
+        "{}"
+    );
     // The listing does not follow the symlinks out either.
     let p = send(&state, get("/api/project")).await.json();
     assert!(!p.to_string().contains("outside"), "{p}");
     // A sub graph reference leading out of the project is refused by the compiler's reads.
     let doc = json!({"format": 1, "kind": "unlit", "nodes": [{"id": "s", "type": "SubGraph", "graph": "../../outside.subgraph.json"}], "edges": []});
-    std::fs::write(dir.join("outside.subgraph.json"), r#"{"format": 1, "kind": "subgraph"}"#).unwrap();
-    let c = send(&state, post("/api/check", &json!({"path": "cel/x.graph.json", "doc": doc}))).await.json();
-    assert!(c["errors"][0]["message"].as_str().unwrap().contains("outside the project"), "{c}");
+    std::fs::write(
+        dir.join("outside.subgraph.json"),
+        r#"{"format": 1, "kind": "subgraph"}"#,
+    )
+    .unwrap();
+    let c = send(
+        &state,
+        post(
+            "/api/check",
+            &json!({"path": "cel/x.graph.json", "doc": doc}),
+        ),
+    )
+    .await
+    .json();
+    assert!(
+        c["errors"][0]["message"]
+            .as_str()
+            .unwrap()
+            .contains("outside the project"),
+        "{c}"
+    );
 
     // An oversized body.
     let big = "x".repeat(penumbra_editor::BODY_LIMIT + 1);
-    let r = send(&state, post("/api/check", &json!({"path": "cel/cel.graph.json", "doc": big}))).await;
+    let r = send(
+        &state,
+        post(
+            "/api/check",
+            &json!({"path": "cel/cel.graph.json", "doc": big}),
+        ),
+    )
+    .await;
     assert_eq!(r.status, StatusCode::PAYLOAD_TOO_LARGE);
     assert!(r.error().contains("limit"));
     // A malformed body and a malformed graph file: errors, and the next request is served.
@@ -452,14 +675,28 @@ async fn refusals() {
     let r = send(&state, bad).await;
     assert_eq!(r.status, StatusCode::BAD_REQUEST);
     assert!(r.error().contains("not what this call takes"));
-    std::fs::write(dir.join("project/broken.graph.json"), "{\"format\": 1,\n  \"kind\": }").unwrap();
+    std::fs::write(
+        dir.join("project/broken.graph.json"),
+        "{\"format\": 1,\n  \"kind\": }",
+    )
+    .unwrap();
     let r = send(&state, get("/api/graph?path=broken.graph.json")).await;
     assert_eq!(r.status, StatusCode::UNPROCESSABLE_ENTITY);
     assert!(r.error().contains("broken.graph.json:2:"), "{}", r.error());
-    let c = send(&state, post("/api/check", &json!({"path": "cel/cel.graph.json", "doc": {"format": 1, "kind": "lit", "nodes": 3}}))).await;
+    let c = send(
+        &state,
+        post(
+            "/api/check",
+            &json!({"path": "cel/cel.graph.json", "doc": {"format": 1, "kind": "lit", "nodes": 3}}),
+        ),
+    )
+    .await;
     assert_eq!(c.status, StatusCode::OK);
     assert_eq!(c.json()["errors"][0]["kind"], "Syntax");
-    assert_eq!(send(&state, get("/api/project")).await.status, StatusCode::OK);
+    assert_eq!(
+        send(&state, get("/api/project")).await.status,
+        StatusCode::OK
+    );
     // Not a graph file.
     let r = send(&state, get("/api/graph?path=cel/get_lighting.wgsl")).await;
     assert_eq!(r.status, StatusCode::BAD_REQUEST);
@@ -471,10 +708,15 @@ fn page_types_match_the_server() {
     // exactly those, so the page and the server share one schema.
     let ts = std::fs::read_to_string(repo().join("editor/src/api.ts")).unwrap();
     let keys = |name: &str| -> Vec<String> {
-        let start = ts.find(&format!("  {name}: [")).unwrap_or_else(|| panic!("{name} in SCHEMA_KEYS"));
+        let start = ts
+            .find(&format!("  {name}: ["))
+            .unwrap_or_else(|| panic!("{name} in SCHEMA_KEYS"));
         let rest = &ts[start..];
         let list = &rest[rest.find('[').unwrap() + 1..rest.find(']').unwrap()];
-        list.split(',').map(|s| s.trim().trim_matches('"').to_string()).filter(|s| !s.is_empty()).collect()
+        list.split(',')
+            .map(|s| s.trim().trim_matches('"').to_string())
+            .filter(|s| !s.is_empty())
+            .collect()
     };
     let fields = |v: Value| -> Vec<String> {
         let mut k: Vec<String> = v.as_object().unwrap().keys().cloned().collect();
@@ -486,26 +728,112 @@ fn page_types_match_the_server() {
         v
     };
     let lib = penumbra_editor::metadata::node_library();
-    assert_eq!(fields(serde_json::to_value(&lib.nodes[0]).unwrap()), sorted(keys("NodeType")));
-    assert_eq!(fields(serde_json::to_value(&lib.nodes[0].outputs[0]).unwrap()), sorted(keys("PortInfo")));
-    let check = api::CheckResult { errors: vec![], warnings: vec![], nodes: Default::default(), passes: vec![], slots: vec![] };
-    assert_eq!(fields(serde_json::to_value(&check).unwrap()), sorted(keys("CheckResult")));
-    let problem = api::Problem { kind: String::new(), node: None, port: None, file: String::new(), location: None, message: String::new() };
-    assert_eq!(fields(serde_json::to_value(&problem).unwrap()), sorted(keys("Problem")));
-    let port = api::ResolvedPort { name: String::new(), ty: String::new(), connected: false, value: None, binding: None };
-    assert_eq!(fields(serde_json::to_value(&port).unwrap()), sorted(keys("ResolvedPort")));
-    let slot = api::SlotInfo { name: String::new(), ty: String::new(), stage: String::new(), connected: false, value: None };
-    assert_eq!(fields(serde_json::to_value(&slot).unwrap()), sorted(keys("SlotInfo")));
-    let connect = api::ConnectResult { ok: true, reason: None, doc: None };
-    assert_eq!(fields(serde_json::to_value(&connect).unwrap()), sorted(keys("ConnectResult")));
-    let compile = api::CompileResult { passes: vec![], pass: String::new(), source: String::new(), exported: vec![] };
-    assert_eq!(fields(serde_json::to_value(&compile).unwrap()), sorted(keys("CompileResult")));
-    let previews = api::PreviewsResult { nodes: Default::default(), main: None };
-    assert_eq!(fields(serde_json::to_value(&previews).unwrap()), sorted(keys("PreviewsResult")));
-    let slot = api::PreviewSlot { key: None, error: None, compile_ms: 0.0 };
-    assert_eq!(fields(serde_json::to_value(&slot).unwrap()), sorted(keys("PreviewSlot")));
-    let saved = api::Saved { path: String::new(), version: String::new(), text: String::new() };
-    assert_eq!(fields(serde_json::to_value(&saved).unwrap()), sorted(keys("Saved")));
-    let loaded = api::Loaded { path: String::new(), text: String::new(), doc: Value::Null, version: String::new() };
-    assert_eq!(fields(serde_json::to_value(&loaded).unwrap()), sorted(keys("Loaded")));
+    assert_eq!(
+        fields(serde_json::to_value(&lib.nodes[0]).unwrap()),
+        sorted(keys("NodeType"))
+    );
+    assert_eq!(
+        fields(serde_json::to_value(&lib.nodes[0].outputs[0]).unwrap()),
+        sorted(keys("PortInfo"))
+    );
+    let check = api::CheckResult {
+        errors: vec![],
+        warnings: vec![],
+        nodes: Default::default(),
+        passes: vec![],
+        slots: vec![],
+    };
+    assert_eq!(
+        fields(serde_json::to_value(&check).unwrap()),
+        sorted(keys("CheckResult"))
+    );
+    let problem = api::Problem {
+        kind: String::new(),
+        node: None,
+        port: None,
+        file: String::new(),
+        location: None,
+        message: String::new(),
+    };
+    assert_eq!(
+        fields(serde_json::to_value(&problem).unwrap()),
+        sorted(keys("Problem"))
+    );
+    let port = api::ResolvedPort {
+        name: String::new(),
+        ty: String::new(),
+        connected: false,
+        value: None,
+        binding: None,
+    };
+    assert_eq!(
+        fields(serde_json::to_value(&port).unwrap()),
+        sorted(keys("ResolvedPort"))
+    );
+    let slot = api::SlotInfo {
+        name: String::new(),
+        ty: String::new(),
+        stage: String::new(),
+        connected: false,
+        value: None,
+    };
+    assert_eq!(
+        fields(serde_json::to_value(&slot).unwrap()),
+        sorted(keys("SlotInfo"))
+    );
+    let connect = api::ConnectResult {
+        ok: true,
+        reason: None,
+        doc: None,
+    };
+    assert_eq!(
+        fields(serde_json::to_value(&connect).unwrap()),
+        sorted(keys("ConnectResult"))
+    );
+    let compile = api::CompileResult {
+        passes: vec![],
+        pass: String::new(),
+        source: String::new(),
+        exported: vec![],
+    };
+    assert_eq!(
+        fields(serde_json::to_value(&compile).unwrap()),
+        sorted(keys("CompileResult"))
+    );
+    let previews = api::PreviewsResult {
+        nodes: Default::default(),
+        main: None,
+    };
+    assert_eq!(
+        fields(serde_json::to_value(&previews).unwrap()),
+        sorted(keys("PreviewsResult"))
+    );
+    let slot = api::PreviewSlot {
+        key: None,
+        error: None,
+        compile_ms: 0.0,
+    };
+    assert_eq!(
+        fields(serde_json::to_value(&slot).unwrap()),
+        sorted(keys("PreviewSlot"))
+    );
+    let saved = api::Saved {
+        path: String::new(),
+        version: String::new(),
+        text: String::new(),
+    };
+    assert_eq!(
+        fields(serde_json::to_value(&saved).unwrap()),
+        sorted(keys("Saved"))
+    );
+    let loaded = api::Loaded {
+        path: String::new(),
+        text: String::new(),
+        doc: Value::Null,
+        version: String::new(),
+    };
+    assert_eq!(
+        fields(serde_json::to_value(&loaded).unwrap()),
+        sorted(keys("Loaded"))
+    );
 }
