@@ -181,7 +181,7 @@ function Shell() {
         </div>
       )}
       <div className="main">
-        <div className="left">
+        <div className="side side-left">
           <Blackboard />
         </div>
         <div className="center">
@@ -189,7 +189,7 @@ function Shell() {
           {code && <CodePanel onClose={() => setCode(false)} />}
           <Problems onSelect={selectNode} />
         </div>
-        <div className="right">
+        <div className="side side-right">
           <MainPreview />
           <Inspector />
         </div>

@@ -44,6 +44,14 @@ try {
   await waitForPreviews(page);
   mkdirSync(path.join(repo, "docs"), { recursive: true });
   await page.screenshot({ path: path.join(repo, "docs/editor.png") });
+  // A closer look: the diffuse and specular parts.
+  await page.evaluate(() => window.penumbra.useEditor.setState({ selection: ["n_dot_l", "diffuse_ramp", "half_sum", "specular_ramp"] }));
+  await page.locator(".canvas").focus();
+  await page.keyboard.press("f");
+  await page.waitForTimeout(400);
+  await page.evaluate(() => window.penumbra.useEditor.setState({ selection: [] }));
+  await waitForPreviews(page);
+  await page.screenshot({ path: path.join(repo, "docs/editor-detail.png") });
 
   const store = (expr) => page.evaluate(expr);
   const previewKey = (id) =>
