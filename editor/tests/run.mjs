@@ -5,7 +5,7 @@
 // console errors. Saves the screenshot docs/editor.png.
 
 import assert from "node:assert/strict";
-import { readFileSync, mkdirSync } from "node:fs";
+import { readFileSync, writeFileSync, mkdirSync } from "node:fs";
 import path from "node:path";
 import { celProject, cli, launchBrowser, penumbraBinary, repo, startEditor, waitForPreviews } from "./harness.mjs";
 
@@ -149,6 +149,48 @@ try {
   const checkOut = cli(bin, ["graph", "check", graphFile]);
   assert.match(checkOut, /: ok/);
 
+  log("a graph changed on disk by another program reloads in the page");
+  const elsewhere = JSON.parse(readFileSync(graphFile, "utf8"));
+  elsewhere.nodes.find((n) => n.id === "float").inputs.X = 0.5;
+  writeFileSync(graphFile, JSON.stringify(elsewhere, null, 2));
+  await page.waitForFunction(
+    () => window.penumbra.useEditor.getState().doc.nodes.find((n) => n.id === "float").inputs.X === 0.5,
+  );
+
+  log("blackboard: renaming a reference renames it in its nodes; undo");
+  const item = page.locator('.bb-item[data-reference="_Smoothness"]');
+  await item.locator("button.tiny").first().click();
+  const reference = item.locator(".bb-fields input.text").nth(1);
+  await reference.fill("_Gloss");
+  await reference.press("Enter");
+  await page.waitForFunction(() => {
+    const d = window.penumbra.useEditor.getState().doc;
+    return d.nodes.find((n) => n.id === "smoothness").property === "_Gloss" && d.properties.some((p) => p.reference === "_Gloss");
+  });
+  await page.waitForSelector(".problems.ok");
+  await page.locator(".canvas").focus();
+  await page.keyboard.press("Control+z");
+  await page.waitForFunction(() => window.penumbra.useEditor.getState().doc.nodes.find((n) => n.id === "smoothness").property === "_Smoothness");
+  await page.keyboard.press("Control+y");
+
+  log("a save over a file changed on disk is refused; overwrite on purpose");
+  await page.waitForSelector(".dirty");
+  const other = JSON.parse(readFileSync(graphFile, "utf8"));
+  other.name = "Cel (edited elsewhere)";
+  writeFileSync(graphFile, JSON.stringify(other, null, 2));
+  await page.locator(".conflict").waitFor();
+  assert.match(await page.locator(".conflict").textContent(), /changed on disk/);
+  await page.locator(".canvas").focus();
+  await page.keyboard.press("Control+s");
+  await page.waitForFunction(() => /reload/.test(document.querySelector(".conflict")?.textContent ?? ""));
+  assert.match(readFileSync(graphFile, "utf8"), /edited elsewhere/, "nothing was overwritten");
+  await page.getByText("Overwrite with mine").click();
+  await page.waitForFunction(() => !document.querySelector(".dirty") && !document.querySelector(".conflict"));
+  const overwritten = JSON.parse(readFileSync(graphFile, "utf8"));
+  assert.equal(overwritten.name, "Cel");
+  assert.ok(overwritten.properties.some((p) => p.reference === "_Gloss"));
+  assert.match(cli(bin, ["graph", "check", graphFile]), /: ok/);
+
   log("a preview is byte-identical to `penumbra graph preview --node`");
   await frame(["n_dot_l"]);
   await waitForPreviews(page);
@@ -157,7 +199,10 @@ try {
   assert.deepEqual(await imageBytes("n_dot_l"), [...readFileSync(out)]);
 
   log("no console errors");
-  assert.deepEqual(consoleErrors, []);
+  // The one refused save above is answered 409, which chromium logs as a failed resource.
+  const expected = (m) => /status of 409 \(Conflict\)/.test(m);
+  assert.equal(consoleErrors.filter(expected).length, 1, "the refused save");
+  assert.deepEqual(consoleErrors.filter((m) => !expected(m)), []);
   console.log("browser tests: ok");
 } catch (e) {
   console.error(`browser test failed at step "${step}"`);
