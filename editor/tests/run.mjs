@@ -191,6 +191,28 @@ try {
   assert.ok(overwritten.properties.some((p) => p.reference === "_Gloss"));
   assert.match(cli(bin, ["graph", "check", graphFile]), /: ok/);
 
+  log("inspector: a node's setting; duplicate and delete");
+  await page.evaluate(() => window.penumbra.useEditor.setState({ selection: ["normal_to_world"] }));
+  const conversion = page.locator(".inspector .row", { hasText: "conversion" }).locator("select");
+  await conversion.selectOption("position");
+  await page.waitForFunction(() => window.penumbra.useEditor.getState().doc.nodes.find((n) => n.id === "normal_to_world").conversion === "position");
+  await page.locator(".canvas").focus();
+  await page.keyboard.press("Control+z");
+  await page.waitForFunction(() => window.penumbra.useEditor.getState().doc.nodes.find((n) => n.id === "normal_to_world").conversion === "direction");
+  await page.evaluate(() => window.penumbra.useEditor.setState({ selection: ["float"] }));
+  await page.keyboard.press("Control+d");
+  await page.waitForSelector('.react-flow__node[data-id="float_1"]');
+  await page.keyboard.press("Delete");
+  await page.waitForFunction(() => !window.penumbra.useEditor.getState().doc.nodes.some((n) => n.id === "float_1"));
+
+  log("main preview: the keyword toggle changes the image");
+  const mainKey = async () => (await page.locator("img.main-img").getAttribute("src"));
+  const mainBefore = await mainKey();
+  await page.locator(".main-preview label", { hasText: "Use Fresnel" }).locator("input").uncheck();
+  await page.waitForFunction((k) => document.querySelector("img.main-img")?.getAttribute("src") !== k, mainBefore);
+  await page.locator(".main-preview label", { hasText: "Use Fresnel" }).locator("input").check();
+  await page.waitForFunction((k) => document.querySelector("img.main-img")?.getAttribute("src") === k, mainBefore);
+
   log("a preview is byte-identical to `penumbra graph preview --node`");
   await frame(["n_dot_l"]);
   await waitForPreviews(page);
