@@ -2,8 +2,8 @@
 // Unity name, file name, synonym and category, plus the project's sub graphs.
 
 import { useEffect, useMemo, useRef, useState } from "react";
-import { addNode, relativePath, useEditor } from "./store";
-import { Json, NodeType } from "./api";
+import { addNode, relativePath, toast, useEditor } from "./store";
+import { api, Json, NodeType } from "./api";
 
 export interface SearchRequest {
   screen: [number, number];
@@ -13,6 +13,7 @@ export interface SearchRequest {
 }
 
 interface Entry {
+  type: string;
   label: string;
   category: string;
   search: string;
@@ -59,6 +60,19 @@ export function NodeSearch(props: {
   const [index, setIndex] = useState(0);
   const input = useRef<HTMLInputElement>(null);
   useEffect(() => input.current?.focus(), []);
+  // For a dragged wire: the node types with a port that takes it, and that port (the server
+  // answers with the compiler's type rules).
+  const [compatible, setCompatible] = useState<Map<string, string> | null>(null);
+  useEffect(() => {
+    const from = props.request.from;
+    const s = useEditor.getState();
+    if (!from || !s.path || !s.doc) return;
+    const ref = `${from.node}.${from.port}`;
+    api
+      .compatible(s.path, s.doc, from.output ? ref : null, from.output ? null : ref)
+      .then((list) => setCompatible(new Map(list.map((c) => [c.type, c.port]))))
+      .catch((e: unknown) => toast(e instanceof Error ? e.message : String(e), "error"));
+  }, [props.request.from]);
 
   const entries: Entry[] = useMemo(() => {
     const out: Entry[] = [];
@@ -72,6 +86,7 @@ export function NodeSearch(props: {
       const rel = relativePath(path, sub);
       const name = sub.split("/").pop()!.replace(/\.subgraph\.json$/, "");
       out.push({
+        type: "SubGraph",
         label: name,
         category: "Sub Graph",
         search: `${name} ${sub} sub graph subgraph`.toLowerCase(),
@@ -86,7 +101,7 @@ export function NodeSearch(props: {
   const from = props.request.from;
   const words = query.toLowerCase().split(/\s+/).filter(Boolean);
   const shown = entries
-    .filter((e) => !from || (from.output ? e.inputs.length > 0 : e.outputs.length > 0))
+    .filter((e) => !from || (compatible !== null && compatible.has(e.type)))
     .filter((e) => words.every((w) => e.search.includes(w)))
     .slice(0, 60);
 
@@ -96,14 +111,10 @@ export function NodeSearch(props: {
     const id = addNode(e.create(), props.request.flow);
     if (!from) return;
     // Connect the wire to the first port of the new node the compiler accepts.
-    const ports = from.output ? e.inputs : e.outputs;
-    for (const p of ports) {
-      if (p === "*") continue;
-      const ok = from.output
-        ? await props.onConnect(`${from.node}.${from.port}`, `${id}.${p}`)
-        : await props.onConnect(`${id}.${p}`, `${from.node}.${from.port}`);
-      if (ok) return;
-    }
+    const p = compatible?.get(e.type);
+    if (!p) return;
+    if (from.output) await props.onConnect(`${from.node}.${from.port}`, `${id}.${p}`);
+    else await props.onConnect(`${id}.${p}`, `${from.node}.${from.port}`);
   };
 
   const [x, y] = props.request.screen;
@@ -163,6 +174,7 @@ function entryOf(n: NodeType): Entry {
         }
       : { type: n.name };
   return {
+    type: n.name,
     label: n.unity_name,
     category: n.category,
     search: `${n.unity_name} ${n.name} ${n.category} ${SYNONYMS[n.name] ?? ""}`.toLowerCase(),

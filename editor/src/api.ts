@@ -292,6 +292,8 @@ export const api = {
     call<CheckResult>("POST", "/api/check", { path, doc, validate }),
   connect: (path: string, doc: GraphDoc, from: string, to: string) =>
     call<ConnectResult>("POST", "/api/connect", { path, doc, from, to }),
+  compatible: (path: string, doc: GraphDoc, from: string | null, to: string | null) =>
+    call<{ type: string; port: string }[]>("POST", "/api/compatible", { path, doc, from, to }),
   compile: (path: string, doc: GraphDoc, pass: string | null, keywords: string[], target: string | null) =>
     call<CompileResult>("POST", "/api/compile", { path, doc, pass, keywords, target }),
   previews: (

@@ -139,6 +139,25 @@ try {
   assert.match(reason, /connection refused: .*exponent/, reason);
   assert.equal(await store(() => window.penumbra.useEditor.getState().doc.edges.length), edgesBefore);
 
+  log("a wire dropped on empty canvas opens the search for compatible nodes and connects");
+  await frame(["float"]);
+  const out = await handle("float", "Out", "source").boundingBox();
+  await page.mouse.move(out.x + out.width / 2, out.y + out.height / 2);
+  await page.mouse.down();
+  await page.mouse.move(out.x + 150, out.y + 200, { steps: 5 });
+  await page.mouse.move(out.x + 300, out.y + 260, { steps: 5 });
+  await page.mouse.up();
+  await page.locator(".search-input").waitFor();
+  await page.waitForFunction(() => document.querySelectorAll(".search-list li").length > 5);
+  // Screen Position has no inputs: it is not offered for a wire from an output.
+  await page.locator(".search-input").fill("screen position");
+  assert.equal(await page.locator(".search-list li").first().textContent(), "no node matches");
+  await page.locator(".search-input").fill("multiply");
+  await page.keyboard.press("Enter");
+  await page.waitForFunction(() =>
+    window.penumbra.useEditor.getState().doc.edges.some((e) => e.from === "float.Out" && e.to === "multiply.A"),
+  );
+
   log("save; the file passes `penumbra graph check`");
   await page.locator(".canvas").focus();
   await page.keyboard.press("Control+s");
