@@ -578,8 +578,7 @@ function nodeLines(lines: string[]): (string | null)[] {
     const t = l.trim();
     const m = /^\/\/ node `([^`]+)`/.exec(t);
     if (m) current = m[1];
-    else if (t.startsWith("// ----") || t.startsWith("@vertex") || t.startsWith("@fragment") || t.startsWith("fn ") || t === "}") current = t === "}" ? null : current && !t.startsWith("fn ") ? current : null;
-    else if (t === "") current = null;
+    else if (t === "" || t === "}" || /^(\/\/ ----|@|fn |return|struct )/.test(t)) current = null;
     out.push(current);
   }
   return out;

@@ -232,6 +232,17 @@ try {
   await page.locator(".main-preview label", { hasText: "Use Fresnel" }).locator("input").check();
   await page.waitForFunction((k) => document.querySelector("img.main-img")?.getAttribute("src") === k, mainBefore);
 
+  log("code panel: the selected node's lines are highlighted; GLSL export");
+  await page.evaluate(() => window.penumbra.useEditor.setState({ selection: ["rim"] }));
+  await page.getByRole("button", { name: "Code" }).click();
+  await page.waitForSelector("pre.code .hl");
+  const highlighted = await page.locator("pre.code .hl").allTextContents();
+  assert.match(highlighted[0], /node `rim` \(FresnelEffect\)/);
+  assert.ok(highlighted.some((l) => /let rim_Out = /.test(l)), highlighted.join("\n"));
+  await page.locator(".code-panel select").nth(1).selectOption("glsl");
+  await page.waitForFunction(() => /#version 450/.test(document.querySelector("pre.code")?.textContent ?? ""));
+  await page.getByRole("button", { name: "Code" }).click();
+
   log("a preview is byte-identical to `penumbra graph preview --node`");
   await frame(["n_dot_l"]);
   await waitForPreviews(page);
