@@ -60,6 +60,7 @@ pub fn router(state: Arc<State>) -> Router {
         .route("/api/nodes", get(nodes))
         .route("/api/check", post(check))
         .route("/api/connect", post(connect))
+        .route("/api/compatible", post(compatible))
         .route("/api/compile", post(compile))
         .route("/api/previews", post(previews))
         .route("/api/preview/{key}", get(preview_image))
@@ -583,6 +584,103 @@ fn connect_doc(state: &State, req: &ConnectRequest) -> Result<ConnectResult, Api
 async fn connect(state: Shared, Body(req): Body<ConnectRequest>) -> ApiResult<ConnectResult> {
     let state = state.0.clone();
     blocking(move || connect_doc(&state, &req)).await
+}
+
+// ---- compatible ports ---------------------------------------------------------------------------
+
+#[derive(Deserialize)]
+struct CompatibleRequest {
+    path: String,
+    doc: Value,
+    /// A wire dragged from this output (`node.Port`)...
+    from: Option<String>,
+    /// ...or from this input.
+    to: Option<String>,
+}
+
+/// A node type and the port of it a dragged wire can connect to.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct CompatiblePort {
+    /// The node type (`Multiply`).
+    #[serde(rename = "type")]
+    pub node_type: String,
+    /// Its first port that takes the wire.
+    pub port: String,
+}
+
+/// Whether a value of type `from` can feed a port of rule `to` (the compiler's conversions).
+fn feeds(from: penumbra_graph::ValueType, to: &penumbra_graph::nodes::PortType) -> bool {
+    use penumbra_graph::nodes::PortType;
+    match to {
+        PortType::Fixed(t) => from.converts_to(*t),
+        PortType::Dynamic => from.is_vector(),
+        PortType::DynamicMatrix => from.is_vector() || from.is_matrix(),
+        PortType::Any => true,
+    }
+}
+
+/// Whether an output of rule `from` can feed a port of type `to`.
+fn fed_by(from: &penumbra_graph::nodes::PortType, to: penumbra_graph::ValueType) -> bool {
+    use penumbra_graph::nodes::PortType;
+    match from {
+        PortType::Fixed(t) => t.converts_to(to),
+        PortType::Dynamic => to.is_vector(),
+        PortType::DynamicMatrix => to.is_vector() || to.is_matrix(),
+        PortType::Any => true,
+    }
+}
+
+fn compatible_doc(state: &State, req: &CompatibleRequest) -> Result<Vec<CompatiblePort>, ApiError> {
+    let resolved = resolve_doc(state, &req.path, &req.doc)?;
+    let graph = resolved
+        .graph
+        .ok_or_else(|| ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, "the graph does not parse"))?;
+    let port_type = |r: &str, output: bool| -> Result<penumbra_graph::ValueType, ApiError> {
+        let (node, port) = r.rsplit_once('.').unwrap_or((r, ""));
+        let n = graph
+            .node(node)
+            .map(|i| &graph.nodes[i])
+            .ok_or_else(|| ApiError::bad_request(format!("no node `{node}`")))?;
+        let spec = n.spec.as_ref().ok_or_else(|| ApiError::bad_request(format!("node `{node}` has errors")))?;
+        let (index, types) = if output {
+            (spec.output(port), &n.output_types)
+        } else {
+            (spec.input(port), &n.input_types)
+        };
+        index
+            .and_then(|i| types.get(i).copied())
+            .ok_or_else(|| ApiError::bad_request(format!("node `{node}` has no port `{port}`")))
+    };
+    let empty = serde_json::Map::new();
+    let mut out = Vec::new();
+    for def in penumbra_graph::nodes::library() {
+        let Ok(spec) = (def.build)(&penumbra_graph::nodes::Settings::new(&empty)) else {
+            continue;
+        };
+        let port = match (&req.from, &req.to) {
+            (Some(from), _) => {
+                let t = port_type(from, true)?;
+                spec.inputs.iter().find(|p| feeds(t, &p.ty))
+            }
+            (None, Some(to)) => {
+                let t = port_type(to, false)?;
+                spec.outputs.iter().find(|p| fed_by(&p.ty, t))
+            }
+            (None, None) => return Err(ApiError::bad_request("give `from` (an output) or `to` (an input)")),
+        };
+        if let Some(p) = port {
+            out.push(CompatiblePort {
+                node_type: def.name.to_string(),
+                port: p.name.clone(),
+            });
+        }
+    }
+    Ok(out)
+}
+
+async fn compatible(state: Shared, Body(req): Body<CompatibleRequest>) -> ApiResult<Vec<CompatiblePort>> {
+    let state = state.0.clone();
+    blocking(move || compatible_doc(&state, &req)).await
 }
 
 // ---- compile ----------------------------------------------------------------------------------
