@@ -25,6 +25,8 @@ import {
   addNode,
   deleteNodes,
   edit,
+  enterSubGraph,
+  joinPath,
   outputSource,
   replaceDoc,
   setOutputSource,
@@ -326,6 +328,12 @@ export function Canvas() {
         nodeTypes={nodeTypes}
         onNodesChange={onNodesChange}
         onNodeDragStop={onNodeDragStop}
+        onNodeDoubleClick={(_, n) => {
+          const s = useEditor.getState();
+          const node = s.doc?.nodes.find((x) => x.id === n.id);
+          if (node?.type === "SubGraph" && typeof node.graph === "string" && s.path) void enterSubGraph(joinPath(s.path, node.graph));
+        }}
+        zoomOnDoubleClick={false}
         onEdgesChange={onEdgesChange}
         onConnect={onConnect}
         onConnectEnd={onConnectEnd}

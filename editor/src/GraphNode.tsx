@@ -4,7 +4,7 @@
 import { memo, useEffect, useState } from "react";
 import { Handle, NodeProps, Position } from "@xyflow/react";
 import { Json, NodeType, ResolvedPort, previewUrl } from "./api";
-import { enterSubGraph, joinPath, setInput, setSetting, useEditor } from "./store";
+import { setInput, setSetting, useEditor } from "./store";
 import { linearToSrgb, srgbToLinear } from "./color";
 
 export function typeColor(type: string): string {
@@ -106,7 +106,6 @@ function GraphNodeView({ id }: NodeProps) {
   const problems = (check?.errors ?? []).filter((e) => e.node === id);
   const warnings = (check?.warnings ?? []).filter((e) => e.node === id);
   const edges = useEditor((s) => s.doc?.edges);
-  const path = useEditor((s) => s.path);
   if (!node) return null;
   const ports = resolved ?? libraryPorts(def);
   const connected = new Set((edges ?? []).filter((e) => e.to.startsWith(id + ".")).map((e) => e.to.slice(id.length + 1)));
@@ -123,9 +122,6 @@ function GraphNodeView({ id }: NodeProps) {
     <div
       className={`gnode ${problems.length ? "has-error" : ""}`}
       data-node-id={id}
-      onDoubleClick={() => {
-        if (node.type === "SubGraph" && typeof node.graph === "string" && path) void enterSubGraph(joinPath(path, node.graph));
-      }}
     >
       <div className="gnode-title" title={`${node.type} (${id})`}>
         <span>{title}</span>

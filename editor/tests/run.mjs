@@ -141,11 +141,11 @@ try {
 
   log("a wire dropped on empty canvas opens the search for compatible nodes and connects");
   await frame(["float"]);
-  const out = await handle("float", "Out", "source").boundingBox();
-  await page.mouse.move(out.x + out.width / 2, out.y + out.height / 2);
+  const floatOut = await handle("float", "Out", "source").boundingBox();
+  await page.mouse.move(floatOut.x + floatOut.width / 2, floatOut.y + floatOut.height / 2);
   await page.mouse.down();
-  await page.mouse.move(out.x + 150, out.y + 200, { steps: 5 });
-  await page.mouse.move(out.x + 300, out.y + 260, { steps: 5 });
+  await page.mouse.move(floatOut.x + 150, floatOut.y + 200, { steps: 5 });
+  await page.mouse.move(floatOut.x + 300, floatOut.y + 260, { steps: 5 });
   await page.mouse.up();
   await page.locator(".search-input").waitFor();
   await page.waitForFunction(() => document.querySelectorAll(".search-list li").length > 5);
@@ -226,6 +226,9 @@ try {
 
   log("main preview: the keyword toggle changes the image");
   const mainKey = async () => (await page.locator("img.main-img").getAttribute("src"));
+  // Let the previews of the last edit arrive first.
+  await page.waitForTimeout(1500);
+  await waitForPreviews(page);
   const mainBefore = await mainKey();
   await page.locator(".main-preview label", { hasText: "Use Fresnel" }).locator("input").uncheck();
   await page.waitForFunction((k) => document.querySelector("img.main-img")?.getAttribute("src") !== k, mainBefore);
@@ -242,6 +245,15 @@ try {
   await page.locator(".code-panel select").nth(1).selectOption("glsl");
   await page.waitForFunction(() => /#version 450/.test(document.querySelector("pre.code")?.textContent ?? ""));
   await page.getByRole("button", { name: "Code" }).click();
+
+  log("double-clicking a SubGraph node opens the sub graph; the breadcrumb leads back");
+  await frame(["main_light"]);
+  await page.locator('.react-flow__node[data-id="main_light"] .gnode-title').dblclick();
+  await page.waitForFunction(() => window.penumbra.useEditor.getState().path === "main_lighting.subgraph.json");
+  await page.waitForFunction(() => document.querySelectorAll(".react-flow__node-graph").length === 2);
+  await waitForPreviews(page);
+  await page.locator(".crumbs a").first().click();
+  await page.waitForFunction(() => window.penumbra.useEditor.getState().path === "cel.graph.json");
 
   log("a preview is byte-identical to `penumbra graph preview --node`");
   await frame(["n_dot_l"]);
