@@ -16,7 +16,10 @@ fn edit_without_a_built_page_names_the_build_command() {
         .unwrap();
     assert_eq!(out.status.code(), Some(1), "{}", text(&out));
     let t = text(&out);
-    assert!(t.contains("npm ci && npm run build") && t.contains("scripts/editor-page.sh"), "{t}");
+    assert!(
+        t.contains("npm ci && npm run build") && t.contains("scripts/editor-page.sh"),
+        "{t}"
+    );
 }
 
 #[test]

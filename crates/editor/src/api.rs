@@ -632,16 +632,19 @@ fn fed_by(from: &penumbra_graph::nodes::PortType, to: penumbra_graph::ValueType)
 
 fn compatible_doc(state: &State, req: &CompatibleRequest) -> Result<Vec<CompatiblePort>, ApiError> {
     let resolved = resolve_doc(state, &req.path, &req.doc)?;
-    let graph = resolved
-        .graph
-        .ok_or_else(|| ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, "the graph does not parse"))?;
+    let graph = resolved.graph.ok_or_else(|| {
+        ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, "the graph does not parse")
+    })?;
     let port_type = |r: &str, output: bool| -> Result<penumbra_graph::ValueType, ApiError> {
         let (node, port) = r.rsplit_once('.').unwrap_or((r, ""));
         let n = graph
             .node(node)
             .map(|i| &graph.nodes[i])
             .ok_or_else(|| ApiError::bad_request(format!("no node `{node}`")))?;
-        let spec = n.spec.as_ref().ok_or_else(|| ApiError::bad_request(format!("node `{node}` has errors")))?;
+        let spec = n
+            .spec
+            .as_ref()
+            .ok_or_else(|| ApiError::bad_request(format!("node `{node}` has errors")))?;
         let (index, types) = if output {
             (spec.output(port), &n.output_types)
         } else {
@@ -666,7 +669,11 @@ fn compatible_doc(state: &State, req: &CompatibleRequest) -> Result<Vec<Compatib
                 let t = port_type(to, false)?;
                 spec.outputs.iter().find(|p| fed_by(&p.ty, t))
             }
-            (None, None) => return Err(ApiError::bad_request("give `from` (an output) or `to` (an input)")),
+            (None, None) => {
+                return Err(ApiError::bad_request(
+                    "give `from` (an output) or `to` (an input)",
+                ))
+            }
         };
         if let Some(p) = port {
             out.push(CompatiblePort {
@@ -678,7 +685,10 @@ fn compatible_doc(state: &State, req: &CompatibleRequest) -> Result<Vec<Compatib
     Ok(out)
 }
 
-async fn compatible(state: Shared, Body(req): Body<CompatibleRequest>) -> ApiResult<Vec<CompatiblePort>> {
+async fn compatible(
+    state: Shared,
+    Body(req): Body<CompatibleRequest>,
+) -> ApiResult<Vec<CompatiblePort>> {
     let state = state.0.clone();
     blocking(move || compatible_doc(&state, &req)).await
 }

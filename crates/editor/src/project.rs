@@ -68,31 +68,23 @@ impl Project {
             }
         }
         let joined = self.root.join(path);
-        self.confine(&joined)
-            .map_err(|_| refuse("it leads out of the project (a symlink)"))?;
+        if !self.contains(&joined) {
+            return Err(refuse("it leads out of the project (a symlink)"));
+        }
         Ok(joined)
     }
 
-    /// Checks that `path` (absolute), or the nearest of its ancestors that exists, resolves
-    /// inside the project.
-    pub fn confine(&self, path: &Path) -> Result<(), ()> {
+    /// Whether `path` (absolute), or the nearest of its ancestors that exists, resolves inside
+    /// the project.
+    pub fn contains(&self, path: &Path) -> bool {
         let mut existing = path.to_path_buf();
         loop {
             match existing.canonicalize() {
-                Ok(real) => {
-                    return if real.starts_with(&self.root) {
-                        Ok(())
-                    } else {
-                        Err(())
-                    }
-                }
+                Ok(real) => return real.starts_with(&self.root),
                 Err(_) => {
                     // A dangling symlink is refused, since it may point anywhere later.
-                    if existing.symlink_metadata().is_ok() {
-                        return Err(());
-                    }
-                    if !existing.pop() {
-                        return Err(());
+                    if existing.symlink_metadata().is_ok() || !existing.pop() {
+                        return false;
                     }
                 }
             }
@@ -120,7 +112,7 @@ impl Project {
             };
             for entry in entries.flatten() {
                 let path = entry.path();
-                if self.confine(&path).is_err() {
+                if !self.contains(&path) {
                     continue;
                 }
                 let name = entry.file_name().to_string_lossy().into_owned();
@@ -176,7 +168,7 @@ pub struct ConfinedFiles<'a> {
 
 impl FileSource for ConfinedFiles<'_> {
     fn read(&self, path: &Path) -> std::io::Result<String> {
-        if self.project.confine(path).is_err() {
+        if !self.project.contains(path) {
             return Err(std::io::Error::new(
                 std::io::ErrorKind::PermissionDenied,
                 format!(
@@ -189,6 +181,6 @@ impl FileSource for ConfinedFiles<'_> {
         std::fs::read_to_string(path)
     }
     fn exists(&self, path: &Path) -> bool {
-        self.project.confine(path).is_ok() && path.exists()
+        self.project.contains(path) && path.exists()
     }
 }

@@ -37,7 +37,7 @@ pub fn start(state: Arc<State>) {
             return;
         }
         for path in event.paths {
-            if !interesting(&path) || handler_state.project.confine(&path).is_err() {
+            if !interesting(&path) || !handler_state.project.contains(&path) {
                 continue;
             }
             if is_texture(&path) {

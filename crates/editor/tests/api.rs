@@ -297,15 +297,50 @@ async fn check_compile_and_connect() {
     );
     // The node types a wire dragged from an output can feed, with the port: a texture feeds
     // only texture inputs; a float feeds Multiply's A.
-    let m = send(&state, post("/api/compatible", &json!({"path": "cel/cel.graph.json", "doc": doc, "from": "ramp.Out"}))).await.json();
+    let m = send(
+        &state,
+        post(
+            "/api/compatible",
+            &json!({"path": "cel/cel.graph.json", "doc": doc, "from": "ramp.Out"}),
+        ),
+    )
+    .await
+    .json();
     let list = m.as_array().unwrap();
-    assert!(list.contains(&json!({"type": "SampleTexture2D", "port": "Texture"})), "{m}");
+    assert!(
+        list.contains(&json!({"type": "SampleTexture2D", "port": "Texture"})),
+        "{m}"
+    );
     assert!(!list.iter().any(|x| x["type"] == "Multiply"), "{m}");
-    let m = send(&state, post("/api/compatible", &json!({"path": "cel/cel.graph.json", "doc": doc, "from": "rim.Out"}))).await.json();
-    assert!(m.as_array().unwrap().contains(&json!({"type": "Multiply", "port": "A"})), "{m}");
+    let m = send(
+        &state,
+        post(
+            "/api/compatible",
+            &json!({"path": "cel/cel.graph.json", "doc": doc, "from": "rim.Out"}),
+        ),
+    )
+    .await
+    .json();
+    assert!(
+        m.as_array()
+            .unwrap()
+            .contains(&json!({"type": "Multiply", "port": "A"})),
+        "{m}"
+    );
     // From an input: types with an output that feeds it.
-    let m = send(&state, post("/api/compatible", &json!({"path": "cel/cel.graph.json", "doc": doc, "to": "diffuse_ramp.Texture"}))).await.json();
-    assert!(m.as_array().unwrap().iter().all(|x| x["type"] != "Add"), "{m}");
+    let m = send(
+        &state,
+        post(
+            "/api/compatible",
+            &json!({"path": "cel/cel.graph.json", "doc": doc, "to": "diffuse_ramp.Texture"}),
+        ),
+    )
+    .await
+    .json();
+    assert!(
+        m.as_array().unwrap().iter().all(|x| x["type"] != "Add"),
+        "{m}"
+    );
     // A cycle is refused.
     let r = send(
         &state,
