@@ -9,7 +9,10 @@ use penumbra_render::{write_image, GpuContext, OutputKind, RenderOptions, Render
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
-    let scene_path = PathBuf::from(args.next().unwrap_or("examples/scenes/demo.scene.toml".into()));
+    let scene_path = PathBuf::from(
+        args.next()
+            .unwrap_or("examples/scenes/demo.scene.toml".into()),
+    );
     let out = PathBuf::from(args.next().unwrap_or("scene.png".into()));
 
     // CPU: shaders resolved (graphs compiled), materials built, meshes and images loaded.
@@ -21,6 +24,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut scene = renderer.prepare(prepared, options)?;
     renderer.render(&mut scene);
     write_image(&renderer.read_output(&scene)?, &out)?;
-    println!("wrote {} on {}", out.display(), renderer.ctx.adapter_description());
+    println!(
+        "wrote {} on {}",
+        out.display(),
+        renderer.ctx.adapter_description()
+    );
     Ok(())
 }

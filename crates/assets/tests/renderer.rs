@@ -72,22 +72,45 @@ fn a_warm_renderer_rewrites_values_and_builds_only_the_changed_pipeline() {
         .position(|m| m.material.name == "blue")
         .expect("the demo has a `blue` material");
     renderer
-        .set_material_value(&mut res, blue, "_ColorTint", MaterialValue::Vector([1.0, 0.0, 0.0, 1.0]))
+        .set_material_value(
+            &mut res,
+            blue,
+            "_ColorTint",
+            MaterialValue::Vector([1.0, 0.0, 0.0, 1.0]),
+        )
         .unwrap();
     renderer.render(&mut res);
     let tinted = float_image(&renderer, &res);
     let after_value = renderer.counters();
-    assert_eq!(after_value.pipelines_created, prepared_counters.pipelines_created);
-    assert_eq!(after_value.variants_composed, prepared_counters.variants_composed);
-    assert_eq!(after_value.material_bind_groups, prepared_counters.material_bind_groups);
-    assert_eq!(after_value.material_writes, prepared_counters.material_writes + 1);
+    assert_eq!(
+        after_value.pipelines_created,
+        prepared_counters.pipelines_created
+    );
+    assert_eq!(
+        after_value.variants_composed,
+        prepared_counters.variants_composed
+    );
+    assert_eq!(
+        after_value.material_bind_groups,
+        prepared_counters.material_bind_groups
+    );
+    assert_eq!(
+        after_value.material_writes,
+        prepared_counters.material_writes + 1
+    );
     // The cube's pixels lost their green and blue; nothing else changed.
     let mut changed = 0;
     for (before, now) in first.chunks(4).zip(tinted.chunks(4)) {
         if before != now {
             changed += 1;
-            assert!(now[1] < 1e-6 && now[2] < 1e-6, "a tinted pixel kept green or blue: {now:?}");
-            assert!(before[2] > 0.01, "a pixel that was not blue changed: {before:?}");
+            assert!(
+                now[1] < 1e-6 && now[2] < 1e-6,
+                "a tinted pixel kept green or blue: {now:?}"
+            );
+            assert!(
+                before[2] > 0.01,
+                "a pixel that was not blue changed: {before:?}"
+            );
         }
     }
     assert!(changed > 100, "only {changed} pixels changed with the tint");
@@ -99,8 +122,9 @@ fn a_warm_renderer_rewrites_values_and_builds_only_the_changed_pipeline() {
         .iter()
         .position(|m| m.material.name == "red")
         .expect("the demo has a `red` material");
-    let edited = penumbra_assets::load_shader(&penumbra_scene::ShaderRef::Graph(cel_with_gloss(20.0)))
-        .unwrap_or_else(|e| panic!("{e}"));
+    let edited =
+        penumbra_assets::load_shader(&penumbra_scene::ShaderRef::Graph(cel_with_gloss(20.0)))
+            .unwrap_or_else(|e| panic!("{e}"));
     renderer.set_material_shader(&mut res, red, edited).unwrap();
     renderer.render(&mut res);
     let regraphed = float_image(&renderer, &res);
@@ -110,6 +134,12 @@ fn a_warm_renderer_rewrites_values_and_builds_only_the_changed_pipeline() {
         after_value.pipelines_created + 1,
         "only the edited ForwardLit pass needs a pipeline; the ShadowCaster is unchanged"
     );
-    assert_eq!(after_graph.variants_composed, after_value.variants_composed + 1);
-    assert_ne!(regraphed, tinted, "a different specular exponent changes the sphere's highlight");
+    assert_eq!(
+        after_graph.variants_composed,
+        after_value.variants_composed + 1
+    );
+    assert_ne!(
+        regraphed, tinted,
+        "a different specular exponent changes the sphere's highlight"
+    );
 }

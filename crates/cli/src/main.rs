@@ -14,6 +14,7 @@ use penumbra_shader::{ShaderCompiler, VariantKey};
 
 mod cache_cmd;
 mod demo;
+mod edit_cmd;
 mod graph_cmd;
 mod preview;
 
@@ -43,6 +44,8 @@ enum Command {
     /// The disk cache of composed shader variants.
     #[command(subcommand)]
     Cache(cache_cmd::CacheCommand),
+    /// Edit shader graphs in the browser: a local server with live node previews.
+    Edit(edit_cmd::EditArgs),
 }
 
 #[derive(Subcommand)]
@@ -170,6 +173,7 @@ fn main() -> ExitCode {
         Command::Graph(GraphCommands::Compile(cmd)) => graph_cmd::run(cmd),
         Command::Graph(GraphCommands::Preview(args)) => preview::run(args),
         Command::Cache(command) => cache_cmd::run(command),
+        Command::Edit(args) => edit_cmd::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

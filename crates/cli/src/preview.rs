@@ -61,7 +61,7 @@ pub fn run(args: PreviewArgs) -> Result<()> {
                 port: args.port.as_deref(),
                 keep_alpha: kind == OutputKind::Exr,
             };
-let compiled = penumbra_graph::compile_preview_uniforms(&graph, options)
+            let compiled = penumbra_graph::compile_preview_uniforms(&graph, options)
                 .map_err(|e| anyhow!("{e}"))?
                 .compiled;
             render_preview(

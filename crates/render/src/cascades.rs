@@ -147,44 +147,44 @@ pub fn fit_cascades_into(
     let mut near = camera_near;
     let (fars, count) = far_distances(settings, camera_far);
     out.extend(fars[..count].iter().map(|&far| {
-            let (center, radius) = slice_sphere(&slice_corners(camera, aspect, near, far));
-            let texel_size = 2.0 * radius / resolution;
-            // Snap the centre to whole texels in the light's view plane.
-            let light_space = rotation.transform_point3(center);
-            let snapped = Vec3::new(
-                (light_space.x / texel_size).round() * texel_size,
-                (light_space.y / texel_size).round() * texel_size,
-                light_space.z,
-            );
-            let snapped_center = inverse_rotation.transform_point3(snapped);
-            let view = Mat4::from_translation(-snapped) * rotation;
-            let far_extent = radius + FAR_MARGIN_TEXELS * texel_size;
-            let near_extent = radius + towards_light_extent.max(0.0);
-            // Reversed Z: view z = +near_extent (towards the light) maps to depth 1,
-            // z = -far_extent to 0 (glam maps z = -near_arg to 0 and z = -far_arg to 1).
-            let projection =
-                Mat4::orthographic_rh(-radius, radius, -radius, radius, far_extent, -near_extent);
-            let view_projection = projection * view;
-            let clip_to_texture = Mat4::from_cols_array(&[
-                0.5, 0.0, 0.0, 0.0, //
-                0.0, -0.5, 0.0, 0.0, //
-                0.0, 0.0, 1.0, 0.0, //
-                0.5, 0.5, 0.0, 1.0,
-            ]);
-            let cascade = Cascade {
-                view,
-                projection,
-                view_projection,
-                world_to_shadow: clip_to_texture * view_projection,
-                center: snapped_center,
-                radius,
-                selection_radius: (radius - FILTER_MARGIN_TEXELS * texel_size).max(radius * 0.5),
-                texel_size,
-                slice: (near, far),
-            };
-            near = far;
-            cascade
-        }));
+        let (center, radius) = slice_sphere(&slice_corners(camera, aspect, near, far));
+        let texel_size = 2.0 * radius / resolution;
+        // Snap the centre to whole texels in the light's view plane.
+        let light_space = rotation.transform_point3(center);
+        let snapped = Vec3::new(
+            (light_space.x / texel_size).round() * texel_size,
+            (light_space.y / texel_size).round() * texel_size,
+            light_space.z,
+        );
+        let snapped_center = inverse_rotation.transform_point3(snapped);
+        let view = Mat4::from_translation(-snapped) * rotation;
+        let far_extent = radius + FAR_MARGIN_TEXELS * texel_size;
+        let near_extent = radius + towards_light_extent.max(0.0);
+        // Reversed Z: view z = +near_extent (towards the light) maps to depth 1,
+        // z = -far_extent to 0 (glam maps z = -near_arg to 0 and z = -far_arg to 1).
+        let projection =
+            Mat4::orthographic_rh(-radius, radius, -radius, radius, far_extent, -near_extent);
+        let view_projection = projection * view;
+        let clip_to_texture = Mat4::from_cols_array(&[
+            0.5, 0.0, 0.0, 0.0, //
+            0.0, -0.5, 0.0, 0.0, //
+            0.0, 0.0, 1.0, 0.0, //
+            0.5, 0.5, 0.0, 1.0,
+        ]);
+        let cascade = Cascade {
+            view,
+            projection,
+            view_projection,
+            world_to_shadow: clip_to_texture * view_projection,
+            center: snapped_center,
+            radius,
+            selection_radius: (radius - FILTER_MARGIN_TEXELS * texel_size).max(radius * 0.5),
+            texel_size,
+            slice: (near, far),
+        };
+        near = far;
+        cascade
+    }));
 }
 
 /// Whether a world-space sphere (a caster's bounds) can cast into a cascade: it overlaps the

@@ -45,7 +45,11 @@ type ModuleKey = (u64, VariantKey, Vec<&'static str>);
 
 /// What composing a pass depends on and its pipeline state: the material block, the source,
 /// the entry points, the pass's own defines, the render state.
-pub fn pass_content_hash(layout: &penumbra_shader::MaterialLayout, asset: &ShaderAsset, pass: &PassDesc) -> u64 {
+pub fn pass_content_hash(
+    layout: &penumbra_shader::MaterialLayout,
+    asset: &ShaderAsset,
+    pass: &PassDesc,
+) -> u64 {
     use std::hash::{Hash, Hasher};
     let mut hasher = std::collections::hash_map::DefaultHasher::new();
     layout.wgsl(asset).hash(&mut hasher);
@@ -104,7 +108,12 @@ impl PipelineCache {
         content: u64,
         key: PipelineKey,
     ) -> Result<usize, RenderError> {
-        let index_key = (content, key.variant.clone(), key.defines.clone(), key.targets);
+        let index_key = (
+            content,
+            key.variant.clone(),
+            key.defines.clone(),
+            key.targets,
+        );
         if let Some(&i) = self.index.get(&index_key) {
             return Ok(i);
         }

@@ -46,7 +46,11 @@ fn steady_state_frames_allocate_nothing_in_penumbra() {
     };
     let mut res = renderer.prepare(prepared, options).unwrap();
     renderer.render(&mut res);
-    assert_eq!(res.cascades.len(), 4, "the reference scene has four cascades");
+    assert_eq!(
+        res.cascades.len(),
+        4,
+        "the reference scene has four cascades"
+    );
     let before = ALLOCATIONS.load(Ordering::Relaxed);
     for frame in 0..10 {
         res.set_time(frame as f32 / 60.0);
@@ -54,5 +58,8 @@ fn steady_state_frames_allocate_nothing_in_penumbra() {
     }
     let allocations = ALLOCATIONS.load(Ordering::Relaxed) - before;
     assert!(res.forward_list.draws.len() > 100 && !res.cascade_lists[0].draws.is_empty());
-    assert_eq!(allocations, 0, "10 frames of update_frame allocated {allocations} times");
+    assert_eq!(
+        allocations, 0,
+        "10 frames of update_frame allocated {allocations} times"
+    );
 }
