@@ -273,6 +273,41 @@ pub struct PassDesc {
     pub keywords: KeywordDecls,
 }
 
+/// Where a shader's WGSL files are read from and its texture defaults looked up: the file
+/// system ([`FsShaderFiles`]) or in-memory files (a `HashMap` from path to text).
+pub trait ShaderFiles {
+    /// Reads a text file.
+    fn read(&self, path: &Path) -> std::io::Result<String>;
+    /// Whether an image file exists (texture defaults).
+    fn is_file(&self, path: &Path) -> bool;
+}
+
+/// The file system.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FsShaderFiles;
+
+impl ShaderFiles for FsShaderFiles {
+    fn read(&self, path: &Path) -> std::io::Result<String> {
+        std::fs::read_to_string(path)
+    }
+    fn is_file(&self, path: &Path) -> bool {
+        path.is_file()
+    }
+}
+
+/// In-memory files: exact paths (the shader's folder joined with the name it gives) to text.
+/// An image default exists when its path is a key, whatever the text.
+impl ShaderFiles for std::collections::HashMap<PathBuf, String> {
+    fn read(&self, path: &Path) -> std::io::Result<String> {
+        self.get(path).cloned().ok_or_else(|| {
+            std::io::Error::new(std::io::ErrorKind::NotFound, "no such in-memory file")
+        })
+    }
+    fn is_file(&self, path: &Path) -> bool {
+        self.contains_key(path)
+    }
+}
+
 /// The built-in `lit` shader: `examples/shaders/my_lit`, embedded so it works without the files.
 const BUILTIN_LIT_TOML: &str = include_str!("../../../examples/shaders/my_lit/my_lit.shader.toml");
 /// ForwardLit source of the built-in `lit` shader.
@@ -300,13 +335,29 @@ impl ShaderAsset {
     /// a missing one is a [`ShaderError::Io`] naming it. Texture defaults that are file paths
     /// must exist too. The returned asset's `source` is `path`.
     pub fn parse(text: &str, path: &Path) -> Result<ShaderAsset, ShaderError> {
+        ShaderAsset::parse_with(text, path, &FsShaderFiles)
+    }
+
+    /// As [`ShaderAsset::parse`], reading the WGSL files and checking texture defaults through
+    /// `files` (an editor's unsaved buffers, tests, fuzzing) instead of the file system.
+    pub fn parse_with(
+        text: &str,
+        path: &Path,
+        files: &dyn ShaderFiles,
+    ) -> Result<ShaderAsset, ShaderError> {
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        let mut asset = crate::parse::parse_shader(text, path, &dir, &mut |wgsl: &Path| {
-            std::fs::read_to_string(wgsl).map_err(|source| ShaderError::Io {
-                path: wgsl.to_path_buf(),
-                source,
-            })
-        })?;
+        let mut asset = crate::parse::parse_shader(
+            text,
+            path,
+            &dir,
+            &mut |wgsl: &Path| {
+                files.read(wgsl).map_err(|source| ShaderError::Io {
+                    path: wgsl.to_path_buf(),
+                    source,
+                })
+            },
+            &|image: &Path| files.is_file(image),
+        )?;
         asset.source = Some(path.to_path_buf());
         Ok(asset)
     }
@@ -338,6 +389,7 @@ impl ShaderAsset {
                             ),
                         }),
                     },
+                    &|image: &Path| image.is_file(),
                 )
             }
             other => Err(ShaderError::Invalid {

@@ -14,10 +14,13 @@ use crate::asset::{
     PropertyKind, RenderState, SamplerFilter, SamplerWrap, ShaderAsset, TextureDefault,
 };
 use crate::error::ShaderError;
-use crate::variant::{is_valid_keyword, RESERVED_DEFINES};
+use crate::variant::{check_variant_count, is_valid_keyword, RESERVED_DEFINES};
 
 /// Reads the WGSL file a pass names (disk for files, embedded text for built-ins).
 pub(crate) type WgslReader<'a> = dyn FnMut(&Path) -> Result<String, ShaderError> + 'a;
+
+/// Whether a texture default's image file exists (the file system, or in-memory files).
+pub(crate) type FileExists<'a> = dyn Fn(&Path) -> bool + 'a;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -74,6 +77,7 @@ struct RawPass {
 struct Ctx<'a> {
     text: &'a str,
     path: &'a Path,
+    is_file: &'a FileExists<'a>,
 }
 
 impl Ctx<'_> {
@@ -107,15 +111,20 @@ pub(crate) fn line_col(text: &str, offset: usize) -> (usize, usize) {
 }
 
 /// Parses and validates shader TOML. `path` names the file in errors; `dir` anchors the
-/// relative WGSL and texture paths; `read_wgsl` reads a pass's source. `source` of the result
-/// is left `None` for the caller to set.
+/// relative WGSL and texture paths; `read_wgsl` reads a pass's source and `is_file` tells whether
+/// a texture default's image exists. `source` of the result is left `None` for the caller to set.
 pub(crate) fn parse_shader(
     text: &str,
     path: &Path,
     dir: &Path,
     read_wgsl: &mut WgslReader<'_>,
+    is_file: &FileExists<'_>,
 ) -> Result<ShaderAsset, ShaderError> {
-    let ctx = Ctx { text, path };
+    let ctx = Ctx {
+        text,
+        path,
+        is_file,
+    };
     let raw: RawShader = toml::from_str(text).map_err(|e| ctx.err(e.span(), toml_message(&e)))?;
 
     let name = match &raw.name {
@@ -504,7 +513,7 @@ fn parse_property(
                         "bump" => TextureDefault::Bump,
                         file => {
                             let resolved = dir.join(file);
-                            if !resolved.is_file() {
+                            if !(ctx.is_file)(&resolved) {
                                 return Err(ctx.err_at(
                                     d,
                                     format!(
@@ -593,6 +602,7 @@ fn parse_pass(
     p: RawPass,
     read_wgsl: &mut WgslReader<'_>,
 ) -> Result<PassDesc, ShaderError> {
+    let pass_span = p.name.span();
     let name = p.name.get_ref().clone();
     if name.trim().is_empty() {
         return Err(ctx.err_at(
@@ -712,18 +722,22 @@ fn parse_pass(
         ));
     }
     let source_path: PathBuf = dir.join(relative);
-    let source = read_wgsl(&source_path)?;
 
-    Ok(PassDesc {
+    let mut pass = PassDesc {
         name,
         light_mode,
-        source_path: Some(source_path),
-        source,
+        source_path: Some(source_path.clone()),
+        source: String::new(),
         vertex_entry,
         fragment_entry,
         state,
         keywords,
-    })
+    };
+    // Refused before anything enumerates the variants (or reads the WGSL): a few dozen keyword
+    // sets would otherwise ask for billions of keys.
+    check_variant_count(&pass).map_err(|message| ctx.err(Some(pass_span.clone()), message))?;
+    pass.source = read_wgsl(&source_path)?;
+    Ok(pass)
 }
 
 fn parse_color_mask(ctx: &Ctx<'_>, value: &Spanned<String>) -> Result<ColorMask, ShaderError> {
@@ -909,6 +923,7 @@ mod tests {
             Path::new("test.shader.toml"),
             Path::new(""),
             &mut |p: &Path| Ok(format!("// {}\n", p.display())),
+            &|p: &Path| p.is_file(),
         )
     }
 
@@ -1138,5 +1153,55 @@ mod tests {
             Err(ShaderError::Invalid { message, .. }) => assert!(message.contains("no passes")),
             other => panic!("{other:?}"),
         }
+    }
+
+    #[test]
+    fn variant_explosion_is_refused_before_enumerating() {
+        // 40 on/off features: 2^40 variants, which enumerating would never finish.
+        let sets: Vec<String> = (0..40).map(|i| format!("[\"_K{i}\"]")).collect();
+        let text = format!("{PASS}shader_feature = [{}]\n", sets.join(", "));
+        let ((line, col), message) = location(parse(&text));
+        assert_eq!((line, col), (2, 8), "points at the pass name");
+        assert!(message.contains("1099511627776 variants"), "{message}");
+        assert!(message.contains("limit of 4096"), "{message}");
+        // At the limit it still parses: 2^12 = 4096.
+        let sets: Vec<String> = (0..12).map(|i| format!("[\"_K{i}\"]")).collect();
+        let text = format!("{PASS}shader_feature = [{}]\n", sets.join(", "));
+        let asset = parse(&text).unwrap();
+        assert_eq!(asset.passes[0].declared_variant_count(), 4096);
+        assert_eq!(asset.passes[0].declared_variants().len(), 4096);
+        // One more set of three entries goes over.
+        let text = format!(
+            "{PASS}shader_feature = [{}]\nmulti_compile = [[\"_\", \"_X\", \"_Y\"]]\n",
+            sets.join(", ")
+        );
+        assert!(location(parse(&text)).1.contains("12288 variants"));
+    }
+
+    #[test]
+    fn in_memory_files() {
+        use std::collections::HashMap;
+        use std::path::PathBuf;
+        let files: HashMap<PathBuf, String> = [
+            (PathBuf::from("mem/a.wgsl"), "// in memory\n".to_string()),
+            (PathBuf::from("mem/ramp.png"), String::new()),
+        ]
+        .into();
+        let text = format!(
+            "[[properties]]\nname = \"Ramp\"\nreference = \"_Ramp\"\ntype = \"texture2d\"\n\
+             default = \"ramp.png\"\n\n{PASS}"
+        );
+        let path = Path::new("mem/x.shader.toml");
+        let asset = ShaderAsset::parse_with(&text, path, &files).unwrap();
+        assert_eq!(asset.passes[0].source, "// in memory\n");
+        assert!(matches!(
+            &asset.properties[0].kind,
+            crate::asset::PropertyKind::Texture2D { default: TextureDefault::File(p), .. }
+                if p == Path::new("mem/ramp.png")
+        ));
+        // The same default without the image in `files` is refused.
+        let files: HashMap<PathBuf, String> = [(PathBuf::from("mem/a.wgsl"), String::new())].into();
+        let err = ShaderAsset::parse_with(&text, path, &files).unwrap_err();
+        assert!(err.to_string().contains("no image file exists"), "{err}");
     }
 }

@@ -8,6 +8,40 @@ use crate::asset::PassDesc;
 /// with `#ifdef` but must not declare them as keywords or defines.
 pub const RESERVED_DEFINES: &[&str] = &["REVERSED_Z", "MAIN_LIGHT_SHADOWS_ANY"];
 
+/// The most variants one pass may declare. `penumbra check` and graph checks compile every
+/// declared variant (tens of milliseconds each, so 4096 take minutes), and enumerating them holds
+/// every key in memory; a pass over the limit is refused before anything enumerates it. Unity
+/// strips variants per build for the same reason; here a shader states only what it uses.
+pub const MAX_VARIANTS_PER_PASS: u64 = 4096;
+
+/// `Err(message)` when `pass` declares more than [`MAX_VARIANTS_PER_PASS`] variants; the message
+/// gives the count, the set sizes that multiply to it and the fix.
+pub fn check_variant_count(pass: &PassDesc) -> Result<(), String> {
+    let count = pass.declared_variant_count();
+    if count <= MAX_VARIANTS_PER_PASS {
+        return Ok(());
+    }
+    let sizes: Vec<String> = pass
+        .keyword_sets()
+        .iter()
+        .map(|s| s.len().to_string())
+        .collect();
+    let count = if count == u64::MAX {
+        "more than 18446744073709551615".to_string()
+    } else {
+        count.to_string()
+    };
+    Err(format!(
+        "pass `{}` declares {count} variants ({} keyword sets of sizes {}), more than the limit \
+         of {MAX_VARIANTS_PER_PASS}; every variant is compiled and checked, so declare only the \
+         keywords the shader tests, merge mutually exclusive keywords into one set, or move \
+         always-on ones to `defines`",
+        pass.name,
+        sizes.len(),
+        sizes.join(" x "),
+    ))
+}
+
 /// Whether `name` is a valid keyword: UPPER_SNAKE_CASE ASCII (capital letters, digits and
 /// underscores), starting with a capital letter or one underscore followed by one, as URP's
 /// `_MAIN_LIGHT_SHADOWS` or `LIGHTMAP_ON`. `_` alone ("no keyword") is not a keyword.
@@ -93,6 +127,14 @@ impl PassDesc {
         }
         sets.retain(|s| !s.is_empty());
         sets
+    }
+
+    /// How many variants [`PassDesc::declared_variants`] returns at most: the product of the
+    /// keyword sets' sizes (saturating at `u64::MAX`), computed without enumerating them.
+    pub fn declared_variant_count(&self) -> u64 {
+        self.keyword_sets()
+            .iter()
+            .fold(1u64, |n, set| n.saturating_mul(set.len() as u64))
     }
 
     /// Every variant the pass declares: the product of all its keyword sets, in a stable order.
