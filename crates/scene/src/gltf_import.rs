@@ -53,20 +53,98 @@ pub struct GltfPrimitive {
     pub material: GltfMaterial,
 }
 
+/// The largest glTF or GLB file (and external buffer) the importer reads: 1 GiB. Larger models
+/// would not fit the renderer's buffers on most GPUs anyway; a file this big is nearly always a
+/// wrong path or a broken export.
+pub const MAX_GLTF_BYTES: u64 = 1 << 30;
+/// The most vertices (and, separately, indices / 3 triangles) one primitive may have: 2^24. A
+/// sparse accessor without a buffer view (zeros but for the listed elements) can claim billions
+/// of elements in a few bytes of JSON; this refuses it before anything is allocated.
+pub const MAX_PRIMITIVE_VERTICES: usize = 1 << 24;
+/// The largest texture side the importer accepts: 8192 pixels, wgpu's default
+/// `max_texture_dimension_2d`, so every adapter can create the texture.
+pub const MAX_TEXTURE_DIMENSION: u32 = 8192;
+
 /// Loads the selected primitives of a glTF file.
 ///
 /// Errors name the file (and mesh and primitive where one is at fault) and say how to fix it;
 /// a selection that matches nothing lists the names the file has.
 pub fn load_gltf(path: &Path, selection: &GltfSelection) -> Result<Vec<GltfPrimitive>, SceneError> {
     // Tell a missing file apart from a broken one: the gltf crate reports both as I/O errors.
-    std::fs::metadata(path).map_err(|e| SceneError::io(path, e))?;
-    let (document, buffers, images) = gltf::import(path).map_err(|e| import_error(path, e))?;
-    let instances = select_instances(path, &document, selection)?;
+    let metadata = std::fs::metadata(path).map_err(|e| SceneError::io(path, e))?;
+    check_file_size(path, metadata.len())?;
+    let (document, buffers, images) =
+        gltf::import(path).map_err(|e| import_error(path, e, std::fs::read(path).ok()))?;
+    select_primitives(path, &document, &buffers, &images, selection)
+}
+
+/// Loads the selected primitives of glTF JSON or GLB bytes held in memory; `name` names them in
+/// errors. Buffers and images must be embedded (the GLB binary chunk or `data:` URIs): there is
+/// no folder to read external files from. Otherwise as [`load_gltf`].
+pub fn load_gltf_slice(
+    bytes: &[u8],
+    name: &Path,
+    selection: &GltfSelection,
+) -> Result<Vec<GltfPrimitive>, SceneError> {
+    check_file_size(name, bytes.len() as u64)?;
+    let fail = |e: gltf::Error| import_error(name, e, Some(bytes.to_vec()));
+    let gltf = gltf::Gltf::from_slice(bytes).map_err(fail)?;
+    let document = gltf.document;
+    let buffers = gltf::import_buffers(&document, None, gltf.blob).map_err(fail)?;
+    // `gltf::import_slice` refuses `data:` image URIs (it decodes them only when given a base
+    // folder); with no files to read, anything but a `data:` URI or a buffer view is an error.
+    let mut images = Vec::new();
+    for image in document.images() {
+        if let gltf::image::Source::Uri { uri, .. } = image.source() {
+            if !uri.starts_with("data:") {
+                return Err(SceneError::invalid(
+                    name,
+                    None,
+                    format!(
+                        "image {} refers to the file `{uri}`, but this model is read from memory; \
+                         embed the image (a .glb, or a `data:` URI)",
+                        image.index()
+                    ),
+                ));
+            }
+        }
+        let base = Path::new(".");
+        images.push(
+            gltf::image::Data::from_source(image.source(), Some(base), &buffers).map_err(fail)?,
+        );
+    }
+    select_primitives(name, &document, &buffers, &images, selection)
+}
+
+fn check_file_size(path: &Path, bytes: u64) -> Result<(), SceneError> {
+    if bytes > MAX_GLTF_BYTES {
+        return Err(SceneError::invalid(
+            path,
+            None,
+            format!(
+                "the file is {bytes} bytes, more than the importer's limit of {MAX_GLTF_BYTES} \
+                 (1 GiB); check the path, or split the model into smaller files"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The selected primitives of an imported document.
+fn select_primitives(
+    path: &Path,
+    document: &gltf::Document,
+    buffers: &[gltf::buffer::Data],
+    images: &[gltf::image::Data],
+    selection: &GltfSelection,
+) -> Result<Vec<GltfPrimitive>, SceneError> {
+    check_images(path, document, images)?;
+    let instances = select_instances(path, document, selection)?;
     let mut primitives = Vec::new();
     for (mesh, transform) in instances {
         for primitive in mesh.primitives() {
             primitives.push(read_primitive(
-                path, &mesh, &primitive, transform, &buffers, &images,
+                path, &mesh, &primitive, transform, buffers, images,
             )?);
         }
     }
@@ -85,15 +163,43 @@ pub fn load_gltf(path: &Path, selection: &GltfSelection) -> Result<Vec<GltfPrimi
     Ok(primitives)
 }
 
+/// Every image must fit a texture ([`MAX_TEXTURE_DIMENSION`]); the error names the image.
+fn check_images(
+    path: &Path,
+    document: &gltf::Document,
+    images: &[gltf::image::Data],
+) -> Result<(), SceneError> {
+    for (image, data) in document.images().zip(images) {
+        if data.width > MAX_TEXTURE_DIMENSION || data.height > MAX_TEXTURE_DIMENSION {
+            let name = image.name().map_or_else(
+                || format!("image {}", image.index()),
+                |n| format!("image `{n}`"),
+            );
+            return Err(SceneError::invalid(
+                path,
+                None,
+                format!(
+                    "{name} is {}x{} pixels, larger than the {MAX_TEXTURE_DIMENSION}x\
+                     {MAX_TEXTURE_DIMENSION} every GPU supports; scale it down",
+                    data.width, data.height
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Turns the gltf crate's error into one that says how to fix the file.
-fn import_error(path: &Path, error: gltf::Error) -> SceneError {
+fn import_error(path: &Path, error: gltf::Error, bytes: Option<Vec<u8>>) -> SceneError {
     // The crate's validation catches primitives without positions before we see them; say which
     // mesh by name, as for every other per-primitive error.
     if let gltf::Error::Validation(problems) = &error {
         for (json_path, _) in problems {
             if let Some((mesh, primitive)) = missing_position(&json_path.to_string()) {
-                let name =
-                    unvalidated_mesh_name(path, mesh).unwrap_or_else(|| format!("mesh{mesh}"));
+                let name = bytes
+                    .as_deref()
+                    .and_then(|bytes| unvalidated_mesh_name(bytes, mesh))
+                    .unwrap_or_else(|| format!("mesh{mesh}"));
                 return SceneError::invalid(
                     path,
                     None,
@@ -125,9 +231,8 @@ fn missing_position(json_path: &str) -> Option<(usize, usize)> {
 }
 
 /// A mesh's name from a file that failed validation (names need no valid references).
-fn unvalidated_mesh_name(path: &Path, mesh: usize) -> Option<String> {
-    let bytes = std::fs::read(path).ok()?;
-    let gltf = gltf::Gltf::from_slice_without_validation(&bytes).ok()?;
+fn unvalidated_mesh_name(bytes: &[u8], mesh: usize) -> Option<String> {
+    let gltf = gltf::Gltf::from_slice_without_validation(bytes).ok()?;
     let name = gltf.document.meshes().nth(mesh)?.name()?.to_string();
     Some(name)
 }
@@ -276,6 +381,27 @@ fn read_primitive(
              triangulated faces (no strips, fans, lines or points)",
             primitive.mode()
         )));
+    }
+    // Counts come from the JSON, so check them before the reader allocates for them.
+    for (semantic, accessor) in primitive.attributes() {
+        if accessor.count() > MAX_PRIMITIVE_VERTICES {
+            return Err(fail(format!(
+                "its {semantic:?} accessor claims {} vertices, more than the limit of \
+                 {MAX_PRIMITIVE_VERTICES}; split the mesh, or re-export it if the count is wrong",
+                accessor.count()
+            )));
+        }
+    }
+    if let Some(indices) = primitive.indices() {
+        if indices.count() > 3 * MAX_PRIMITIVE_VERTICES {
+            return Err(fail(format!(
+                "its index accessor claims {} indices, more than the limit of {} ({} triangles); \
+                 split the mesh, or re-export it if the count is wrong",
+                indices.count(),
+                3 * MAX_PRIMITIVE_VERTICES,
+                MAX_PRIMITIVE_VERTICES
+            )));
+        }
     }
     // The gltf crate validates the document, but reading accessor data from a file whose
     // buffers disagree with it can still panic inside the crate; bad input must not panic.
@@ -949,5 +1075,84 @@ mod tests {
         )
         .unwrap();
         assert_eq!(by_node[0].transform, primitive.transform);
+    }
+
+    #[test]
+    fn slices_load_like_files() {
+        let mut builder = Builder::default();
+        let extra = hierarchy(&mut builder, false);
+        let name = Path::new("memory/model.glb");
+        let bytes = glb(&builder.document(None, extra.clone()), &builder.bin);
+        let from_glb = load_gltf_slice(&bytes, name, &GltfSelection::default()).unwrap();
+        let json = serde_json::to_vec(&builder.document(Some(builder.data_uri()), extra)).unwrap();
+        let from_json = load_gltf_slice(&json, name, &GltfSelection::default()).unwrap();
+        assert_eq!(from_glb.len(), 2);
+        for (a, b) in from_glb.iter().zip(&from_json) {
+            assert_eq!(a.mesh, b.mesh);
+            assert_eq!(a.transform, b.transform);
+        }
+        let error = load_gltf_slice(b"not a model", name, &GltfSelection::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.starts_with("memory/model.glb: cannot import"),
+            "{error}"
+        );
+    }
+
+    #[test]
+    fn accessor_counts_are_limited_before_reading() {
+        // A sparse accessor without a buffer view reads as zeros but for the listed elements,
+        // so a few bytes of JSON can claim any number of vertices.
+        let mut builder = Builder::default();
+        let mut attributes = builder.quad_attributes(true, false);
+        let count = MAX_PRIMITIVE_VERTICES + 1;
+        // glTF refuses an accessor with no data at all, but a sparse one needs only its
+        // replaced elements: one here.
+        let indices = builder.view(&0u32.to_le_bytes());
+        let values = builder.view(&[0u8; 12]);
+        builder.accessors.push(json!({
+            "componentType": 5126, "count": count, "type": "VEC3",
+            "min": [0.0, 0.0, 0.0], "max": [0.0, 0.0, 0.0],
+            "sparse": {
+                "count": 1,
+                "indices": { "bufferView": indices, "componentType": 5125 },
+                "values": { "bufferView": values }
+            }
+        }));
+        attributes["POSITION"] = json!(builder.accessors.len() - 1);
+        let extra = json!({
+            "nodes": [{ "mesh": 0 }],
+            "meshes": [{ "name": "Huge", "primitives": [{ "attributes": attributes }] }],
+        });
+        let bytes = glb(&builder.document(None, extra), &builder.bin);
+        let error = load_gltf_slice(&bytes, Path::new("huge.glb"), &GltfSelection::default())
+            .unwrap_err()
+            .to_string();
+        assert!(error.contains("mesh `Huge`, primitive 0"), "{error}");
+        assert!(error.contains("16777217 vertices"), "{error}");
+        assert!(error.contains("limit of 16777216"), "{error}");
+    }
+
+    #[test]
+    fn images_larger_than_a_texture_are_refused() {
+        let mut png = Vec::new();
+        image::RgbaImage::new(MAX_TEXTURE_DIMENSION + 1, 1)
+            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .unwrap();
+        let mut builder = Builder::default();
+        let attributes = builder.quad_attributes(true, false);
+        let extra = json!({
+            "nodes": [{ "mesh": 0 }],
+            "meshes": [{ "primitives": [{ "attributes": attributes, "material": 0 }] }],
+            "materials": [{ "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 } } }],
+            "textures": [{ "source": 0 }],
+            "images": [{ "name": "wide", "uri": format!("data:image/png;base64,{}", base64(&png)) }],
+        });
+        let json = serde_json::to_vec(&builder.document(Some(builder.data_uri()), extra)).unwrap();
+        let error = load_gltf_slice(&json, Path::new("wide.gltf"), &GltfSelection::default())
+            .unwrap_err()
+            .to_string();
+        assert!(error.contains("image `wide` is 8193x1 pixels"), "{error}");
     }
 }

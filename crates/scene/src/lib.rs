@@ -16,6 +16,6 @@ mod tangents;
 
 pub use camera::{Camera, Projection};
 pub use error::SceneError;
-pub use gltf_import::{load_gltf, GltfMaterial, GltfPrimitive, GltfSelection};
+pub use gltf_import::{load_gltf, load_gltf_slice, GltfMaterial, GltfPrimitive, GltfSelection};
 pub use mesh::{Aabb, BuiltinMesh, ImageData, MeshData};
 pub use scene::*;
