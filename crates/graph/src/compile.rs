@@ -141,6 +141,25 @@ fn pass_desc(
     }
 }
 
+/// A pass over [`penumbra_shader::variant::MAX_VARIANTS_PER_PASS`] is an error at the graph's
+/// `keywords`, before anything enumerates its variants.
+fn check_variant_count(g: &ResolvedGraph, pass: &PassDesc, errors: &mut Vec<GraphError>) {
+    if let Err(message) = penumbra_shader::variant::check_variant_count(pass) {
+        errors.push(
+            GraphError::new(
+                ErrorKind::Invalid,
+                &g.doc.path,
+                format!("{message} (each boolean keyword a Keyword node uses doubles the count)"),
+            )
+            .at(g
+                .doc
+                .text
+                .find("\"keywords\"")
+                .map(|o| crate::format::line_col(&g.doc.text, o))),
+        );
+    }
+}
+
 /// Compiles a lit or unlit graph to a shader asset.
 pub fn compile_with(
     graph: &Arc<ResolvedGraph>,
@@ -205,6 +224,9 @@ pub fn compile_with(
                 decls,
             ));
         }
+    }
+    for pass in &passes {
+        check_variant_count(g, pass, &mut errors);
     }
     if !errors.is_empty() {
         return Err(GraphErrors(errors));
@@ -319,6 +341,11 @@ pub fn compile_preview_with(
         || p.source.contains("get_main_light");
     let name = format!("{} / {} preview", g.doc.name, node.id);
     let pass = pass_desc("Preview", LightMode::Unlit, p, state, decls);
+    let mut too_many = Vec::new();
+    check_variant_count(g, &pass, &mut too_many);
+    if !too_many.is_empty() {
+        return Err(GraphErrors(too_many));
+    }
     let mut properties = g.properties.clone();
     if g.doc.kind == GraphKind::SubGraph {
         properties.retain(|p| matches!(p.kind, penumbra_shader::PropertyKind::Sampler { .. }));

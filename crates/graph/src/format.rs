@@ -241,6 +241,18 @@ fn strip_position(message: &str) -> &str {
     }
 }
 
+/// The largest graph file the parser reads: 16 MiB (the cel example is 30 KiB).
+pub const MAX_GRAPH_BYTES: usize = 16 << 20;
+/// The most nodes one graph file may have. Unity's biggest production graphs have a few hundred;
+/// the compiler is linear in nodes, but the generated WGSL (one statement per node) is what naga
+/// and the driver must then compile for every variant.
+pub const MAX_NODES: usize = 4096;
+/// The most edges one graph file may have (four per node on average).
+pub const MAX_EDGES: usize = 4 * MAX_NODES;
+/// The most properties, keywords or sub-graph inputs one graph file may have (uniform and
+/// binding space is far smaller; keywords are further limited by the variant count).
+pub const MAX_PROPERTIES: usize = 256;
+
 /// The 1-based line:column of byte `offset` in `text`.
 pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let offset = offset.min(text.len());
@@ -280,7 +292,40 @@ impl GraphDocument {
             }
             GraphError::new(ErrorKind::Syntax, path, message).at(Some((e.line(), e.column())))
         };
+        if text.len() > MAX_GRAPH_BYTES {
+            return Err(GraphError::new(
+                ErrorKind::Invalid,
+                path,
+                format!(
+                    "the graph file is {} bytes, more than the limit of {MAX_GRAPH_BYTES} (16 MiB); \
+                     check the path, or move repeated parts into sub graphs",
+                    text.len()
+                ),
+            ));
+        }
+        // serde_json refuses nesting deeper than 128 levels with a located `recursion limit
+        // exceeded` error, so deep JSON needs no check of its own.
         let raw: RawGraph = serde_json::from_str(text).map_err(syntax)?;
+        let counts = [
+            ("nodes", raw.nodes.len(), MAX_NODES),
+            ("edges", raw.edges.len(), MAX_EDGES),
+            ("properties", raw.properties.len(), MAX_PROPERTIES),
+            ("keywords", raw.keywords.len(), MAX_PROPERTIES),
+            ("inputs", raw.inputs.len(), MAX_PROPERTIES),
+        ];
+        for (key, count, limit) in counts {
+            if count > limit {
+                return Err(GraphError::new(
+                    ErrorKind::Invalid,
+                    path,
+                    format!(
+                        "the graph has {count} {key}, more than the limit of {limit}; move parts \
+                         of it into sub graphs (each file has its own limit)"
+                    ),
+                )
+                .at(text.find(&format!("\"{key}\"")).map(|o| line_col(text, o))));
+            }
+        }
         let at = |key: &str, value: &str| locate(text, key, value);
         if raw.format != FORMAT {
             return Err(GraphError::new(

@@ -124,6 +124,11 @@ pub struct ResolvedGraph {
     pub subgraphs: Vec<Arc<SubGraphFunction>>,
 }
 
+/// How deep sub graphs may nest (a graph using a sub graph using a sub graph ... counts each
+/// level). Each level is a recursion of the resolver and a function call in the WGSL; real
+/// graphs nest two or three deep.
+pub const MAX_SUBGRAPH_DEPTH: usize = 16;
+
 /// Loads sub graphs and custom-function files, caching sub graphs and detecting recursion.
 pub struct Loader<'a> {
     /// Where files come from.
@@ -169,6 +174,20 @@ impl<'a> Loader<'a> {
                 "sub graph `{}` uses itself: {}; break the recursion",
                 path.display(),
                 chain.join(" -> ")
+            );
+            errors.push(e);
+            return None;
+        }
+        if self.stack.len() >= MAX_SUBGRAPH_DEPTH {
+            let mut e = here();
+            e.message = format!(
+                "sub graphs nest deeper than {MAX_SUBGRAPH_DEPTH} levels ({} -> ...); flatten \
+                 some of them into their parents",
+                self.stack
+                    .iter()
+                    .map(|p| p.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(" -> ")
             );
             errors.push(e);
             return None;
