@@ -5,7 +5,8 @@
 //!
 //! Any float or vector output may feed any float or vector input (Shader Graph's promotion and
 //! truncation rules), so every generated graph is well typed; a compile error is a failure, as
-//! is a variant naga rejects. Failing cases found so far are kept in `regressions` below.
+//! is a variant naga rejects. A failing case found later becomes an explicit test in this file,
+//! with the graph proptest prints.
 
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -180,7 +181,7 @@ fn check(text: &str, compiler: &mut ShaderCompiler) -> Result<usize, String> {
 
 proptest! {
     // 300 graphs of up to 8 nodes: under 10 s on one core in the test profile.
-    // Failing cases become explicit tests below rather than a regressions file.
+    // Failing cases become explicit tests in this file rather than a regressions file.
     #![proptest_config(ProptestConfig {
         cases: 300,
         failure_persistence: None,
