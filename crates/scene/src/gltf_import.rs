@@ -73,8 +73,16 @@ pub fn load_gltf(path: &Path, selection: &GltfSelection) -> Result<Vec<GltfPrimi
     // Tell a missing file apart from a broken one: the gltf crate reports both as I/O errors.
     let metadata = std::fs::metadata(path).map_err(|e| SceneError::io(path, e))?;
     check_file_size(path, metadata.len())?;
+    let mut start = [0u8; 12];
+    let read = std::fs::File::open(path).and_then(|mut file| {
+        use std::io::Read;
+        file.read(&mut start)
+    });
+    let read = read.map_err(|e| SceneError::io(path, e))?;
+    check_glb_header(path, &start[..read], metadata.len())?;
+    let imported = guard_panics(path, || gltf::import(path))?;
     let (document, buffers, images) =
-        gltf::import(path).map_err(|e| import_error(path, e, std::fs::read(path).ok()))?;
+        imported.map_err(|e| import_error(path, e, std::fs::read(path).ok()))?;
     select_primitives(path, &document, &buffers, &images, selection)
 }
 
@@ -87,10 +95,13 @@ pub fn load_gltf_slice(
     selection: &GltfSelection,
 ) -> Result<Vec<GltfPrimitive>, SceneError> {
     check_file_size(name, bytes.len() as u64)?;
+    check_glb_header(name, bytes, bytes.len() as u64)?;
     let fail = |e: gltf::Error| import_error(name, e, Some(bytes.to_vec()));
-    let gltf = gltf::Gltf::from_slice(bytes).map_err(fail)?;
+    let gltf = guard_panics(name, || gltf::Gltf::from_slice(bytes))?.map_err(fail)?;
     let document = gltf.document;
-    let buffers = gltf::import_buffers(&document, None, gltf.blob).map_err(fail)?;
+    let blob = gltf.blob;
+    let buffers =
+        guard_panics(name, || gltf::import_buffers(&document, None, blob))?.map_err(fail)?;
     // `gltf::import_slice` refuses `data:` image URIs (it decodes them only when given a base
     // folder); with no files to read, anything but a `data:` URI or a buffer view is an error.
     let mut images = Vec::new();
@@ -109,11 +120,49 @@ pub fn load_gltf_slice(
             }
         }
         let base = Path::new(".");
-        images.push(
-            gltf::image::Data::from_source(image.source(), Some(base), &buffers).map_err(fail)?,
-        );
+        let decoded = guard_panics(name, || {
+            gltf::image::Data::from_source(image.source(), Some(base), &buffers)
+        })?;
+        images.push(decoded.map_err(fail)?);
     }
     select_primitives(name, &document, &buffers, &images, selection)
+}
+
+/// A `.glb` header (`glTF`, version, total length) whose length is shorter than the header
+/// and one chunk header, or longer than the file, is refused here: the gltf crate subtracts the
+/// header size from it unchecked (an overflow panic in builds with overflow checks; fuzzing
+/// found it). `start` is the file's first bytes, `file_len` its size.
+fn check_glb_header(path: &Path, start: &[u8], file_len: u64) -> Result<(), SceneError> {
+    let Some(header) = start.get(..12).filter(|h| h.starts_with(b"glTF")) else {
+        return Ok(());
+    };
+    let length = u32::from_le_bytes([header[8], header[9], header[10], header[11]]);
+    // 12 bytes of header and 8 of the JSON chunk's header.
+    if length < 20 || u64::from(length) > file_len {
+        return Err(SceneError::invalid(
+            path,
+            None,
+            format!(
+                "the GLB header gives a total length of {length} bytes, but the file has \
+                 {file_len} (and a GLB needs at least 20); the file is truncated or damaged, so \
+                 re-export it"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Runs a gltf-crate call that may panic on malformed input (unchecked arithmetic, slicing,
+/// assertions) and turns a panic into an error naming the file.
+fn guard_panics<T>(path: &Path, f: impl FnOnce() -> T) -> Result<T, SceneError> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|_| {
+        SceneError::invalid(
+            path,
+            None,
+            "the glTF importer failed on this file's structure (its lengths, offsets or \
+             strides disagree); check it with the Khronos glTF Validator and re-export it",
+        )
+    })
 }
 
 fn check_file_size(path: &Path, bytes: u64) -> Result<(), SceneError> {
@@ -1154,5 +1203,37 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(error.contains("image `wide` is 8193x1 pixels"), "{error}");
+    }
+
+    /// Fuzzing finding (gltf target): a GLB header with a total length of 0 made the gltf
+    /// crate subtract 12 from it, an overflow panic with overflow checks on. The 12-byte input
+    /// is the minimised crash.
+    #[test]
+    fn glb_header_length_shorter_than_the_header() {
+        let bytes = include_bytes!("../tests/data/fuzz/glb_length_underflow.glb");
+        let error = load_gltf_slice(bytes, Path::new("short.glb"), &GltfSelection::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("total length of 0 bytes, but the file has 12"),
+            "{error}"
+        );
+        // The same bytes from a file.
+        let path =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fuzz/glb_length_underflow.glb");
+        let error = load_gltf(&path, &GltfSelection::default())
+            .unwrap_err()
+            .to_string();
+        assert!(error.contains("total length of 0 bytes"), "{error}");
+        // A length past the end of the file is refused the same way.
+        let mut long = bytes.to_vec();
+        long[8..12].copy_from_slice(&100u32.to_le_bytes());
+        let error = load_gltf_slice(&long, Path::new("long.glb"), &GltfSelection::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("total length of 100 bytes, but the file has 12"),
+            "{error}"
+        );
     }
 }
