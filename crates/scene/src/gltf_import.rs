@@ -73,17 +73,9 @@ pub fn load_gltf(path: &Path, selection: &GltfSelection) -> Result<Vec<GltfPrimi
     // Tell a missing file apart from a broken one: the gltf crate reports both as I/O errors.
     let metadata = std::fs::metadata(path).map_err(|e| SceneError::io(path, e))?;
     check_file_size(path, metadata.len())?;
-    let mut start = [0u8; 12];
-    let read = std::fs::File::open(path).and_then(|mut file| {
-        use std::io::Read;
-        file.read(&mut start)
-    });
-    let read = read.map_err(|e| SceneError::io(path, e))?;
-    check_glb_header(path, &start[..read], metadata.len())?;
-    let imported = guard_panics(path, || gltf::import(path))?;
-    let (document, buffers, images) =
-        imported.map_err(|e| import_error(path, e, std::fs::read(path).ok()))?;
-    select_primitives(path, &document, &buffers, &images, selection)
+    let bytes = std::fs::read(path).map_err(|e| SceneError::io(path, e))?;
+    let base = path.parent().unwrap_or(Path::new(""));
+    import(path, &bytes, Some(base), selection)
 }
 
 /// Loads the selected primitives of glTF JSON or GLB bytes held in memory; `name` names them in
@@ -95,43 +87,111 @@ pub fn load_gltf_slice(
     selection: &GltfSelection,
 ) -> Result<Vec<GltfPrimitive>, SceneError> {
     check_file_size(name, bytes.len() as u64)?;
-    check_glb_header(name, bytes, bytes.len() as u64)?;
-    let fail = |e: gltf::Error| import_error(name, e, Some(bytes.to_vec()));
-    let gltf = guard_panics(name, || gltf::Gltf::from_slice(bytes))?.map_err(fail)?;
-    let document = gltf.document;
-    let blob = gltf.blob;
-    let buffers =
-        guard_panics(name, || gltf::import_buffers(&document, None, blob))?.map_err(fail)?;
-    // `gltf::import_slice` refuses `data:` image URIs (it decodes them only when given a base
-    // folder); with no files to read, anything but a `data:` URI or a buffer view is an error.
-    let mut images = Vec::new();
-    for image in document.images() {
-        if let gltf::image::Source::Uri { uri, .. } = image.source() {
-            if !uri.starts_with("data:") {
+    import(name, bytes, None, selection)
+}
+
+/// Parses, validates and reads a glTF document's buffers and images (external files relative
+/// to `base`; with no `base`, only embedded data), then its selected primitives. This is what
+/// `gltf::import` does, done here so that the inputs the gltf crate panics on are refused first
+/// and any other panic of the crate becomes an error.
+fn import(
+    path: &Path,
+    bytes: &[u8],
+    base: Option<&Path>,
+    selection: &GltfSelection,
+) -> Result<Vec<GltfPrimitive>, SceneError> {
+    check_glb_header(path, bytes, bytes.len() as u64)?;
+    check_position_accessors(path, bytes)?;
+    let fail = |e: gltf::Error| import_error(path, e, Some(bytes.to_vec()));
+    guard_panics(path, || {
+        let gltf = gltf::Gltf::from_slice(bytes).map_err(fail)?;
+        let document = gltf.document;
+        check_image_sources(path, &document, base.is_some())?;
+        let buffers = gltf::import_buffers(&document, base, gltf.blob).map_err(fail)?;
+        // `Data::from_source` decodes `data:` URIs only when given a base folder; without one,
+        // `check_image_sources` has refused every other URI, so the empty base reads no file.
+        let image_base = base.unwrap_or(Path::new(""));
+        let images = document
+            .images()
+            .map(|image| gltf::image::Data::from_source(image.source(), Some(image_base), &buffers))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(fail)?;
+        select_primitives(path, &document, &buffers, &images, selection)
+    })?
+}
+
+/// A POSITION attribute naming an accessor the file does not have: the gltf crate's
+/// validation indexes the accessors with it unchecked (a panic; fuzzing found it).
+fn check_position_accessors(path: &Path, bytes: &[u8]) -> Result<(), SceneError> {
+    use gltf::json::mesh::Semantic;
+    use gltf::json::validation::Checked;
+    let Ok(raw) = guard_panics(path, || gltf::Gltf::from_slice_without_validation(bytes))? else {
+        // Not parseable at all: the validating parse reports why.
+        return Ok(());
+    };
+    let json = raw.document.as_json();
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            let Some(index) = primitive
+                .attributes
+                .get(&Checked::Valid(Semantic::Positions))
+            else {
+                continue;
+            };
+            if index.value() >= json.accessors.len() {
+                let name = mesh.name.clone().unwrap_or_else(|| format!("mesh{m}"));
                 return Err(SceneError::invalid(
-                    name,
+                    path,
                     None,
                     format!(
-                        "image {} refers to the file `{uri}`, but this model is read from memory; \
-                         embed the image (a .glb, or a `data:` URI)",
-                        image.index()
+                        "mesh `{name}`, primitive {p}: POSITION refers to accessor {}, but the \
+                         file has {} accessors; re-export the model",
+                        index.value(),
+                        json.accessors.len()
                     ),
                 ));
             }
         }
-        let base = Path::new(".");
-        let decoded = guard_panics(name, || {
-            gltf::image::Data::from_source(image.source(), Some(base), &buffers)
-        })?;
-        images.push(decoded.map_err(fail)?);
     }
-    select_primitives(name, &document, &buffers, &images, selection)
+    Ok(())
+}
+
+/// Images the gltf crate would panic on (no `uri` and no `bufferView`, or a `bufferView`
+/// without the `mimeType` glTF requires with it; fuzzing found both), and, for data read from
+/// memory, images in external files.
+fn check_image_sources(
+    path: &Path,
+    document: &gltf::Document,
+    files_allowed: bool,
+) -> Result<(), SceneError> {
+    for (index, image) in document.as_json().images.iter().enumerate() {
+        let name = image
+            .name
+            .as_ref()
+            .map_or_else(|| format!("image {index}"), |n| format!("image `{n}`"));
+        let problem = match (&image.uri, &image.buffer_view, &image.mime_type) {
+            (Some(uri), _, _) if !files_allowed && !uri.starts_with("data:") => format!(
+                "refers to the file `{uri}`, but this model is read from memory; embed the image \
+                 (a .glb, or a `data:` URI)"
+            ),
+            (None, None, _) => {
+                "has neither a `uri` nor a `bufferView`; give it one, or remove it".to_string()
+            }
+            (None, Some(_), None) => "is stored in a buffer view but has no `mimeType`, which \
+                 glTF requires there; add \"mimeType\": \"image/png\" (or image/jpeg)"
+                .to_string(),
+            _ => continue,
+        };
+        return Err(SceneError::invalid(path, None, format!("{name} {problem}")));
+    }
+    Ok(())
 }
 
 /// A `.glb` header (`glTF`, version, total length) whose length is shorter than the header
 /// and one chunk header, or longer than the file, is refused here: the gltf crate subtracts the
 /// header size from it unchecked (an overflow panic in builds with overflow checks; fuzzing
-/// found it). `start` is the file's first bytes, `file_len` its size.
+/// found it). `start` is the file's first bytes (at least 12 when it has them), `file_len` its
+/// size.
 fn check_glb_header(path: &Path, start: &[u8], file_len: u64) -> Result<(), SceneError> {
     let Some(header) = start.get(..12).filter(|h| h.starts_with(b"glTF")) else {
         return Ok(());
@@ -462,7 +522,9 @@ fn read_primitive(
         Ok(Err(what)) => return Err(fail(what)),
         Err(_) => {
             return Err(fail(
-                "its accessors point outside their buffers; re-export the model".to_string(),
+                "its accessors disagree with their buffers (offsets, strides or counts), or its \
+                 geometry breaks tangent generation; re-export the model"
+                    .to_string(),
             ));
         }
     };
@@ -1235,5 +1297,36 @@ mod tests {
             error.contains("total length of 100 bytes, but the file has 12"),
             "{error}"
         );
+    }
+
+    /// Fuzzing findings (gltf target): documents the gltf crate panics on, in `gltf::import` as
+    /// well as in slices. Each file is the hand-minimised crash input; each is read from memory
+    /// and from disk.
+    #[test]
+    fn documents_the_gltf_crate_panics_on() {
+        let cases = [
+            ("image_without_source.gltf", "image 0 has neither a `uri` nor a `bufferView`"),
+            (
+                "image_view_without_mime_type.gltf",
+                "image 0 is stored in a buffer view but has no `mimeType`",
+            ),
+            (
+                "position_accessor_missing.gltf",
+                "mesh `mesh0`, primitive 0: POSITION refers to accessor 0, but the file has 0 accessors",
+            ),
+        ];
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fuzz");
+        for (file, expected) in cases {
+            let path = dir.join(file);
+            let bytes = std::fs::read(&path).unwrap();
+            let error = load_gltf_slice(&bytes, Path::new(file), &GltfSelection::default())
+                .unwrap_err()
+                .to_string();
+            assert!(error.contains(expected), "{file}: {error}");
+            let error = load_gltf(&path, &GltfSelection::default())
+                .unwrap_err()
+                .to_string();
+            assert!(error.contains(expected), "{file} from disk: {error}");
+        }
     }
 }
