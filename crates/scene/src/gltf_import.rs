@@ -582,6 +582,18 @@ fn read_vertices(
             "index {bad} is past its {count} vertices; re-export the model"
         ));
     }
+    // NaN or infinite coordinates make MikkTSpace loop forever (its vertex merge splits on
+    // comparisons NaN fails; fuzzing found the hang) and would poison bounds and shadows anyway.
+    check_finite("POSITION", &positions)?;
+    if let Some(normals) = &normals {
+        check_finite("NORMAL", normals)?;
+    }
+    if let Some(uvs) = &uvs {
+        check_finite("TEXCOORD_0", uvs)?;
+    }
+    if let Some(tangents) = &file_tangents {
+        check_finite("TANGENT", tangents)?;
+    }
     let has_uvs = uvs.is_some();
     let has_tangents = file_tangents.is_some();
     let mut mesh = MeshData {
@@ -612,6 +624,16 @@ fn read_vertices(
         tangents::orthonormalize_tangents(&mut mesh);
     }
     Ok(mesh)
+}
+
+/// An error naming the first vertex with a NaN or infinite component in `values`.
+fn check_finite<const N: usize>(name: &str, values: &[[f32; N]]) -> Result<(), String> {
+    match values.iter().position(|v| v.iter().any(|x| !x.is_finite())) {
+        Some(vertex) => Err(format!(
+            "vertex {vertex} has a non-finite {name} (NaN or infinity); re-export the model"
+        )),
+        None => Ok(()),
+    }
 }
 
 fn read_material(material: &gltf::Material, images: &[gltf::image::Data]) -> GltfMaterial {
@@ -1327,6 +1349,48 @@ mod tests {
                 .unwrap_err()
                 .to_string();
             assert!(error.contains(expected), "{file} from disk: {error}");
+        }
+    }
+
+    /// Fuzzing finding (gltf target): a NaN position made MikkTSpace's vertex merge loop
+    /// forever. The input is the fuzzer's (a 784-byte GLB, one float of a seed turned NaN).
+    #[test]
+    fn non_finite_vertices_are_refused_before_tangent_generation() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/data/fuzz/nan_position_mikktspace_hang.glb");
+        let error = load_gltf(&path, &GltfSelection::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("has a non-finite POSITION (NaN or infinity)"),
+            "{error}"
+        );
+        // The same for each stream, built here.
+        for attribute in ["NORMAL", "TEXCOORD_0"] {
+            let mut builder = Builder::default();
+            let mut attributes = builder.quad_attributes(true, false);
+            attributes[attribute] = json!(match attribute {
+                "NORMAL" => builder.floats(&[
+                    [0.0, 0.0, 1.0],
+                    [f32::INFINITY, 0.0, 1.0],
+                    [0.0, 0.0, 1.0],
+                    [0.0, 0.0, 1.0]
+                ]),
+                _ => builder.floats(&[[0.0, 0.0], [1.0, 0.0], [f32::NAN, 1.0], [0.0, 1.0]]),
+            });
+            let indices = builder.quad_indices();
+            let extra = json!({
+                "nodes": [{ "mesh": 0 }],
+                "meshes": [{ "primitives": [{ "attributes": attributes, "indices": indices }] }],
+            });
+            let bytes = glb(&builder.document(None, extra), &builder.bin);
+            let error = load_gltf_slice(&bytes, Path::new("m.glb"), &GltfSelection::default())
+                .unwrap_err()
+                .to_string();
+            assert!(
+                error.contains(&format!("has a non-finite {attribute}")),
+                "{error}"
+            );
         }
     }
 }
