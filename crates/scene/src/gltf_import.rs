@@ -53,20 +53,207 @@ pub struct GltfPrimitive {
     pub material: GltfMaterial,
 }
 
+/// The largest glTF or GLB file (and external buffer) the importer reads: 1 GiB. Larger models
+/// would not fit the renderer's buffers on most GPUs anyway; a file this big is nearly always a
+/// wrong path or a broken export.
+pub const MAX_GLTF_BYTES: u64 = 1 << 30;
+/// The most vertices (and, separately, indices / 3 triangles) one primitive may have: 2^24. A
+/// sparse accessor without a buffer view (zeros but for the listed elements) can claim billions
+/// of elements in a few bytes of JSON; this refuses it before anything is allocated.
+pub const MAX_PRIMITIVE_VERTICES: usize = 1 << 24;
+/// The largest texture side the importer accepts: 8192 pixels, wgpu's default
+/// `max_texture_dimension_2d`, so every adapter can create the texture.
+pub const MAX_TEXTURE_DIMENSION: u32 = 8192;
+
 /// Loads the selected primitives of a glTF file.
 ///
 /// Errors name the file (and mesh and primitive where one is at fault) and say how to fix it;
 /// a selection that matches nothing lists the names the file has.
 pub fn load_gltf(path: &Path, selection: &GltfSelection) -> Result<Vec<GltfPrimitive>, SceneError> {
     // Tell a missing file apart from a broken one: the gltf crate reports both as I/O errors.
-    std::fs::metadata(path).map_err(|e| SceneError::io(path, e))?;
-    let (document, buffers, images) = gltf::import(path).map_err(|e| import_error(path, e))?;
-    let instances = select_instances(path, &document, selection)?;
+    let metadata = std::fs::metadata(path).map_err(|e| SceneError::io(path, e))?;
+    check_file_size(path, metadata.len())?;
+    let bytes = std::fs::read(path).map_err(|e| SceneError::io(path, e))?;
+    let base = path.parent().unwrap_or(Path::new(""));
+    import(path, &bytes, Some(base), selection)
+}
+
+/// Loads the selected primitives of glTF JSON or GLB bytes held in memory; `name` names them in
+/// errors. Buffers and images must be embedded (the GLB binary chunk or `data:` URIs): there is
+/// no folder to read external files from. Otherwise as [`load_gltf`].
+pub fn load_gltf_slice(
+    bytes: &[u8],
+    name: &Path,
+    selection: &GltfSelection,
+) -> Result<Vec<GltfPrimitive>, SceneError> {
+    check_file_size(name, bytes.len() as u64)?;
+    import(name, bytes, None, selection)
+}
+
+/// Parses, validates and reads a glTF document's buffers and images (external files relative
+/// to `base`; with no `base`, only embedded data), then its selected primitives. This is what
+/// `gltf::import` does, done here so that the inputs the gltf crate panics on are refused first
+/// and any other panic of the crate becomes an error.
+fn import(
+    path: &Path,
+    bytes: &[u8],
+    base: Option<&Path>,
+    selection: &GltfSelection,
+) -> Result<Vec<GltfPrimitive>, SceneError> {
+    check_glb_header(path, bytes, bytes.len() as u64)?;
+    check_position_accessors(path, bytes)?;
+    let fail = |e: gltf::Error| import_error(path, e, Some(bytes.to_vec()));
+    guard_panics(path, || {
+        let gltf = gltf::Gltf::from_slice(bytes).map_err(fail)?;
+        let document = gltf.document;
+        check_image_sources(path, &document, base.is_some())?;
+        let buffers = gltf::import_buffers(&document, base, gltf.blob).map_err(fail)?;
+        // `Data::from_source` decodes `data:` URIs only when given a base folder; without one,
+        // `check_image_sources` has refused every other URI, so the empty base reads no file.
+        let image_base = base.unwrap_or(Path::new(""));
+        let images = document
+            .images()
+            .map(|image| gltf::image::Data::from_source(image.source(), Some(image_base), &buffers))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(fail)?;
+        select_primitives(path, &document, &buffers, &images, selection)
+    })?
+}
+
+/// A POSITION attribute naming an accessor the file does not have: the gltf crate's
+/// validation indexes the accessors with it unchecked (a panic; fuzzing found it).
+fn check_position_accessors(path: &Path, bytes: &[u8]) -> Result<(), SceneError> {
+    use gltf::json::mesh::Semantic;
+    use gltf::json::validation::Checked;
+    let Ok(raw) = guard_panics(path, || gltf::Gltf::from_slice_without_validation(bytes))? else {
+        // Not parseable at all: the validating parse reports why.
+        return Ok(());
+    };
+    let json = raw.document.as_json();
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            let Some(index) = primitive
+                .attributes
+                .get(&Checked::Valid(Semantic::Positions))
+            else {
+                continue;
+            };
+            if index.value() >= json.accessors.len() {
+                let name = mesh.name.clone().unwrap_or_else(|| format!("mesh{m}"));
+                return Err(SceneError::invalid(
+                    path,
+                    None,
+                    format!(
+                        "mesh `{name}`, primitive {p}: POSITION refers to accessor {}, but the \
+                         file has {} accessors; re-export the model",
+                        index.value(),
+                        json.accessors.len()
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Images the gltf crate would panic on (no `uri` and no `bufferView`, or a `bufferView`
+/// without the `mimeType` glTF requires with it; fuzzing found both), and, for data read from
+/// memory, images in external files.
+fn check_image_sources(
+    path: &Path,
+    document: &gltf::Document,
+    files_allowed: bool,
+) -> Result<(), SceneError> {
+    for (index, image) in document.as_json().images.iter().enumerate() {
+        let name = image
+            .name
+            .as_ref()
+            .map_or_else(|| format!("image {index}"), |n| format!("image `{n}`"));
+        let problem = match (&image.uri, &image.buffer_view, &image.mime_type) {
+            (Some(uri), _, _) if !files_allowed && !uri.starts_with("data:") => format!(
+                "refers to the file `{uri}`, but this model is read from memory; embed the image \
+                 (a .glb, or a `data:` URI)"
+            ),
+            (None, None, _) => {
+                "has neither a `uri` nor a `bufferView`; give it one, or remove it".to_string()
+            }
+            (None, Some(_), None) => "is stored in a buffer view but has no `mimeType`, which \
+                 glTF requires there; add \"mimeType\": \"image/png\" (or image/jpeg)"
+                .to_string(),
+            _ => continue,
+        };
+        return Err(SceneError::invalid(path, None, format!("{name} {problem}")));
+    }
+    Ok(())
+}
+
+/// A `.glb` header (`glTF`, version, total length) whose length is shorter than the header
+/// and one chunk header, or longer than the file, is refused here: the gltf crate subtracts the
+/// header size from it unchecked (an overflow panic in builds with overflow checks; fuzzing
+/// found it). `start` is the file's first bytes (at least 12 when it has them), `file_len` its
+/// size.
+fn check_glb_header(path: &Path, start: &[u8], file_len: u64) -> Result<(), SceneError> {
+    let Some(header) = start.get(..12).filter(|h| h.starts_with(b"glTF")) else {
+        return Ok(());
+    };
+    let length = u32::from_le_bytes([header[8], header[9], header[10], header[11]]);
+    // 12 bytes of header and 8 of the JSON chunk's header.
+    if length < 20 || u64::from(length) > file_len {
+        return Err(SceneError::invalid(
+            path,
+            None,
+            format!(
+                "the GLB header gives a total length of {length} bytes, but the file has \
+                 {file_len} (and a GLB needs at least 20); the file is truncated or damaged, so \
+                 re-export it"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Runs a gltf-crate call that may panic on malformed input (unchecked arithmetic, slicing,
+/// assertions) and turns a panic into an error naming the file.
+fn guard_panics<T>(path: &Path, f: impl FnOnce() -> T) -> Result<T, SceneError> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|_| {
+        SceneError::invalid(
+            path,
+            None,
+            "the glTF importer failed on this file's structure (its lengths, offsets or \
+             strides disagree); check it with the Khronos glTF Validator and re-export it",
+        )
+    })
+}
+
+fn check_file_size(path: &Path, bytes: u64) -> Result<(), SceneError> {
+    if bytes > MAX_GLTF_BYTES {
+        return Err(SceneError::invalid(
+            path,
+            None,
+            format!(
+                "the file is {bytes} bytes, more than the importer's limit of {MAX_GLTF_BYTES} \
+                 (1 GiB); check the path, or split the model into smaller files"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The selected primitives of an imported document.
+fn select_primitives(
+    path: &Path,
+    document: &gltf::Document,
+    buffers: &[gltf::buffer::Data],
+    images: &[gltf::image::Data],
+    selection: &GltfSelection,
+) -> Result<Vec<GltfPrimitive>, SceneError> {
+    check_images(path, document, images)?;
+    let instances = select_instances(path, document, selection)?;
     let mut primitives = Vec::new();
     for (mesh, transform) in instances {
         for primitive in mesh.primitives() {
             primitives.push(read_primitive(
-                path, &mesh, &primitive, transform, &buffers, &images,
+                path, &mesh, &primitive, transform, buffers, images,
             )?);
         }
     }
@@ -85,15 +272,43 @@ pub fn load_gltf(path: &Path, selection: &GltfSelection) -> Result<Vec<GltfPrimi
     Ok(primitives)
 }
 
+/// Every image must fit a texture ([`MAX_TEXTURE_DIMENSION`]); the error names the image.
+fn check_images(
+    path: &Path,
+    document: &gltf::Document,
+    images: &[gltf::image::Data],
+) -> Result<(), SceneError> {
+    for (image, data) in document.images().zip(images) {
+        if data.width > MAX_TEXTURE_DIMENSION || data.height > MAX_TEXTURE_DIMENSION {
+            let name = image.name().map_or_else(
+                || format!("image {}", image.index()),
+                |n| format!("image `{n}`"),
+            );
+            return Err(SceneError::invalid(
+                path,
+                None,
+                format!(
+                    "{name} is {}x{} pixels, larger than the {MAX_TEXTURE_DIMENSION}x\
+                     {MAX_TEXTURE_DIMENSION} every GPU supports; scale it down",
+                    data.width, data.height
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Turns the gltf crate's error into one that says how to fix the file.
-fn import_error(path: &Path, error: gltf::Error) -> SceneError {
+fn import_error(path: &Path, error: gltf::Error, bytes: Option<Vec<u8>>) -> SceneError {
     // The crate's validation catches primitives without positions before we see them; say which
     // mesh by name, as for every other per-primitive error.
     if let gltf::Error::Validation(problems) = &error {
         for (json_path, _) in problems {
             if let Some((mesh, primitive)) = missing_position(&json_path.to_string()) {
-                let name =
-                    unvalidated_mesh_name(path, mesh).unwrap_or_else(|| format!("mesh{mesh}"));
+                let name = bytes
+                    .as_deref()
+                    .and_then(|bytes| unvalidated_mesh_name(bytes, mesh))
+                    .unwrap_or_else(|| format!("mesh{mesh}"));
                 return SceneError::invalid(
                     path,
                     None,
@@ -125,9 +340,8 @@ fn missing_position(json_path: &str) -> Option<(usize, usize)> {
 }
 
 /// A mesh's name from a file that failed validation (names need no valid references).
-fn unvalidated_mesh_name(path: &Path, mesh: usize) -> Option<String> {
-    let bytes = std::fs::read(path).ok()?;
-    let gltf = gltf::Gltf::from_slice_without_validation(&bytes).ok()?;
+fn unvalidated_mesh_name(bytes: &[u8], mesh: usize) -> Option<String> {
+    let gltf = gltf::Gltf::from_slice_without_validation(bytes).ok()?;
     let name = gltf.document.meshes().nth(mesh)?.name()?.to_string();
     Some(name)
 }
@@ -277,6 +491,27 @@ fn read_primitive(
             primitive.mode()
         )));
     }
+    // Counts come from the JSON, so check them before the reader allocates for them.
+    for (semantic, accessor) in primitive.attributes() {
+        if accessor.count() > MAX_PRIMITIVE_VERTICES {
+            return Err(fail(format!(
+                "its {semantic:?} accessor claims {} vertices, more than the limit of \
+                 {MAX_PRIMITIVE_VERTICES}; split the mesh, or re-export it if the count is wrong",
+                accessor.count()
+            )));
+        }
+    }
+    if let Some(indices) = primitive.indices() {
+        if indices.count() > 3 * MAX_PRIMITIVE_VERTICES {
+            return Err(fail(format!(
+                "its index accessor claims {} indices, more than the limit of {} ({} triangles); \
+                 split the mesh, or re-export it if the count is wrong",
+                indices.count(),
+                3 * MAX_PRIMITIVE_VERTICES,
+                MAX_PRIMITIVE_VERTICES
+            )));
+        }
+    }
     // The gltf crate validates the document, but reading accessor data from a file whose
     // buffers disagree with it can still panic inside the crate; bad input must not panic.
     let read = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
@@ -287,7 +522,9 @@ fn read_primitive(
         Ok(Err(what)) => return Err(fail(what)),
         Err(_) => {
             return Err(fail(
-                "its accessors point outside their buffers; re-export the model".to_string(),
+                "its accessors disagree with their buffers (offsets, strides or counts), or its \
+                 geometry breaks tangent generation; re-export the model"
+                    .to_string(),
             ));
         }
     };
@@ -345,6 +582,18 @@ fn read_vertices(
             "index {bad} is past its {count} vertices; re-export the model"
         ));
     }
+    // NaN or infinite coordinates make MikkTSpace loop forever (its vertex merge splits on
+    // comparisons NaN fails; fuzzing found the hang) and would poison bounds and shadows anyway.
+    check_finite("POSITION", &positions)?;
+    if let Some(normals) = &normals {
+        check_finite("NORMAL", normals)?;
+    }
+    if let Some(uvs) = &uvs {
+        check_finite("TEXCOORD_0", uvs)?;
+    }
+    if let Some(tangents) = &file_tangents {
+        check_finite("TANGENT", tangents)?;
+    }
     let has_uvs = uvs.is_some();
     let has_tangents = file_tangents.is_some();
     let mut mesh = MeshData {
@@ -375,6 +624,16 @@ fn read_vertices(
         tangents::orthonormalize_tangents(&mut mesh);
     }
     Ok(mesh)
+}
+
+/// An error naming the first vertex with a NaN or infinite component in `values`.
+fn check_finite<const N: usize>(name: &str, values: &[[f32; N]]) -> Result<(), String> {
+    match values.iter().position(|v| v.iter().any(|x| !x.is_finite())) {
+        Some(vertex) => Err(format!(
+            "vertex {vertex} has a non-finite {name} (NaN or infinity); re-export the model"
+        )),
+        None => Ok(()),
+    }
 }
 
 fn read_material(material: &gltf::Material, images: &[gltf::image::Data]) -> GltfMaterial {
@@ -949,5 +1208,189 @@ mod tests {
         )
         .unwrap();
         assert_eq!(by_node[0].transform, primitive.transform);
+    }
+
+    #[test]
+    fn slices_load_like_files() {
+        let mut builder = Builder::default();
+        let extra = hierarchy(&mut builder, false);
+        let name = Path::new("memory/model.glb");
+        let bytes = glb(&builder.document(None, extra.clone()), &builder.bin);
+        let from_glb = load_gltf_slice(&bytes, name, &GltfSelection::default()).unwrap();
+        let json = serde_json::to_vec(&builder.document(Some(builder.data_uri()), extra)).unwrap();
+        let from_json = load_gltf_slice(&json, name, &GltfSelection::default()).unwrap();
+        assert_eq!(from_glb.len(), 2);
+        for (a, b) in from_glb.iter().zip(&from_json) {
+            assert_eq!(a.mesh, b.mesh);
+            assert_eq!(a.transform, b.transform);
+        }
+        let error = load_gltf_slice(b"not a model", name, &GltfSelection::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.starts_with("memory/model.glb: cannot import"),
+            "{error}"
+        );
+    }
+
+    #[test]
+    fn accessor_counts_are_limited_before_reading() {
+        // A sparse accessor without a buffer view reads as zeros but for the listed elements,
+        // so a few bytes of JSON can claim any number of vertices.
+        let mut builder = Builder::default();
+        let mut attributes = builder.quad_attributes(true, false);
+        let count = MAX_PRIMITIVE_VERTICES + 1;
+        // glTF refuses an accessor with no data at all, but a sparse one needs only its
+        // replaced elements: one here.
+        let indices = builder.view(&0u32.to_le_bytes());
+        let values = builder.view(&[0u8; 12]);
+        builder.accessors.push(json!({
+            "componentType": 5126, "count": count, "type": "VEC3",
+            "min": [0.0, 0.0, 0.0], "max": [0.0, 0.0, 0.0],
+            "sparse": {
+                "count": 1,
+                "indices": { "bufferView": indices, "componentType": 5125 },
+                "values": { "bufferView": values }
+            }
+        }));
+        attributes["POSITION"] = json!(builder.accessors.len() - 1);
+        let extra = json!({
+            "nodes": [{ "mesh": 0 }],
+            "meshes": [{ "name": "Huge", "primitives": [{ "attributes": attributes }] }],
+        });
+        let bytes = glb(&builder.document(None, extra), &builder.bin);
+        let error = load_gltf_slice(&bytes, Path::new("huge.glb"), &GltfSelection::default())
+            .unwrap_err()
+            .to_string();
+        assert!(error.contains("mesh `Huge`, primitive 0"), "{error}");
+        assert!(error.contains("16777217 vertices"), "{error}");
+        assert!(error.contains("limit of 16777216"), "{error}");
+    }
+
+    #[test]
+    fn images_larger_than_a_texture_are_refused() {
+        let mut png = Vec::new();
+        image::RgbaImage::new(MAX_TEXTURE_DIMENSION + 1, 1)
+            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .unwrap();
+        let mut builder = Builder::default();
+        let attributes = builder.quad_attributes(true, false);
+        let extra = json!({
+            "nodes": [{ "mesh": 0 }],
+            "meshes": [{ "primitives": [{ "attributes": attributes, "material": 0 }] }],
+            "materials": [{ "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 } } }],
+            "textures": [{ "source": 0 }],
+            "images": [{ "name": "wide", "uri": format!("data:image/png;base64,{}", base64(&png)) }],
+        });
+        let json = serde_json::to_vec(&builder.document(Some(builder.data_uri()), extra)).unwrap();
+        let error = load_gltf_slice(&json, Path::new("wide.gltf"), &GltfSelection::default())
+            .unwrap_err()
+            .to_string();
+        assert!(error.contains("image `wide` is 8193x1 pixels"), "{error}");
+    }
+
+    /// Fuzzing finding (gltf target): a GLB header with a total length of 0 made the gltf
+    /// crate subtract 12 from it, an overflow panic with overflow checks on. The 12-byte input
+    /// is the minimised crash.
+    #[test]
+    fn glb_header_length_shorter_than_the_header() {
+        let bytes = include_bytes!("../tests/data/fuzz/glb_length_underflow.glb");
+        let error = load_gltf_slice(bytes, Path::new("short.glb"), &GltfSelection::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("total length of 0 bytes, but the file has 12"),
+            "{error}"
+        );
+        // The same bytes from a file.
+        let path =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fuzz/glb_length_underflow.glb");
+        let error = load_gltf(&path, &GltfSelection::default())
+            .unwrap_err()
+            .to_string();
+        assert!(error.contains("total length of 0 bytes"), "{error}");
+        // A length past the end of the file is refused the same way.
+        let mut long = bytes.to_vec();
+        long[8..12].copy_from_slice(&100u32.to_le_bytes());
+        let error = load_gltf_slice(&long, Path::new("long.glb"), &GltfSelection::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("total length of 100 bytes, but the file has 12"),
+            "{error}"
+        );
+    }
+
+    /// Fuzzing findings (gltf target): documents the gltf crate panics on, in `gltf::import` as
+    /// well as in slices. Each file is the hand-minimised crash input; each is read from memory
+    /// and from disk.
+    #[test]
+    fn documents_the_gltf_crate_panics_on() {
+        let cases = [
+            ("image_without_source.gltf", "image 0 has neither a `uri` nor a `bufferView`"),
+            (
+                "image_view_without_mime_type.gltf",
+                "image 0 is stored in a buffer view but has no `mimeType`",
+            ),
+            (
+                "position_accessor_missing.gltf",
+                "mesh `mesh0`, primitive 0: POSITION refers to accessor 0, but the file has 0 accessors",
+            ),
+        ];
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fuzz");
+        for (file, expected) in cases {
+            let path = dir.join(file);
+            let bytes = std::fs::read(&path).unwrap();
+            let error = load_gltf_slice(&bytes, Path::new(file), &GltfSelection::default())
+                .unwrap_err()
+                .to_string();
+            assert!(error.contains(expected), "{file}: {error}");
+            let error = load_gltf(&path, &GltfSelection::default())
+                .unwrap_err()
+                .to_string();
+            assert!(error.contains(expected), "{file} from disk: {error}");
+        }
+    }
+
+    /// Fuzzing finding (gltf target): a NaN position made MikkTSpace's vertex merge loop
+    /// forever. The input is the fuzzer's (a 784-byte GLB, one float of a seed turned NaN).
+    #[test]
+    fn non_finite_vertices_are_refused_before_tangent_generation() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/data/fuzz/nan_position_mikktspace_hang.glb");
+        let error = load_gltf(&path, &GltfSelection::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("has a non-finite POSITION (NaN or infinity)"),
+            "{error}"
+        );
+        // The same for each stream, built here.
+        for attribute in ["NORMAL", "TEXCOORD_0"] {
+            let mut builder = Builder::default();
+            let mut attributes = builder.quad_attributes(true, false);
+            attributes[attribute] = json!(match attribute {
+                "NORMAL" => builder.floats(&[
+                    [0.0, 0.0, 1.0],
+                    [f32::INFINITY, 0.0, 1.0],
+                    [0.0, 0.0, 1.0],
+                    [0.0, 0.0, 1.0]
+                ]),
+                _ => builder.floats(&[[0.0, 0.0], [1.0, 0.0], [f32::NAN, 1.0], [0.0, 1.0]]),
+            });
+            let indices = builder.quad_indices();
+            let extra = json!({
+                "nodes": [{ "mesh": 0 }],
+                "meshes": [{ "primitives": [{ "attributes": attributes, "indices": indices }] }],
+            });
+            let bytes = glb(&builder.document(None, extra), &builder.bin);
+            let error = load_gltf_slice(&bytes, Path::new("m.glb"), &GltfSelection::default())
+                .unwrap_err()
+                .to_string();
+            assert!(
+                error.contains(&format!("has a non-finite {attribute}")),
+                "{error}"
+            );
+        }
     }
 }

@@ -599,7 +599,20 @@ pub fn node_settings(node: &Node, ty: &str) -> Settings {
                 )),
             }
         }
-        _ => {}
+        other => {
+            // A node type with settings whose Unity fields are not read yet (nodes added to
+            // Penumbra after this table): import it, but say its settings are the defaults.
+            let settings: Vec<&str> = penumbra_graph::nodes::choices(other)
+                .iter()
+                .map(|(key, _)| *key)
+                .collect();
+            if !settings.is_empty() {
+                s.approx(format!(
+                    "its settings ({}) are not read from the Unity file yet; Penumbra's defaults are used",
+                    settings.join(", ")
+                ));
+            }
+        }
     }
     s
 }
