@@ -21,9 +21,9 @@ fn float_image(renderer: &Renderer, res: &SceneResources) -> Vec<f32> {
     }
 }
 
-/// A copy of examples/graphs/cel with the gloss Multiply's constant B changed: only the
-/// ForwardLit pass's WGSL changes (the specular exponent), not the ShadowCaster's.
-fn cel_with_gloss(gloss: f64) -> PathBuf {
+/// A copy of examples/graphs/cel in a temporary folder, so a test can edit it in place (an
+/// edited graph keeps its path, as in the editor).
+fn cel_copy() -> PathBuf {
     let source = repo().join("examples/graphs/cel");
     let dir = std::env::temp_dir().join(format!("penumbra-renderer-cel-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -32,9 +32,14 @@ fn cel_with_gloss(gloss: f64) -> PathBuf {
         let entry = entry.unwrap();
         std::fs::copy(entry.path(), dir.join(entry.file_name())).unwrap();
     }
-    let path = dir.join("cel.graph.json");
+    dir.join("cel.graph.json")
+}
+
+/// Sets the cel graph's gloss Multiply constant B: only the ForwardLit pass's WGSL changes (the
+/// specular exponent), not the ShadowCaster's.
+fn set_gloss(path: &Path, gloss: f64) {
     let mut graph: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
     let gloss_node = graph["nodes"]
         .as_array_mut()
         .unwrap()
@@ -42,14 +47,19 @@ fn cel_with_gloss(gloss: f64) -> PathBuf {
         .find(|n| n["id"] == "gloss")
         .expect("the cel graph has a gloss node");
     gloss_node["inputs"]["B"] = serde_json::json!(gloss);
-    std::fs::write(&path, serde_json::to_string_pretty(&graph).unwrap()).unwrap();
-    path
+    std::fs::write(path, serde_json::to_string_pretty(&graph).unwrap()).unwrap();
 }
 
 #[test]
 fn a_warm_renderer_rewrites_values_and_builds_only_the_changed_pipeline() {
     let mut renderer = Renderer::new(gpu());
-    let scene = penumbra_scene::Scene::load(&repo().join("examples/scenes/demo.scene.toml"))
+    // The demo with its cel materials reading a copy of the graph that the test edits later.
+    let cel = cel_copy();
+    let scene_path = repo().join("examples/scenes/demo.scene.toml");
+    let text = std::fs::read_to_string(&scene_path)
+        .unwrap()
+        .replace("\"../graphs/cel/cel.graph.json\"", &format!("{:?}", cel.display().to_string()));
+    let scene = penumbra_scene::Scene::parse(&text, Some(&scene_path))
         .unwrap_or_else(|e| panic!("{e}"));
     let prepared = penumbra_assets::prepare(scene).unwrap_or_else(|e| panic!("{e}"));
     let options = RenderOptions {
@@ -122,9 +132,9 @@ fn a_warm_renderer_rewrites_values_and_builds_only_the_changed_pipeline() {
         .iter()
         .position(|m| m.material.name == "red")
         .expect("the demo has a `red` material");
-    let edited =
-        penumbra_assets::load_shader(&penumbra_scene::ShaderRef::Graph(cel_with_gloss(20.0)))
-            .unwrap_or_else(|e| panic!("{e}"));
+    set_gloss(&cel, 20.0);
+    let edited = penumbra_assets::load_shader(&penumbra_scene::ShaderRef::Graph(cel.clone()))
+        .unwrap_or_else(|e| panic!("{e}"));
     renderer.set_material_shader(&mut res, red, edited).unwrap();
     renderer.render(&mut res);
     let regraphed = float_image(&renderer, &res);

@@ -1,8 +1,13 @@
 //! The second-generation renderer (long-lived Renderer, passes, instanced object data) against
-//! EXRs the first generation rendered before the change (tests/data/before, 320x180): the demo
-//! (cel graph and my_lit materials, soft cascaded shadows), the reference scene (10x10 spheres,
-//! 4 cascades) and reference_many (1000 spheres, heavily instanced). Every channel of every
-//! pixel must match within 1/255.
+//! EXRs the first generation rendered before the change (tests/data/before, 320x180): the
+//! reference scene (10x10 spheres, 4 cascades) and reference_many (1000 spheres, heavily
+//! instanced), and the demo (cel graph and my_lit materials, soft cascaded shadows). Every
+//! channel of every pixel must match within 1/255.
+//!
+//! demo.exr matched the first generation too, until the node library adopted Unity's desktop
+//! UnpackNormal (x, y = rg * 2 - 1, z rebuilt) and an exact float `bump` default (docs/nodes.md):
+//! a documented fix that moves the cel shading of normal-mapped surfaces. It was rendered again
+//! after that fix, with the second-generation renderer, and now guards it.
 
 mod common;
 
