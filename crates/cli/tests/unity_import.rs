@@ -7,18 +7,16 @@ use std::path::{Path, PathBuf};
 
 use common::{penumbra, repo, temp_dir, text};
 
-/// `<repo>/../shared/unity-graphs`, or one folder further up (a worktree under `<root>/wt/`).
+/// The Unity fixtures, copied into the repository (tests/data/unity-graphs, MIT, with their
+/// licences) from the workplace's shared folder so a clean clone tests them.
 fn fixtures() -> PathBuf {
-    for up in ["../shared/unity-graphs", "../../shared/unity-graphs"] {
-        let p = repo().join(up);
-        if p.is_dir() {
-            return p;
-        }
-    }
-    panic!(
+    let p = repo().join("tests/data/unity-graphs");
+    assert!(
+        p.is_dir(),
         "the Unity fixtures are missing: expected {}",
-        repo().join("../shared/unity-graphs").display()
+        p.display()
     );
+    p
 }
 
 fn copy_tree(from: &Path, to: &Path) {
@@ -40,7 +38,8 @@ fn the_seed_graph_imports_with_a_report_and_passes_graph_check() {
     copy_tree(&fixtures().join("cel-shading-urp"), &project);
     // Textures: the seed's ramp where LightingRamp.png.meta says; a stand-in file for the
     // albedo (.tif, which the report says Penumbra cannot load).
-    let ramp = fixtures().join("../assets/ramps/lighting_ramp.png");
+    // (examples/graphs/cel/lighting_ramp.png is the seed's ramp, byte for byte.)
+    let ramp = repo().join("examples/graphs/cel/lighting_ramp.png");
     std::fs::copy(&ramp, project.join("Assets/Textures/LightingRamp.png")).unwrap();
     std::fs::copy(
         &ramp,
@@ -174,7 +173,8 @@ fn the_imported_seed_renders_like_the_hand_made_cel_graph() {
     let dir = temp_dir("unity", "render");
     let project = dir.join("cel-shading-urp");
     copy_tree(&fixtures().join("cel-shading-urp"), &project);
-    let ramp = fixtures().join("../assets/ramps/lighting_ramp.png");
+    // (examples/graphs/cel/lighting_ramp.png is the seed's ramp, byte for byte.)
+    let ramp = repo().join("examples/graphs/cel/lighting_ramp.png");
     std::fs::copy(&ramp, project.join("Assets/Textures/LightingRamp.png")).unwrap();
     // The albedo default must exist for the graph to load; the scenes bind white instead.
     std::fs::copy(

@@ -1,24 +1,22 @@
-//! Every Unity fixture in `<repo>/../shared/unity-graphs` imports, and the imported graphs
+//! Every Unity fixture in `<repo>/tests/data/unity-graphs` imports, and the imported graphs
 //! resolve in penumbra-graph except for the placeholders the report lists.
 
 use std::path::{Path, PathBuf};
 
 use penumbra_unity_import::{import, ImportOptions, Outcome};
 
-/// `<repo>/../shared/unity-graphs` (the main checkout's layout), or one folder further up
-/// (a worktree under `<root>/wt/`).
+/// The Unity fixtures, copied into the repository (tests/data/unity-graphs, MIT, with their
+/// licences) from the workplace's shared folder so a clean clone tests them.
 fn fixtures() -> PathBuf {
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    for up in ["../shared/unity-graphs", "../../shared/unity-graphs"] {
-        let p = repo.join(up);
-        if p.is_dir() {
-            return p;
-        }
-    }
-    panic!(
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join("tests/data/unity-graphs");
+    assert!(
+        p.is_dir(),
         "the Unity fixtures are missing: expected {}",
-        repo.join("../shared/unity-graphs").display()
+        p.display()
     );
+    p
 }
 
 fn temp(name: &str) -> PathBuf {
@@ -146,7 +144,8 @@ fn the_seed_cel_graph_imports_and_passes_graph_check_with_the_lighting_wgsl() {
     // The fixture has the textures' .meta files only: put the seed's ramp where the meta says,
     // and a stand-in for the albedo (graph check needs the file to exist; the report warns
     // that Penumbra cannot load a .tif).
-    let ramp = fixtures().join("../assets/ramps/lighting_ramp.png");
+    // examples/graphs/cel/lighting_ramp.png is the seed's ramp, byte for byte.
+    let ramp = fixtures().join("../../../examples/graphs/cel/lighting_ramp.png");
     std::fs::copy(&ramp, project.join("Assets/Textures/LightingRamp.png")).unwrap();
     let albedo = project.join("Assets/ExampleAssets/Textures/Props/Jigsaw/Jigsaw_Albedo.tif");
     std::fs::copy(&ramp, &albedo).unwrap();
@@ -353,7 +352,8 @@ fn map_known_functions_turns_the_seed_lighting_helper_into_the_main_light_node()
     let dir = temp("known");
     let project = dir.join("cel-shading-urp");
     copy_tree(&fixtures().join("cel-shading-urp"), &project);
-    let ramp = fixtures().join("../assets/ramps/lighting_ramp.png");
+    // examples/graphs/cel/lighting_ramp.png is the seed's ramp, byte for byte.
+    let ramp = fixtures().join("../../../examples/graphs/cel/lighting_ramp.png");
     std::fs::copy(&ramp, project.join("Assets/Textures/LightingRamp.png")).unwrap();
     std::fs::copy(
         &ramp,
