@@ -612,8 +612,22 @@ impl Renderer {
                 let _ = replacement.enable_keyword(keyword);
             }
         }
-        let shader_index = res.prepared.shaders.len();
-        res.prepared.shaders.push(shader);
+        // Replace the old shader in place when no other material uses it, so an editor swapping
+        // a preview's shader on every edit does not grow the scene's shader list.
+        let old_index = res.prepared.materials[material].shader;
+        let shared = res
+            .prepared
+            .materials
+            .iter()
+            .enumerate()
+            .any(|(i, m)| i != material && m.shader == old_index);
+        let shader_index = if shared {
+            res.prepared.shaders.push(shader);
+            res.prepared.shaders.len() - 1
+        } else {
+            res.prepared.shaders[old_index] = shader;
+            old_index
+        };
         res.prepared.materials[material] = penumbra_shader::PreparedMaterial {
             material: replacement,
             shader: shader_index,
