@@ -1,11 +1,11 @@
 // The side panels: blackboard (properties and keywords), inspector (node and graph settings),
 // main preview, problems, and the generated code.
 
-import { useEffect, useMemo, useState } from "react";
+import { useEffect, useMemo, useRef, useState } from "react";
 import { api, CompileResult, Json, Keyword, Property, previewUrl } from "./api";
 import { ColorField, NumberField, ValueFields } from "./GraphNode";
-import { edit, joinPath, relativePath, toast, useEditor } from "./store";
-import { previewsNow } from "./sync";
+import { DEFAULT_VIEW, edit, joinPath, MainView, relativePath, toast, useEditor } from "./store";
+import { mainPreviewNow, previewsNow } from "./sync";
 
 const PROPERTY_TYPES = ["float", "color", "vector2", "vector3", "vector4", "texture2d", "sampler"];
 
@@ -451,22 +451,145 @@ function GraphSettings() {
   );
 }
 
+/** The default preview light's [azimuth, elevation] (penumbra_render::default_preview_light:
+ * travelling along (-0.4, -0.6, -0.7)). */
+const DEFAULT_LIGHT: [number, number] = [
+  Math.round((Math.atan2(0.4, 0.7) * 180) / Math.PI),
+  Math.round((Math.asin(0.6 / Math.hypot(0.4, 0.6, 0.7)) * 180) / Math.PI),
+];
+
 export function MainPreview() {
   const main = useEditor((s) => s.main);
   const doc = useEditor((s) => s.doc);
   const mesh = useEditor((s) => s.mainMesh);
+  const model = useEditor((s) => s.mainModel);
+  const view = useEditor((s) => s.mainView);
+  const light = useEditor((s) => s.mainLight);
+  const models = useEditor((s) => s.project?.meshes ?? []);
   const chosen = useEditor((s) => s.mainKeywords);
   const nodeMesh = useEditor((s) => s.nodeMesh);
+  const drag = useRef<{ x: number; y: number } | null>(null);
+  const viewRef = useRef<HTMLDivElement>(null);
+  const hasView = !!doc && doc.kind !== "subgraph";
+  useEffect(() => {
+    const el = viewRef.current;
+    if (!el) return;
+    // A native listener: React's wheel handlers are passive, and the panel must not scroll.
+    const onWheel = (e: WheelEvent) => {
+      e.preventDefault();
+      const v = useEditor.getState().mainView;
+      const zoom = Math.max(0.1, Math.min(10, v.zoom * Math.exp(-e.deltaY * 0.0015)));
+      useEditor.setState({ mainView: { ...v, zoom: Math.round(zoom * 1000) / 1000 } });
+      mainPreviewNow();
+    };
+    el.addEventListener("wheel", onWheel, { passive: false });
+    return () => el.removeEventListener("wheel", onWheel);
+  }, [hasView]);
   if (!doc || doc.kind === "subgraph") return null;
   const keywords = doc.keywords ?? [];
   const enabled = chosen ?? keywords.filter((k) => k.default).map((k) => k.reference);
+  const setView = (v: MainView) => {
+    useEditor.setState({ mainView: v });
+    mainPreviewNow();
+  };
+  const [az, el] = light ?? DEFAULT_LIGHT;
+  const setLight = (l: [number, number] | null) => {
+    useEditor.setState({ mainLight: l });
+    mainPreviewNow();
+  };
+  const meshValue = model ? `model:${model}` : mesh;
   return (
     <div className="panel main-preview">
       <div className="section-head">
         <span>Main preview</span>
-        <Select value={mesh} options={["sphere", "cube", "quad", "plane"]} onChange={(v) => { useEditor.setState({ mainMesh: v }); previewsNow(); }} />
+        <select
+          className="main-mesh"
+          value={meshValue}
+          onChange={(e) => {
+            const v = e.target.value;
+            if (v.startsWith("model:")) useEditor.setState({ mainModel: v.slice(6) });
+            else useEditor.setState({ mainMesh: v, mainModel: null });
+            mainPreviewNow();
+          }}
+        >
+          {["sphere", "cube", "quad", "plane"].map((m) => (
+            <option key={m} value={m}>
+              {m}
+            </option>
+          ))}
+          {models.map((m) => (
+            <option key={m} value={`model:${m}`}>
+              {m.split("/").pop()}
+            </option>
+          ))}
+        </select>
       </div>
-      {main?.key ? <img src={previewUrl(main.key)} width={256} height={256} alt="main preview" className="main-img" /> : <div className="preview none big">{main?.error ?? "…"}</div>}
+      <div
+        className="main-view"
+        ref={viewRef}
+        title="drag to orbit, wheel to zoom, double-click to reset"
+        onPointerDown={(e) => {
+          (e.currentTarget as HTMLElement).setPointerCapture?.(e.pointerId);
+          drag.current = { x: e.clientX, y: e.clientY };
+          e.preventDefault();
+        }}
+        onPointerMove={(e) => {
+          const from = drag.current;
+          if (!from) return;
+          const dx = e.clientX - from.x;
+          const dy = e.clientY - from.y;
+          if (dx === 0 && dy === 0) return;
+          drag.current = { x: e.clientX, y: e.clientY };
+          // Grabbing the model: dragging right turns it right (the camera orbits left), and
+          // dragging down shows its top (the camera orbits up).
+          const v = useEditor.getState().mainView;
+          const yaw = ((((v.yaw - dx * 0.5 + 180) % 360) + 360) % 360) - 180;
+          const pitch = Math.max(-180, Math.min(180, v.pitch + dy * 0.5));
+          setView({ ...v, yaw, pitch });
+        }}
+        onPointerUp={() => (drag.current = null)}
+        onPointerCancel={() => (drag.current = null)}
+        onDoubleClick={() => setView(DEFAULT_VIEW)}
+      >
+        {main?.key ? (
+          <img src={previewUrl(main.key)} width={256} height={256} alt="main preview" className="main-img" draggable={false} />
+        ) : (
+          <div className="preview none big">{main?.error ?? "…"}</div>
+        )}
+      </div>
+      <div className="muted small">
+        yaw {Math.round(view.yaw)}° · pitch {Math.round(view.pitch)}° · zoom {view.zoom.toFixed(2)}
+        {(view.yaw !== 0 || view.pitch !== 0 || view.zoom !== 1) && (
+          <button className="tiny" onClick={() => setView(DEFAULT_VIEW)} title="the default view">
+            reset
+          </button>
+        )}
+      </div>
+      <Row label="light azimuth">
+        <input
+          type="range"
+          className="light-azimuth"
+          min={-180}
+          max={180}
+          value={az}
+          onChange={(e) => setLight([Number(e.target.value), el])}
+        />
+      </Row>
+      <Row label="light elevation">
+        <input
+          type="range"
+          className="light-elevation"
+          min={-90}
+          max={90}
+          value={el}
+          onChange={(e) => setLight([az, Number(e.target.value)])}
+        />
+      </Row>
+      {light && (
+        <button className="tiny" onClick={() => setLight(null)}>
+          default light
+        </button>
+      )}
       {keywords.map((k) => (
         <label key={k.reference} className="row">
           <input
@@ -475,7 +598,7 @@ export function MainPreview() {
             onChange={(e) => {
               const next = e.target.checked ? [...enabled, k.reference] : enabled.filter((x) => x !== k.reference);
               useEditor.setState({ mainKeywords: next });
-              previewsNow();
+              mainPreviewNow();
             }}
           />
           <span>{k.name}</span>

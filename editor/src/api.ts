@@ -222,6 +222,15 @@ export interface PreviewSlot {
   compile_ms: number;
 }
 
+/** The main preview's view (`main_view` of POST /api/previews; ViewRequest in api.rs). */
+export interface ViewRequest {
+  yaw: number;
+  pitch: number;
+  zoom: number;
+  /** The direction the light travels, world space; absent for the default light. */
+  light?: [number, number, number];
+}
+
 export interface PreviewsResult {
   nodes: { [id: string]: PreviewSlot };
   main: PreviewSlot | null;
@@ -299,7 +308,16 @@ export const api = {
   previews: (
     path: string,
     doc: GraphDoc,
-    options: { mesh?: string | null; main_mesh?: string; size?: number; keywords?: string[]; priority?: string[] },
+    options: {
+      mesh?: string | null;
+      main_mesh?: string;
+      main_model?: string;
+      main_view?: ViewRequest;
+      size?: number;
+      nodes?: string[];
+      keywords?: string[];
+      priority?: string[];
+    },
   ) => call<PreviewsResult>("POST", "/api/previews", { path, doc, ...options }),
   save: (path: string, doc: GraphDoc, base_version: string | null, force = false) =>
     call<Saved>("POST", "/api/save", { path, doc, base_version, force }),

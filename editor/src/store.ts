@@ -22,6 +22,14 @@ export interface Crumb {
   savedJson: string;
 }
 
+export interface MainView {
+  yaw: number;
+  pitch: number;
+  zoom: number;
+}
+
+export const DEFAULT_VIEW: MainView = { yaw: 0, pitch: 0, zoom: 1 };
+
 export interface Toast {
   text: string;
   kind: "info" | "error";
@@ -50,6 +58,13 @@ export interface EditorState {
   conflict: Conflict | null;
   nodeMesh: string | null;
   mainMesh: string;
+  /** A glTF file of the project the main preview is drawn on instead of `mainMesh`. */
+  mainModel: string | null;
+  /** The main preview's camera: degrees orbited right/up from the default view, and zoom. */
+  mainView: MainView;
+  /** The main preview light's [azimuth, elevation] in degrees (where it shines from), or null
+   * for the default light. */
+  mainLight: [number, number] | null;
   mainKeywords: string[] | null;
   dragging: { [id: string]: [number, number] };
   loadError: string | null;
@@ -76,6 +91,9 @@ export const useEditor = create<EditorState>()(
       conflict: null,
       nodeMesh: null,
       mainMesh: "sphere",
+      mainModel: null,
+      mainView: DEFAULT_VIEW,
+      mainLight: null,
       mainKeywords: null,
       dragging: {},
       loadError: null,

@@ -1,8 +1,8 @@
 // Keeps the server's view in step with the document: previews right after each edit, the
 // check (errors, warnings, resolved port types) shortly after, and the server's events.
 
-import { api, GraphDoc, ServerEvent } from "./api";
-import { isDirty, openGraph, toast, useEditor } from "./store";
+import { api, GraphDoc, ServerEvent, ViewRequest } from "./api";
+import { EditorState, isDirty, openGraph, toast, useEditor } from "./store";
 
 let previewSeq = 0;
 let checkSeq = 0;
@@ -15,14 +15,33 @@ export const timings: { requested: Map<string, number>; draw: Map<string, number
   draw: new Map(),
 };
 
+/** The direction a light travels when it shines from azimuth `az` (degrees from +Z towards
+ * +X) and elevation `el` (degrees above the horizon). */
+export function lightDirection(az: number, el: number): [number, number, number] {
+  const a = (az * Math.PI) / 180;
+  const e = (el * Math.PI) / 180;
+  return [-Math.cos(e) * Math.sin(a), -Math.sin(e), -Math.cos(e) * Math.cos(a)];
+}
+
+/** The main preview's part of a previews request. */
+function mainOptions(s: EditorState): { main_mesh: string; main_model?: string; main_view: ViewRequest; keywords?: string[] } {
+  const view: ViewRequest = { ...s.mainView };
+  if (s.mainLight) view.light = lightDirection(s.mainLight[0], s.mainLight[1]);
+  return {
+    main_mesh: s.mainMesh,
+    main_model: s.mainModel ?? undefined,
+    main_view: view,
+    keywords: s.mainKeywords ?? undefined,
+  };
+}
+
 async function refreshPreviews(path: string, doc: GraphDoc): Promise<void> {
   const seq = ++previewSeq;
   const s = useEditor.getState();
   try {
     const result = await api.previews(path, doc, {
       mesh: s.nodeMesh,
-      main_mesh: s.mainMesh,
-      keywords: s.mainKeywords ?? undefined,
+      ...mainOptions(s),
       priority: [...s.edited, ...s.selection],
     });
     if (seq !== previewSeq) return;
@@ -48,6 +67,35 @@ async function refreshCheck(path: string, doc: GraphDoc, validate = true): Promi
   } catch (e) {
     if (seq === checkSeq) toast(e instanceof Error ? e.message : String(e), "error");
   }
+}
+
+let mainInFlight = false;
+let mainAgain = false;
+
+/** Re-requests the main preview only (orbit, zoom, light, mesh): one request at a time, and
+ * the latest view when it returns, so a drag never queues a backlog of images. */
+export function mainPreviewNow(): void {
+  if (mainInFlight) {
+    mainAgain = true;
+    return;
+  }
+  const s = useEditor.getState();
+  if (!s.path || !s.doc) return;
+  mainInFlight = true;
+  const doc = s.doc;
+  api
+    .previews(s.path, doc, { nodes: [], ...mainOptions(s) })
+    .then((result) => {
+      if (useEditor.getState().doc === doc) useEditor.setState({ main: result.main });
+    })
+    .catch((e: unknown) => toast(e instanceof Error ? e.message : String(e), "error"))
+    .finally(() => {
+      mainInFlight = false;
+      if (mainAgain) {
+        mainAgain = false;
+        mainPreviewNow();
+      }
+    });
 }
 
 /** Re-requests the previews now (mesh or keyword changes). */
@@ -88,7 +136,7 @@ function onFileChanged(path: string, version: string | null): void {
   const s = useEditor.getState();
   if (path !== s.path || version === s.version || version === null) {
     // Sub graphs and custom-function files feed this graph's previews and check.
-    if (s.path && s.doc && path !== s.path && /\.(json|wgsl)$/.test(path)) {
+    if (s.path && s.doc && path !== s.path && /\.(json|wgsl|png|jpg|exr|gltf|glb|bin)$/.test(path)) {
       void refreshPreviews(s.path, s.doc);
       void refreshCheck(s.path, s.doc);
     }

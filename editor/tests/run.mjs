@@ -1,17 +1,27 @@
 // The editor in a real browser (Debian's chromium, headless, through playwright-core): open the
 // cel graph, count nodes and edges, add a node through the search, wire it, change a constant
 // and see the preview change, undo, refuse an invalid connection, save and check the file with
-// `penumbra graph check`, compare a preview with `penumbra graph preview --node`, and no
-// console errors. Saves the screenshot docs/editor.png.
+// `penumbra graph check`, compare a preview with `penumbra graph preview --node`, copy and
+// paste, the colour picker, the main preview's orbit, zoom, meshes, glTF model and light, the
+// warning before leaving with unsaved changes, and no console errors.
+//
+// Screenshots go to a temporary folder (printed); PENUMBRA_UPDATE_SCREENSHOTS=1 writes them
+// to docs/editor.png and docs/editor-detail.png instead, so a test run leaves the tree clean.
 
 import assert from "node:assert/strict";
-import { readFileSync, writeFileSync, mkdirSync } from "node:fs";
+import { cpSync, mkdtempSync, readFileSync, writeFileSync, mkdirSync } from "node:fs";
+import { tmpdir } from "node:os";
 import path from "node:path";
 import { celProject, cli, launchBrowser, penumbraBinary, repo, startEditor, waitForPreviews } from "./harness.mjs";
 
 const bin = penumbraBinary();
 const dir = celProject();
+// A glTF model in the project, for the main preview.
+cpSync(path.join(repo, "assets/models"), path.join(dir, "cel/models"), { recursive: true });
 const graphFile = path.join(dir, "cel/cel.graph.json");
+const shots = process.env.PENUMBRA_UPDATE_SCREENSHOTS
+  ? path.join(repo, "docs")
+  : mkdtempSync(path.join(tmpdir(), "penumbra-editor-shots-"));
 const { child, url } = await startEditor(dir, bin);
 const browser = await launchBrowser();
 const consoleErrors = [];
@@ -42,8 +52,8 @@ try {
   await page.keyboard.press("a");
   await page.waitForTimeout(400);
   await waitForPreviews(page);
-  mkdirSync(path.join(repo, "docs"), { recursive: true });
-  await page.screenshot({ path: path.join(repo, "docs/editor.png") });
+  mkdirSync(shots, { recursive: true });
+  await page.screenshot({ path: path.join(shots, "editor.png") });
   // A closer look: the diffuse and specular parts.
   await page.evaluate(() => window.penumbra.useEditor.setState({ selection: ["n_dot_l", "diffuse_ramp", "half_sum", "specular_ramp"] }));
   await page.locator(".canvas").focus();
@@ -51,7 +61,8 @@ try {
   await page.waitForTimeout(400);
   await page.evaluate(() => window.penumbra.useEditor.setState({ selection: [] }));
   await waitForPreviews(page);
-  await page.screenshot({ path: path.join(repo, "docs/editor-detail.png") });
+  await page.screenshot({ path: path.join(shots, "editor-detail.png") });
+  console.log(`  screenshots in ${shots}`);
 
   const store = (expr) => page.evaluate(expr);
   const previewKey = (id) =>
@@ -224,8 +235,74 @@ try {
   await page.keyboard.press("Delete");
   await page.waitForFunction(() => !window.penumbra.useEditor.getState().doc.nodes.some((n) => n.id === "float_1"));
 
+  log("copy and paste: new ids, the same types, values and inner edges");
+  await page.evaluate(() => window.penumbra.useEditor.setState({ selection: ["smoothness", "gloss"] }));
+  await page.locator(".canvas").focus();
+  await page.keyboard.press("Control+c");
+  const nodesBeforePaste = await store(() => window.penumbra.useEditor.getState().doc.nodes.length);
+  await page.keyboard.press("Control+v");
+  await page.waitForFunction((n) => window.penumbra.useEditor.getState().doc.nodes.length === n + 2, nodesBeforePaste);
+  const pasted = await store(() => {
+    const s = window.penumbra.useEditor.getState();
+    return { selection: s.selection, nodes: s.doc.nodes.filter((n) => s.selection.includes(n.id)), edges: s.doc.edges };
+  });
+  assert.equal(pasted.selection.length, 2);
+  assert.ok(!pasted.selection.includes("gloss") && !pasted.selection.includes("smoothness"), pasted.selection.join());
+  const pastedGloss = pasted.nodes.find((n) => n.type === "Multiply");
+  const pastedSmooth = pasted.nodes.find((n) => n.type === "Property");
+  const original = await store(() => window.penumbra.useEditor.getState().doc.nodes.find((n) => n.id === "gloss"));
+  assert.deepEqual(pastedGloss.inputs, original.inputs);
+  assert.equal(pastedSmooth.property, "_Gloss");
+  assert.ok(pasted.edges.some((e) => e.from === `${pastedSmooth.id}.Out` && e.to === `${pastedGloss.id}.A`), "the edge between them");
+  await page.waitForSelector(`.react-flow__node[data-id="${pastedGloss.id}"]`);
+  // A second paste is another copy; undo removes it alone.
+  await page.keyboard.press("Control+v");
+  await page.waitForFunction((n) => window.penumbra.useEditor.getState().doc.nodes.length === n + 4, nodesBeforePaste);
+  await page.keyboard.press("Control+z");
+  await page.waitForFunction((n) => window.penumbra.useEditor.getState().doc.nodes.length === n + 2, nodesBeforePaste);
+  await page.keyboard.press("Control+z");
+  await page.waitForFunction((n) => window.penumbra.useEditor.getState().doc.nodes.length === n, nodesBeforePaste);
+
+  log("the colour picker shows sRGB and stores linear values");
+  const tint = page.locator('.bb-item[data-reference="_Tint"]');
+  await tint.locator("button.tiny").first().click();
+  const swatch = tint.locator('input[type="color"]');
+  assert.equal(await swatch.inputValue(), "#ffffff");
+  await swatch.fill("#808080");
+  await page.waitForFunction(() => {
+    const p = window.penumbra.useEditor.getState().doc.properties.find((p) => p.reference === "_Tint");
+    return Array.isArray(p.default) && p.default[0] < 0.5;
+  });
+  const tintValue = await store(() => window.penumbra.useEditor.getState().doc.properties.find((p) => p.reference === "_Tint").default);
+  // sRGB 128/255 is linear ((128/255 + 0.055) / 1.055)^2.4 = 0.21586; alpha kept.
+  for (const c of tintValue.slice(0, 3)) assert.ok(Math.abs(c - 0.21586) < 1e-4, String(tintValue));
+  assert.equal(tintValue[3], 1);
+  // A linear 0.5 in the file shows as sRGB 188 (#bcbcbc).
+  await page.evaluate(() => {
+    const s = window.penumbra.useEditor.getState();
+    const doc = structuredClone(s.doc);
+    doc.properties.find((p) => p.reference === "_Tint").default = [0.5, 0.5, 0.5, 1];
+    window.penumbra.useEditor.setState({ doc });
+  });
+  await page.waitForFunction(() => document.querySelector('.bb-item[data-reference="_Tint"] input[type="color"]').value === "#bcbcbc");
+  await page.locator(".canvas").focus();
+  await page.keyboard.press("Control+z");
+  await page.keyboard.press("Control+z");
+  await page.waitForFunction(() => document.querySelector('.bb-item[data-reference="_Tint"] input[type="color"]').value === "#ffffff");
+  await tint.locator("button.tiny").first().click();
+
   log("main preview: the keyword toggle changes the image");
   const mainKey = async () => (await page.locator("img.main-img").getAttribute("src"));
+  const mainBytes = () =>
+    page.evaluate(async () => {
+      const img = document.querySelector("img.main-img");
+      const r = await fetch(img.src);
+      return [...new Uint8Array(await r.arrayBuffer())];
+    });
+  const mainChanged = (k) => page.waitForFunction((k) => {
+    const img = document.querySelector("img.main-img");
+    return img && img.getAttribute("src") !== k && img.complete && img.naturalWidth > 0;
+  }, k);
   // Let the previews of the last edit arrive first.
   await page.waitForTimeout(1500);
   await waitForPreviews(page);
@@ -233,6 +310,76 @@ try {
   await page.locator(".main-preview label", { hasText: "Use Fresnel" }).locator("input").uncheck();
   await page.waitForFunction((k) => document.querySelector("img.main-img")?.getAttribute("src") !== k, mainBefore);
   await page.locator(".main-preview label", { hasText: "Use Fresnel" }).locator("input").check();
+  await page.waitForFunction((k) => document.querySelector("img.main-img")?.getAttribute("src") === k, mainBefore);
+
+  log("main preview: drag orbits, the wheel zooms, double-click resets");
+  await page.waitForFunction(() => document.querySelector("img.main-img")?.complete);
+  const front = await mainBytes();
+  const view = page.locator(".main-view");
+  const vb = await view.boundingBox();
+  const [cx, cy] = [Math.round(vb.x + vb.width / 2), Math.round(vb.y + vb.height / 2)];
+  await page.mouse.move(cx, cy);
+  await page.mouse.down();
+  await page.mouse.move(cx + 60, cy + 40, { steps: 4 });
+  await page.mouse.up();
+  const orbited = await store(() => window.penumbra.useEditor.getState().mainView);
+  assert.equal(orbited.yaw, -30, JSON.stringify(orbited));
+  assert.equal(orbited.pitch, 20, JSON.stringify(orbited));
+  await mainChanged(mainBefore);
+  // The latest view's image, once the requests in flight have settled.
+  await page.waitForTimeout(500);
+  await page.waitForFunction(() => document.querySelector("img.main-img")?.complete);
+  const orbitKey = await mainKey();
+  const orbitBytes = await mainBytes();
+  assert.notDeepEqual(orbitBytes, front, "the orbited image differs");
+  // Byte-identical to `penumbra graph preview --main` with the same orbit (the file saved).
+  await page.keyboard.press("Control+s");
+  await page.waitForFunction(() => !document.querySelector(".dirty"));
+  const orbitFile = path.join(dir, "main-orbit.png");
+  cli(bin, ["graph", "preview", graphFile, "--main", "--yaw", "-30", "--pitch", "20", "--size", "256", "--out", orbitFile]);
+  assert.deepEqual(orbitBytes, [...readFileSync(orbitFile)], "the CLI's orbited main preview");
+  await page.mouse.move(cx, cy);
+  await page.mouse.wheel(0, -400);
+  await page.waitForFunction(() => window.penumbra.useEditor.getState().mainView.zoom > 1.5);
+  await mainChanged(orbitKey);
+  await view.dblclick();
+  await page.waitForFunction(() => {
+    const v = window.penumbra.useEditor.getState().mainView;
+    return v.yaw === 0 && v.pitch === 0 && v.zoom === 1;
+  });
+  await page.waitForFunction((k) => document.querySelector("img.main-img")?.getAttribute("src") === k, mainBefore);
+  assert.deepEqual(await mainBytes(), front, "the default view again, from the cache");
+
+  log("main preview: the light moves; meshes and a glTF model of the project");
+  await page.locator(".light-azimuth").fill("150");
+  await mainChanged(mainBefore);
+  const lightKey = await mainKey();
+  await page.getByRole("button", { name: "default light" }).click();
+  await page.waitForFunction((k) => document.querySelector("img.main-img")?.getAttribute("src") === k, mainBefore);
+  assert.notEqual(lightKey, mainBefore);
+  await page.locator("select.main-mesh").selectOption("cube");
+  await mainChanged(mainBefore);
+  const cubeKey = await mainKey();
+  await page.locator("select.main-mesh").selectOption("model:models/demo_model.gltf");
+  await mainChanged(cubeKey);
+  const model = await page.evaluate(async () => {
+    const img = document.querySelector("img.main-img");
+    const c = document.createElement("canvas");
+    c.width = img.naturalWidth;
+    c.height = img.naturalHeight;
+    const g = c.getContext("2d");
+    g.drawImage(img, 0, 0);
+    const d = g.getImageData(0, 0, c.width, c.height).data;
+    let covered = 0;
+    for (let i = 3; i < d.length; i += 4) if (d[i] > 0) covered++;
+    return covered / (c.width * c.height);
+  });
+  // The demo model (a rounded box) covers part of the view, not all of it.
+  assert.ok(model > 0.1 && model < 0.6, `model coverage ${model}`);
+  const modelFile = path.join(dir, "main-model.png");
+  cli(bin, ["graph", "preview", graphFile, "--main", "--model", path.join(dir, "cel/models/demo_model.gltf"), "--size", "256", "--out", modelFile]);
+  assert.deepEqual(await mainBytes(), [...readFileSync(modelFile)], "the CLI's main preview of the model");
+  await page.locator("select.main-mesh").selectOption("sphere");
   await page.waitForFunction((k) => document.querySelector("img.main-img")?.getAttribute("src") === k, mainBefore);
 
   log("code panel: the selected node's lines are highlighted; GLSL export");
@@ -262,11 +409,38 @@ try {
   cli(bin, ["graph", "preview", graphFile, "--node", "n_dot_l", "--size", "128", "--out", out]);
   assert.deepEqual(await imageBytes("n_dot_l"), [...readFileSync(out)]);
 
+  log("leaving with unsaved changes asks first");
+  await frame(["float"]);
+  const leaveField = page.locator('.react-flow__node[data-id="float"] [data-port="X"] input');
+  await leaveField.fill("0.25");
+  await leaveField.press("Enter");
+  await page.waitForSelector(".dirty");
+  const dialog = new Promise((resolve) => page.once("dialog", resolve));
+  await page.close({ runBeforeUnload: true });
+  const asked = await dialog;
+  assert.equal(asked.type(), "beforeunload");
+  await asked.dismiss();
+  await page.waitForTimeout(300);
+  assert.equal(page.isClosed(), false, "dismissing keeps the page");
+  // Saved: it closes without asking.
+  await page.locator(".canvas").focus();
+  await page.keyboard.press("Control+s");
+  await page.waitForFunction(() => !document.querySelector(".dirty"));
+  let askedAgain = false;
+  page.once("dialog", (d) => {
+    askedAgain = true;
+    void d.accept();
+  });
+
   log("no console errors");
   // The one refused save above is answered 409, which chromium logs as a failed resource.
   const expected = (m) => /status of 409 \(Conflict\)/.test(m);
   assert.equal(consoleErrors.filter(expected).length, 1, "the refused save");
   assert.deepEqual(consoleErrors.filter((m) => !expected(m)), []);
+  const closed = page.waitForEvent("close", { timeout: 5000 });
+  await page.close({ runBeforeUnload: true });
+  await closed;
+  assert.equal(askedAgain, false, "a saved graph closes without asking");
   console.log("browser tests: ok");
 } catch (e) {
   console.error(`browser test failed at step "${step}"`);

@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use crate::canonical::to_canonical;
-use crate::previews::MeshChoice;
+use crate::previews::{MeshChoice, PreviewSpec};
 use crate::project::{version_of, ConfinedFiles};
 use crate::{ApiError, State, BODY_LIMIT};
 
@@ -849,11 +849,74 @@ struct PreviewRequest {
     size: Option<u32>,
     /// Only these nodes (default: every node with an output).
     nodes: Option<Vec<String>>,
+    /// A glTF file of the project (`.gltf` / `.glb`, a project path) the main preview is drawn
+    /// on instead of `main_mesh`.
+    main_model: Option<String>,
+    /// The main preview's camera orbit, zoom and light (default: the fixed view of
+    /// `penumbra graph preview`).
+    main_view: Option<ViewRequest>,
     /// Keywords enabled in the main preview (default: the graph's defaults).
     keywords: Option<Vec<String>>,
     /// Nodes to draw first (the one just edited).
     #[serde(default)]
     priority: Vec<String>,
+}
+
+/// How the main preview is looked at.
+#[derive(Deserialize, Debug, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+pub struct ViewRequest {
+    /// Degrees orbited about the world's +Y axis (positive: the camera moves to the right).
+    #[serde(default)]
+    pub yaw: f32,
+    /// Degrees orbited upwards (negative: down); the elevation stays within ±90°.
+    #[serde(default)]
+    pub pitch: f32,
+    /// Magnification, 0.1 to 10 (default 1).
+    #[serde(default = "one")]
+    pub zoom: f32,
+    /// The direction the preview light travels, world space (default: from the upper right
+    /// front).
+    #[serde(default)]
+    pub light: Option<[f32; 3]>,
+}
+
+fn one() -> f32 {
+    1.0
+}
+
+impl ViewRequest {
+    fn view(&self) -> Result<penumbra_render::PreviewView, ApiError> {
+        if !(self.yaw.is_finite() && self.pitch.is_finite()) {
+            return Err(ApiError::bad_request(
+                "`main_view.yaw` and `main_view.pitch` must be finite degrees",
+            ));
+        }
+        if !(0.1..=10.0).contains(&self.zoom) {
+            return Err(ApiError::bad_request(format!(
+                "`main_view.zoom` is {}; use 0.1 to 10",
+                self.zoom
+            )));
+        }
+        let light_direction = match self.light {
+            None => None,
+            Some(l) => {
+                let d = glam::Vec3::from(l);
+                if !d.is_finite() || d.length() < 1e-6 {
+                    return Err(ApiError::bad_request(format!(
+                        "`main_view.light` is {l:?}; give a finite, non-zero direction [x, y, z]"
+                    )));
+                }
+                Some(d)
+            }
+        };
+        Ok(penumbra_render::PreviewView {
+            yaw: self.yaw,
+            pitch: self.pitch,
+            zoom: self.zoom,
+            light_direction,
+        })
+    }
 }
 
 /// A preview's key, or why there is none.
@@ -905,14 +968,20 @@ fn previews_doc(state: &State, req: PreviewRequest) -> Result<PreviewsResult, Ap
     let mut queued = Vec::new();
     for n in order {
         let start = Instant::now();
-        // A graph with errors still previews the nodes that compile.
+        // A graph with errors still previews the nodes that compile. Constants are uniforms:
+        // an edited constant redraws with the same pipeline (crate::previews).
         let compiled = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            penumbra_graph::compile_preview(&graph, &n.id)
+            let options = penumbra_graph::PreviewOptions {
+                node: &n.id,
+                port: None,
+                keep_alpha: false,
+            };
+            penumbra_graph::compile_preview_uniforms(&graph, options).map(|u| u.compiled)
         }));
         let compile_ms = start.elapsed().as_secs_f64() * 1000.0;
         let error = match compiled {
             Ok(Ok(c)) => {
-                batch.push((c, req.mesh, size));
+                batch.push(PreviewSpec::node(c, req.mesh, size));
                 queued.push(n.id.clone());
                 None
             }
@@ -928,20 +997,45 @@ fn previews_doc(state: &State, req: PreviewRequest) -> Result<PreviewsResult, Ap
             },
         );
     }
+    let view = match &req.main_view {
+        Some(v) => v.view()?,
+        None => penumbra_render::PreviewView::default(),
+    };
+    let model = match &req.main_model {
+        None => Ok(None),
+        Some(rel) => {
+            let path = state.project.resolve(rel)?;
+            let lower = rel.to_lowercase();
+            if !(lower.ends_with(".gltf") || lower.ends_with(".glb")) {
+                Err(format!(
+                    "`{rel}` is not a glTF file; the main preview takes a .gltf or .glb file of the project"
+                ))
+            } else if !path.is_file() {
+                Err(format!("there is no file `{rel}` in the project"))
+            } else {
+                Ok(Some(path))
+            }
+        }
+    };
     let mut main = if graph.doc.kind == GraphKind::SubGraph || !resolved.errors.is_empty() {
         None
     } else {
         let start = Instant::now();
-        Some(match penumbra_graph::compile_main_preview(&graph) {
-            Ok(mut c) => {
+        let compiled = penumbra_graph::compile_main_preview_uniforms(&graph)
+            .map_err(|e| e.to_string())
+            .and_then(|u| model.map(|m| (u.compiled, m)));
+        Some(match compiled {
+            Ok((mut c, model)) => {
                 if let Some(k) = req.keywords {
                     c.default_keywords = k;
                 }
-                batch.push((
-                    c,
-                    Some(req.main_mesh.unwrap_or(MeshChoice::Sphere)),
-                    size.max(256),
-                ));
+                batch.push(PreviewSpec {
+                    compiled: c,
+                    mesh: Some(req.main_mesh.unwrap_or(MeshChoice::Sphere)),
+                    model,
+                    view,
+                    size: size.max(256),
+                });
                 PreviewSlot {
                     compile_ms: start.elapsed().as_secs_f64() * 1000.0,
                     key: None,
@@ -950,7 +1044,7 @@ fn previews_doc(state: &State, req: PreviewRequest) -> Result<PreviewsResult, Ap
             }
             Err(e) => PreviewSlot {
                 key: None,
-                error: Some(e.to_string()),
+                error: Some(e),
                 compile_ms: start.elapsed().as_secs_f64() * 1000.0,
             },
         })

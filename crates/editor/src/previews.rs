@@ -1,6 +1,13 @@
 //! Node and main previews: one long-lived GPU device on a dedicated render thread, and a cache
 //! keyed by the content that determines an image (the compiled preview shader with its
-//! material values, the mesh, the size), so an unchanged node is never rendered twice.
+//! material values, the mesh, the view, the size), so an unchanged node is never rendered twice.
+//!
+//! Previews are compiled with constants as uniforms (`penumbra_graph::compile_preview_uniforms`
+//! and `compile_main_preview_uniforms`), and every value property's default is moved out of
+//! the shader into the material's values before it reaches the renderer: the shader the
+//! renderer sees depends on the graph's structure only, so an edited constant rewrites one
+//! uniform block and draws, with no new shader, variant or pipeline. The values are the same
+//! floats the defaults held, so the images are the bytes `penumbra graph preview` writes.
 //!
 //! This is the only module that calls the renderer; switching to another preview renderer
 //! changes this file alone.
@@ -11,8 +18,14 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
+use std::path::PathBuf;
+
 use penumbra_graph::CompiledGraph;
-use penumbra_render::{GpuContext, OutputImage, OutputKind, PreviewMesh, Renderer};
+use penumbra_render::{
+    GpuContext, OutputImage, OutputKind, PreviewMesh, PreviewModel, PreviewView, Renderer,
+    RendererCounters,
+};
+use penumbra_shader::{MaterialValue, PropertyKind};
 use serde::{Deserialize, Serialize};
 use tokio::sync::broadcast;
 
@@ -70,11 +83,64 @@ enum Entry {
     Failed(String),
 }
 
+/// What a preview draws: its shader, mesh, view and size.
+#[derive(Debug, Clone)]
+pub struct PreviewSpec {
+    /// The compiled preview (node or main preview; constants as uniforms).
+    pub compiled: CompiledGraph,
+    /// The mesh (`None`: a sphere for values that depend on geometry, else a quad).
+    pub mesh: Option<MeshChoice>,
+    /// A glTF file of the project (absolute, already confined), drawn instead of `mesh`.
+    pub model: Option<PathBuf>,
+    /// Orbit, zoom and light (the main preview's; node previews keep the default).
+    pub view: PreviewView,
+    /// Pixels.
+    pub size: u32,
+}
+
+impl PreviewSpec {
+    /// A node preview: default view, the given mesh.
+    pub fn node(compiled: CompiledGraph, mesh: Option<MeshChoice>, size: u32) -> PreviewSpec {
+        PreviewSpec {
+            compiled,
+            mesh,
+            model: None,
+            view: PreviewView::default(),
+            size,
+        }
+    }
+}
+
 struct Job {
     key: String,
+    /// The shader with every value property's default zeroed (see the module docs).
     compiled: CompiledGraph,
-    mesh: Option<MeshChoice>,
+    /// Those defaults, as the material's values.
+    values: Vec<(String, MaterialValue)>,
+    model: PreviewModel,
+    view: PreviewView,
     size: u32,
+}
+
+/// Moves the defaults of the asset's value properties (float, vector, colour) into material
+/// values, zeroing them in the asset: shaders that differ only in those values become equal,
+/// so the renderer reuses their pipelines and rewrites the uniform block.
+fn split_values(compiled: &mut CompiledGraph) -> Vec<(String, MaterialValue)> {
+    let mut values = Vec::new();
+    for p in &mut compiled.asset.properties {
+        match &mut p.kind {
+            PropertyKind::Float { default, .. } => {
+                values.push((p.reference.clone(), MaterialValue::Float(*default)));
+                *default = 0.0;
+            }
+            PropertyKind::Color { default, .. } | PropertyKind::Vector { default, .. } => {
+                values.push((p.reference.clone(), MaterialValue::Vector(*default)));
+                *default = [0.0; 4];
+            }
+            PropertyKind::Texture2D { .. } | PropertyKind::Sampler { .. } => {}
+        }
+    }
+    values
 }
 
 struct Shared {
@@ -85,6 +151,8 @@ struct Shared {
     /// Bumped when a texture file of the project changes: images that sampled it are stale.
     texture_epoch: AtomicU64,
     adapter: Mutex<Option<String>>,
+    /// The renderer's counters after the last preview (pipelines built, uniform writes).
+    counters: Mutex<RendererCounters>,
 }
 
 /// The preview service.
@@ -106,6 +174,7 @@ impl Previews {
             events,
             texture_epoch: AtomicU64::new(0),
             adapter: Mutex::new(None),
+            counters: Mutex::new(RendererCounters::default()),
         });
         let thread_shared = shared.clone();
         std::thread::Builder::new()
@@ -120,20 +189,40 @@ impl Previews {
         self.shared.adapter.lock().unwrap().clone()
     }
 
-    /// Marks images that sample textures as stale (a texture file changed on disk).
+    /// What the preview renderer has built so far (pipelines, variants, uniform writes), as
+    /// of the last preview drawn: an edited constant adds a uniform write and no pipeline.
+    pub fn counters(&self) -> RendererCounters {
+        *self.shared.counters.lock().unwrap()
+    }
+
+    /// Marks images drawn from files as stale (a texture or glTF file changed on disk).
     pub fn textures_changed(&self) {
         self.shared.texture_epoch.fetch_add(1, Ordering::SeqCst);
     }
 
-    /// The content key of a preview.
-    pub fn key(&self, compiled: &CompiledGraph, mesh: Option<MeshChoice>, size: u32) -> String {
+    /// The content key of a preview whose values were split off (`split_values`).
+    fn key(
+        &self,
+        compiled: &CompiledGraph,
+        values: &[(String, MaterialValue)],
+        model: &PreviewModel,
+        view: &PreviewView,
+        size: u32,
+    ) -> String {
         let asset = format!("{:?}", compiled.asset);
+        // A glTF file's modification time: an edited model is drawn again.
+        let modified = match model {
+            PreviewModel::Gltf(path) => std::fs::metadata(path).and_then(|m| m.modified()).ok(),
+            PreviewModel::Builtin(_) => None,
+        };
         let rest = format!(
-            "{:?}|{:?}|{}|{}|{}",
+            "{:?}|{:?}|{:?}|{:?}|{:?}|{}|{}",
+            values,
             compiled.default_keywords,
-            mesh,
+            model,
+            modified,
+            view,
             size,
-            compiled.preview_3d,
             self.shared.texture_epoch.load(Ordering::SeqCst)
         );
         format!(
@@ -145,27 +234,45 @@ impl Previews {
     /// Queues previews unless their images are cached or queued; returns their keys. A batch
     /// goes ahead of the batches queued before it (the user's latest edit is drawn first), in
     /// its own order.
-    pub fn request_batch(
-        &self,
-        batch: Vec<(CompiledGraph, Option<MeshChoice>, u32)>,
-    ) -> Vec<String> {
+    pub fn request_batch(&self, batch: Vec<PreviewSpec>) -> Vec<String> {
         let mut keys = Vec::with_capacity(batch.len());
         let mut jobs = Vec::new();
+        let prepared: Vec<Job> = batch
+            .into_iter()
+            .map(|spec| {
+                let mut compiled = spec.compiled;
+                let values = split_values(&mut compiled);
+                // As `penumbra graph preview`: a sphere for values that depend on geometry,
+                // else a quad.
+                let model = match (spec.model, spec.mesh) {
+                    (Some(path), _) => PreviewModel::Gltf(path),
+                    (None, Some(choice)) => PreviewModel::Builtin(choice.mesh()),
+                    (None, None) if compiled.preview_3d => {
+                        PreviewModel::Builtin(PreviewMesh::Sphere)
+                    }
+                    (None, None) => PreviewModel::Builtin(PreviewMesh::Quad),
+                };
+                let key = self.key(&compiled, &values, &model, &spec.view, spec.size);
+                Job {
+                    key,
+                    compiled,
+                    values,
+                    model,
+                    view: spec.view,
+                    size: spec.size,
+                }
+            })
+            .collect();
         {
             let mut entries = self.shared.entries.lock().unwrap();
-            for (compiled, mesh, size) in batch {
-                let key = self.key(&compiled, mesh, size);
+            for job in prepared {
+                let key = job.key.clone();
                 if matches!(entries.get(&key), None | Some(Entry::Failed(_))) {
                     if entries.len() >= MAX_ENTRIES {
                         entries.retain(|_, e| matches!(e, Entry::Pending));
                     }
                     entries.insert(key.clone(), Entry::Pending);
-                    jobs.push(Job {
-                        key: key.clone(),
-                        compiled,
-                        mesh,
-                        size,
-                    });
+                    jobs.push(job);
                 }
                 keys.push(key);
             }
@@ -181,8 +288,8 @@ impl Previews {
     }
 
     /// Queues one preview (see [`Previews::request_batch`]); returns its key.
-    pub fn request(&self, compiled: CompiledGraph, mesh: Option<MeshChoice>, size: u32) -> String {
-        self.request_batch(vec![(compiled, mesh, size)]).remove(0)
+    pub fn request(&self, spec: PreviewSpec) -> String {
+        self.request_batch(vec![spec]).remove(0)
     }
 
     /// Whether `key` is known (cached, queued or failed).
@@ -237,7 +344,11 @@ fn render_thread(shared: Arc<Shared>) {
         };
         let start = Instant::now();
         let result = match &mut renderer {
-            Ok(renderer) => render(renderer, job.compiled, job.mesh, job.size),
+            Ok(renderer) => {
+                let result = render(renderer, &job);
+                *shared.counters.lock().unwrap() = renderer.counters();
+                result
+            }
             Err(e) => Err(e.clone()),
         };
         let draw_ms = start.elapsed().as_secs_f64() * 1000.0;
@@ -263,21 +374,17 @@ fn render_thread(shared: Arc<Shared>) {
     }
 }
 
-fn render(
-    renderer: &mut Renderer,
-    compiled: CompiledGraph,
-    mesh: Option<MeshChoice>,
-    size: u32,
-) -> Result<Vec<u8>, String> {
-    // As `penumbra graph preview`: a sphere for values that depend on geometry, else a quad.
-    let mesh = match mesh {
-        Some(choice) => choice.mesh(),
-        None if compiled.preview_3d => PreviewMesh::Sphere,
-        None => PreviewMesh::Quad,
-    };
-    let shader = penumbra_assets::loaded_graph(compiled);
+fn render(renderer: &mut Renderer, job: &Job) -> Result<Vec<u8>, String> {
+    let shader = penumbra_assets::loaded_graph(job.compiled.clone());
     let image = renderer
-        .preview(&shader, &[], mesh, size, OutputKind::Png)
+        .preview_with(
+            &shader,
+            &job.values,
+            &job.model,
+            &job.view,
+            job.size,
+            OutputKind::Png,
+        )
         .map_err(|e| e.to_string())?;
     encode_png(&image)
 }

@@ -1,6 +1,6 @@
 //! File-changed events: the project folder is watched (notify), and a change to a graph, sub
-//! graph, custom-function file or texture is pushed to the page, which reloads the graph (or,
-//! for textures, its previews).
+//! graph, custom-function file, texture or glTF model is pushed to the page, which reloads the
+//! graph (or, for textures and models, its previews).
 
 use std::path::Path;
 use std::sync::Arc;
@@ -15,14 +15,15 @@ fn interesting(path: &Path) -> bool {
         // The editor's own temporary files while saving.
         return false;
     }
-    [".json", ".wgsl", ".png", ".exr", ".jpg"]
-        .iter()
-        .any(|e| name.ends_with(e))
+    [".json", ".wgsl"].iter().any(|e| name.ends_with(e)) || is_asset(path)
 }
 
-fn is_texture(path: &Path) -> bool {
+/// A texture, or a glTF model and its buffers: images drawn from it are stale when it changes.
+fn is_asset(path: &Path) -> bool {
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
-    [".png", ".exr", ".jpg"].iter().any(|e| name.ends_with(e))
+    [".png", ".exr", ".jpg", ".gltf", ".glb", ".bin"]
+        .iter()
+        .any(|e| name.ends_with(e))
 }
 
 /// Starts watching the project; events go to `state.events`. A watcher that cannot start is
@@ -40,7 +41,7 @@ pub fn start(state: Arc<State>) {
             if !interesting(&path) || !handler_state.project.contains(&path) {
                 continue;
             }
-            if is_texture(&path) {
+            if is_asset(&path) {
                 handler_state.previews.textures_changed();
             }
             let version = std::fs::read(&path)

@@ -427,7 +427,7 @@ async fn previews_are_cached_by_content_and_match_the_cli() {
         )),
     )
     .await;
-    assert_eq!(gloss_img.status, StatusCode::OK);
+    assert_eq!(gloss_img.status, StatusCode::OK, "{}", gloss_img.error());
 
     // A graph with an error still previews the nodes that compile.
     let mut broken = doc.clone();
@@ -890,4 +890,310 @@ fn page_types_match_the_server() {
         fields(serde_json::to_value(&loaded).unwrap()),
         sorted(keys("Loaded"))
     );
+}
+
+/// Requests previews; panics unless the request is answered 200.
+async fn previews(state: &Arc<State>, req: &Value) -> Value {
+    let r = send(state, post("/api/previews", req)).await;
+    assert_eq!(
+        r.status,
+        StatusCode::OK,
+        "{}",
+        String::from_utf8_lossy(&r.bytes)
+    );
+    r.json()
+}
+
+/// The PNG of preview `key` (waits until it is drawn).
+async fn png(state: &Arc<State>, key: &Value) -> Vec<u8> {
+    let key = key.as_str().unwrap_or_else(|| panic!("no key: {key}"));
+    let r = send(state, get(&format!("/api/preview/{key}"))).await;
+    assert_eq!(
+        r.status,
+        StatusCode::OK,
+        "{}",
+        String::from_utf8_lossy(&r.bytes)
+    );
+    r.bytes
+}
+
+fn set_input(doc: &mut Value, node: &str, port: &str, value: Value) {
+    let n = doc["nodes"]
+        .as_array_mut()
+        .unwrap()
+        .iter_mut()
+        .find(|n| n["id"] == node)
+        .unwrap();
+    n["inputs"][port] = value;
+}
+
+#[tokio::test]
+async fn an_edited_constant_redraws_with_the_same_pipelines() {
+    let (dir, state) = project("uniforms");
+    let doc = load(&state, "cel/cel.graph.json").await["doc"].clone();
+    let request = |doc: &Value| json!({"path": "cel/cel.graph.json", "doc": doc, "mesh": "sphere", "size": 64, "nodes": ["gloss", "exponent"]});
+    let first = previews(&state, &request(&doc)).await;
+    let gloss_before = png(&state, &first["nodes"]["gloss"]["key"]).await;
+    png(&state, &first["nodes"]["exponent"]["key"]).await;
+    png(&state, &first["main"]["key"]).await;
+    let before = state.previews.counters();
+    assert!(before.pipelines_created >= 2, "{before:?}");
+
+    let mut edited = doc.clone();
+    set_input(&mut edited, "gloss", "B", json!(0.5));
+    let second = previews(&state, &request(&edited)).await;
+    for slot in [
+        &second["nodes"]["gloss"],
+        &second["nodes"]["exponent"],
+        &second["main"],
+    ] {
+        assert!(slot["key"].is_string(), "{second}");
+    }
+    assert_ne!(
+        second["nodes"]["gloss"]["key"],
+        first["nodes"]["gloss"]["key"]
+    );
+    assert_ne!(second["main"]["key"], first["main"]["key"]);
+    let gloss_after = png(&state, &second["nodes"]["gloss"]["key"]).await;
+    png(&state, &second["nodes"]["exponent"]["key"]).await;
+    png(&state, &second["main"]["key"]).await;
+    assert_ne!(gloss_after, gloss_before, "the image shows the new value");
+    let after = state.previews.counters();
+    // Node previews and the main preview: uniform writes, no new shader variant or pipeline.
+    assert_eq!(
+        after.pipelines_created, before.pipelines_created,
+        "{before:?} -> {after:?}"
+    );
+    assert_eq!(
+        after.variants_composed, before.variants_composed,
+        "{before:?} -> {after:?}"
+    );
+    assert!(
+        after.material_writes >= before.material_writes + 3,
+        "{before:?} -> {after:?}"
+    );
+
+    // Byte-identical to a fresh compilation of the edited file drawn by a new renderer, as
+    // `penumbra graph preview --node` draws it.
+    let file = dir.join("project/cel/edited.graph.json");
+    std::fs::write(&file, serde_json::to_string(&edited).unwrap()).unwrap();
+    let graph = penumbra_graph::load(&file).unwrap();
+    let options = penumbra_graph::PreviewOptions {
+        node: "gloss",
+        port: None,
+        keep_alpha: false,
+    };
+    let compiled = penumbra_graph::compile_preview_uniforms(&graph, options)
+        .unwrap()
+        .compiled;
+    let mut renderer = penumbra_render::Renderer::new(penumbra_render::GpuContext::new().unwrap());
+    let image = renderer
+        .preview(
+            &penumbra_assets::loaded_graph(compiled),
+            &[],
+            penumbra_render::PreviewMesh::Sphere,
+            64,
+            penumbra_render::OutputKind::Png,
+        )
+        .unwrap();
+    let out = dir.join("gloss.png");
+    penumbra_render::write_image(&image, &out).unwrap();
+    assert_eq!(std::fs::read(&out).unwrap(), gloss_after);
+
+    // Undo: the first key again, served from the cache.
+    let third = previews(&state, &request(&doc)).await;
+    assert_eq!(
+        third["nodes"]["gloss"]["key"],
+        first["nodes"]["gloss"]["key"]
+    );
+    assert_eq!(third["main"]["key"], first["main"]["key"]);
+}
+
+/// The covered (alpha > 0) pixels' bounding box (x0, y0, x1, y1) and the mean colour of the
+/// centre 4 x 4 pixels.
+fn coverage(png: &[u8]) -> ((u32, u32, u32, u32), [f32; 3]) {
+    let img = image::load_from_memory(png).unwrap().to_rgba8();
+    let (w, h) = img.dimensions();
+    let (mut x0, mut y0, mut x1, mut y1) = (w, h, 0, 0);
+    for (x, y, p) in img.enumerate_pixels() {
+        if p[3] > 0 {
+            x0 = x0.min(x);
+            y0 = y0.min(y);
+            x1 = x1.max(x);
+            y1 = y1.max(y);
+        }
+    }
+    let mut centre = [0.0; 3];
+    for y in h / 2 - 2..h / 2 + 2 {
+        for x in w / 2 - 2..w / 2 + 2 {
+            for (c, v) in centre.iter_mut().zip(img.get_pixel(x, y).0) {
+                *c += v as f32 / 16.0;
+            }
+        }
+    }
+    ((x0, y0, x1, y1), centre)
+}
+
+#[tokio::test]
+async fn the_main_preview_orbits_zooms_moves_its_light_and_draws_a_gltf_model() {
+    let (_dir, state) = project("main-view");
+    let models = repo().join("assets/models");
+    let dest = _dir.join("project/models");
+    std::fs::create_dir_all(&dest).unwrap();
+    for entry in std::fs::read_dir(models).unwrap() {
+        let entry = entry.unwrap();
+        std::fs::copy(entry.path(), dest.join(entry.file_name())).unwrap();
+    }
+    let doc = load(&state, "cel/cel.graph.json").await["doc"].clone();
+    let main = |extra: Value| {
+        let mut req =
+            json!({"path": "cel/cel.graph.json", "doc": doc, "nodes": [], "main_mesh": "sphere"});
+        for (k, v) in extra.as_object().unwrap() {
+            req[k] = v.clone();
+        }
+        req
+    };
+    let default = previews(&state, &main(json!({}))).await["main"]["key"].clone();
+    // The default view spelled out is the default view.
+    let spelled = previews(
+        &state,
+        &main(json!({"main_view": {"yaw": 0, "pitch": 0, "zoom": 1}})),
+    )
+    .await["main"]["key"]
+        .clone();
+    assert_eq!(spelled, default);
+    let (full, _) = coverage(&png(&state, &default).await);
+    // The sphere fills the 256 px view.
+    assert!(
+        full.0 <= 2 && full.2 >= 253 && full.1 <= 2 && full.3 >= 253,
+        "{full:?}"
+    );
+
+    // Zoom 2 magnifies past the edges; zoom 0.5 shrinks the sphere to the middle half.
+    let half =
+        previews(&state, &main(json!({"main_view": {"zoom": 0.5}}))).await["main"]["key"].clone();
+    let (b, _) = coverage(&png(&state, &half).await);
+    assert!(
+        (60..=68).contains(&b.0) && (188..=196).contains(&b.2),
+        "{b:?}"
+    );
+    assert!(
+        (60..=68).contains(&b.1) && (188..=196).contains(&b.3),
+        "{b:?}"
+    );
+
+    // The light, on a plain lit graph (the cel graph's Get Main Light has a fixed light under
+    // SHADERGRAPH_PREVIEW, as Unity's custom lighting does): travelling along the view (from
+    // above, behind the camera) lights the sphere's centre; towards the camera leaves it dark.
+    let plain = api::template("lit", "Plain").unwrap();
+    std::fs::write(
+        _dir.join("project/plain.graph.json"),
+        serde_json::to_string(&plain).unwrap(),
+    )
+    .unwrap();
+    let lit_view = |view: Value| json!({"path": "plain.graph.json", "doc": plain, "nodes": [], "main_view": view});
+    let lit =
+        previews(&state, &lit_view(json!({"light": [0, -0.3, -1]}))).await["main"]["key"].clone();
+    let dark =
+        previews(&state, &lit_view(json!({"light": [0, -0.3, 1]}))).await["main"]["key"].clone();
+    let (_, lit_centre) = coverage(&png(&state, &lit).await);
+    let (_, dark_centre) = coverage(&png(&state, &dark).await);
+    let luma = |c: [f32; 3]| c[0] + c[1] + c[2];
+    assert!(
+        luma(lit_centre) > luma(dark_centre) + 100.0,
+        "{lit_centre:?} vs {dark_centre:?}"
+    );
+    // Orbiting to the far side with the lit light: the camera now faces the light, the view
+    // mirrors the dark one.
+    let behind = previews(
+        &state,
+        &lit_view(json!({"yaw": 180, "light": [0, -0.3, -1]})),
+    )
+    .await["main"]["key"]
+        .clone();
+    let (_, behind_centre) = coverage(&png(&state, &behind).await);
+    assert!(
+        (luma(behind_centre) - luma(dark_centre)).abs() < 6.0,
+        "{behind_centre:?} vs {dark_centre:?}"
+    );
+
+    // The cube seen from above (pitch 90) is a square; from the default view too; at yaw 45 it
+    // is wider (its diagonal faces the camera).
+    let cube = |view: Value| main(json!({"main_mesh": "cube", "main_view": view}));
+    let front = previews(&state, &cube(json!({}))).await["main"]["key"].clone();
+    let turned = previews(&state, &cube(json!({"yaw": 45}))).await["main"]["key"].clone();
+    let (f, _) = coverage(&png(&state, &front).await);
+    let (t, _) = coverage(&png(&state, &turned).await);
+    let (fw, tw) = (f.2 - f.0 + 1, t.2 - t.0 + 1);
+    let ratio = tw as f32 / fw as f32;
+    assert!(
+        (ratio - std::f32::consts::SQRT_2).abs() < 0.05,
+        "{f:?} {t:?} {ratio}"
+    );
+    assert!(
+        (f.3 - f.1).abs_diff(t.3 - t.1) <= 1,
+        "the height stays: {f:?} {t:?}"
+    );
+
+    // A glTF model of the project, centred and framed: the demo model is a 1 x 0.6 x 0.7 m
+    // rounded box turned 30 degrees about Y and lifted 0.3 m, so its box is about
+    // 1.22 x 0.6 x 1.11 m around (0, 0.3, 0), its bounding sphere's radius about 0.87 m, and
+    // seen from the front it takes about 1.22 / 1.75 of the view's width, centred.
+    let model = previews(
+        &state,
+        &main(json!({"main_model": "models/demo_model.gltf"})),
+    )
+    .await;
+    assert!(model["main"]["error"].is_null(), "{model}");
+    let (m, _) = coverage(&png(&state, &model["main"]["key"]).await);
+    let (cx, cy) = ((m.0 + m.2) as f32 / 2.0, (m.1 + m.3) as f32 / 2.0);
+    assert!(
+        (cx - 127.5).abs() < 3.0 && (cy - 127.5).abs() < 3.0,
+        "{m:?}"
+    );
+    let width = (m.2 - m.0 + 1) as f32 / 256.0;
+    assert!((0.6..0.75).contains(&width), "{m:?} {width}");
+    let height = (m.3 - m.1 + 1) as f32 / 256.0;
+    assert!((0.3..0.4).contains(&height), "{m:?} {height}");
+
+    // Refusals: not a glTF file (the main slot's error), a path out of the project, a bad zoom.
+    let not = previews(&state, &main(json!({"main_model": "cel/cel.graph.json"}))).await;
+    assert!(
+        not["main"]["error"]
+            .as_str()
+            .unwrap()
+            .contains("not a glTF file"),
+        "{not}"
+    );
+    let missing = previews(&state, &main(json!({"main_model": "models/none.glb"}))).await;
+    assert!(
+        missing["main"]["error"]
+            .as_str()
+            .unwrap()
+            .contains("no file"),
+        "{missing}"
+    );
+    let out = send(
+        &state,
+        post("/api/previews", &main(json!({"main_model": "../x.gltf"}))),
+    )
+    .await;
+    assert_eq!(out.status, StatusCode::FORBIDDEN, "{}", out.error());
+    let zoom = send(
+        &state,
+        post("/api/previews", &main(json!({"main_view": {"zoom": 0}}))),
+    )
+    .await;
+    assert_eq!(zoom.status, StatusCode::BAD_REQUEST);
+    assert!(zoom.error().contains("zoom"), "{}", zoom.error());
+    let light = send(
+        &state,
+        post(
+            "/api/previews",
+            &main(json!({"main_view": {"light": [0, 0, 0]}})),
+        ),
+    )
+    .await;
+    assert_eq!(light.status, StatusCode::BAD_REQUEST);
+    assert!(light.error().contains("light"), "{}", light.error());
 }

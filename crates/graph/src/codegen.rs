@@ -718,11 +718,15 @@ fn is_constant(source: &Option<Source>, v: &Value) -> bool {
 }
 
 /// Generates one pass. Errors (fragment-only nodes in the vertex stage, code errors) are
-/// appended to `errors`; `None` when the pass could not be generated.
+/// appended to `errors`; `None` when the pass could not be generated. With `uniforms`, the
+/// graph's node constants are read from the material block; the list holds the constants
+/// earlier passes of the same shader found (their references are kept, so every pass reads a
+/// constant from the same field), and the pass's `constants` returns it extended.
 pub(crate) fn generate_pass(
     g: &ResolvedGraph,
     kind: PassKind,
     preview: Option<PreviewTarget>,
+    uniforms: Option<Vec<FoundConstant>>,
     errors: &mut Vec<GraphError>,
 ) -> Option<GeneratedPass> {
     let settings = &g.doc.settings;
@@ -867,10 +871,7 @@ pub(crate) fn generate_pass(
         sub_names: HashMap::new(),
         keywords_used: BTreeSet::new(),
         errors: Vec::new(),
-        uniforms: preview
-            .as_ref()
-            .filter(|p| p.uniform_constants)
-            .map(|_| (g as *const ResolvedGraph as usize, Vec::new())),
+        uniforms: uniforms.map(|found| (g as *const ResolvedGraph as usize, found)),
     };
 
     // Description functions.

@@ -38,6 +38,9 @@ pub struct CompileOptions {
     /// Define `SHADERGRAPH_PREVIEW` in every pass (the main preview of an editor), so custom
     /// functions can use their preview code paths.
     pub preview: bool,
+    /// Read the graph's node constants from the material block instead of writing them as
+    /// literals (what [`compile_main_preview_uniforms`] returns with its layout).
+    pub uniform_constants: bool,
 }
 
 /// What to preview.
@@ -169,7 +172,34 @@ pub fn compile_with(
     graph: &Arc<ResolvedGraph>,
     options: CompileOptions,
 ) -> Result<CompiledGraph, GraphErrors> {
+    compile_passes(graph, options).map(|(compiled, _)| compiled)
+}
+
+/// The main preview with the graph's node constants as fields of the material block, as
+/// [`compile_preview_uniforms`] does for a node: every pass reads a constant from the same
+/// field, so a changed constant is a buffer write, not a new shader or pipeline.
+pub fn compile_main_preview_uniforms(
+    graph: &Arc<ResolvedGraph>,
+) -> Result<UniformPreview, GraphErrors> {
+    let options = CompileOptions {
+        preview: true,
+        uniform_constants: true,
+    };
+    let (mut compiled, found) = compile_passes(graph, options)?;
+    let constants = add_properties(&mut compiled.asset, found);
+    Ok(UniformPreview {
+        compiled,
+        constants,
+    })
+}
+
+fn compile_passes(
+    graph: &Arc<ResolvedGraph>,
+    options: CompileOptions,
+) -> Result<(CompiledGraph, Vec<FoundConstant>), GraphErrors> {
     let g = graph.as_ref();
+    // The constants found by the passes so far (uniform constants only).
+    let mut found = options.uniform_constants.then(Vec::new);
     let mut errors = Vec::new();
     if g.doc.kind == GraphKind::SubGraph {
         return Err(GraphError::new(
@@ -198,7 +228,10 @@ pub fn compile_with(
     } else {
         PassKind::Unlit
     };
-    if let Some(p) = generate_pass(g, forward_kind, None, &mut errors) {
+    if let Some(mut p) = generate_pass(g, forward_kind, None, found.take(), &mut errors) {
+        if options.uniform_constants {
+            found = Some(std::mem::take(&mut p.constants));
+        }
         used_anywhere.extend(p.keywords_used.iter().cloned());
         let mut defines = preview_define();
         if p.specular {
@@ -213,7 +246,13 @@ pub fn compile_with(
         passes.push(pass_desc(name, mode, p, state, decls));
     }
     if cast {
-        if let Some(p) = generate_pass(g, PassKind::ShadowCaster, None, &mut errors) {
+        let seed = options
+            .uniform_constants
+            .then(|| found.take().unwrap_or_default());
+        if let Some(mut p) = generate_pass(g, PassKind::ShadowCaster, None, seed, &mut errors) {
+            if options.uniform_constants {
+                found = Some(std::mem::take(&mut p.constants));
+            }
             used_anywhere.extend(p.keywords_used.iter().cloned());
             let decls = keyword_decls(g, false, &p.keywords_used, preview_define());
             let caster_state = RenderState {
@@ -247,7 +286,7 @@ pub fn compile_with(
             )
         })
         .collect();
-    Ok(CompiledGraph {
+    let compiled = CompiledGraph {
         asset: ShaderAsset {
             name: g.doc.name.clone(),
             source: Some(g.doc.path.clone()),
@@ -258,7 +297,8 @@ pub fn compile_with(
         warnings,
         preview_3d: true,
         graph: graph.clone(),
-    })
+    };
+    Ok((compiled, found.unwrap_or_default()))
 }
 
 /// Compiles a node preview: one `Unlit` pass named `Preview` whose fragment outputs the node's
@@ -416,7 +456,9 @@ fn preview_pass(
             .into()
     };
     let mut errors = Vec::new();
-    let Some(mut p) = generate_pass(g, PassKind::Preview, Some(target), &mut errors) else {
+    let uniforms = target.uniform_constants.then(Vec::new);
+    let Some(mut p) = generate_pass(g, PassKind::Preview, Some(target), uniforms, &mut errors)
+    else {
         return Err(GraphErrors(errors));
     };
     if !errors.is_empty() {

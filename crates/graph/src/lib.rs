@@ -38,8 +38,8 @@ use std::path::{Component, Path, PathBuf};
 use std::sync::Arc;
 
 pub use compile::{
-    check, compile_preview_uniforms, compile_variant, CheckReport, CompileOptions, CompiledGraph,
-    PreviewOptions, UniformPreview,
+    check, compile_main_preview_uniforms, compile_preview_uniforms, compile_variant, CheckReport,
+    CompileOptions, CompiledGraph, PreviewOptions, UniformPreview,
 };
 pub use error::{ErrorKind, GraphError, GraphErrors};
 pub use eval::EvalContext;
@@ -194,7 +194,13 @@ pub fn compile_preview_grid(
 
 /// The main preview: the whole graph with `SHADERGRAPH_PREVIEW` defined.
 pub fn compile_main_preview(graph: &Arc<ResolvedGraph>) -> Result<CompiledGraph, GraphErrors> {
-    compile::compile_with(graph, CompileOptions { preview: true })
+    compile::compile_with(
+        graph,
+        CompileOptions {
+            preview: true,
+            uniform_constants: false,
+        },
+    )
 }
 
 /// Loads, compiles and validates every variant of a graph file (`penumbra graph check`).

@@ -391,3 +391,63 @@ fn test_compiler() -> ShaderCompiler {
         Path::new(env!("CARGO_TARGET_TMPDIR")).join("variant-cache"),
     ))
 }
+
+#[test]
+fn the_main_preview_reads_its_constants_from_the_block_in_every_pass() {
+    let graph = penumbra_graph::load(&cel_path()).unwrap();
+    let edited = edited_cel();
+    let a = penumbra_graph::compile_main_preview_uniforms(&graph).unwrap();
+    let b = penumbra_graph::compile_main_preview_uniforms(&edited).unwrap();
+    let baked = penumbra_graph::compile_main_preview(&graph).unwrap();
+    let (sa, sb) = (&a.compiled.asset, &b.compiled.asset);
+    assert_eq!(sa.passes.len(), baked.asset.passes.len());
+    assert!(sa.passes.len() >= 2, "the cel graph has a caster pass");
+    assert!(
+        a.constants.constants.len() > 5,
+        "{:?}",
+        a.constants.constants
+    );
+    let mut compiler = test_compiler();
+    for (i, pass) in sa.passes.iter().enumerate() {
+        // Values only: the same WGSL, so the same pipelines.
+        assert_eq!(pass.source, sb.passes[i].source, "pass {}", pass.name);
+        // Line for line the baked main preview, except the constants' `let`s.
+        let baked_lines: Vec<&str> = baked.asset.passes[i].source.lines().collect();
+        let lines: Vec<&str> = pass.source.lines().collect();
+        assert_eq!(baked_lines.len(), lines.len(), "pass {}", pass.name);
+        for (x, y) in baked_lines.iter().zip(&lines) {
+            if x != y {
+                assert!(
+                    a.constants.constants.iter().any(|c| x
+                        .trim_start()
+                        .starts_with(&format!("let {} = ", c.variable))
+                        && y.contains(&format!("material.{}", c.reference))),
+                    "pass {}: unexpected difference\n{x}\n{y}",
+                    pass.name
+                );
+            }
+        }
+        compiler
+            .compile(sa, pass, &VariantKey::default(), &[])
+            .unwrap_or_else(|e| panic!("pass {}: {e}", pass.name));
+    }
+    assert_eq!(
+        MaterialLayout::of(sa).wgsl(sa),
+        MaterialLayout::of(sb).wgsl(sb)
+    );
+    // The old layout packs the edited values as a new compilation would, and they differ.
+    let repacked = a.constants.pack(&edited).unwrap();
+    assert_eq!(repacked, b.constants.current_bytes(&edited.properties));
+    assert_ne!(repacked, a.constants.current_bytes(&graph.properties));
+    // One field per constant, whichever passes read it.
+    let mut references: Vec<&str> = a
+        .constants
+        .constants
+        .iter()
+        .map(|c| c.reference.as_str())
+        .collect();
+    references.sort();
+    let before = references.len();
+    references.dedup();
+    assert_eq!(before, references.len());
+}

@@ -28,7 +28,7 @@ pub use device::GpuContext;
 pub use error::RenderError;
 pub use output::{write_image, OutputImage, OutputKind};
 pub use passes::{FramePass, PassRecording};
-pub use preview::PreviewMesh;
+pub use preview::{default_preview_light, PreviewMesh, PreviewModel, PreviewView};
 pub use renderer::{pipeline_defines, Renderer, RendererCounters, DEPTH_FORMAT};
 pub use resources::{DebugView, RenderOptions, SceneResources};
 pub use stats::FrameStats;

@@ -1,8 +1,12 @@
 //! Previews, as Shader Graph's preview windows: a shader (a graph node's value compiled to an
 //! Unlit pass by penumbra-graph, or a whole graph) rendered on a preview mesh that fills an
 //! orthographic view, by the long-lived [`Renderer`] so an editor re-renders only what changed.
+//! [`Renderer::preview_with`] adds what a main preview window offers: a glTF model instead of
+//! a built-in mesh, an orbiting and zooming camera, and the light's direction.
 
+use std::path::PathBuf;
 use std::sync::Arc;
+use std::time::SystemTime;
 
 use glam::{Quat, Vec3, Vec4};
 use penumbra_scene::{
@@ -27,6 +31,104 @@ pub enum PreviewMesh {
     Quad,
     /// 1 x 1 plane seen from above.
     Plane,
+}
+
+/// What a preview is drawn on.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum PreviewModel {
+    /// A built-in preview mesh.
+    Builtin(PreviewMesh),
+    /// Every mesh of a glTF file (`.gltf` / `.glb`) with its node transforms, centred and
+    /// framed so its bounding sphere fills the view; every primitive gets the previewed shader.
+    Gltf(PathBuf),
+}
+
+/// How a preview is looked at: the camera orbiting its target (the mesh's centre) and zoom,
+/// and the main light. The default is the fixed view of [`Renderer::preview`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PreviewView {
+    /// Degrees the camera has orbited about the world's +Y axis from the default view
+    /// (positive: the camera moves towards +X, so the mesh turns to the left).
+    pub yaw: f32,
+    /// Degrees the camera has orbited upwards from the default view (negative: down). The
+    /// total elevation stays within ±90° (straight down or up), so the view never turns over.
+    pub pitch: f32,
+    /// Magnification of the orthographic view: 1 frames the mesh as the default view does,
+    /// 2 shows it twice as large. 0.1 to 10.
+    pub zoom: f32,
+    /// The direction the main light travels (world space, as a scene file's `direction`);
+    /// `None` keeps the preview's default light, from the upper right front.
+    pub light_direction: Option<Vec3>,
+}
+
+impl Default for PreviewView {
+    fn default() -> Self {
+        PreviewView {
+            yaw: 0.0,
+            pitch: 0.0,
+            zoom: 1.0,
+            light_direction: None,
+        }
+    }
+}
+
+impl PreviewView {
+    fn validate(&self) -> Result<(), RenderError> {
+        if !(self.yaw.is_finite() && self.pitch.is_finite()) {
+            return Err(RenderError::Invalid(format!(
+                "preview orbit yaw {} / pitch {} must be finite degrees",
+                self.yaw, self.pitch
+            )));
+        }
+        if !(0.1..=10.0).contains(&self.zoom) {
+            return Err(RenderError::Invalid(format!(
+                "preview zoom {} is out of range; use 0.1 to 10",
+                self.zoom
+            )));
+        }
+        if let Some(d) = self.light_direction {
+            if !d.is_finite() || d.length() < 1e-6 {
+                return Err(RenderError::Invalid(format!(
+                    "preview light direction {d} must be a finite, non-zero vector"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The direction the preview light travels by default: from the upper right front (seen from
+/// the default view) towards the lower left back.
+pub fn default_preview_light() -> Vec3 {
+    Vec3::new(-0.4, -0.6, -0.7).normalize()
+}
+
+/// The camera of `view`, orbiting `target` from `default` (which looks at `target`).
+fn orbit_camera(default: &Camera, target: Vec3, view: &PreviewView) -> Camera {
+    if view.yaw == 0.0 && view.pitch == 0.0 && view.zoom == 1.0 {
+        // Exactly the default: the same bits as `Renderer::preview`.
+        return *default;
+    }
+    let offset = default.position - target;
+    let distance = offset.length();
+    // The default view's elevation: 0 looking along -Z, 90 looking straight down (the plane).
+    let base = (offset.y / distance).clamp(-1.0, 1.0).asin().to_degrees();
+    let elevation = (base + view.pitch).clamp(-90.0, 90.0);
+    let rotation = Quat::from_rotation_y(view.yaw.to_radians())
+        * Quat::from_rotation_x(-elevation.to_radians());
+    let projection = match default.projection {
+        Projection::Orthographic { size, near, far } => Projection::Orthographic {
+            size: size / view.zoom,
+            near,
+            far,
+        },
+        other => other,
+    };
+    Camera {
+        position: target + rotation * Vec3::new(0.0, 0.0, distance),
+        rotation,
+        projection,
+    }
 }
 
 /// The preview scene: the mesh filling an orthographic view, lit by a fixed main light.
@@ -57,7 +159,7 @@ pub fn preview_scene(mesh: PreviewMesh) -> Scene {
         },
     };
     scene.main_light.shadows = false;
-    scene.main_light.direction = Vec3::new(-0.4, -0.6, -0.7).normalize();
+    scene.main_light.direction = default_preview_light();
     scene.settings.clear_color = Vec4::ZERO;
     scene.settings.hdr = true;
     scene.settings.msaa = 1;
@@ -84,11 +186,26 @@ pub fn preview_scene(mesh: PreviewMesh) -> Scene {
     scene
 }
 
-/// The scenes previews render in, one per (mesh, size, output), kept by the renderer so a
-/// preview after the first only swaps the material's shader or values.
+/// Preview scenes kept at most (each holds its targets and mesh buffers).
+const MAX_PREVIEW_SCENES: usize = 12;
+
+/// A kept preview scene.
+struct PreviewScene {
+    /// Model (with a glTF file's modification time, so an edited file is loaded again), size
+    /// and output.
+    key: (PreviewModel, Option<SystemTime>, u32, OutputKind),
+    res: SceneResources,
+    /// The default view's camera, and the point it looks at.
+    camera: Camera,
+    target: Vec3,
+}
+
+/// The scenes previews render in, one per (model, size, output), kept by the renderer so a
+/// preview after the first only swaps the material's shader or values (most recently used
+/// last).
 #[derive(Default)]
 pub(crate) struct PreviewCache {
-    scenes: Vec<((PreviewMesh, u32, OutputKind), SceneResources)>,
+    scenes: Vec<PreviewScene>,
 }
 
 /// Resolves every shader reference of the preview scene to the previewed shader.
@@ -114,35 +231,68 @@ impl Renderer {
         size: u32,
         kind: OutputKind,
     ) -> Result<OutputImage, RenderError> {
-        let key = (mesh, size, kind);
-        let mut res = match self.previews.scenes.iter().position(|(k, _)| *k == key) {
+        self.preview_with(
+            shader,
+            values,
+            &PreviewModel::Builtin(mesh),
+            &PreviewView::default(),
+            size,
+            kind,
+        )
+    }
+
+    /// [`Renderer::preview`] on any [`PreviewModel`] (a glTF file too) seen as `view` says
+    /// (orbit, zoom, light). The scene is kept per (model, size, output); a changed view moves
+    /// the camera and light of the kept scene, building nothing.
+    pub fn preview_with(
+        &mut self,
+        shader: &LoadedShader,
+        values: &[(String, MaterialValue)],
+        model: &PreviewModel,
+        view: &PreviewView,
+        size: u32,
+        kind: OutputKind,
+    ) -> Result<OutputImage, RenderError> {
+        view.validate()?;
+        let modified = match model {
+            PreviewModel::Builtin(_) => None,
+            PreviewModel::Gltf(path) => std::fs::metadata(path).and_then(|m| m.modified()).ok(),
+        };
+        let key = (model.clone(), modified, size, kind);
+        let mut scene = match self.previews.scenes.iter().position(|s| s.key == key) {
             Some(i) => {
-                let mut res = self.previews.scenes.swap_remove(i).1;
-                if !Arc::ptr_eq(&res.prepared.materials[0].material.shader, &shader.asset)
-                    && *res.prepared.materials[0].material.shader != *shader.asset
-                {
-                    self.set_material_shader(&mut res, 0, shader.clone())?;
-                } else if !res.prepared.materials[0]
-                    .material
-                    .keywords()
-                    .iter()
-                    .eq(sorted(&shader.default_keywords).into_iter())
-                {
-                    self.set_material_keywords(&mut res, 0, &shader.default_keywords)?;
-                }
-                res
+                let mut scene = self.previews.scenes.remove(i);
+                let res = &mut scene.res;
+                let result =
+                    if !Arc::ptr_eq(&res.prepared.materials[0].material.shader, &shader.asset)
+                        && *res.prepared.materials[0].material.shader != *shader.asset
+                    {
+                        self.set_material_shader(res, 0, shader.clone())
+                    } else if let Some(wanted) =
+                        changed_keywords(&res.prepared.materials[0].material, shader)
+                    {
+                        self.set_material_keywords(res, 0, &wanted)
+                    } else {
+                        Ok(())
+                    };
+                // A failed swap may leave the material half-replaced: the scene is dropped and
+                // built again by the next preview.
+                result?;
+                scene
             }
             None => {
-                let scene = preview_scene(mesh);
-                let options = RenderOptions {
-                    width: size,
-                    height: size,
-                    ..RenderOptions::from_scene(&scene, kind)
-                };
-                let prepared = prepare_scene(scene, &mut PreviewShader(shader.clone()))?;
-                self.prepare(prepared, options)?
+                if self.previews.scenes.len() >= MAX_PREVIEW_SCENES {
+                    self.previews.scenes.remove(0);
+                }
+                self.preview_scene_resources(shader, model, key, size, kind)?
             }
         };
+        let res = &mut scene.res;
+        res.prepared.scene.camera = orbit_camera(&scene.camera, scene.target, view);
+        res.prepared.scene.main_light.direction = view
+            .light_direction
+            .map(|d| d.normalize())
+            .unwrap_or_else(default_preview_light);
         let result = (|| {
             for (reference, value) in values {
                 if res.prepared.materials[0]
@@ -151,20 +301,112 @@ impl Renderer {
                     .as_ref()
                     != Some(value)
                 {
-                    self.set_material_value(&mut res, 0, reference, value.clone())?;
+                    self.set_material_value(res, 0, reference, value.clone())?;
                 }
             }
-            self.render(&mut res);
-            self.read_output(&res)
+            self.render(res);
+            self.read_output(res)
         })();
-        self.previews.scenes.push((key, res));
+        self.previews.scenes.push(scene);
         result
+    }
+
+    fn preview_scene_resources(
+        &mut self,
+        shader: &LoadedShader,
+        model: &PreviewModel,
+        key: (PreviewModel, Option<SystemTime>, u32, OutputKind),
+        size: u32,
+        kind: OutputKind,
+    ) -> Result<PreviewScene, RenderError> {
+        let scene = match model {
+            PreviewModel::Builtin(mesh) => preview_scene(*mesh),
+            PreviewModel::Gltf(path) => {
+                let mut scene = preview_scene(PreviewMesh::Sphere);
+                scene.objects[0].mesh = MeshRef::Gltf {
+                    path: path.clone(),
+                    node: None,
+                    mesh: None,
+                };
+                scene
+            }
+        };
+        let options = RenderOptions {
+            width: size,
+            height: size,
+            ..RenderOptions::from_scene(&scene, kind)
+        };
+        let mut prepared = prepare_scene(scene, &mut PreviewShader(shader.clone()))?;
+        let mut target = Vec3::ZERO;
+        if let PreviewModel::Gltf(path) = model {
+            let (centre, radius) = model_bounds(&prepared).ok_or_else(|| {
+                RenderError::Invalid(format!(
+                    "{}: the glTF file has no triangles to preview; choose a file with a mesh",
+                    path.display()
+                ))
+            })?;
+            // The built-in sphere's framing, scaled to the model: radius 0.5 at distance 3.
+            let scale = radius / 0.5;
+            target = centre;
+            prepared.scene.camera = Camera {
+                position: centre + Vec3::new(0.0, 0.0, 3.0 * scale),
+                rotation: Quat::IDENTITY,
+                projection: Projection::Orthographic {
+                    size: radius,
+                    near: 0.1 * scale,
+                    far: 10.0 * scale,
+                },
+            };
+        }
+        let camera = prepared.scene.camera;
+        let res = self.prepare(prepared, options)?;
+        Ok(PreviewScene {
+            key,
+            res,
+            camera,
+            target,
+        })
     }
 }
 
-fn sorted(keywords: &[String]) -> Vec<&String> {
-    let mut sorted: Vec<&String> = keywords.iter().collect();
-    sorted.sort();
-    sorted.dedup();
-    sorted
+/// The bounding sphere (centre, radius) of every draw of a prepared scene, from the
+/// axis-aligned box of its transformed vertices; `None` without vertices.
+fn model_bounds(prepared: &penumbra_shader::PreparedScene) -> Option<(Vec3, f32)> {
+    let mut min = Vec3::splat(f32::INFINITY);
+    let mut max = Vec3::splat(f32::NEG_INFINITY);
+    for draw in &prepared.draws {
+        let mesh = &prepared.meshes[draw.mesh].data;
+        if mesh.indices.is_empty() {
+            continue;
+        }
+        for p in &mesh.positions {
+            let p = draw.transform.transform_point3(Vec3::from(*p));
+            if p.is_finite() {
+                min = min.min(p);
+                max = max.max(p);
+            }
+        }
+    }
+    if !(min.is_finite() && max.is_finite()) {
+        return None;
+    }
+    let radius = ((max - min).length() * 0.5).max(1e-4);
+    Some(((min + max) * 0.5, radius))
+}
+
+/// The keywords the preview material should have for `shader` (its defaults that the shader
+/// declares; a graph's default keywords include ones only other passes use), when they differ
+/// from the material's.
+fn changed_keywords(
+    material: &penumbra_shader::Material,
+    shader: &LoadedShader,
+) -> Option<Vec<String>> {
+    let declared = material.declared_keywords();
+    let wanted: std::collections::BTreeSet<&String> = shader
+        .default_keywords
+        .iter()
+        .filter(|k| declared.contains(*k))
+        .collect();
+    (!material.keywords().iter().eq(wanted.iter().copied()))
+        .then(|| wanted.into_iter().cloned().collect())
 }
