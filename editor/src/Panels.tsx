@@ -458,6 +458,9 @@ const DEFAULT_LIGHT: [number, number] = [
   Math.round((Math.asin(0.6 / Math.hypot(0.4, 0.6, 0.7)) * 180) / Math.PI),
 ];
 
+// One empty list: a selector must return the same value for the same state.
+const NO_MODELS: string[] = [];
+
 export function MainPreview() {
   const main = useEditor((s) => s.main);
   const doc = useEditor((s) => s.doc);
@@ -465,7 +468,7 @@ export function MainPreview() {
   const model = useEditor((s) => s.mainModel);
   const view = useEditor((s) => s.mainView);
   const light = useEditor((s) => s.mainLight);
-  const models = useEditor((s) => s.project?.meshes ?? []);
+  const models = useEditor((s) => s.project?.meshes ?? NO_MODELS);
   const chosen = useEditor((s) => s.mainKeywords);
   const nodeMesh = useEditor((s) => s.nodeMesh);
   const drag = useRef<{ x: number; y: number } | null>(null);

@@ -415,15 +415,21 @@ try {
   await leaveField.fill("0.25");
   await leaveField.press("Enter");
   await page.waitForSelector(".dirty");
-  const dialog = new Promise((resolve) => page.once("dialog", resolve));
-  await page.close({ runBeforeUnload: true });
+  // Reloading asks (page.close with runBeforeUnload shows no dialog in this chromium; a
+  // navigation does). Dismissing keeps the page and its unsaved document.
+  const dialog = page.waitForEvent("dialog", { timeout: 20000 });
+  page.reload().catch(() => {});
   const asked = await dialog;
   assert.equal(asked.type(), "beforeunload");
   await asked.dismiss();
   await page.waitForTimeout(300);
-  assert.equal(page.isClosed(), false, "dismissing keeps the page");
-  // Saved: it closes without asking.
-  await page.locator(".canvas").focus();
+  assert.equal(
+    await store(() => window.penumbra.useEditor.getState().doc.nodes.find((n) => n.id === "float").inputs.X),
+    0.25,
+    "the unsaved edit is still there",
+  );
+  await page.waitForSelector(".dirty");
+  // Saved: it reloads without asking.
   await page.keyboard.press("Control+s");
   await page.waitForFunction(() => !document.querySelector(".dirty"));
   let askedAgain = false;
@@ -437,10 +443,9 @@ try {
   const expected = (m) => /status of 409 \(Conflict\)/.test(m);
   assert.equal(consoleErrors.filter(expected).length, 1, "the refused save");
   assert.deepEqual(consoleErrors.filter((m) => !expected(m)), []);
-  const closed = page.waitForEvent("close", { timeout: 5000 });
-  await page.close({ runBeforeUnload: true });
-  await closed;
-  assert.equal(askedAgain, false, "a saved graph closes without asking");
+  await page.reload();
+  await page.waitForSelector(".react-flow__node-graph");
+  assert.equal(askedAgain, false, "a saved graph reloads without asking");
   console.log("browser tests: ok");
 } catch (e) {
   console.error(`browser test failed at step "${step}"`);
