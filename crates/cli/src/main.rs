@@ -90,6 +90,30 @@ struct RenderArgs {
     /// shader and pipeline creation, the first frame, readback and writing.
     #[arg(long)]
     stats: bool,
+    /// Override the scene's shadow-map depth format (`shadows.depth_format`).
+    #[arg(long, value_enum)]
+    shadow_depth: Option<ShadowDepthArg>,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ShadowDepthArg {
+    /// 16-bit unsigned normalized (URP's default).
+    Depth16,
+    /// 32-bit float.
+    #[value(name = "depth32float")]
+    Depth32Float,
+}
+
+impl ShadowDepthArg {
+    fn apply(arg: Option<ShadowDepthArg>, scene: &mut penumbra_scene::Scene) {
+        use penumbra_scene::ShadowDepthFormat;
+        if let Some(arg) = arg {
+            scene.shadows.depth_format = match arg {
+                ShadowDepthArg::Depth16 => ShadowDepthFormat::Depth16,
+                ShadowDepthArg::Depth32Float => ShadowDepthFormat::Depth32Float,
+            };
+        }
+    }
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -141,6 +165,13 @@ struct BenchArgs {
     /// forward pass's shaded samples per pixel (occlusion queries).
     #[arg(long)]
     stats: bool,
+    /// Override the scene's shadow-map depth format (`shadows.depth_format`).
+    #[arg(long, value_enum)]
+    shadow_depth: Option<ShadowDepthArg>,
+    /// Draw the shadow casters on every frame, even when the shadow map already holds what
+    /// they would draw (a still camera over a still scene reuses it by default).
+    #[arg(long)]
+    no_shadow_reuse: bool,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -221,7 +252,8 @@ fn output_kind(path: &Path) -> Result<OutputKind> {
 fn render(args: RenderArgs) -> Result<()> {
     let start = Instant::now();
     let kind = output_kind(&args.out)?;
-    let scene = load_scene(args.scene.as_deref())?;
+    let mut scene = load_scene(args.scene.as_deref())?;
+    ShadowDepthArg::apply(args.shadow_depth, &mut scene);
     let mut options = RenderOptions::from_scene(&scene, kind);
     options.width = args.width.unwrap_or(options.width);
     options.height = args.height.unwrap_or(options.height);
@@ -367,6 +399,7 @@ fn variants(args: VariantsArgs) -> Result<()> {
 fn bench(args: BenchArgs) -> Result<()> {
     use penumbra_scene::ShadowFilter;
     let mut scene = load_scene(args.scene.as_deref())?;
+    ShadowDepthArg::apply(args.shadow_depth, &mut scene);
     if let Some(shadows) = args.shadows {
         scene.main_light.shadows = !matches!(shadows, ShadowsArg::Off);
         scene.shadows.filter = match shadows {
@@ -386,7 +419,8 @@ fn bench(args: BenchArgs) -> Result<()> {
             scene.shadows.splits = penumbra_scene::ShadowSettings::default_splits(cascades);
         }
     }
-    let options = RenderOptions::from_scene(&scene, OutputKind::Png);
+    let mut options = RenderOptions::from_scene(&scene, OutputKind::Png);
+    options.reuse_shadow_maps = !args.no_shadow_reuse;
     let prepared = penumbra_assets::prepare(scene)?;
     let mut renderer = Renderer::new(GpuContext::new()?);
     let mut res = renderer
@@ -432,6 +466,19 @@ fn bench(args: BenchArgs) -> Result<()> {
             "off".into()
         }
     );
+    if res.scene().main_light.shadows {
+        println!(
+            "shadow map: {:?}, casters drawn on {} of {} frames (the rest reused the map{})",
+            penumbra_render::shadow_depth_format(res.scene()),
+            args.warmup as u64 + times.len() as u64 - res.shadow_frames_reused(),
+            args.warmup as usize + times.len(),
+            if args.no_shadow_reuse {
+                "; --no-shadow-reuse"
+            } else {
+                ": nothing moved"
+            }
+        );
+    }
     println!("median: {:.2} ms", percentile(0.5));
     println!("p95: {:.2} ms", percentile(0.95));
     if args.stats {

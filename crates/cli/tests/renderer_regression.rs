@@ -26,6 +26,9 @@ fn check_scene(name: &str) {
     let output = penumbra()
         .arg("render")
         .arg(repo().join(format!("examples/scenes/{name}.scene.toml")))
+        // The first generation's shadow maps were 32-bit float; 16 bits (the default now) are
+        // checked by the shadow tests instead.
+        .args(["--shadow-depth", "depth32float"])
         .args(["--width", "320", "--height", "180", "--out"])
         .arg(&out)
         .output()

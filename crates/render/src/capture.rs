@@ -144,6 +144,7 @@ fn read_target(
     let format = texture.format();
     let bytes_per_pixel = match format {
         DEPTH_FORMAT => 4,
+        wgpu::TextureFormat::Depth16Unorm => 2,
         _ => format.block_copy_size(None).unwrap_or(4),
     };
     let data = read_texture_layer(ctx, texture, layer, bytes_per_pixel)?;
@@ -151,6 +152,13 @@ fn read_target(
         DEPTH_FORMAT | wgpu::TextureFormat::R32Float => bytemuck::cast_slice::<u8, f32>(&data)
             .iter()
             .flat_map(|&d| [d, d, d, 1.0])
+            .collect(),
+        wgpu::TextureFormat::Depth16Unorm => bytemuck::cast_slice::<u8, u16>(&data)
+            .iter()
+            .flat_map(|&d| {
+                let depth = d as f32 / 65535.0;
+                [depth, depth, depth, 1.0]
+            })
             .collect(),
         FLOAT_FORMAT => bytemuck::cast_slice::<u8, f32>(&data).to_vec(),
         HDR_FORMAT => bytemuck::cast_slice::<u8, u16>(&data)
@@ -173,7 +181,10 @@ fn read_target(
         width,
         height,
         rgba,
-        is_depth: matches!(format, DEPTH_FORMAT | wgpu::TextureFormat::R32Float),
+        is_depth: matches!(
+            format,
+            DEPTH_FORMAT | wgpu::TextureFormat::Depth16Unorm | wgpu::TextureFormat::R32Float
+        ),
     })
 }
 

@@ -19,6 +19,14 @@ pub struct Cascade {
     pub view_projection: Mat4,
     /// World to shadow-map texture space: uv in xy (v down), depth in z.
     pub world_to_shadow: Mat4,
+    /// `world_to_shadow` after the light's rotation, which every cascade shares: texture space
+    /// = `light_rotation(direction) * world * light_scale + light_offset`. The shader rotates a
+    /// pixel into light space once and reaches any cascade with one multiply-add.
+    pub light_scale: Vec3,
+    /// See `light_scale`.
+    pub light_offset: Vec3,
+    /// The snapped sphere centre in light space (`light_rotation(direction) * center`).
+    pub center_light_space: Vec3,
     /// Snapped sphere centre, world space.
     pub center: Vec3,
     /// Sphere radius = half the projection's width, metres.
@@ -171,11 +179,22 @@ pub fn fit_cascades_into(
             0.0, 0.0, 1.0, 0.0, //
             0.5, 0.5, 0.0, 1.0,
         ]);
+        let world_to_shadow = clip_to_texture * view_projection;
+        // The rotation is orthonormal, so its inverse is exact; what remains after it is a
+        // per-axis scale and an offset (an orthographic projection of a translated frame).
+        let after_rotation = world_to_shadow * inverse_rotation;
         let cascade = Cascade {
             view,
             projection,
             view_projection,
-            world_to_shadow: clip_to_texture * view_projection,
+            world_to_shadow,
+            light_scale: Vec3::new(
+                after_rotation.x_axis.x,
+                after_rotation.y_axis.y,
+                after_rotation.z_axis.z,
+            ),
+            light_offset: after_rotation.w_axis.xyz(),
+            center_light_space: Vec3::new(snapped.x, snapped.y, light_space.z),
             center: snapped_center,
             radius,
             selection_radius: (radius - FILTER_MARGIN_TEXELS * texel_size).max(radius * 0.5),
@@ -229,6 +248,7 @@ mod tests {
             distance: 50.0,
             fade: 0.1,
             filter: penumbra_scene::ShadowFilter::Medium,
+            depth_format: penumbra_scene::ShadowDepthFormat::Depth16,
         }
     }
 
@@ -246,6 +266,35 @@ mod tests {
         let clamped = cascade_far_distances(&settings(), 20.0);
         for (got, want) in clamped.iter().zip([2.0, 4.8, 10.0, 20.0]) {
             assert!((got - want).abs() < 1e-5, "{clamped:?}");
+        }
+    }
+
+    #[test]
+    fn light_space_scale_and_offset_equal_the_cascade_matrix() {
+        // Oblique and straight-down lights, points inside and far outside the cascades.
+        for direction in [
+            light(),
+            Vec3::new(0.0, -1.0, 0.0),
+            Vec3::new(0.3, -0.2, 0.9),
+        ] {
+            let cam = camera(Vec3::new(2.0, 6.0, 14.0), 27.0);
+            let rotation = light_rotation(direction);
+            for c in fit_cascades(&cam, 16.0 / 9.0, direction, &settings(), 0.2) {
+                let center = rotation.transform_point3(c.center);
+                assert!(center.distance(c.center_light_space) < 1e-4);
+                for p in [
+                    c.center,
+                    c.center + Vec3::new(c.radius, -0.5 * c.radius, 0.25 * c.radius),
+                    Vec3::new(-40.0, 3.0, 25.0),
+                ] {
+                    let by_matrix = c.world_to_shadow.transform_point3(p);
+                    let by_scale = rotation.transform_point3(p) * c.light_scale + c.light_offset;
+                    assert!(
+                        by_matrix.distance(by_scale) < 1e-4,
+                        "{p}: {by_matrix} by the matrix, {by_scale} by scale and offset"
+                    );
+                }
+            }
         }
     }
 

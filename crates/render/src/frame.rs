@@ -6,7 +6,7 @@ use bytemuck::Zeroable;
 use glam::Vec3;
 use penumbra_scene::ShadowFilter;
 
-use crate::cascades::{caster_reaches_cascade, fit_cascades_into};
+use crate::cascades::{caster_reaches_cascade, fit_cascades_into, light_rotation};
 use crate::passes::DrawList;
 use crate::resources::{Draw, SceneResources};
 use crate::uniforms::FrameUniforms;
@@ -45,6 +45,55 @@ impl SceneResources {
     pub fn update_frame(&mut self) {
         self.write_frame_uniforms();
         self.build_draw_lists();
+        self.pack_shadow_inputs();
+    }
+
+    /// Packs everything the caster passes read into `shadow_reuse.inputs`, so a frame can tell
+    /// whether the shadow map already holds its result (see `RenderOptions::reuse_shadow_maps`).
+    fn pack_shadow_inputs(&mut self) {
+        let reuse = &mut self.shadow_reuse;
+        let inputs = &mut reuse.inputs;
+        inputs.clear();
+        inputs.extend_from_slice(&reuse.material_epoch.to_le_bytes());
+        for (i, list) in self
+            .cascade_lists
+            .iter()
+            .enumerate()
+            .take(self.cascades.len())
+        {
+            let mut slot = self.frame_uniforms[1 + i];
+            if !reuse.casters_read_time {
+                slot.time = [0.0; 4];
+            }
+            inputs.extend_from_slice(bytemuck::bytes_of(&slot));
+            inputs.extend_from_slice(&(list.draws.len() as u32).to_le_bytes());
+            for (k, &d) in list.draws.iter().enumerate() {
+                let draw = &self.draws[d as usize];
+                let pipeline = draw.caster.map_or(u32::MAX, |(_, p)| p as u32);
+                for value in [d, pipeline, draw.material as u32, draw.mesh as u32] {
+                    inputs.extend_from_slice(&value.to_le_bytes());
+                }
+                let object = &self.objects.staging[list.first_instance as usize + k];
+                inputs.extend_from_slice(bytemuck::bytes_of(object));
+            }
+        }
+    }
+
+    /// Whether this frame's caster passes would draw exactly what the shadow map holds.
+    pub(crate) fn shadow_map_current(&self) -> bool {
+        let reuse = &self.shadow_reuse;
+        self.options.reuse_shadow_maps
+            && self.shadow_map.is_some()
+            && reuse.map_complete.get()
+            && reuse.inputs == reuse.drawn_from
+    }
+
+    /// Records that the caster passes were just drawn, completely, from this frame's inputs.
+    pub(crate) fn shadow_map_drawn(&mut self) {
+        let reuse = &mut self.shadow_reuse;
+        reuse.drawn_from.clear();
+        reuse.drawn_from.extend_from_slice(&reuse.inputs);
+        reuse.map_complete.set(true);
     }
 
     /// Frame uniforms: slot 0 for the forward pass, one slot per cascade for its casters.
@@ -99,14 +148,13 @@ impl SceneResources {
                 ShadowFilter::Medium => 2.0,
                 ShadowFilter::High => 3.0,
             };
+            forward.world_to_light = light_rotation(light.direction).to_cols_array_2d();
             for (i, c) in self.cascades.iter().enumerate() {
-                forward.world_to_shadow[i] = c.world_to_shadow.to_cols_array_2d();
-                forward.cascade_spheres[i] = [
-                    c.center.x,
-                    c.center.y,
-                    c.center.z,
-                    c.selection_radius * c.selection_radius,
-                ];
+                forward.cascade_scale[i] = v4(c.light_scale);
+                forward.cascade_offset[i] = v4(c.light_offset);
+                let center = c.center_light_space;
+                let radius_sq = c.selection_radius * c.selection_radius;
+                forward.cascade_spheres[i] = [center.x, center.y, center.z, radius_sq];
             }
             // URP's fade: saturate(d² * scale + bias), reaching 1 at the shadow distance.
             let max_distance = scene.shadows.distance.min(scene.camera.near_far().1);

@@ -29,6 +29,8 @@ pub use error::RenderError;
 pub use output::{write_image, OutputImage, OutputKind};
 pub use passes::{FramePass, PassRecording};
 pub use preview::PreviewMesh;
-pub use renderer::{pipeline_defines, Renderer, RendererCounters, DEPTH_FORMAT};
+pub use renderer::{
+    pipeline_defines, shadow_depth_format, Renderer, RendererCounters, DEPTH_FORMAT,
+};
 pub use resources::{DebugView, RenderOptions, SceneResources};
 pub use stats::FrameStats;

@@ -66,12 +66,14 @@ pub struct PipelineCache {
     compiler: Option<ShaderCompiler>,
     /// Modules by (shader, pass, variant, defines), with whether the fragment stage may discard
     /// or write depth (and so must run even when no colour is written).
-    modules: HashMap<ModuleKey, (wgpu::ShaderModule, bool)>,
+    modules: HashMap<ModuleKey, (wgpu::ShaderModule, bool, bool)>,
     index: HashMap<(u64, VariantKey, Vec<&'static str>, TargetFormats), usize>,
     /// Pipelines by index.
     pub pipelines: Vec<wgpu::RenderPipeline>,
     /// Keys by index (for captures and reports).
     pub keys: Vec<PipelineKey>,
+    /// By index: whether the pipeline's shader reads `frame.time`.
+    pub reads_time: Vec<bool>,
     /// Time spent composing shader variants (naga_oil + naga validation).
     pub compose_time: Duration,
     /// Time spent in wgpu and the driver creating shader modules and pipelines.
@@ -87,6 +89,7 @@ impl PipelineCache {
             index: HashMap::new(),
             pipelines: Vec::new(),
             keys: Vec::new(),
+            reads_time: Vec::new(),
             compose_time: Duration::ZERO,
             driver_time: Duration::ZERO,
         }
@@ -131,6 +134,7 @@ impl PipelineCache {
                 .fragment_entry
                 .as_deref()
                 .is_some_and(|entry| fragment_affects_depth(&compiled.module, entry));
+            let reads_time = module_reads_frame_time(&compiled.module);
             let composed = Instant::now();
             self.compose_time += composed - start;
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -139,9 +143,10 @@ impl PipelineCache {
             });
             self.driver_time += composed.elapsed();
             self.modules
-                .insert(module_key.clone(), (module, affects_depth));
+                .insert(module_key.clone(), (module, affects_depth, reads_time));
         }
-        let (module, fragment_affects_depth) = &self.modules[&module_key];
+        let (module, fragment_affects_depth, reads_time) = &self.modules[&module_key];
+        let reads_time = *reads_time;
         // A depth-only pass whose fragment stage can neither discard nor write depth is built
         // without one: on a software rasterizer the empty fragment stage still costs per pixel.
         let keep_fragment = key.targets.color.is_some() || *fragment_affects_depth;
@@ -151,6 +156,7 @@ impl PipelineCache {
         let i = self.pipelines.len();
         self.pipelines.push(pipeline);
         self.keys.push(key);
+        self.reads_time.push(reads_time);
         self.index.insert(index_key, i);
         Ok(i)
     }
@@ -194,6 +200,41 @@ fn blend_state(blend: BlendMode) -> Option<wgpu::BlendState> {
             alpha: component(F::DstAlpha, F::Zero),
         }),
     }
+}
+
+/// Whether a composed module reads the `time` field of the frame uniforms (group 0, binding
+/// 0) anywhere, or loads the whole block. A shader that does may draw something different on
+/// every frame (a vertex animation), so its output cannot be reused across frames.
+pub fn module_reads_frame_time(module: &naga::Module) -> bool {
+    let Some((frame, variable)) = module.global_variables.iter().find(|(_, v)| {
+        v.binding
+            .as_ref()
+            .is_some_and(|b| b.group == 0 && b.binding == 0)
+    }) else {
+        return false;
+    };
+    let time_member = match &module.types[variable.ty].inner {
+        naga::TypeInner::Struct { members, .. } => members
+            .iter()
+            .position(|m| m.name.as_deref() == Some("time")),
+        _ => None,
+    };
+    let reads = |function: &naga::Function| {
+        function.expressions.iter().any(|(_, expression)| {
+            let of_frame = |base: &naga::Handle<naga::Expression>| {
+                matches!(function.expressions[*base], naga::Expression::GlobalVariable(g) if g == frame)
+            };
+            match expression {
+                naga::Expression::AccessIndex { base, index } => {
+                    of_frame(base) && Some(*index as usize) == time_member
+                }
+                naga::Expression::Load { pointer } => of_frame(pointer),
+                _ => false,
+            }
+        })
+    };
+    module.functions.iter().any(|(_, f)| reads(f))
+        || module.entry_points.iter().any(|e| reads(&e.function))
 }
 
 /// Whether a fragment entry point can change the depth result: it discards (directly or in a
@@ -340,7 +381,7 @@ fn create_pipeline(
 
 #[cfg(test)]
 mod tests {
-    use super::fragment_affects_depth;
+    use super::{fragment_affects_depth, module_reads_frame_time};
 
     fn module(source: &str) -> naga::Module {
         naga::front::wgsl::parse_str(source).expect("test WGSL parses")
@@ -362,5 +403,30 @@ mod tests {
             "struct Out { @builtin(frag_depth) depth: f32 }\n@fragment fn fragment() -> Out { return Out(0.5); }",
         );
         assert!(fragment_affects_depth(&depth, "fragment"));
+    }
+
+    #[test]
+    fn a_module_reads_frame_time_only_where_it_uses_the_field() {
+        let frame = "struct F { view: mat4x4<f32>, time: vec4<f32> }\n@group(0) @binding(0) var<uniform> frame: F;\n";
+        let position =
+            "@vertex fn vertex(@location(0) p: vec3<f32>) -> @builtin(position) vec4<f32> {";
+        let still = module(&format!(
+            "{frame}{position} return frame.view * vec4<f32>(p, 1.0); }}"
+        ));
+        assert!(!module_reads_frame_time(&still));
+        let animated = module(&format!(
+            "{frame}fn wobble(p: vec3<f32>) -> vec3<f32> {{ return p + vec3<f32>(sin(frame.time.x)); }}\n{position} return frame.view * vec4<f32>(wobble(p), 1.0); }}"
+        ));
+        assert!(
+            module_reads_frame_time(&animated),
+            "a read in a called function counts"
+        );
+        let whole = module(&format!(
+            "{frame}{position} let f = frame; return f.view * vec4<f32>(p, 1.0); }}"
+        ));
+        assert!(
+            module_reads_frame_time(&whole),
+            "loading the whole block counts"
+        );
     }
 }

@@ -20,7 +20,7 @@ use crate::passes::{self, tonemap::TonemapPipelines, DrawList, FramePass, PassRe
 use crate::pipeline::{PipelineCache, PipelineKey, TargetFormats};
 use crate::resources::{
     object_capacity, object_uniforms, world_sphere, DebugView, Draw, FrameResources,
-    ObjectResources, RenderOptions, SceneResources, ShadowMap, Targets, FORWARD_MODES,
+    ObjectResources, RenderOptions, SceneResources, ShadowMap, ShadowReuse, Targets, FORWARD_MODES,
 };
 use crate::stats::{FrameStats, Profiler};
 use crate::texture::TextureCache;
@@ -277,10 +277,10 @@ impl Renderer {
         }
     }
 
-    fn caster_targets(&self) -> TargetFormats {
+    fn caster_targets(&self, scene: &penumbra_scene::Scene) -> TargetFormats {
         TargetFormats {
             color: None,
-            depth: DEPTH_FORMAT,
+            depth: shadow_depth_format(scene),
             samples: 1,
             unclipped_depth: self.ctx.unclipped_depth,
         }
@@ -310,7 +310,7 @@ impl Renderer {
                 d.material,
                 shader,
                 &[penumbra_shader::LightMode::ShadowCaster],
-                self.caster_targets(),
+                self.caster_targets(&res_prepared.scene),
                 defines,
             )?
         } else {
@@ -442,6 +442,12 @@ impl Renderer {
             draws: Vec::with_capacity(draw_count),
             first_instance: 0,
         };
+        let casters_read_time = self.casters_read_time(&draws);
+        // Epoch, then per cascade its frame slot, a count, and per caster four ids and its
+        // object values (see SceneResources::pack_shadow_inputs).
+        let per_caster = 16 + std::mem::size_of::<crate::uniforms::ObjectUniforms>();
+        let inputs_capacity = 8 + MAX_CASCADES
+            * (std::mem::size_of::<FrameUniforms>() + 4 + draws.len() * per_caster);
         Ok(SceneResources {
             options,
             materials,
@@ -463,6 +469,12 @@ impl Renderer {
             plan,
             profiler: None,
             clamp_casters_in_vertex: !self.ctx.unclipped_depth,
+            shadow_reuse: ShadowReuse {
+                inputs: Vec::with_capacity(inputs_capacity),
+                drawn_from: Vec::with_capacity(inputs_capacity),
+                casters_read_time,
+                ..ShadowReuse::default()
+            },
             prepared,
         })
     }
@@ -564,6 +576,7 @@ impl Renderer {
             .get_mut(material)
             .ok_or_else(|| RenderError::Invalid(format!("there is no material {material}")))?;
         let is_texture = matches!(value, MaterialValue::Texture(_));
+        res.shadow_reuse.material_epoch += 1;
         entry
             .material
             .set(reference, value)
@@ -667,12 +680,21 @@ impl Renderer {
         self.rebuild_draw_pipelines(res, material)
     }
 
+    /// Whether any draw's caster pipeline reads `frame.time`.
+    fn casters_read_time(&self, draws: &[Draw]) -> bool {
+        draws
+            .iter()
+            .filter_map(|d| d.caster)
+            .any(|(_, pipeline)| self.pipelines.reads_time[pipeline])
+    }
+
     /// Re-selects the pipelines of every draw of `material` (after its shader or keywords changed).
     fn rebuild_draw_pipelines(
         &mut self,
         res: &mut SceneResources,
         material: usize,
     ) -> Result<(), RenderError> {
+        res.shadow_reuse.material_epoch += 1;
         let registry = res.materials[material].shader;
         let forward_targets = self.forward_targets(res.targets.scene_format, res.options.msaa);
         let defines = res.defines.clone();
@@ -684,10 +706,13 @@ impl Renderer {
                 res.draws[d].caster = caster;
             }
         }
+        res.shadow_reuse.casters_read_time = self.casters_read_time(&res.draws);
         Ok(())
     }
 
     /// Records and submits one frame: the frame plan's passes in order.
+    /// The caster passes are skipped when the shadow map already holds their result
+    /// ([`RenderOptions::reuse_shadow_maps`](crate::RenderOptions)).
     pub fn render(&mut self, res: &mut SceneResources) {
         res.prepare_frame(&self.ctx.queue);
         let mut encoder = self
@@ -696,8 +721,18 @@ impl Renderer {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("frame"),
             });
+        let reuse_shadows = res.shadow_map_current();
         for i in 0..res.plan.len() {
-            self.encode_pass(res, &mut encoder, res.plan[i], &PassRecording::default());
+            let pass = res.plan[i];
+            if reuse_shadows && matches!(pass, FramePass::ShadowCascade(_)) {
+                continue;
+            }
+            self.encode_pass(res, &mut encoder, pass, &PassRecording::default());
+        }
+        if reuse_shadows {
+            res.shadow_reuse.frames_reused += 1;
+        } else if res.shadow_map.is_some() {
+            res.shadow_map_drawn();
         }
         self.ctx.queue.submit([encoder.finish()]);
     }
@@ -753,6 +788,9 @@ impl Renderer {
         profiler.resolve(&mut encoder);
         self.ctx.queue.submit([encoder.finish()]);
         let (ticks, samples) = profiler.read(&self.ctx)?;
+        if res.shadow_map.is_some() {
+            res.shadow_map_drawn();
+        }
         let period_ms = self.ctx.queue.get_timestamp_period() as f64 / 1e6;
         let pass_ms: Vec<(FramePass, f64)> = match ticks {
             Some(ticks) => res
@@ -811,6 +849,14 @@ fn min_shadow_layers(ctx: &GpuContext) -> u32 {
     }
 }
 
+/// The main light's shadow-map format for a scene (`shadows.depth_format`).
+pub fn shadow_depth_format(scene: &penumbra_scene::Scene) -> wgpu::TextureFormat {
+    match scene.shadows.depth_format {
+        penumbra_scene::ShadowDepthFormat::Depth16 => wgpu::TextureFormat::Depth16Unorm,
+        penumbra_scene::ShadowDepthFormat::Depth32Float => wgpu::TextureFormat::Depth32Float,
+    }
+}
+
 fn create_shadow_map(ctx: &GpuContext, scene: &penumbra_scene::Scene) -> ShadowMap {
     let cascade_count = scene.shadows.cascade_count.clamp(1, MAX_CASCADES as u32);
     let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
@@ -823,7 +869,7 @@ fn create_shadow_map(ctx: &GpuContext, scene: &penumbra_scene::Scene) -> ShadowM
         mip_level_count: 1,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
-        format: DEPTH_FORMAT,
+        format: shadow_depth_format(scene),
         usage: wgpu::TextureUsages::RENDER_ATTACHMENT
             | wgpu::TextureUsages::TEXTURE_BINDING
             | wgpu::TextureUsages::COPY_SRC,

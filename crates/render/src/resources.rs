@@ -38,6 +38,11 @@ pub struct RenderOptions {
     pub output: OutputKind,
     /// Debug view.
     pub debug_view: DebugView,
+    /// Skip the shadow-caster passes of a frame whose casters, cascades and caster shaders'
+    /// inputs are exactly those of the frame that last drew the shadow map (a still camera over
+    /// a still scene), as engines cache shadow maps that need no update. The image is the same
+    /// either way; off forces every frame to redraw them (to measure the caster passes).
+    pub reuse_shadow_maps: bool,
 }
 
 impl RenderOptions {
@@ -49,6 +54,7 @@ impl RenderOptions {
             msaa: scene.settings.msaa,
             output,
             debug_view: DebugView::None,
+            reuse_shadow_maps: true,
         }
     }
 
@@ -164,6 +170,29 @@ pub struct SceneResources {
     /// Without unclipped depth (DEPTH_CLIP_CONTROL) casters are clamped onto the near plane per
     /// vertex instead.
     pub(crate) clamp_casters_in_vertex: bool,
+    pub(crate) shadow_reuse: ShadowReuse,
+}
+
+/// What the shadow map was drawn from, to tell whether a frame may reuse it.
+#[derive(Default)]
+pub(crate) struct ShadowReuse {
+    /// This frame's caster-pass inputs, packed by `update_frame`: each cascade's frame slot
+    /// (time zeroed when no caster shader reads it), and per listed caster its draw, pipeline,
+    /// material, mesh and object values.
+    pub(crate) inputs: Vec<u8>,
+    /// The inputs the shadow map now holds the result of (valid only with `map_complete`).
+    pub(crate) drawn_from: Vec<u8>,
+    /// Whether the shadow map holds a complete frame's casters drawn from `drawn_from` (not
+    /// when never drawn, or drawn in part by a stepped capture or a pass recorded alone).
+    pub(crate) map_complete: std::cell::Cell<bool>,
+    /// Whether any caster pipeline's shader reads `frame.time` (a vertex animation), so the
+    /// time is part of the inputs.
+    pub(crate) casters_read_time: bool,
+    /// Bumped by every material change (values, textures, keywords, shader), which can change
+    /// what a caster draws (alpha clip, vertex offsets).
+    pub(crate) material_epoch: u64,
+    /// Frames whose caster passes were skipped (for tests and stats).
+    pub(crate) frames_reused: u64,
 }
 
 impl SceneResources {
@@ -197,6 +226,12 @@ impl SceneResources {
         };
         self.time = seconds;
         self.time_set = true;
+    }
+
+    /// How many frames reused the shadow map instead of drawing the caster passes
+    /// ([`RenderOptions::reuse_shadow_maps`]).
+    pub fn shadow_frames_reused(&self) -> u64 {
+        self.shadow_reuse.frames_reused
     }
 
     /// The draw list a pass records.

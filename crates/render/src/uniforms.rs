@@ -35,16 +35,18 @@ pub struct FrameUniforms {
     pub shadow_light_direction: [f32; 4],
     /// Caster pass: x depth bias, y normal bias (world units), z near-plane clamp in the vertex stage.
     pub shadow_bias: [f32; 4],
-    /// World to shadow texture space per cascade.
-    pub world_to_shadow: [[[f32; 4]; 4]; MAX_CASCADES],
-    /// Cascade spheres (xyz centre, w radius squared).
+    /// World to light space: the main light's rotation, shared by every cascade.
+    pub world_to_light: [[f32; 4]; 4],
+    /// Per cascade, light space to shadow texture space: xyz scale (w unused).
+    pub cascade_scale: [[f32; 4]; MAX_CASCADES],
+    /// Per cascade, light space to shadow texture space: xyz offset (w unused).
+    pub cascade_offset: [[f32; 4]; MAX_CASCADES],
+    /// Cascade spheres in light space (xyz centre, w radius squared).
     pub cascade_spheres: [[f32; 4]; MAX_CASCADES],
     /// (strength, soft quality, cascade count, texel size).
     pub shadow_params: [f32; 4],
     /// (fade scale, fade bias, blend fraction, resolution).
     pub shadow_fade: [f32; 4],
-    /// x: debug view.
-    pub debug: [f32; 4],
 }
 
 /// `ObjectUniforms` in globals.wgsl.

@@ -115,6 +115,14 @@ struct RawShadows {
     fade: Option<S<f32>>,
     blend: Option<S<f32>>,
     filter: Option<RawFilter>,
+    depth_format: Option<RawDepthFormat>,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "lowercase")]
+enum RawDepthFormat {
+    Depth16,
+    Depth32Float,
 }
 
 #[derive(Deserialize)]
@@ -749,6 +757,11 @@ impl Parser<'_> {
                 Some(RawFilter::Medium) => ShadowFilter::Medium,
                 Some(RawFilter::High) => ShadowFilter::High,
             },
+            depth_format: match raw.depth_format {
+                None => defaults.depth_format,
+                Some(RawDepthFormat::Depth16) => ShadowDepthFormat::Depth16,
+                Some(RawDepthFormat::Depth32Float) => ShadowDepthFormat::Depth32Float,
+            },
         })
     }
 
@@ -1280,6 +1293,13 @@ mesh = "models/demo.gltf"
             (40.0, 0.2, 0.05)
         );
         assert_eq!(shadows.filter, ShadowFilter::High);
+        assert_eq!(
+            shadows.depth_format,
+            ShadowDepthFormat::Depth16,
+            "URP's default"
+        );
+        let wide = parse("[shadows]\ndepth_format = \"depth32float\"\n").unwrap();
+        assert_eq!(wide.shadows.depth_format, ShadowDepthFormat::Depth32Float);
 
         let names: Vec<&str> = scene.materials.iter().map(|m| m.name.as_str()).collect();
         assert_eq!(
@@ -1633,6 +1653,7 @@ mesh = "models/demo.gltf"
         );
         error_at("[shadows]\nresolution = 100\n", 2);
         error_at("[shadows]\nfilter = \"soft\"\n", 2);
+        error_at("[shadows]\n\ndepth_format = \"depth24\"\n", 3);
     }
 
     #[test]

@@ -200,6 +200,17 @@ pub enum ShadowFilter {
     High,
 }
 
+/// The shadow map's depth format (`shadows.depth_format`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ShadowDepthFormat {
+    /// 16-bit unsigned normalized depth, URP's default shadow-map format: half the memory and
+    /// bandwidth of 32-bit float (default).
+    #[default]
+    Depth16,
+    /// 32-bit float depth, for very long shadow distances where 16 bits band.
+    Depth32Float,
+}
+
 /// Main-light shadow settings (`[shadows]`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ShadowSettings {
@@ -217,6 +228,8 @@ pub struct ShadowSettings {
     pub fade: f32,
     /// Filtering.
     pub filter: ShadowFilter,
+    /// The shadow map's depth format.
+    pub depth_format: ShadowDepthFormat,
 }
 
 impl Default for DirectionalLight {
@@ -270,7 +283,7 @@ impl Default for Settings {
 
 impl Default for ShadowSettings {
     /// URP's defaults: 2048 texels, 4 cascades at URP's splits, 50 m, 10 % fade and blend,
-    /// medium soft filtering.
+    /// medium soft filtering, a 16-bit shadow map.
     fn default() -> Self {
         ShadowSettings {
             resolution: 2048,
@@ -280,6 +293,7 @@ impl Default for ShadowSettings {
             distance: 50.0,
             fade: 0.1,
             filter: ShadowFilter::Medium,
+            depth_format: ShadowDepthFormat::Depth16,
         }
     }
 }

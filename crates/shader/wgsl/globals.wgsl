@@ -29,9 +29,15 @@ struct FrameUniforms {
     // Shadow caster pass: x depth bias, y normal bias, world units, both >= 0 (URP's _ShadowBias
     // negated); z: 1 when the pipeline clamps casters onto the near plane in the vertex stage.
     shadow_bias: vec4<f32>,
-    // World to shadow-map texture space (uv in xy, reversed-Z depth in z) per cascade.
-    world_to_shadow: array<mat4x4<f32>, 4>,
-    // Cascade culling spheres: xyz centre, w radius squared (URP's _CascadeShadowSplitSpheres).
+    // World to light space: the main light's rotation (no translation), which every cascade
+    // shares.
+    world_to_light: mat4x4<f32>,
+    // Per cascade, light space to shadow-map texture space (uv in xy, reversed-Z depth in z):
+    // texture = light_space * cascade_scale[i].xyz + cascade_offset[i].xyz.
+    cascade_scale: array<vec4<f32>, 4>,
+    cascade_offset: array<vec4<f32>, 4>,
+    // Cascade culling spheres in light space: xyz centre, w radius squared (URP's
+    // _CascadeShadowSplitSpheres, rotated: distances are the same in either space).
     cascade_spheres: array<vec4<f32>, 4>,
     // x: shadow strength; y: soft filter quality (0 hard, 1 low, 2 medium, 3 high);
     // z: cascade count (0 when the main light casts no shadows); w: shadow-map texel size (1 / resolution).

@@ -23,10 +23,15 @@ fn main_light_cascade_count() -> u32 {
     return u32(clamp(frame.shadow_params.z, 0.0, 4.0));
 }
 
-/// URP ComputeCascadeIndex: the first cascade whose culling sphere contains the point
-/// (frame.cascade_spheres: xyz centre, w radius squared); main_light_cascade_count() when the
-/// point lies outside all of them.
-fn compute_cascade_index(position_ws: vec3<f32>) -> u32 {
+/// A world position in the main light's space (its rotation only). Cascade selection, blending
+/// and every cascade's shadow coordinate start from this one rotation: what differs between
+/// cascades is a scale and an offset (frame.cascade_scale / cascade_offset).
+fn world_to_light_space(position_ws: vec3<f32>) -> vec3<f32> {
+    return (frame.world_to_light * vec4<f32>(position_ws, 0.0)).xyz;
+}
+
+/// compute_cascade_index for a point already in light space (world_to_light_space).
+fn cascade_index_light_space(position_ls: vec3<f32>) -> u32 {
     let count = main_light_cascade_count();
     var index = count;
     // A fixed trip count, last cascade to first so the first containing sphere wins, and
@@ -34,10 +39,17 @@ fn compute_cascade_index(position_ws: vec3<f32>) -> u32 {
     for (var k = 0u; k < 4u; k++) {
         let i = 3u - k;
         let sphere = frame.cascade_spheres[i];
-        let from_center = position_ws - sphere.xyz;
+        let from_center = position_ls - sphere.xyz;
         index = select(index, i, i < count & dot(from_center, from_center) < sphere.w);
     }
     return index;
+}
+
+/// URP ComputeCascadeIndex: the first cascade whose culling sphere contains the point
+/// (frame.cascade_spheres, in light space: xyz centre, w radius squared);
+/// main_light_cascade_count() when the point lies outside all of them.
+fn compute_cascade_index(position_ws: vec3<f32>) -> u32 {
+    return cascade_index_light_space(world_to_light_space(position_ws));
 }
 
 /// The cascade a receiver uses: compute_cascade_index with _MAIN_LIGHT_SHADOWS_CASCADE, else 0
@@ -50,20 +62,52 @@ fn main_light_cascade_index(position_ws: vec3<f32>) -> u32 {
 #endif
 }
 
-/// The shadow coordinate of a point in a given cascade: (world_to_shadow[cascade] * p).xyz with
-/// the cascade index in w. A cascade the renderer did not fill gives a coordinate outside the
-/// map (attenuation 1), as URP's out-of-range cascade does. Directional lights only: the
-/// matrices are orthographic, so there is no division by w.
-fn shadow_coord_for_cascade(position_ws: vec3<f32>, cascade: u32) -> vec4<f32> {
-    let coord = frame.world_to_shadow[min(cascade, 3u)] * vec4<f32>(position_ws, 1.0);
+/// shadow_coord_for_cascade for a point already in light space: one multiply-add.
+fn shadow_coord_light_space(position_ls: vec3<f32>, cascade: u32) -> vec4<f32> {
+    let c = min(cascade, 3u);
+    let coord = position_ls * frame.cascade_scale[c].xyz + frame.cascade_offset[c].xyz;
     let outside = vec4<f32>(-1.0, -1.0, 0.0, f32(cascade));
-    return select(outside, vec4<f32>(coord.xyz, f32(cascade)), cascade < main_light_cascade_count());
+    return select(outside, vec4<f32>(coord, f32(cascade)), cascade < main_light_cascade_count());
+}
+
+/// The shadow coordinate of a point in a given cascade (world to shadow-map texture space, the
+/// cascade index in w). A cascade the renderer did not fill gives a coordinate outside the map
+/// (attenuation 1), as URP's out-of-range cascade does. Directional lights only: the
+/// projections are orthographic, so there is no division by w.
+fn shadow_coord_for_cascade(position_ws: vec3<f32>, cascade: u32) -> vec4<f32> {
+    return shadow_coord_light_space(world_to_light_space(position_ws), cascade);
 }
 
 /// URP TransformWorldToShadowCoord: the receiver's shadow coordinate in the cascade
 /// main_light_cascade_index picks (w = cascade index).
 fn transform_world_to_shadow_coord(position_ws: vec3<f32>) -> vec4<f32> {
-    return shadow_coord_for_cascade(position_ws, main_light_cascade_index(position_ws));
+    let position_ls = world_to_light_space(position_ws);
+#ifdef _MAIN_LIGHT_SHADOWS_CASCADE
+    let cascade = cascade_index_light_space(position_ls);
+#else
+    let cascade = 0u;
+#endif
+    return shadow_coord_light_space(position_ls, cascade);
+}
+
+/// main_light_cascade_blend for a point already in light space.
+fn cascade_blend_light_space(position_ls: vec3<f32>, cascade: u32) -> f32 {
+#ifdef _MAIN_LIGHT_SHADOWS_CASCADE
+    // Written without branches on uniform values alone: lavapipe specializes a shader on the
+    // uniforms its control flow depends on and recompiles it on every draw (docs/benchmarks.md).
+    let band = frame.shadow_fade.z;
+    let next = min(cascade + 1u, 3u);
+    let next_sphere = frame.cascade_spheres[next];
+    let from_next = position_ls - next_sphere.xyz;
+    let usable = band > 0.0 & cascade + 1u < main_light_cascade_count() & dot(from_next, from_next) < next_sphere.w;
+    let sphere = frame.cascade_spheres[min(cascade, 3u)];
+    let from_center = position_ls - sphere.xyz;
+    let relative = sqrt(dot(from_center, from_center) / max(sphere.w, 1e-12));
+    let t = saturate((relative - (1.0 - band)) / max(band, 1e-6));
+    return select(0.0, smoothstep(0.0, 1.0, t), usable);
+#else
+    return 0.0;
+#endif
 }
 
 /// Weight of cascade `cascade + 1` in the blend band of `cascade` (0 = use `cascade` only).
@@ -72,22 +116,7 @@ fn transform_world_to_shadow_coord(position_ws: vec3<f32>) -> vec4<f32> {
 /// weight is smoothstep(0, 1, t). Zero without _MAIN_LIGHT_SHADOWS_CASCADE, when band <= 0, for
 /// the last cascade, and where the next cascade's sphere does not contain the point.
 fn main_light_cascade_blend(position_ws: vec3<f32>, cascade: u32) -> f32 {
-#ifdef _MAIN_LIGHT_SHADOWS_CASCADE
-    // Written without branches on uniform values alone: lavapipe specializes a shader on the
-    // uniforms its control flow depends on and recompiles it on every draw (docs/benchmarks.md).
-    let band = frame.shadow_fade.z;
-    let next = min(cascade + 1u, 3u);
-    let next_sphere = frame.cascade_spheres[next];
-    let from_next = position_ws - next_sphere.xyz;
-    let usable = band > 0.0 & cascade + 1u < main_light_cascade_count() & dot(from_next, from_next) < next_sphere.w;
-    let sphere = frame.cascade_spheres[min(cascade, 3u)];
-    let from_center = position_ws - sphere.xyz;
-    let relative = sqrt(dot(from_center, from_center) / max(sphere.w, 1e-12));
-    let t = saturate((relative - (1.0 - band)) / max(band, 1e-6));
-    return select(0.0, smoothstep(0.0, 1.0, t), usable);
-#else
-    return 0.0;
-#endif
+    return cascade_blend_light_space(world_to_light_space(position_ws), cascade);
 }
 
 /// One hardware comparison tap (bilinear 2x2 PCF with the linear comparison sampler).
@@ -288,9 +317,10 @@ fn main_light_shadow_fade(position_ws: vec3<f32>) -> f32 {
 fn main_light_shadow(shadow_coord: vec4<f32>, position_ws: vec3<f32>) -> f32 {
     var attenuation = main_light_realtime_shadow(shadow_coord);
     let cascade = u32(shadow_coord.w);
-    let blend = main_light_cascade_blend(position_ws, cascade);
+    let position_ls = world_to_light_space(position_ws);
+    let blend = cascade_blend_light_space(position_ls, cascade);
     if blend > 0.0 {
-        let next = main_light_realtime_shadow(shadow_coord_for_cascade(position_ws, cascade + 1u));
+        let next = main_light_realtime_shadow(shadow_coord_light_space(position_ls, cascade + 1u));
         attenuation = mix(attenuation, next, blend);
     }
     return mix(attenuation, 1.0, main_light_shadow_fade(position_ws));

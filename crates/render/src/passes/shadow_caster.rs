@@ -17,6 +17,10 @@ pub fn encode(
         return;
     };
     let i = cascade as usize;
+    // Whoever records a caster pass outside a whole frame (a stepped capture, a pass alone)
+    // leaves the map in a state no frame's inputs describe; `Renderer::render` marks it
+    // complete again after drawing every cascade.
+    res.shadow_reuse.map_complete.set(false);
     if i == 0 || recording.standalone {
         encoder.push_debug_group("shadow passes");
     }
