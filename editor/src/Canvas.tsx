@@ -37,6 +37,8 @@ import {
 import { NodeSearch, SearchRequest } from "./NodeSearch";
 
 export const OUTPUT_ID = "__output";
+/** The data of every graph node (GraphNode reads its node from the store). */
+const NO_DATA = {};
 const NODE_W = 230;
 const NODE_H = 250;
 
@@ -117,6 +119,7 @@ export function Canvas() {
   const flow = useReactFlow();
   const [search, setSearch] = useState<SearchRequest | null>(null);
   const wrapper = useRef<HTMLDivElement>(null);
+  const nodeCache = useRef(new Map<string, Node>());
 
   const nodes: Node[] = useMemo(() => {
     if (!doc) return [];
@@ -149,10 +152,22 @@ export function Canvas() {
         connectable: false,
       });
     }
+    // A node whose place and selection are unchanged is the same object as before, so React
+    // Flow keeps its internals and does not re-render it (GraphNode reads the store itself).
+    const previous = nodeCache.current;
+    const next = new Map<string, Node>();
     for (const n of doc.nodes) {
       const [x, y] = pos(n.id);
-      out.push({ id: n.id, type: "graph", position: { x, y }, data: {}, selected: selection.includes(n.id) });
+      const selected = selection.includes(n.id);
+      const old = previous.get(n.id);
+      const node =
+        old && old.position.x === x && old.position.y === y && old.selected === selected
+          ? old
+          : { id: n.id, type: "graph", position: { x, y }, data: NO_DATA, selected };
+      next.set(n.id, node);
+      out.push(node);
     }
+    nodeCache.current = next;
     const [mx, my] = dragging[OUTPUT_ID] ?? masterPosition(doc);
     out.push({ id: OUTPUT_ID, type: "output", position: { x: mx, y: my }, data: {}, deletable: false, selected: selection.includes(OUTPUT_ID) });
     return out;

@@ -2,6 +2,7 @@
 // its preview image (collapsible) and its error badge.
 
 import { memo, useEffect, useState } from "react";
+import { useShallow } from "zustand/react/shallow";
 import { Handle, NodeProps, Position } from "@xyflow/react";
 import { Json, NodeType, ResolvedPort, previewUrl } from "./api";
 import { setInput, setSetting, useEditor } from "./store";
@@ -102,9 +103,9 @@ function GraphNodeView({ id }: NodeProps) {
   const resolved = useEditor((s) => s.check?.nodes[id]);
   const preview = useEditor((s) => s.previews[id]);
   const collapsed = useEditor((s) => s.collapsed[id] ?? false);
-  const check = useEditor((s) => s.check);
-  const problems = (check?.errors ?? []).filter((e) => e.node === id);
-  const warnings = (check?.warnings ?? []).filter((e) => e.node === id);
+  // Only this node's problems: a new check re-renders the nodes whose problems changed.
+  const problems = useEditor(useShallow((s) => (s.check?.errors ?? []).filter((e) => e.node === id)));
+  const warnings = useEditor(useShallow((s) => (s.check?.warnings ?? []).filter((e) => e.node === id)));
   const edges = useEditor((s) => s.doc?.edges);
   if (!node) return null;
   const ports = resolved ?? libraryPorts(def);

@@ -309,12 +309,25 @@ export function duplicateNodes(nodes: DocNode[], edges: { from: string; to: stri
   return ids;
 }
 
+/** Applies an edit to one node (one undo step). Unlike `edit`, every other part of the
+ * document keeps its identity, so only that node's view re-renders: editing a constant is
+ * the hot path of the previews. */
+function editNode(id: string, change: (n: DocNode) => void): void {
+  const doc = get().doc;
+  if (!doc) return;
+  const i = doc.nodes.findIndex((n) => n.id === id);
+  if (i < 0) return;
+  const nodes = [...doc.nodes];
+  const node = structuredClone(doc.nodes[i]);
+  change(node);
+  nodes[i] = node;
+  set({ doc: { ...doc, nodes } });
+}
+
 /** Sets a constant input of a node. */
 export function setInput(id: string, port: string, value: Json): void {
   set({ edited: [id] });
-  edit((d) => {
-    const n = d.nodes.find((n) => n.id === id);
-    if (!n) return;
+  editNode(id, (n) => {
     n.inputs = { ...(n.inputs ?? {}), [port]: value };
   });
 }
@@ -322,9 +335,7 @@ export function setInput(id: string, port: string, value: Json): void {
 /** Sets (or with `undefined` removes) a setting of a node. */
 export function setSetting(id: string, key: string, value: Json | undefined): void {
   set({ edited: [id] });
-  edit((d) => {
-    const n = d.nodes.find((n) => n.id === id);
-    if (!n) return;
+  editNode(id, (n) => {
     if (value === undefined) delete n[key];
     else n[key] = value;
   });

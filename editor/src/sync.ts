@@ -49,7 +49,18 @@ async function refreshPreviews(path: string, doc: GraphDoc): Promise<void> {
     for (const slot of Object.values(result.nodes)) {
       if (slot.key && !timings.requested.has(slot.key)) timings.requested.set(slot.key, now);
     }
-    useEditor.setState({ previews: result.nodes, main: result.main });
+    // Unchanged slots keep their identity, so only the nodes whose image changed re-render.
+    const old = useEditor.getState().previews;
+    const previews: typeof result.nodes = {};
+    for (const [id, slot] of Object.entries(result.nodes)) {
+      const o = old[id];
+      previews[id] = o && o.key === slot.key && o.error === slot.error ? o : slot;
+    }
+    const main = useEditor.getState().main;
+    useEditor.setState({
+      previews,
+      main: main && result.main && main.key === result.main.key && main.error === result.main.error ? main : result.main,
+    });
   } catch (e) {
     if (seq !== previewSeq) return;
     useEditor.setState({ previews: {}, main: null });
@@ -63,7 +74,14 @@ async function refreshCheck(path: string, doc: GraphDoc, validate = true): Promi
     const result = await api.check(path, doc, validate);
     // A quick check (no variant validation) keeps the last validation's pass counts.
     if (!validate) result.passes = useEditor.getState().check?.passes ?? [];
-    if (seq === checkSeq) useEditor.setState({ check: result });
+    if (seq === checkSeq) {
+      // Each node's resolved ports keep their identity when unchanged (see refreshPreviews).
+      const old = useEditor.getState().check?.nodes ?? {};
+      for (const [id, ports] of Object.entries(result.nodes)) {
+        if (old[id] && JSON.stringify(old[id]) === JSON.stringify(ports)) result.nodes[id] = old[id];
+      }
+      useEditor.setState({ check: result });
+    }
   } catch (e) {
     if (seq === checkSeq) toast(e instanceof Error ? e.message : String(e), "error");
   }

@@ -50,6 +50,7 @@ try {
       const input = document.querySelector('.react-flow__node[data-id="gloss"] [data-port="B"] input');
       const img = () => document.querySelector('.react-flow__node[data-id="gloss"] img.preview');
       const before = img().dataset.key;
+      performance.clearResourceTimings();
       const t = performance.now();
       input.focus();
       Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, "value").set.call(input, String(value));
@@ -63,11 +64,28 @@ try {
         };
         poll();
       });
-      return performance.now() - t;
+      const total = performance.now() - t;
+      // Where the time went: the previews request (server: resolve, compile, key), then the
+      // page until it asks for the image, then the image request (waits for the draw).
+      const key = img().dataset.key;
+      const entries = performance.getEntriesByType("resource");
+      const post = entries.find((e) => e.name.endsWith("/api/previews"));
+      const get = entries.find((e) => e.name.includes(key));
+      return {
+        total,
+        post: post ? post.duration : NaN,
+        page: post && get ? get.startTime - (post.startTime + post.duration) : NaN,
+        get: get ? get.duration : NaN,
+        draw: window.penumbra.timings.draw.get(key) ?? NaN,
+      };
     }, value);
+    if (process.env.BENCH_DETAIL) console.log(JSON.stringify(ms));
     times.push(ms);
   }
-  console.log(`edit to preview (gloss.B, 20 edits): median ${fmt(median(times))}, min ${fmt(Math.min(...times))}, max ${fmt(Math.max(...times))}`);
+  const totals = times.map((t) => t.total);
+  const part = (k) => fmt(median(times.map((t) => t[k]).filter((x) => !Number.isNaN(x))));
+  console.log(`edit to preview (gloss.B, 20 edits): median ${fmt(median(totals))}, min ${fmt(Math.min(...totals))}, max ${fmt(Math.max(...totals))}`);
+  console.log(`  medians: POST /api/previews ${part("post")}, page until the image request ${part("page")}, image request ${part("get")} (its draw ${part("draw")})`);
   console.log(`adapter: ${await page.evaluate(async () => (await (await fetch("/api/project")).json()).adapter)}`);
 } finally {
   await browser.close();
