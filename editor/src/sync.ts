@@ -38,6 +38,23 @@ function mainOptions(s: EditorState): { main_mesh: string; main_model?: string; 
 async function refreshPreviews(path: string, doc: GraphDoc): Promise<void> {
   const seq = ++previewSeq;
   const s = useEditor.getState();
+  // The edited node first, on its own: its request compiles one preview instead of every
+  // node's, so its image is asked for sooner; the full request follows.
+  const edited = s.edited.filter((id) => doc.nodes.some((n) => n.id === id));
+  if (edited.length) {
+    try {
+      const quick = await api.previews(path, doc, { mesh: s.nodeMesh, ...mainOptions(s), nodes: edited, priority: edited });
+      if (seq !== previewSeq) return;
+      const previews = { ...useEditor.getState().previews };
+      for (const [id, slot] of Object.entries(quick.nodes)) {
+        const o = previews[id];
+        if (!(o && o.key === slot.key && o.error === slot.error)) previews[id] = slot;
+      }
+      useEditor.setState({ previews });
+    } catch {
+      // The full request below reports what is wrong.
+    }
+  }
   try {
     const result = await api.previews(path, doc, {
       mesh: s.nodeMesh,
