@@ -120,6 +120,7 @@ export function Canvas() {
   const [search, setSearch] = useState<SearchRequest | null>(null);
   const wrapper = useRef<HTMLDivElement>(null);
   const nodeCache = useRef(new Map<string, Node>());
+  const edgeCache = useRef(new Map<string, Edge>());
 
   const nodes: Node[] = useMemo(() => {
     if (!doc) return [];
@@ -179,17 +180,27 @@ export function Canvas() {
       const [n, p] = splitRef(ref);
       return check?.nodes[n]?.outputs.find((o) => o.name === p)?.type ?? "float";
     };
+    // As with nodes: an edge whose ends and colour are unchanged is the same object as before.
+    const previous = edgeCache.current;
+    const next = new Map<string, Edge>();
+    const reuse = (edge: Edge): Edge => {
+      const old = previous.get(edge.id);
+      const same = old && old.style?.stroke === edge.style?.stroke;
+      const e = same ? old : edge;
+      next.set(e.id, e);
+      return e;
+    };
     const out: Edge[] = doc.edges.map((e) => {
       const [a, ap] = splitRef(e.from);
       const [b, bp] = splitRef(e.to);
-      return {
+      return reuse({
         id: `${e.from}->${e.to}`,
         source: a,
         sourceHandle: ap,
         target: b,
         targetHandle: bp,
         style: { stroke: typeColor(typeOf(e.from)), strokeWidth: 2 },
-      };
+      });
     });
     const slots = Array.isArray(doc.outputs)
       ? doc.outputs.map((o) => [o.name, o.from] as const)
@@ -197,15 +208,18 @@ export function Canvas() {
     for (const [slot, from] of slots) {
       if (!from) continue;
       const [a, ap] = splitRef(from);
-      out.push({
-        id: `${from}->${OUTPUT_ID}.${slot}`,
-        source: a,
-        sourceHandle: ap,
-        target: OUTPUT_ID,
-        targetHandle: slot,
-        style: { stroke: typeColor(typeOf(from)), strokeWidth: 2 },
-      });
+      out.push(
+        reuse({
+          id: `${from}->${OUTPUT_ID}.${slot}`,
+          source: a,
+          sourceHandle: ap,
+          target: OUTPUT_ID,
+          targetHandle: slot,
+          style: { stroke: typeColor(typeOf(from)), strokeWidth: 2 },
+        }),
+      );
     }
+    edgeCache.current = next;
     return out;
   }, [doc, check]);
 
