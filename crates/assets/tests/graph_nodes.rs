@@ -859,7 +859,11 @@ fn chained_texture_and_shape_nodes_on_the_gpu() {
             {"id": "transpose", "type": "MatrixTranspose"},
             {"id": "rows", "type": "MatrixSplit"},
             {"id": "build3", "type": "MatrixConstruction", "axis": "Column", "inputs": {"M2": [4.0, 5.0, 6.0, 7.0]}},
-            {"id": "cols3", "type": "MatrixSplit", "axis": "Column"}
+            {"id": "cols3", "type": "MatrixSplit", "axis": "Column"},
+            {"id": "m2", "type": "Matrix2x2", "value": [[1, 2], [3, 4]]},
+            {"id": "mv", "type": "Multiply", "inputs": {"B": [1.0, -1.0]}},
+            {"id": "vm", "type": "Multiply", "inputs": {"A": [1.0, -1.0]}},
+            {"id": "rows2", "type": "MatrixSplit"}
         ],
         "edges": [
             {"from": "nan.Out", "to": "is_nan.In"},
@@ -870,7 +874,10 @@ fn chained_texture_and_shape_nodes_on_the_gpu() {
             {"from": "tex.Out", "to": "unpack_obj.Texture"},
             {"from": "build.4x4", "to": "transpose.In"},
             {"from": "transpose.Out", "to": "rows.In"},
-            {"from": "build3.3x3", "to": "cols3.In"}
+            {"from": "build3.3x3", "to": "cols3.In"},
+            {"from": "m2.Out", "to": "mv.A"},
+            {"from": "m2.Out", "to": "vm.B"},
+            {"from": "build.2x2", "to": "rows2.In"}
         ]
     }));
     let cells = [
@@ -888,6 +895,12 @@ fn chained_texture_and_shape_nodes_on_the_gpu() {
         // A matrix3 output promoted into Matrix Split: its column 2 is M2.xyz, padded with 0.
         ("cols3", "M2", [4.0, 5.0, 6.0, 0.0]),
         ("cols3", "M3", [0.0, 0.0, 0.0, 1.0]),
+        // Matrix 2x2 rows (1, 2), (3, 4): M v = (-1, -1), v M = (-2, -2).
+        ("mv", "Out", [-1.0, -1.0, 0.0, 1.0]),
+        ("vm", "Out", [-2.0, -2.0, 0.0, 1.0]),
+        // Matrix Construction's 2x2 (rows M0.xy, M1.xy) promoted into Matrix Split.
+        ("rows2", "M1", [0.0, 3.0, 0.0, 0.0]),
+        ("rows2", "M2", [0.0, 0.0, 1.0, 0.0]),
     ];
     let outputs: Vec<(&str, &str)> = cells.iter().map(|(n, p, _)| (*n, *p)).collect();
     let compiled =

@@ -191,9 +191,11 @@ const TYPE_COLORS: &[(ValueType, &str)] = &[
     (ValueType::Vector2, "#9aef92"),
     (ValueType::Vector3, "#f6ff9a"),
     (ValueType::Vector4, "#fbcbf4"),
+    (ValueType::Matrix2, "#8fc1df"),
     (ValueType::Matrix3, "#8fc1df"),
     (ValueType::Matrix4, "#8fc1df"),
     (ValueType::Boolean, "#9481e6"),
+    (ValueType::Gradient, "#c8c8c8"),
     (ValueType::Texture2D, "#ff8b8b"),
     (ValueType::Sampler, "#9c9c9c"),
 ];

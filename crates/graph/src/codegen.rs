@@ -292,7 +292,8 @@ impl Gen {
         var: &str,
         v: &Value,
     ) -> String {
-        if !self.uniforms_for(g) {
+        // A gradient is a compile-time constant in Unity too (no material property holds one).
+        if !self.uniforms_for(g) || v.ty() == ValueType::Gradient {
             return v.wgsl();
         }
         let Some((_, found)) = &mut self.uniforms else {

@@ -450,8 +450,10 @@ pub fn build(
                     .map_err(|m| err(ErrorKind::Invalid, Some(name), format!("default: {m}")))?,
             ),
             (ValueType::Boolean, None) => PortDefault::Value(Value::Boolean(false)),
-            (ValueType::Matrix3, None) => PortDefault::Value(Value::Matrix3([[0.0; 3]; 3])),
-            (ValueType::Matrix4, None) => PortDefault::Value(Value::Matrix4([[0.0; 4]; 4])),
+            (ValueType::Gradient, None) => PortDefault::Value(Value::Gradient(Default::default())),
+            (t, None) if t.is_matrix() => {
+                PortDefault::Value(Value::matrix(t.matrix_dim().unwrap_or(4), &|_, _| 0.0))
+            }
             (t, None) => PortDefault::Value(Value::splat(*t, 0.0)),
         };
         in_ports.push(PortSpec::new(name, PortType::Fixed(*ty), default));

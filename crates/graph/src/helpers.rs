@@ -5,6 +5,41 @@
 /// (name, other helpers it calls, WGSL source).
 pub const HELPERS: &[(&str, &[&str], &str)] = &[
     (
+        "sg_gradient",
+        &[],
+        "// Unity's Gradient struct (type, colorsLength, alphasLength, colors, alphas).
+struct sg_gradient {
+    mode: f32,
+    colors_length: i32,
+    alphas_length: i32,
+    colors: array<vec4<f32>, 8>,
+    alphas: array<vec2<f32>, 8>,
+}
+",
+    ),
+    (
+        "sg_sample_gradient",
+        &["sg_gradient"],
+        "// Unity_SampleGradientV1 (linear keys): a fixed count of 7 steps, each applied only
+// below the key count (select, not a branch on the constant), HLSL's lerp as a + w (b - a).
+fn sg_sample_gradient(g: sg_gradient, time: f32) -> vec4<f32> {
+    var colors = g.colors;
+    var alphas = g.alphas;
+    var color = colors[0].rgb;
+    var alpha = alphas[0].x;
+    for (var c = 1; c < 8; c++) {
+        let cp = saturate((time - colors[c - 1].w) / (colors[c].w - colors[c - 1].w));
+        let cw = cp + g.mode * (step(0.01, cp) - cp);
+        color = select(color, color + cw * (colors[c].rgb - color), c < g.colors_length);
+        let ap = saturate((time - alphas[c - 1].y) / (alphas[c].y - alphas[c - 1].y));
+        let aw = ap + g.mode * (step(0.01, ap) - ap);
+        alpha = select(alpha, alpha + aw * (alphas[c].x - alpha), c < g.alphas_length);
+    }
+    return vec4<f32>(color, alpha);
+}
+",
+    ),
+    (
         "sg_mat3",
         &[],
         "// The upper-left 3x3 of a 4x4 matrix (HLSL's (float3x3)m).

@@ -82,6 +82,8 @@ fn as_literal(x: f32) -> f32 {
 /// The property references a constant of type `ty` occupies, and each one's component count.
 fn columns(reference: &str, ty: ValueType) -> Vec<(String, u8)> {
     match ty {
+        // vector4 fields (zw unused), so that columns are 16 bytes apart as for the others.
+        ValueType::Matrix2 => (0..2).map(|c| (format!("{reference}_c{c}"), 4)).collect(),
         ValueType::Matrix3 => (0..3).map(|c| (format!("{reference}_c{c}"), 3)).collect(),
         ValueType::Matrix4 => (0..4).map(|c| (format!("{reference}_c{c}"), 4)).collect(),
         ValueType::Boolean => vec![(reference.to_string(), 1)],
@@ -92,9 +94,9 @@ fn columns(reference: &str, ty: ValueType) -> Vec<(String, u8)> {
 /// The channels of `value` per column (booleans as 0 or 1).
 fn column_values(value: &Value) -> Vec<Vec<f32>> {
     match value {
-        Value::Matrix3(m) => m.iter().map(|c| c.to_vec()).collect(),
-        Value::Matrix4(m) => m.iter().map(|c| c.to_vec()).collect(),
-        other => vec![other.channels()],
+        other => other
+            .matrix_columns()
+            .unwrap_or_else(|| vec![other.channels()]),
     }
 }
 
@@ -102,6 +104,9 @@ fn column_values(value: &Value) -> Vec<Vec<f32>> {
 pub(crate) fn uniform_expr(reference: &str, ty: ValueType) -> String {
     match ty {
         ValueType::Boolean => format!("(material.{reference} != 0.0)"),
+        ValueType::Matrix2 => format!(
+            "mat2x2<f32>(material.{reference}_c0.xy, material.{reference}_c1.xy)"
+        ),
         ValueType::Matrix3 | ValueType::Matrix4 => format!(
             "{}({})",
             ty.wgsl(),

@@ -841,8 +841,10 @@ pub fn resolve(doc: GraphDocument, loader: &mut Loader<'_>) -> (ResolvedGraph, V
                     },
                     None => Some(match ty {
                         ValueType::Boolean => Value::Boolean(false),
-                        ValueType::Matrix3 => Value::Matrix3([[0.0; 3]; 3]),
-                        ValueType::Matrix4 => Value::Matrix4([[0.0; 4]; 4]),
+                        t if t.is_matrix() => {
+                            Value::matrix(t.matrix_dim().unwrap_or(4), &|_, _| 0.0)
+                        }
+                        ValueType::Gradient => Value::Gradient(Default::default()),
                         t => Value::splat(t, 0.0),
                     }),
                 }
@@ -1212,8 +1214,8 @@ pub fn resolve(doc: GraphDocument, loader: &mut Loader<'_>) -> (ResolvedGraph, V
                 stage: Stage::Fragment,
                 default: match ty {
                     ValueType::Boolean => Value::Boolean(false),
-                    ValueType::Matrix3 => Value::Matrix3([[0.0; 3]; 3]),
-                    ValueType::Matrix4 => Value::Matrix4([[0.0; 4]; 4]),
+                    t if t.is_matrix() => Value::matrix(t.matrix_dim().unwrap_or(4), &|_, _| 0.0),
+                    ValueType::Gradient => Value::Gradient(Default::default()),
                     t => Value::splat(t, 0.0),
                 },
                 binding: None,
@@ -1473,7 +1475,7 @@ fn multiply_types(
     b_counts: bool,
 ) -> Result<(ValueType, ValueType, ValueType), String> {
     use ValueType::*;
-    let dim = |m: ValueType| if m == Matrix3 { 3 } else { 4 };
+    let dim = |m: ValueType| m.matrix_dim().unwrap_or(4);
     match (a.is_matrix(), b.is_matrix()) {
         (false, false) => {
             let participants: Vec<ValueType> = [(a, a_counts), (b, b_counts)]
@@ -1486,11 +1488,7 @@ fn multiply_types(
             Ok((t, t, t))
         }
         (true, true) => {
-            let m = if dim(a).min(dim(b)) == 3 {
-                Matrix3
-            } else {
-                Matrix4
-            };
+            let m = ValueType::matrix(dim(a).min(dim(b)));
             Ok((m, m, m))
         }
         (true, false) if b == Float => Ok((a, Float, a)),

@@ -58,6 +58,18 @@ fn extra_settings(name: &str) -> Vec<Map<String, J>> {
         ],
         "Boolean" => each("value", &[json!(true), json!(false)]),
         "Matrix3x3" => vec![obj(json!({"value": [[1, 2, 3], [4, 5, 6], [7, 8, 9]]}))],
+        "Matrix2x2" => vec![obj(json!({"value": [[1, 2], [-0.5, 3]]}))],
+        "Gradient" => {
+            let eight: Vec<[f32; 4]> = (0..8)
+                .map(|i| [i as f32 / 8.0, 0.5, 1.0, i as f32 / 7.0])
+                .collect();
+            vec![
+                obj(
+                    json!({"value": {"mode": "fixed", "colors": [[1, 0, 0, 0.2], [0, 1, 0, 0.7]], "alphas": [[0.5, 0.0]]}}),
+                ),
+                obj(json!({"value": {"colors": eight, "alphas": [[1, 0], [0, 1]]}})),
+            ]
+        }
         "Flip" => vec![
             obj(json!({"red": true, "green": false, "blue": true, "alpha": false})),
             obj(json!({"red": false, "green": true, "blue": false, "alpha": true})),
@@ -161,6 +173,14 @@ pub const GPU_NOT_GENERATED: &[(&str, &str)] = &[
     (
         "Matrix4x4",
         "a matrix has no preview colour: reaches the GPU through Multiply",
+    ),
+    (
+        "Gradient",
+        "a gradient has no preview colour: reaches the GPU through SampleGradient",
+    ),
+    (
+        "Matrix2x2",
+        "a matrix has no preview colour: reaches the GPU through Multiply in a chained graph",
     ),
     ("SamplerState", "a sampler has no preview colour"),
     ("UV", "mesh value: checked per pixel on the preview quad"),
@@ -313,6 +333,7 @@ fn v4(x: f32, y: f32, z: f32, w: f32) -> Value {
 /// Constants are JSON numbers, so infinities and NaN come from the node's own arithmetic.
 pub fn edge_cases(name: &str) -> Vec<Vec<(&'static str, Value)>> {
     let m3 = Value::Matrix3([[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.5, 0.0, 3.0]]);
+    let m2 = Value::Matrix2([[1.0, -0.5], [2.0, 3.0]]);
     match name {
         "Add" => vec![
             vec![("A", f(3e38)), ("B", f(3e38))],
@@ -334,7 +355,43 @@ pub fn edge_cases(name: &str) -> Vec<Vec<(&'static str, Value)>> {
                 ),
                 ("B", v4(0.5, 0.25, -1.0, 1.0)),
             ],
+            // matrix2 (rows (1, 2), (-0.5, 3)) with vectors, a wider vector (truncated) and
+            // a matrix4 (the product is 2 x 2).
+            vec![("A", m2), ("B", v2(0.25, -1.0))],
+            vec![("A", v2(0.25, -1.0)), ("B", m2)],
+            vec![("A", m2), ("B", v4(2.0, 0.5, 7.0, 9.0))],
+            vec![("A", f(0.5)), ("B", m2)],
         ],
+        "SampleGradient" => {
+            let g = |fixed: bool, colors: &[[f32; 4]], alphas: &[[f32; 2]]| {
+                Value::Gradient(crate::types::Gradient::new(fixed, colors, alphas).unwrap())
+            };
+            // Three colour keys (unsorted: sorted on parsing), two alpha keys.
+            let three = [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 1.0], [0.0, 1.0, 0.0, 0.4]];
+            let alphas = [[0.0, 0.25], [1.0, 0.75]];
+            let eight: Vec<[f32; 4]> = (0..8)
+                .map(|i| [(i % 3) as f32 * 0.5, (i % 2) as f32, i as f32 / 7.0, i as f32 / 7.0])
+                .collect();
+            let mut cases = Vec::new();
+            for t in [-0.5, 0.0, 0.2, 0.4, 0.401, 0.7, 1.0, 1.5] {
+                for fixed in [false, true] {
+                    cases.push(vec![("Gradient", g(fixed, &three, &alphas)), ("Time", f(t))]);
+                }
+            }
+            for t in [0.05, 0.33, 0.9] {
+                cases.push(vec![("Gradient", g(false, &eight, &alphas)), ("Time", f(t))]);
+                cases.push(vec![("Gradient", g(true, &eight, &alphas)), ("Time", f(t))]);
+            }
+            // One key each: the key's value everywhere. Two keys at one time: a step (away
+            // from the key's own time, where 0 / 0 is undefined).
+            let one = g(false, &[[0.2, 0.4, 0.6, 0.5]], &[[0.3, 0.5]]);
+            let step = g(false, &[[0.0, 0.0, 0.0, 0.5], [1.0, 1.0, 1.0, 0.5]], &[[1.0, 0.0]]);
+            for t in [0.0, 0.75] {
+                cases.push(vec![("Gradient", one), ("Time", f(t))]);
+                cases.push(vec![("Gradient", step), ("Time", f(t))]);
+            }
+            cases
+        }
         "Divide" => vec![
             vec![("A", f(1.0)), ("B", f(0.0))],
             vec![("A", f(-1.0)), ("B", f(0.0))],
@@ -556,6 +613,17 @@ fn more_edge_cases(name: &str) -> Vec<Vec<(&'static str, Value)>> {
         "Ellipse" | "Polygon" | "Rectangle" | "RoundedRectangle" | "Checkerboard" => {
             vec![uv(0.5, 0.5), uv(0.0, 0.0), uv(0.9, 0.5), uv(0.6, 0.3)]
         }
+        // Not the centre: atan2(0, 0) is undefined.
+        "RoundedPolygon" => vec![
+            uv(0.5, 0.6),
+            uv(0.0, 0.0),
+            uv(0.9, 0.5),
+            uv(0.6, 0.3),
+            vec![("UV", v2(0.7, 0.45)), ("Roundness", f(1.0))],
+            vec![("UV", v2(0.2, 0.8)), ("Roundness", f(0.0)), ("Sides", f(3.0))],
+            vec![("UV", v2(0.55, 0.35)), ("Sides", f(4.7)), ("Width", f(0.0))],
+            vec![("UV", v2(0.3, 0.4)), ("Sides", f(8.0)), ("Height", f(-0.5))],
+        ],
         "WhiteBalance" => vec![
             vec![
                 ("In", v3(0.2, 0.5, 0.8)),
@@ -612,6 +680,7 @@ const NAN_UNDEFINED: &[&str] = &[
     "Polygon",
     "Rectangle",
     "RoundedRectangle",
+    "RoundedPolygon",
     "Checkerboard",
     "SphereMask",
     "ReplaceColor",

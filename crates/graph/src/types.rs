@@ -11,8 +11,8 @@
 //!   among the connected inputs, ignoring floats (which promote), so vector4 and vector3 inputs
 //!   resolve to vector3 and the vector4 is truncated; only floats (or nothing) resolve to float.
 //!   Unconnected inputs with an explicit constant count like a connection of the constant's width.
-//! - Matrices convert between sizes (matrix4 to matrix3 takes the upper-left 3x3; matrix3 to
-//!   matrix4 pads with the identity); booleans, textures and samplers only connect to their own
+//! - Matrices convert between sizes (a larger into a smaller takes the upper-left part: matrix4
+//!   to matrix3 takes the upper-left 3x3; a smaller into a larger pads with the identity); booleans, textures and samplers only connect to their own
 //!   type.
 
 use std::fmt;
@@ -28,12 +28,17 @@ pub enum ValueType {
     Vector3,
     /// `vec4<f32>`.
     Vector4,
+    /// `mat2x2<f32>`.
+    Matrix2,
     /// `mat3x3<f32>`.
     Matrix3,
     /// `mat4x4<f32>`.
     Matrix4,
     /// `bool`.
     Boolean,
+    /// Unity's Gradient: up to 8 colour and 8 alpha keys and a blend mode, a compile-time
+    /// constant (the `sg_gradient` WGSL struct).
+    Gradient,
     /// `texture_2d<f32>` (carries its own sampler, `sampler` + reference, as a default).
     Texture2D,
     /// `sampler`.
@@ -42,14 +47,16 @@ pub enum ValueType {
 
 impl ValueType {
     /// Every type, in file-name order.
-    pub const ALL: [ValueType; 9] = [
+    pub const ALL: [ValueType; 11] = [
         ValueType::Float,
         ValueType::Vector2,
         ValueType::Vector3,
         ValueType::Vector4,
+        ValueType::Matrix2,
         ValueType::Matrix3,
         ValueType::Matrix4,
         ValueType::Boolean,
+        ValueType::Gradient,
         ValueType::Texture2D,
         ValueType::Sampler,
     ];
@@ -61,9 +68,11 @@ impl ValueType {
             ValueType::Vector2 => "vector2",
             ValueType::Vector3 => "vector3",
             ValueType::Vector4 => "vector4",
+            ValueType::Matrix2 => "matrix2",
             ValueType::Matrix3 => "matrix3",
             ValueType::Matrix4 => "matrix4",
             ValueType::Boolean => "boolean",
+            ValueType::Gradient => "gradient",
             ValueType::Texture2D => "texture2d",
             ValueType::Sampler => "sampler",
         }
@@ -76,9 +85,11 @@ impl ValueType {
             "vector2" => ValueType::Vector2,
             "vector3" => ValueType::Vector3,
             "vector4" | "color" => ValueType::Vector4,
+            "matrix2" => ValueType::Matrix2,
             "matrix3" => ValueType::Matrix3,
             "matrix4" => ValueType::Matrix4,
             "boolean" | "bool" => ValueType::Boolean,
+            "gradient" => ValueType::Gradient,
             "texture2d" => ValueType::Texture2D,
             "sampler" => ValueType::Sampler,
             _ => return None,
@@ -92,9 +103,11 @@ impl ValueType {
             ValueType::Vector2 => "vec2<f32>",
             ValueType::Vector3 => "vec3<f32>",
             ValueType::Vector4 => "vec4<f32>",
+            ValueType::Matrix2 => "mat2x2<f32>",
             ValueType::Matrix3 => "mat3x3<f32>",
             ValueType::Matrix4 => "mat4x4<f32>",
             ValueType::Boolean => "bool",
+            ValueType::Gradient => "sg_gradient",
             ValueType::Texture2D => "texture_2d<f32>",
             ValueType::Sampler => "sampler",
         }
@@ -126,9 +139,31 @@ impl ValueType {
         self.width().is_some()
     }
 
-    /// Matrix3 or Matrix4.
+    /// Matrix2, Matrix3 or Matrix4.
     pub fn is_matrix(self) -> bool {
-        matches!(self, ValueType::Matrix3 | ValueType::Matrix4)
+        matches!(
+            self,
+            ValueType::Matrix2 | ValueType::Matrix3 | ValueType::Matrix4
+        )
+    }
+
+    /// A matrix's rows (and columns): 2, 3 or 4; `None` for other types.
+    pub fn matrix_dim(self) -> Option<usize> {
+        match self {
+            ValueType::Matrix2 => Some(2),
+            ValueType::Matrix3 => Some(3),
+            ValueType::Matrix4 => Some(4),
+            _ => None,
+        }
+    }
+
+    /// The square matrix type with `dim` rows (2 to 4).
+    pub fn matrix(dim: usize) -> ValueType {
+        match dim {
+            2 => ValueType::Matrix2,
+            3 => ValueType::Matrix3,
+            _ => ValueType::Matrix4,
+        }
     }
 
     /// Texture or sampler: handle types, which WGSL cannot store in `let`s.
@@ -163,12 +198,29 @@ pub fn convert_expr(expr: &str, from: ValueType, to: ValueType) -> Option<String
         (Vector2, Vector3) => format!("vec3<f32>({expr}, 0.0)"),
         (Vector2, Vector4) => format!("vec4<f32>({expr}, 0.0, 1.0)"),
         (Vector3, Vector4) => format!("vec4<f32>({expr}, 1.0)"),
-        (Matrix4, Matrix3) => {
-            format!("mat3x3<f32>(({expr})[0].xyz, ({expr})[1].xyz, ({expr})[2].xyz)")
+        (Matrix2 | Matrix3 | Matrix4, Matrix2 | Matrix3 | Matrix4) => {
+            let (n, m) = (from.matrix_dim()?, to.matrix_dim()?);
+            let column = |c: usize| {
+                if c >= n {
+                    // An identity column.
+                    let mut unit = vec!["0.0"; m];
+                    unit[c] = "1.0";
+                    format!("vec{m}<f32>({})", unit.join(", "))
+                } else if n > m {
+                    format!("({expr})[{c}].{}", &"xyzw"[..m])
+                } else if n == m {
+                    format!("({expr})[{c}]")
+                } else {
+                    let zeros = vec!["0.0"; m - n].join(", ");
+                    format!("vec{m}<f32>(({expr})[{c}], {zeros})")
+                }
+            };
+            format!(
+                "{}({})",
+                to.wgsl(),
+                (0..m).map(column).collect::<Vec<_>>().join(", ")
+            )
         }
-        (Matrix3, Matrix4) => format!(
-            "mat4x4<f32>(vec4<f32>(({expr})[0], 0.0), vec4<f32>(({expr})[1], 0.0), vec4<f32>(({expr})[2], 0.0), vec4<f32>(0.0, 0.0, 0.0, 1.0))"
-        ),
         _ => return None,
     })
 }
@@ -201,12 +253,209 @@ pub enum Value {
     Vector3([f32; 3]),
     /// A vector4.
     Vector4([f32; 4]),
+    /// A 2x2 matrix, as two columns.
+    Matrix2([[f32; 2]; 2]),
     /// A 3x3 matrix, as three columns.
     Matrix3([[f32; 3]; 3]),
     /// A 4x4 matrix, as four columns.
     Matrix4([[f32; 4]; 4]),
     /// A boolean.
     Boolean(bool),
+    /// A gradient.
+    Gradient(Gradient),
+}
+
+/// The most colour keys, and the most alpha keys, of a gradient (Unity's limit).
+pub const GRADIENT_MAX_KEYS: usize = 8;
+
+/// Unity's Gradient value: colour keys (linear r, g, b and time) and alpha keys (alpha and
+/// time), each 1 to 8 sorted by time, and the mode. Unused key slots are 0, as in Unity's
+/// generated `NewGradient(...)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gradient {
+    /// Fixed mode (each key's value holds until the next key) rather than Blend.
+    pub fixed: bool,
+    /// Colour keys: (r, g, b, time).
+    pub colors: [[f32; 4]; GRADIENT_MAX_KEYS],
+    /// How many colour keys are used.
+    pub color_count: usize,
+    /// Alpha keys: (alpha, time).
+    pub alphas: [[f32; 2]; GRADIENT_MAX_KEYS],
+    /// How many alpha keys are used.
+    pub alpha_count: usize,
+}
+
+impl Default for Gradient {
+    /// The Gradient node's default: white at time 0 to black at time 1, alpha 1, Blend.
+    fn default() -> Gradient {
+        let mut colors = [[0.0; 4]; GRADIENT_MAX_KEYS];
+        colors[0] = [1.0, 1.0, 1.0, 0.0];
+        colors[1] = [0.0, 0.0, 0.0, 1.0];
+        let mut alphas = [[0.0; 2]; GRADIENT_MAX_KEYS];
+        alphas[0] = [1.0, 0.0];
+        alphas[1] = [1.0, 1.0];
+        Gradient {
+            fixed: false,
+            colors,
+            color_count: 2,
+            alphas,
+            alpha_count: 2,
+        }
+    }
+}
+
+impl Gradient {
+    /// A gradient from keys (sorted by time here, as Unity's `Gradient.SetKeys` does). `Err`
+    /// when a list is empty or has more than 8 keys.
+    pub fn new(fixed: bool, colors: &[[f32; 4]], alphas: &[[f32; 2]]) -> Result<Gradient, String> {
+        for (what, n) in [("colour", colors.len()), ("alpha", alphas.len())] {
+            if n == 0 || n > GRADIENT_MAX_KEYS {
+                return Err(format!(
+                    "a gradient has 1 to {GRADIENT_MAX_KEYS} {what} keys, this one has {n}; {}",
+                    if n == 0 {
+                        "add a key"
+                    } else {
+                        "remove keys (Unity's limit is 8)"
+                    }
+                ));
+            }
+        }
+        let mut c = colors.to_vec();
+        c.sort_by(|a, b| a[3].total_cmp(&b[3]));
+        let mut a = alphas.to_vec();
+        a.sort_by(|x, y| x[1].total_cmp(&y[1]));
+        let mut g = Gradient {
+            fixed,
+            colors: [[0.0; 4]; GRADIENT_MAX_KEYS],
+            color_count: c.len(),
+            alphas: [[0.0; 2]; GRADIENT_MAX_KEYS],
+            alpha_count: a.len(),
+        };
+        g.colors[..c.len()].copy_from_slice(&c);
+        g.alphas[..a.len()].copy_from_slice(&a);
+        Ok(g)
+    }
+
+    /// Unity's Sample Gradient (version 1, `Unity_SampleGradientV1`) at `time`: from the first
+    /// key, each later key c blends in by `saturate((time - t[c-1]) / (t[c] - t[c-1]))`, or by
+    /// `step(0.01, that)` in Fixed mode; HLSL's `lerp(a, b, w)` is `a + w (b - a)`.
+    pub fn sample(&self, time: f32) -> [f32; 4] {
+        let mode = if self.fixed { 1.0 } else { 0.0 };
+        let weight = |prev: f32, cur: f32| {
+            let pos = crate::eval::saturate((time - prev) / (cur - prev));
+            let fixed = if pos >= 0.01 { 1.0 } else { 0.0 };
+            pos + mode * (fixed - pos)
+        };
+        let mut rgb = [self.colors[0][0], self.colors[0][1], self.colors[0][2]];
+        for c in 1..self.color_count {
+            let w = weight(self.colors[c - 1][3], self.colors[c][3]);
+            for (i, x) in rgb.iter_mut().enumerate() {
+                *x += w * (self.colors[c][i] - *x);
+            }
+        }
+        let mut alpha = self.alphas[0][0];
+        for a in 1..self.alpha_count {
+            let w = weight(self.alphas[a - 1][1], self.alphas[a][1]);
+            alpha += w * (self.alphas[a][0] - alpha);
+        }
+        [rgb[0], rgb[1], rgb[2], alpha]
+    }
+
+    /// The WGSL constructor of the `sg_gradient` struct (as Unity's `NewGradient(...)`).
+    pub fn wgsl(&self) -> String {
+        let colors: Vec<String> = self
+            .colors
+            .iter()
+            .map(|c| Value::Vector4(*c).wgsl())
+            .collect();
+        let alphas: Vec<String> = self
+            .alphas
+            .iter()
+            .map(|a| Value::Vector2(*a).wgsl())
+            .collect();
+        format!(
+            "sg_gradient({}, {}, {}, array<vec4<f32>, 8>({}), array<vec2<f32>, 8>({}))",
+            if self.fixed { "1.0" } else { "0.0" },
+            self.color_count,
+            self.alpha_count,
+            colors.join(", "),
+            alphas.join(", ")
+        )
+    }
+
+    /// The graph-file form: `{"mode": "blend", "colors": [[r, g, b, time], ...], "alphas":
+    /// [[alpha, time], ...]}`.
+    pub fn to_json(&self) -> serde_json::Value {
+        let num = |x: f32| serde_json::json!(f64::from(x));
+        serde_json::json!({
+            "mode": if self.fixed { "fixed" } else { "blend" },
+            "colors": self.colors[..self.color_count]
+                .iter()
+                .map(|c| c.iter().map(|x| num(*x)).collect::<Vec<_>>())
+                .collect::<Vec<_>>(),
+            "alphas": self.alphas[..self.alpha_count]
+                .iter()
+                .map(|a| a.iter().map(|x| num(*x)).collect::<Vec<_>>())
+                .collect::<Vec<_>>(),
+        })
+    }
+
+    /// Parses the graph-file form; `Err` says what is wrong and how to write it.
+    pub fn from_json(json: &serde_json::Value) -> Result<Gradient, String> {
+        use serde_json::Value as J;
+        let J::Object(map) = json else {
+            return Err(format!("a gradient is an object, found {}", json_kind(json)));
+        };
+        for key in map.keys() {
+            if !matches!(key.as_str(), "mode" | "colors" | "alphas") {
+                return Err(format!(
+                    "a gradient has `mode`, `colors` and `alphas`, not `{key}`"
+                ));
+            }
+        }
+        let fixed = match map.get("mode") {
+            None => false,
+            Some(J::String(m)) if m.eq_ignore_ascii_case("blend") => false,
+            Some(J::String(m)) if m.eq_ignore_ascii_case("fixed") => true,
+            Some(other) => {
+                return Err(format!(
+                    "a gradient's `mode` is \"blend\" or \"fixed\", found {other}"
+                ))
+            }
+        };
+        fn keys<const N: usize>(
+            map: &serde_json::Map<String, J>,
+            key: &str,
+            shape: &str,
+        ) -> Result<Vec<[f32; N]>, String> {
+            let Some(list) = map.get(key) else {
+                return Err(format!("a gradient needs `{key}`: a list of {shape}"));
+            };
+            let J::Array(items) = list else {
+                return Err(format!("a gradient's `{key}` is a list of {shape}"));
+            };
+            items
+                .iter()
+                .enumerate()
+                .map(|(i, item)| {
+                    let nums: Option<Vec<f32>> = item.as_array().and_then(|a| {
+                        a.iter().map(|x| x.as_f64().map(|x| x as f32)).collect()
+                    });
+                    match nums {
+                        Some(n) if n.len() == N => {
+                            let mut k = [0.0; N];
+                            k.copy_from_slice(&n);
+                            Ok(k)
+                        }
+                        _ => Err(format!("`{key}[{i}]` must be {shape}")),
+                    }
+                })
+                .collect()
+        }
+        let colors = keys::<4>(map, "colors", "[r, g, b, time] (linear colour)")?;
+        let alphas = keys::<2>(map, "alphas", "[alpha, time]")?;
+        Gradient::new(fixed, &colors, &alphas)
+    }
 }
 
 impl Value {
@@ -217,9 +466,11 @@ impl Value {
             Value::Vector2(_) => ValueType::Vector2,
             Value::Vector3(_) => ValueType::Vector3,
             Value::Vector4(_) => ValueType::Vector4,
+            Value::Matrix2(_) => ValueType::Matrix2,
             Value::Matrix3(_) => ValueType::Matrix3,
             Value::Matrix4(_) => ValueType::Matrix4,
             Value::Boolean(_) => ValueType::Boolean,
+            Value::Gradient(_) => ValueType::Gradient,
         }
     }
 
@@ -245,9 +496,21 @@ impl Value {
             Value::Vector2(v) => v.to_vec(),
             Value::Vector3(v) => v.to_vec(),
             Value::Vector4(v) => v.to_vec(),
+            Value::Matrix2(m) => m.iter().flatten().copied().collect(),
             Value::Matrix3(m) => m.iter().flatten().copied().collect(),
             Value::Matrix4(m) => m.iter().flatten().copied().collect(),
             Value::Boolean(b) => vec![f32::from(u8::from(*b))],
+            // The key data, as Unity lays it out (type, lengths, colours, alphas).
+            Value::Gradient(g) => {
+                let mut c = vec![
+                    f32::from(u8::from(g.fixed)),
+                    g.color_count as f32,
+                    g.alpha_count as f32,
+                ];
+                c.extend(g.colors.iter().flatten());
+                c.extend(g.alphas.iter().flatten());
+                c
+            }
         }
     }
 
@@ -282,18 +545,36 @@ impl Value {
                 .collect();
             return Some(Value::vector(&out));
         }
-        match (self, to) {
-            (Value::Matrix4(m), ValueType::Matrix3) => Some(Value::Matrix3([
-                [m[0][0], m[0][1], m[0][2]],
-                [m[1][0], m[1][1], m[1][2]],
-                [m[2][0], m[2][1], m[2][2]],
-            ])),
-            (Value::Matrix3(m), ValueType::Matrix4) => Some(Value::Matrix4([
-                [m[0][0], m[0][1], m[0][2], 0.0],
-                [m[1][0], m[1][1], m[1][2], 0.0],
-                [m[2][0], m[2][1], m[2][2], 0.0],
-                [0.0, 0.0, 0.0, 1.0],
-            ])),
+        let (n, m) = (from.matrix_dim()?, to.matrix_dim()?);
+        // Element (column c, row r): the source's where it has one, else the identity's.
+        let cols = self.matrix_columns()?;
+        let at = |c: usize, r: usize| {
+            if c < n && r < n {
+                cols[c][r]
+            } else if c == r {
+                1.0
+            } else {
+                0.0
+            }
+        };
+        Some(Value::matrix(m, &at))
+    }
+
+    /// A square matrix of `dim` rows (2 to 4) with element `at(column, row)`.
+    pub fn matrix(dim: usize, at: &dyn Fn(usize, usize) -> f32) -> Value {
+        match dim {
+            2 => Value::Matrix2(std::array::from_fn(|c| std::array::from_fn(|r| at(c, r)))),
+            3 => Value::Matrix3(std::array::from_fn(|c| std::array::from_fn(|r| at(c, r)))),
+            _ => Value::Matrix4(std::array::from_fn(|c| std::array::from_fn(|r| at(c, r)))),
+        }
+    }
+
+    /// A matrix's columns; `None` for other values.
+    pub fn matrix_columns(&self) -> Option<Vec<Vec<f32>>> {
+        match self {
+            Value::Matrix2(m) => Some(m.iter().map(|c| c.to_vec()).collect()),
+            Value::Matrix3(m) => Some(m.iter().map(|c| c.to_vec()).collect()),
+            Value::Matrix4(m) => Some(m.iter().map(|c| c.to_vec()).collect()),
             _ => None,
         }
     }
@@ -311,6 +592,13 @@ impl Value {
             Value::Vector2(v) => format!("vec2<f32>({})", list(v)),
             Value::Vector3(v) => format!("vec3<f32>({})", list(v)),
             Value::Vector4(v) => format!("vec4<f32>({})", list(v)),
+            Value::Matrix2(m) => format!(
+                "mat2x2<f32>({})",
+                m.iter()
+                    .map(|c| format!("vec2<f32>({})", list(c)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
             Value::Matrix3(m) => format!(
                 "mat3x3<f32>({})",
                 m.iter()
@@ -326,6 +614,7 @@ impl Value {
                     .join(", ")
             ),
             Value::Boolean(b) => b.to_string(),
+            Value::Gradient(g) => g.wgsl(),
         }
     }
 
@@ -344,6 +633,9 @@ impl Value {
             Value::Vector2(v) => list(v),
             Value::Vector3(v) => list(v),
             Value::Vector4(v) => list(v),
+            Value::Matrix2(m) => json!((0..2)
+                .map(|r| list(&[m[0][r], m[1][r]]))
+                .collect::<Vec<_>>()),
             Value::Matrix3(m) => json!((0..3)
                 .map(|r| list(&[m[0][r], m[1][r], m[2][r]]))
                 .collect::<Vec<_>>()),
@@ -351,6 +643,7 @@ impl Value {
                 .map(|r| list(&[m[0][r], m[1][r], m[2][r], m[3][r]]))
                 .collect::<Vec<_>>()),
             Value::Boolean(b) => json!(b),
+            Value::Gradient(g) => g.to_json(),
         }
     }
 
@@ -369,11 +662,12 @@ impl Value {
     }
 
     /// Parses a JSON constant by its shape: number (float), array of 2-4 numbers (vector), array
-    /// of 3 or 4 arrays of as many numbers (matrix rows), boolean.
+    /// of 2 to 4 arrays of as many numbers (matrix rows), boolean.
     pub fn parse_json(json: &serde_json::Value) -> Result<Value, String> {
         use serde_json::Value as J;
         match json {
             J::Number(n) => Ok(Value::Float(n.as_f64().unwrap_or(0.0) as f32)),
+            J::Object(_) => Ok(Value::Gradient(Gradient::from_json(json)?)),
             J::Bool(b) => Ok(Value::Boolean(*b)),
             J::Array(items) if items.iter().all(|i| i.is_number()) => {
                 if !(1..=4).contains(&items.len()) {
@@ -398,30 +692,17 @@ impl Value {
                     })
                     .collect();
                 match parsed {
-                    Some(rows) if (n == 3 || n == 4) && rows.iter().all(|r| r.len() == n) => {
-                        if n == 3 {
-                            let mut m = [[0.0; 3]; 3];
-                            for (r, row) in rows.iter().enumerate() {
-                                for (c, x) in row.iter().enumerate() {
-                                    m[c][r] = *x;
-                                }
-                            }
-                            Ok(Value::Matrix3(m))
-                        } else {
-                            let mut m = [[0.0; 4]; 4];
-                            for (r, row) in rows.iter().enumerate() {
-                                for (c, x) in row.iter().enumerate() {
-                                    m[c][r] = *x;
-                                }
-                            }
-                            Ok(Value::Matrix4(m))
-                        }
+                    Some(rows) if (2..=4).contains(&n) && rows.iter().all(|r| r.len() == n) => {
+                        Ok(Value::matrix(n, &|c, r| rows[r][c]))
                     }
-                    _ => Err("a matrix constant is 3 rows of 3 numbers or 4 rows of 4".into()),
+                    _ => Err(
+                        "a matrix constant is 2 rows of 2 numbers, 3 rows of 3 or 4 rows of 4"
+                            .into(),
+                    ),
                 }
             }
             other => Err(format!(
-                "expected a number, an array of 2 to 4 numbers, an array of matrix rows or a boolean, found {}",
+                "expected a number, an array of 2 to 4 numbers, an array of matrix rows, a boolean or a gradient object, found {}",
                 json_kind(other)
             )),
         }
@@ -448,9 +729,13 @@ pub(crate) fn example(ty: ValueType) -> &'static str {
         ValueType::Vector2 => "`[x, y]`",
         ValueType::Vector3 => "`[x, y, z]`",
         ValueType::Vector4 => "`[x, y, z, w]`",
+        ValueType::Matrix2 => "2 rows of 2 numbers",
         ValueType::Matrix3 => "3 rows of 3 numbers",
         ValueType::Matrix4 => "4 rows of 4 numbers",
         ValueType::Boolean => "`true` or `false`",
+        ValueType::Gradient => {
+            "a gradient `{\"mode\": \"blend\", \"colors\": [[r, g, b, time], ...], \"alphas\": [[alpha, time], ...]}`"
+        }
         ValueType::Texture2D => "an edge from a texture Property node",
         ValueType::Sampler => "an edge from a sampler Property or SamplerState node",
     }
@@ -559,6 +844,31 @@ mod tests {
         assert!(Matrix4.converts_to(Matrix3));
         assert_eq!(Value::Boolean(true).convert(Float), None);
         assert_eq!(convert_expr("t", Texture2D, Vector4), None);
+    }
+
+    #[test]
+    fn matrix2_converts_to_and_from_the_larger_matrices() {
+        let j = |s: &str| serde_json::from_str::<serde_json::Value>(s).unwrap();
+        let m2 = Value::parse_json(&j("[[1, 2], [3, 4]]")).unwrap();
+        // Rows in the file, columns in memory.
+        assert_eq!(m2, Value::Matrix2([[1.0, 3.0], [2.0, 4.0]]));
+        assert_eq!(
+            m2.convert(Matrix3),
+            Some(Value::Matrix3([[1.0, 3.0, 0.0], [2.0, 4.0, 0.0], [0.0, 0.0, 1.0]]))
+        );
+        let m4 = m2.convert(Matrix4).unwrap();
+        assert_eq!(m4.convert(Matrix2), Some(m2));
+        assert_eq!(m2.to_json(), j("[[1.0, 2.0], [3.0, 4.0]]"));
+        assert_eq!(
+            convert_expr("m", Matrix2, Matrix3).unwrap(),
+            "mat3x3<f32>(vec3<f32>((m)[0], 0.0), vec3<f32>((m)[1], 0.0), vec3<f32>(0.0, 0.0, 1.0))"
+        );
+        assert_eq!(
+            convert_expr("m", Matrix4, Matrix2).unwrap(),
+            "mat2x2<f32>((m)[0].xy, (m)[1].xy)"
+        );
+        assert!(Matrix2.converts_to(Matrix4));
+        assert!(!Vector4.converts_to(Matrix2));
     }
 
     #[test]

@@ -1642,6 +1642,43 @@ fn matrix_node_references() {
         eval("MatrixSplit", json!({}), &[("In", t)], "M1"),
         Value::Vector4([2.0, 1.0, 0.0, 0.0]),
     );
+    // The 2x2 output: M0's and M1's xy as rows (columns (1, 0) and (2, 1)).
+    let m2 = eval("MatrixConstruction", rows.clone(), &inputs, "2x2");
+    assert_eq!(m2, Value::Matrix2([[1.0, 0.0], [2.0, 1.0]]));
+    let m2c = eval("MatrixConstruction", json!({"axis": "Column"}), &inputs, "2x2");
+    assert_eq!(m2c, Value::Matrix2([[1.0, 2.0], [0.0, 1.0]]));
+    // Matrix 2x2 rows (1, 2), (3, 4): determinant -2 (promoted), M v and v M.
+    let m = eval(
+        "Matrix2x2",
+        json!({"value": [[1, 2], [3, 4]]}),
+        &[],
+        "Out",
+    );
+    expect(
+        eval("MatrixDeterminant", json!({}), &[("In", m)], "Out"),
+        f(-2.0),
+    );
+    expect(
+        eval("Multiply", json!({}), &[("A", m), ("B", v2(1.0, -1.0))], "Out"),
+        v2(-1.0, -1.0),
+    );
+    expect(
+        eval("Multiply", json!({}), &[("A", v2(1.0, -1.0)), ("B", m)], "Out"),
+        v2(-2.0, -2.0),
+    );
+    // Matrix x matrix takes the smaller size: a matrix2 times a matrix4 is 2 x 2.
+    let g = single_node_graph("Multiply", Map::new(), &[("A", m), ("B", built)]).unwrap();
+    assert_eq!(g.nodes[0].output_types[0], ValueType::Matrix2);
+    assert_eq!(
+        g.evaluate("node", "Out", &EvalContext::default()).unwrap(),
+        // (1 2; 3 4) x (1 2; 0 1) = (1 4; 3 10).
+        Value::Matrix2([[1.0, 3.0], [4.0, 10.0]])
+    );
+    // Matrix Split of a matrix2: its rows, then the identity's.
+    expect(
+        eval("MatrixSplit", json!({}), &[("In", m)], "M1"),
+        Value::Vector4([3.0, 4.0, 0.0, 0.0]),
+    );
 }
 
 #[test]
@@ -1695,4 +1732,136 @@ fn append_joins_widths_and_refuses_non_vectors() {
         err.contains("node `join`") && err.contains("port `B`"),
         "{err}"
     );
+}
+
+/// Rounded Polygon's edge (hard-edged: the CPU reference has no derivatives) falls where
+/// geometry says, tested 1% inside and outside: Roundness 1 is the inscribed circle of radius
+/// cos(pi / Sides); Roundness 0 is the polygon with its corners on the unit circle and, for a
+/// square, axis-aligned sides; Roundness 0.5 on a square pulls the corner along the diagonal in
+/// to (distA + distB) / diagonal = 2 (sqrt 2 - 1) = 0.8284 (the chamfer arc's far point).
+#[test]
+fn rounded_polygon_edges_fall_where_geometry_says() {
+    let at = |sides: f32, roundness: f32, r: f32, angle: f32| {
+        let uv = v2(0.5 + 0.5 * r * angle.cos(), 0.5 + 0.5 * r * angle.sin());
+        eval(
+            "RoundedPolygon",
+            json!({}),
+            &[
+                ("UV", uv),
+                ("Width", f(1.0)),
+                ("Height", f(1.0)),
+                ("Sides", f(sides)),
+                ("Roundness", f(roundness)),
+            ],
+            "Out",
+        )
+    };
+    let both_sides = |sides: f32, roundness: f32, edge: f32, angle: f32| {
+        expect(at(sides, roundness, edge * 0.99, angle), f(1.0));
+        expect(at(sides, roundness, edge * 1.01, angle), f(0.0));
+    };
+    let pi = std::f32::consts::PI;
+    for sides in [3.0, 5.0, 6.0] {
+        for angle in [0.1, 1.0, 2.5, 4.0] {
+            both_sides(sides, 1.0, (pi / sides).cos(), angle);
+        }
+    }
+    // Square, Roundness 0: inside where max(|x|, |y|) < cos(pi / 4).
+    let half = (pi / 4.0).cos();
+    for angle in [0.0, 0.3, pi / 2.0, 2.0, pi, 4.5] {
+        let edge = half / angle.cos().abs().max(angle.sin().abs());
+        both_sides(4.0, 0.0, edge, angle);
+    }
+    // Sides is floored: 4.9 is a square.
+    both_sides(4.9, 0.0, half, 0.0);
+    for corner in [pi / 4.0, 3.0 * pi / 4.0, 5.0 * pi / 4.0] {
+        both_sides(4.0, 0.5, 2.0 * (2f32.sqrt() - 1.0), corner);
+        // Without rounding the corner reaches the unit circle.
+        both_sides(4.0, 0.0, 1.0, corner);
+    }
+}
+
+/// Sample Gradient follows Unity_SampleGradientV1: keys red at 0, green at 0.4, blue at 1 (given
+/// out of order: sorted by time), alpha 0 at 0.25 to 1 at 0.75. Blend mode blends each segment
+/// linearly; Fixed mode shows the next key's colour once past 1% of a segment (Unity's
+/// `step(0.01, pos)`), so just after a key the colour is still that key's.
+#[test]
+fn sample_gradient_matches_unitys_v1_function() {
+    let gradient = |mode: &str| {
+        json!({"mode": mode,
+               "colors": [[1, 0, 0, 0], [0, 0, 1, 1], [0, 1, 0, 0.4]],
+               "alphas": [[0, 0.25], [1, 0.75]]})
+    };
+    let sample = |mode: &str, t: f32| {
+        let graph = penumbra_graph::parse(
+            &json!({
+                "format": 1, "kind": "unlit", "name": "gradient",
+                "nodes": [
+                    {"id": "g", "type": "Gradient", "value": gradient(mode)},
+                    {"id": "s", "type": "SampleGradient", "inputs": {"Time": t}}
+                ],
+                "edges": [{"from": "g.Out", "to": "s.Gradient"}]
+            })
+            .to_string(),
+            std::path::Path::new("gradient.graph.json"),
+            &penumbra_graph::FsFiles,
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        graph
+            .evaluate("s", "Out", &EvalContext::default())
+            .unwrap()
+    };
+    let v4 = |x: f32, y: f32, z: f32, w: f32| Value::Vector4([x, y, z, w]);
+    expect(sample("blend", 0.2), v4(0.5, 0.5, 0.0, 0.0));
+    expect(sample("blend", 0.7), v4(0.0, 0.5, 0.5, 0.9));
+    expect(sample("blend", -1.0), v4(1.0, 0.0, 0.0, 0.0));
+    expect(sample("blend", 2.0), v4(0.0, 0.0, 1.0, 1.0));
+    expect(sample("fixed", 0.2), v4(0.0, 1.0, 0.0, 0.0));
+    expect(sample("fixed", 0.7), v4(0.0, 0.0, 1.0, 1.0));
+    // 0.001 into the 0.4..1 segment is under 1% of it: still green.
+    expect(sample("fixed", 0.401), v4(0.0, 1.0, 0.0, 1.0));
+    expect(sample("fixed", 0.0), v4(1.0, 0.0, 0.0, 0.0));
+    // The unconnected port: the Gradient node's default, white to black, alpha 1.
+    expect(
+        eval("SampleGradient", json!({}), &[("Time", f(0.25))], "Out"),
+        v4(0.75, 0.75, 0.75, 1.0),
+    );
+}
+
+/// A gradient with more than 8 keys (or none, or a key of the wrong shape) is refused with the
+/// node's id and the fix.
+#[test]
+fn bad_gradients_are_refused_naming_the_node() {
+    let nine: Vec<[f32; 4]> = (0..9).map(|i| [1.0, 1.0, 1.0, i as f32 / 8.0]).collect();
+    for (value, says) in [
+        (
+            json!({"colors": nine, "alphas": [[1, 0]]}),
+            "1 to 8 colour keys, this one has 9",
+        ),
+        (json!({"colors": [], "alphas": [[1, 0]]}), "add a key"),
+        (
+            json!({"colors": [[1, 0, 0]], "alphas": [[1, 0]]}),
+            "`colors[0]` must be [r, g, b, time]",
+        ),
+        (
+            json!({"colors": [[1, 0, 0, 0]], "alphas": [[1, 0]], "mode": "smooth"}),
+            "\"blend\" or \"fixed\"",
+        ),
+    ] {
+        let err = penumbra_graph::parse(
+            &json!({
+                "format": 1, "kind": "unlit", "name": "bad gradient",
+                "nodes": [{"id": "ramp", "type": "Gradient", "value": value}]
+            })
+            .to_string(),
+            std::path::Path::new("bad.graph.json"),
+            &penumbra_graph::FsFiles,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            err.contains("node `ramp`") && err.contains(says),
+            "{says}: {err}"
+        );
+    }
 }

@@ -61,6 +61,7 @@ fn literal_numbers(literal: &str) -> Vec<f32> {
         _ => {}
     }
     let inner = literal
+        .replace("mat2x2<f32>", "")
         .replace("mat3x3<f32>", "")
         .replace("mat4x4<f32>", "")
         .replace("vec2<f32>", "")
@@ -313,6 +314,11 @@ fn color_boolean_and_matrix_values_are_uniforms_too() {
             serde_json::json!({"value": false}),
         ),
         (
+            "Matrix2x2",
+            serde_json::json!({"value": [[1, 2], [3, 4.5]]}),
+            serde_json::json!({"value": [[0, 2], [3, 0]]}),
+        ),
+        (
             "Matrix3x3",
             serde_json::json!({"value": [[1, 2, 3], [4, 5, 6], [7, 8, 9.5]]}),
             serde_json::json!({"value": [[0, 2, 3], [4, 0, 6], [7, 8, 0]]}),
@@ -359,7 +365,11 @@ fn color_boolean_and_matrix_values_are_uniforms_too() {
             .unwrap()
             .trim_end_matches(';');
         let bytes = pa.constants.pack(&ga).unwrap();
-        let width = if c.ty == ValueType::Matrix3 { 3 } else { 4 };
+        let width = match c.ty {
+            ValueType::Matrix2 => 2,
+            ValueType::Matrix3 => 3,
+            _ => 4,
+        };
         for (i, x) in literal_numbers(literal).iter().enumerate() {
             let at = c.offset as usize + 16 * (i / width) + 4 * (i % width);
             assert_eq!(

@@ -191,6 +191,8 @@ fn slot_type(class: &str) -> Option<ValueType> {
         | "ScreenPositionMaterialSlot"
         | "VertexColorMaterialSlot" => ValueType::Vector4,
         "BooleanMaterialSlot" => ValueType::Boolean,
+        "GradientMaterialSlot" | "GradientInputMaterialSlot" => ValueType::Gradient,
+        "Matrix2MaterialSlot" => ValueType::Matrix2,
         "Matrix3MaterialSlot" => ValueType::Matrix3,
         "Matrix4MaterialSlot" => ValueType::Matrix4,
         "Texture2DMaterialSlot" | "Texture2DInputMaterialSlot" => ValueType::Texture2D,
@@ -1814,6 +1816,26 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
             "Texture2DInputMaterialSlot" => return self.slot_texture(n, s, node, port),
             "SamplerStateMaterialSlot" | "Texture2DMaterialSlot" => {
                 return (Outcome::Imported, notes)
+            }
+            "GradientInputMaterialSlot" | "GradientMaterialSlot" => {
+                return match crate::mapping::gradient(s.value()) {
+                    Some((value, approximations)) => {
+                        node.inputs.insert(port.name.clone(), value);
+                        let outcome = if approximations.is_empty() {
+                            Outcome::Imported
+                        } else {
+                            Outcome::Approximated
+                        };
+                        (outcome, approximations)
+                    }
+                    None => (
+                        Outcome::Approximated,
+                        vec![format!(
+                            "`{}`: the inline gradient was not found; the default (white to black) is used",
+                            s.name
+                        )],
+                    ),
+                };
             }
             _ => {}
         }

@@ -161,6 +161,7 @@ pub static NODES: &[Mapping] = &[
     n("IntegerNode", "Integer"),
     n("SliderNode", "Slider"),
     n("ConstantNode", "Constant"),
+    n("Matrix2Node", "Matrix2x2"),
     n("Matrix3Node", "Matrix3x3"),
     n("Matrix4Node", "Matrix4x4"),
     n("TransformationMatrixNode", "TransformationMatrix"),
@@ -225,6 +226,7 @@ pub static NODES: &[Mapping] = &[
     n("PolygonNode", "Polygon"),
     n("RectangleNode", "Rectangle"),
     n("RoundedRectangleNode", "RoundedRectangle"),
+    n("RoundedPolygonNode", "RoundedPolygon"),
     n("TilingAndOffsetNode", "TilingAndOffset"),
     n("RotateNode", "Rotate"),
     n("TwirlNode", "Twirl"),
@@ -264,7 +266,7 @@ pub static NODES: &[Mapping] = &[
     n("NandNode", "Nand"),
     n("AllNode", "All"),
     n("AnyNode", "Any"),
-    n("IsNanNode", "IsNan"),
+    n("IsNanNode", "IsNaN"),
     n("IsInfiniteNode", "IsInfinite"),
     n("IsFrontFaceNode", "IsFrontFace"),
     n("PreviewNode", "Preview"),
@@ -599,6 +601,57 @@ pub fn node_settings(node: &Node, ty: &str) -> Settings {
                 )),
             }
         }
+        "Gradient" => {
+            let source = node
+                .fields
+                .get("m_Gradient")
+                .filter(|g| g.is_object())
+                .unwrap_or(&Value::Null);
+            let found = gradient(&Value::Object(node.fields.clone())).or_else(|| gradient(source));
+            match found {
+                Some((value, notes)) => {
+                    s.set("value", value);
+                    for note in notes {
+                        s.approx(note);
+                    }
+                }
+                None => s.approx(
+                    "the gradient's keys were not found; Penumbra's default (white to black) is used"
+                        .into(),
+                ),
+            }
+        }
+        "SampleGradient" => {
+            if node.version == 0 {
+                s.approx("Sample Gradient version 0 (before Shader Graph 10) blends the keys in sRGB and converts after; Penumbra samples as version 1 (linear keys)".into());
+            }
+        }
+        "Matrix2x2" | "Matrix3x3" | "Matrix4x4" => {
+            // Unity's Matrix2Node/Matrix3Node/Matrix4Node keep their rows as vectors
+            // `m_Row0`.. (x, y, z, w); graph files write matrices as rows too.
+            let dim = match ty {
+                "Matrix2x2" => 2,
+                "Matrix3x3" => 3,
+                _ => 4,
+            };
+            let rows: Option<Vec<Value>> = (0..dim)
+                .map(|r| {
+                    let row = node.fields.get(&format!("m_Row{r}"))?;
+                    ["x", "y", "z", "w"][..dim]
+                        .iter()
+                        .map(|k| row.get(*k).and_then(Value::as_f64).map(crate::convert::number))
+                        .collect::<Option<Vec<Value>>>()
+                        .map(Value::Array)
+                })
+                .collect();
+            match rows {
+                Some(rows) => s.set("value", Value::Array(rows)),
+                None => s.approx(format!(
+                    "the matrix rows `m_Row0`..`m_Row{}` were not found; the identity is used",
+                    dim - 1
+                )),
+            }
+        }
         other => {
             // A node type with settings whose Unity fields are not read yet (nodes added to
             // Penumbra after this table): import it, but say its settings are the defaults.
@@ -615,6 +668,103 @@ pub fn node_settings(node: &Node, ty: &str) -> Settings {
         }
     }
     s
+}
+
+/// A Unity gradient as Penumbra's gradient constant (`{"mode", "colors", "alphas"}`), with
+/// notes on what was approximated; `None` when `v` holds no gradient. Reads the three forms
+/// Shader Graph writes: the node's `m_SerializableColorKeys` (x, y, z = colour, w = time),
+/// `m_SerializableAlphaKeys` (x = alpha, y = time) and `m_SerializableMode`; Unity's own
+/// `Gradient` serialization (`key0`.. colours whose `a` is the alpha key, `ctime0`.. and
+/// `atime0`.. as 0-65535, `m_Mode`, `m_NumColorKeys`, `m_NumAlphaKeys`); and the
+/// `colorKeys`/`alphaKeys` object form. Colours are taken as stored (linear in a Shader Graph
+/// 10+ file, as Sample Gradient version 1 reads them).
+pub fn gradient(v: &Value) -> Option<(Value, Vec<String>)> {
+    let o = v.as_object()?;
+    let f = |v: Option<&Value>, k: &str| v.and_then(|v| v.get(k)).and_then(Value::as_f64);
+    let mut colors: Vec<Vec<f64>> = Vec::new();
+    let mut alphas: Vec<Vec<f64>> = Vec::new();
+    let mode;
+    if let Some(Value::Array(keys)) = o.get("m_SerializableColorKeys") {
+        for k in keys {
+            colors.push(
+                ["x", "y", "z", "w"]
+                    .iter()
+                    .map(|c| f(Some(k), c).unwrap_or(0.0))
+                    .collect(),
+            );
+        }
+        if let Some(Value::Array(keys)) = o.get("m_SerializableAlphaKeys") {
+            for k in keys {
+                alphas.push(vec![f(Some(k), "x").unwrap_or(1.0), f(Some(k), "y").unwrap_or(0.0)]);
+            }
+        }
+        mode = o.get("m_SerializableMode").and_then(Value::as_i64).unwrap_or(0);
+    } else if o.contains_key("key0") {
+        let nc = o.get("m_NumColorKeys").and_then(Value::as_i64).unwrap_or(2);
+        let na = o.get("m_NumAlphaKeys").and_then(Value::as_i64).unwrap_or(2);
+        let time = |k: &str| o.get(k).and_then(Value::as_f64).unwrap_or(0.0) / 65535.0;
+        for i in 0..nc.clamp(0, 8) {
+            let key = o.get(&format!("key{i}"));
+            let mut c: Vec<f64> = ["r", "g", "b"]
+                .iter()
+                .map(|ch| f(key, ch).unwrap_or(0.0))
+                .collect();
+            c.push(time(&format!("ctime{i}")));
+            colors.push(c);
+        }
+        for i in 0..na.clamp(0, 8) {
+            let key = o.get(&format!("key{i}"));
+            alphas.push(vec![f(key, "a").unwrap_or(1.0), time(&format!("atime{i}"))]);
+        }
+        mode = o.get("m_Mode").and_then(Value::as_i64).unwrap_or(0);
+    } else if let Some(Value::Array(keys)) = o.get("colorKeys") {
+        for k in keys {
+            let c = k.get("color");
+            let mut v: Vec<f64> = ["r", "g", "b"]
+                .iter()
+                .map(|ch| f(c, ch).unwrap_or(0.0))
+                .collect();
+            v.push(f(Some(k), "time").unwrap_or(0.0));
+            colors.push(v);
+        }
+        if let Some(Value::Array(keys)) = o.get("alphaKeys") {
+            for k in keys {
+                alphas.push(vec![f(Some(k), "alpha").unwrap_or(1.0), f(Some(k), "time").unwrap_or(0.0)]);
+            }
+        }
+        mode = o.get("mode").and_then(Value::as_i64).unwrap_or(0);
+    } else {
+        return None;
+    }
+    let mut notes = Vec::new();
+    if alphas.is_empty() {
+        alphas.push(vec![1.0, 0.0]);
+    }
+    if colors.is_empty() {
+        return None;
+    }
+    let mode = match mode {
+        0 => "blend",
+        1 => "fixed",
+        m => {
+            notes.push(format!(
+                "gradient mode {m} (Perceptual Blend) is not supported; Blend is used"
+            ));
+            "blend"
+        }
+    };
+    let list = |keys: &[Vec<f64>]| {
+        Value::Array(
+            keys.iter()
+                .map(|k| Value::Array(k.iter().map(|x| crate::convert::number(*x)).collect()))
+                .collect(),
+        )
+    };
+    let mut out = Map::new();
+    out.insert("mode".into(), mode.into());
+    out.insert("colors".into(), list(&colors));
+    out.insert("alphas".into(), list(&alphas));
+    Some((Value::Object(out), notes))
 }
 
 #[cfg(test)]
@@ -652,6 +802,16 @@ mod tests {
                 "docs/unity-import.md does not list {}",
                 m.unity
             );
+            // The "today" column says whether the library has the node now.
+            if let How::Node(p) = m.how {
+                let today = if penumbra_graph::nodes::node_def(p).is_some() {
+                    "imported"
+                } else {
+                    "**placeholder** until Penumbra has the node"
+                };
+                let row = format!("| `{}` | `{p}` | {today} |", m.unity);
+                assert!(docs.contains(&row), "docs/unity-import.md should say `{row}`");
+            }
         }
     }
 

@@ -673,3 +673,126 @@ fn outputs_are_written_all_or_nothing_and_existing_files_are_refused() {
         .ends_with(".tmp")));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Issue 10's nodes in a Unity file: Matrix 2x2's rows, a Gradient node's keys (the node's
+/// serialized form) and an inline gradient on Sample Gradient's slot (Unity's own Gradient
+/// serialization, times as 0-65535), Rounded Polygon and Is NaN, all imported with real
+/// settings (nothing approximated) and evaluated.
+#[test]
+fn matrix2_gradients_rounded_polygon_and_is_nan_import_with_their_settings() {
+    let project = temp("issue10");
+    let mut m = Multi::default();
+    let s = m.slot(0, "Matrix2MaterialSlot", "Out", false, Value::Null);
+    let matrix = m.node(
+        "Matrix2Node",
+        "Matrix 2x2",
+        vec![s],
+        json!({"m_Row0": {"x": 1.0, "y": 2.0}, "m_Row1": {"x": 3.0, "y": 4.0}}),
+    );
+    let a = m.slot(0, "DynamicValueMaterialSlot", "A", true, zero4());
+    let b = m.slot(
+        1,
+        "DynamicValueMaterialSlot",
+        "B",
+        true,
+        json!({"e00": 1.0, "e01": -1.0, "e02": 0.0, "e03": 0.0}),
+    );
+    let o = m.slot(2, "DynamicValueMaterialSlot", "Out", false, zero4());
+    let mul = m.node("MultiplyNode", "Multiply", vec![a, b, o], json!({}));
+    m.edge(&matrix, 0, &mul, 0);
+    let s = m.slot(0, "GradientMaterialSlot", "Out", false, Value::Null);
+    let gradient = m.node(
+        "GradientNode",
+        "Gradient",
+        vec![s],
+        json!({
+            "m_SerializableColorKeys": [{"x": 1.0, "y": 0.0, "z": 0.0, "w": 0.0}, {"x": 0.0, "y": 0.0, "z": 1.0, "w": 1.0}],
+            "m_SerializableAlphaKeys": [{"x": 1.0, "y": 0.0}, {"x": 0.5, "y": 1.0}],
+            "m_SerializableMode": 1
+        }),
+    );
+    let sample = |m: &mut Multi, inline: Value| {
+        let slots = vec![
+            m.slot(0, "GradientInputMaterialSlot", "Gradient", true, inline),
+            m.slot(1, "Vector1MaterialSlot", "Time", true, json!(0.25)),
+            m.slot(2, "Vector4MaterialSlot", "Out", false, zero4()),
+        ];
+        let n = m.node("SampleGradient", "Sample Gradient", slots, json!({}));
+        // Version 1 (Shader Graph 10+): linear keys.
+        if let Some(o) = m.objects.iter_mut().find(|o| o["m_ObjectId"] == json!(n)) {
+            o["m_SGVersion"] = json!(1);
+        }
+        n
+    };
+    let connected = sample(&mut m, Value::Null);
+    m.edge(&gradient, 0, &connected, 0);
+    let inline = sample(
+        &mut m,
+        json!({"serializedVersion": "2",
+               "key0": {"r": 0.0, "g": 1.0, "b": 0.0, "a": 1.0},
+               "key1": {"r": 0.0, "g": 0.0, "b": 0.0, "a": 0.0},
+               "ctime0": 0, "ctime1": 65535, "atime0": 0, "atime1": 65535,
+               "m_Mode": 0, "m_NumColorKeys": 2, "m_NumAlphaKeys": 2}),
+    );
+    let polygon_slots = vec![
+        m.slot(0, "UVMaterialSlot", "UV", true, json!({"x": 0.0, "y": 0.0})),
+        m.slot(1, "Vector1MaterialSlot", "Width", true, json!(0.5)),
+        m.slot(2, "Vector1MaterialSlot", "Height", true, json!(0.5)),
+        m.slot(3, "Vector1MaterialSlot", "Sides", true, json!(6.0)),
+        m.slot(4, "Vector1MaterialSlot", "Roundness", true, json!(0.3)),
+        m.slot(5, "Vector1MaterialSlot", "Out", false, json!(0.0)),
+    ];
+    let polygon = m.node(
+        "RoundedPolygonNode",
+        "Rounded Polygon",
+        polygon_slots,
+        json!({}),
+    );
+    let nan_slots = vec![
+        m.slot(0, "Vector1MaterialSlot", "In", true, json!(0.0)),
+        m.slot(1, "BooleanMaterialSlot", "Out", false, json!(false)),
+    ];
+    let is_nan = m.node("IsNanNode", "Is NaN", nan_slots, json!({}));
+    let base = m.block(
+        "SurfaceDescription.BaseColor",
+        "ColorRGBMaterialSlot",
+        json!({"x": 0.5, "y": 0.5, "z": 0.5}),
+    );
+    m.edge(&connected, 2, &base, 0);
+    let _ = (inline, mul, polygon, is_nan);
+    let source = project.join("Assets/Shaders/Issue10.shadergraph");
+    std::fs::write(&source, m.text(true)).unwrap();
+    let out = project.join("out/issue10.graph.json");
+    let imported = import(
+        &source,
+        &ImportOptions {
+            out: Some(out.clone()),
+            ..ImportOptions::default()
+        },
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    write_files(&imported.files, false).unwrap();
+    assert!(
+        imported.report.attention.is_empty(),
+        "{:?}",
+        imported.report.attention
+    );
+    let doc: Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(node(&doc, "Matrix2x2")["value"], json!([[1, 2], [3, 4]]));
+    assert_eq!(
+        node(&doc, "Gradient")["value"],
+        json!({"mode": "fixed", "colors": [[1, 0, 0, 0], [0, 0, 1, 1]], "alphas": [[1, 0], [0.5, 1]]})
+    );
+    node(&doc, "RoundedPolygon");
+    node(&doc, "IsNaN");
+    let graph = penumbra_graph::load(&out).unwrap_or_else(|e| panic!("{e}"));
+    let ctx = EvalContext::default();
+    let eval = |id: &str| graph.evaluate(id, "Out", &ctx).unwrap().channels();
+    // (1 2; 3 4) (1, -1) = (-1, -1).
+    assert_eq!(eval("multiply"), [-1.0, -1.0]);
+    // Fixed mode at 0.25: past 1% of the segment, so the next key (blue); alpha 0.5.
+    assert_eq!(eval("sample_gradient"), [0.0, 0.0, 1.0, 0.5]);
+    // The inline gradient, green to black (alpha 1 to 0), blended at 0.25.
+    assert_eq!(eval("sample_gradient_2"), [0.0, 0.75, 0.0, 0.75]);
+    std::fs::remove_dir_all(&project).ok();
+}

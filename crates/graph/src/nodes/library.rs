@@ -675,6 +675,50 @@ static LIBRARY: &[NodeDef] = &[
         .value_setting(Value::Boolean(v))
         .eval(move |_| Ok(vec![Value::Boolean(v)])))
     }),
+    node!("Gradient", Input, ["value"], |s| {
+        let v = s.value(
+            "value",
+            ValueType::Gradient,
+            Value::Gradient(crate::types::Gradient::default()),
+        )?;
+        Ok(NodeSpec::new(
+            vec![],
+            vec![out("Out", ValueType::Gradient)],
+            Code::expr(&v.wgsl()),
+        )
+        .helpers(&["sg_gradient"])
+        .eval(move |_| Ok(vec![v])))
+    }),
+    node!("SampleGradient", Input, [], |_| Ok(NodeSpec::new(
+        vec![
+            fixed(
+                "Gradient",
+                Value::Gradient(crate::types::Gradient::default())
+            ),
+            float("Time", 0.0)
+        ],
+        vec![out("Out", V4)],
+        Code::expr("sg_sample_gradient({Gradient}, {Time})"),
+    )
+    .helpers(&["sg_gradient", "sg_sample_gradient"])
+    .eval(|a| match &a.inputs[0] {
+        Value::Gradient(g) => Ok(vec![Value::Vector4(g.sample(a.inputs[1].x()))]),
+        other => Err(format!("Gradient input is a {}", other.ty())),
+    }))),
+    node!("Matrix2x2", Input, ["value"], |s| {
+        let v = s.value(
+            "value",
+            ValueType::Matrix2,
+            Value::Matrix2([[1.0, 0.0], [0.0, 1.0]]),
+        )?;
+        Ok(NodeSpec::new(
+            vec![],
+            vec![out("Out", ValueType::Matrix2)],
+            Code::expr(&v.wgsl()),
+        )
+        .value_setting(v)
+        .eval(move |_| Ok(vec![v])))
+    }),
     node!("Matrix3x3", Input, ["value"], |s| {
         let v = s.value(
             "value",
@@ -1495,7 +1539,14 @@ pub fn multiply_values(a: &Value, b: &Value) -> Result<Value, String> {
     use Value::*;
     let m3 = |m: &[[f32; 3]; 3]| Mat3::from_cols_array_2d(m);
     let m4 = |m: &[[f32; 4]; 4]| Mat4::from_cols_array_2d(m);
+    let m2 = |m: &[[f32; 2]; 2]| glam::Mat2::from_cols_array_2d(m);
     Ok(match (a, b) {
+        (Matrix2(x), Matrix2(y)) => Matrix2((m2(x) * m2(y)).to_cols_array_2d()),
+        (Matrix2(x), Vector2(v)) => Vector2((m2(x) * glam::Vec2::from_array(*v)).to_array()),
+        (Vector2(v), Matrix2(x)) => {
+            Vector2((m2(x).transpose() * glam::Vec2::from_array(*v)).to_array())
+        }
+        (Float(s), Matrix2(x)) | (Matrix2(x), Float(s)) => Matrix2((m2(x) * *s).to_cols_array_2d()),
         (Matrix3(x), Matrix3(y)) => Matrix3((m3(x) * m3(y)).to_cols_array_2d()),
         (Matrix4(x), Matrix4(y)) => Matrix4((m4(x) * m4(y)).to_cols_array_2d()),
         (Matrix3(x), Vector3(v)) => Vector3((m3(x) * Vec3::from_array(*v)).to_array()),

@@ -119,30 +119,38 @@ pub(super) static NODES: &[NodeDef] = &[
                 fixed(&format!("M{i}"), Value::Vector4(v))
             })
             .collect();
-        let (m4, m3) = if row {
+        let (m4, m3, m2) = if row {
             (
                 "transpose(mat4x4<f32>({M0}, {M1}, {M2}, {M3}))",
                 "transpose(mat3x3<f32>({M0}.xyz, {M1}.xyz, {M2}.xyz))",
+                "transpose(mat2x2<f32>({M0}.xy, {M1}.xy))",
             )
         } else {
             (
                 "mat4x4<f32>({M0}, {M1}, {M2}, {M3})",
                 "mat3x3<f32>({M0}.xyz, {M1}.xyz, {M2}.xyz)",
+                "mat2x2<f32>({M0}.xy, {M1}.xy)",
             )
         };
         Ok(NodeSpec::new(
             ports,
-            vec![out("4x4", M4), out("3x3", ValueType::Matrix3)],
-            Code::exprs(&[m4, m3]),
+            vec![
+                out("4x4", M4),
+                out("3x3", ValueType::Matrix3),
+                out("2x2", ValueType::Matrix2),
+            ],
+            Code::exprs(&[m4, m3, m2]),
         )
         .eval(move |a| {
             let v: Vec<glam::Vec4> = a.inputs.iter().map(vec4v).collect();
             let m = glam::Mat4::from_cols(v[0], v[1], v[2], v[3]);
             let m = if row { m.transpose() } else { m };
-            let m3 = glam::Mat3::from_mat4(m);
+            let m4 = Value::Matrix4(m.to_cols_array_2d());
+            // The upper-left parts (the inputs' leading channels, as Unity's constructors).
             Ok(vec![
-                Value::Matrix4(m.to_cols_array_2d()),
-                Value::Matrix3(m3.to_cols_array_2d()),
+                m4,
+                m4.convert(ValueType::Matrix3).unwrap_or(m4),
+                m4.convert(ValueType::Matrix2).unwrap_or(m4),
             ])
         }))
     }),

@@ -1,6 +1,6 @@
 //! Unity's Procedural nodes: Checkerboard, the noise nodes (Gradient Noise, Simple Noise,
 //! Voronoi, each with Unity's hash types) and the shapes (Ellipse, Polygon, Rectangle, Rounded
-//! Rectangle).
+//! Rectangle, Rounded Polygon).
 //!
 //! Checkerboard and the shapes anti-alias with screen-space derivatives, so they are
 //! fragment-only; their CPU references evaluate at a point, where the derivatives of constant
@@ -142,6 +142,53 @@ pub fn rounded_rectangle_distance(uv: Vec2, width: f32, height: f32, radius: f32
         .max(1e-5);
     let p = (uv * 2.0 - Vec2::ONE).abs() - Vec2::new(width, height) + Vec2::splat(radius);
     p.max(Vec2::ZERO).length() / radius
+}
+
+/// Unity's Rounded Polygon distance (before the anti-aliasing), step by step as Unity's
+/// generated code: the UV is folded into one side's wedge, then measured against the side (a
+/// straight edge) or, inside the corner's chamfer angle, against the chamfer arc (the law of
+/// cosines gives the arc's distance from the centre along the direction).
+pub fn rounded_polygon_distance(
+    uv: Vec2,
+    width: f32,
+    height: f32,
+    sides: f32,
+    roundness: f32,
+) -> f32 {
+    let pi = 3.14159265359f32;
+    let half_pi = 1.57079632679f32;
+    let eps = 1e-6;
+    let mut uv = uv * 2.0 - Vec2::ONE;
+    uv.x /= width + if width == 0.0 { eps } else { 0.0 };
+    uv.y /= height + if height == 0.0 { eps } else { 0.0 };
+    let roundness = roundness.clamp(1e-6, 1.0);
+    let i_sides = sides.abs().floor();
+    let full_angle = 2.0 * pi / i_sides;
+    let half_angle = full_angle / 2.0;
+    let diagonal = 1.0 / half_angle.cos();
+    let chamfer_angle = roundness * half_angle;
+    let remaining_angle = half_angle - chamfer_angle;
+    let ratio = remaining_angle.tan() / half_angle.tan();
+    let chamfer_center = Vec2::new(half_angle.cos(), half_angle.sin()) * ratio * diagonal;
+    let dist_a = chamfer_center.length();
+    let dist_b = 1.0 - chamfer_center.x;
+    let uv = uv * diagonal;
+    let radius = uv.length();
+    // HLSL's fmod truncates (as Rust's `%`).
+    let angle = (uv.y.atan2(uv.x) + half_pi + 2.0 * pi + half_angle) % full_angle;
+    let angle = (angle - half_angle).abs();
+    let x = angle.cos() * radius;
+    let angle_ratio = 1.0 - (angle - remaining_angle) / chamfer_angle;
+    let dist_c = (dist_a * dist_a + dist_b * dist_b
+        - 2.0 * dist_a * dist_b * (pi - half_angle * angle_ratio).cos())
+    .sqrt();
+    let zone = if half_angle - angle < chamfer_angle {
+        1.0
+    } else {
+        0.0
+    };
+    // HLSL's lerp(a, b, t) = a + t * (b - a).
+    x + zone * (radius / dist_c - x)
 }
 
 pub(super) static NODES: &[NodeDef] = &[
@@ -296,6 +343,57 @@ pub(super) static NODES: &[NodeDef] = &[
             a.inputs[1].x(),
             a.inputs[2].x(),
             a.inputs[3].x(),
+        );
+        Ok(vec![Value::Float(hard_edge(1.0 - d))])
+    }))
+    }),
+    node!("RoundedPolygon", Procedural, [], |_| {
+        Ok(NodeSpec::new(
+        vec![
+            uv(),
+            float("Width", 0.5),
+            float("Height", 0.5),
+            float("Sides", 5.0),
+            float("Roundness", 0.3)
+        ],
+        vec![out("Out", F)],
+        Code::lines(
+            "let {$}pi = 3.14159265359;\n\
+             let {$}half_pi = 1.57079632679;\n\
+             var {$}uv = {UV} * 2.0 - 1.0;\n\
+             {$}uv.x = {$}uv.x / ({Width} + select(0.0, 1e-6, {Width} == 0.0));\n\
+             {$}uv.y = {$}uv.y / ({Height} + select(0.0, 1e-6, {Height} == 0.0));\n\
+             let {$}roundness = clamp({Roundness}, 1e-6, 1.0);\n\
+             let {$}full = 2.0 * {$}pi / floor(abs({Sides}));\n\
+             let {$}half = {$}full / 2.0;\n\
+             let {$}diagonal = 1.0 / cos({$}half);\n\
+             let {$}chamfer = {$}roundness * {$}half;\n\
+             let {$}remaining = {$}half - {$}chamfer;\n\
+             let {$}ratio = tan({$}remaining) / tan({$}half);\n\
+             let {$}centre = vec2<f32>(cos({$}half), sin({$}half)) * {$}ratio * {$}diagonal;\n\
+             let {$}dist_a = length({$}centre);\n\
+             let {$}dist_b = 1.0 - {$}centre.x;\n\
+             {$}uv = {$}uv * {$}diagonal;\n\
+             let {$}radius = length({$}uv);\n\
+             // HLSL's fmod truncates, as WGSL's float %.\n\
+             let {$}a = abs((atan2({$}uv.y, {$}uv.x) + {$}half_pi + 2.0 * {$}pi + {$}half) % {$}full - {$}half);\n\
+             let {$}x = cos({$}a) * {$}radius;\n\
+             let {$}angle_ratio = 1.0 - ({$}a - {$}remaining) / {$}chamfer;\n\
+             let {$}dist_c = sqrt({$}dist_a * {$}dist_a + {$}dist_b * {$}dist_b - 2.0 * {$}dist_a * {$}dist_b * cos({$}pi - {$}half * {$}angle_ratio));\n\
+             let {$}zone = select(0.0, 1.0, {$}half - {$}a < {$}chamfer);\n\
+             // HLSL's lerp(a, b, t) = a + t * (b - a).\n\
+             let {$}d = {$}x + {$}zone * ({$}radius / {$}dist_c - {$}x);\n\
+             let {@Out} = saturate((1.0 - {$}d) / fwidth({$}d));"
+        )
+    )
+    .fragment_only(DERIVATIVES)
+    .eval(|a| {
+        let d = rounded_polygon_distance(
+            vec2(&a.inputs[0]),
+            a.inputs[1].x(),
+            a.inputs[2].x(),
+            a.inputs[3].x(),
+            a.inputs[4].x(),
         );
         Ok(vec![Value::Float(hard_edge(1.0 - d))])
     }))

@@ -1,8 +1,9 @@
-//! Unity's Utility/Logic nodes: All, Any, And, Or, Not, Nand, Is Front Face, Is Infinite, Is NaN.
+//! Unity's Utility/Logic nodes (All, Any, And, Or, Not, Nand, Is Front Face, Is Infinite, Is
+//! NaN) and Preview.
 
 use std::sync::Arc;
 
-use super::library::{dynv, fixed, out, F};
+use super::library::{dout, dynv, fixed, out, F};
 use super::{Category, Code, NodeDef, NodeSpec};
 use crate::types::{Value, ValueType};
 
@@ -83,6 +84,13 @@ pub(super) static NODES: &[NodeDef] = &[
         Code::expr("!{In}")
     )
     .eval(|a| Ok(vec![Value::Boolean(!a.inputs[0].as_bool())])))),
+    // Unity's Preview: the input passed through, so the editor shows it mid-graph.
+    node!("Preview", Utility, [], |_| Ok(NodeSpec::new(
+        vec![dynv("In", 0.0)],
+        vec![dout("Out")],
+        Code::expr("{In}")
+    )
+    .eval(|a| Ok(vec![a.inputs[0]])))),
     node!("IsFrontFace", Utility, [], |_| Ok(NodeSpec::new(
         vec![],
         vec![out("Out", B)],
