@@ -1021,3 +1021,77 @@ fn procedural_example_matches_its_cpu_reference_per_pixel() {
         );
     }
 }
+
+/// Normal From Height on the preview quad (1 x 1, facing the camera, u along world +x): a
+/// height 2u with Strength 0.1 tilts the normal to normalize(-0.2, 0, 1) in tangent space and
+/// in world space (the quad's tangent is +x, its normal +z); a height in v tilts it along the
+/// bitangent by the same amount, and a constant height leaves (0, 0, 1).
+#[test]
+fn normal_from_height_tilts_by_the_height_gradient_on_the_quad() {
+    let ctx = gpu();
+    let graph = graph_from(json!({
+        "format": 1, "kind": "unlit", "name": "height",
+        "nodes": [
+            {"id": "uv", "type": "UV"},
+            {"id": "split", "type": "Split"},
+            {"id": "hu", "type": "Multiply", "inputs": {"B": 2.0}},
+            {"id": "hv", "type": "Multiply", "inputs": {"B": 2.0}},
+            {"id": "ts", "type": "NormalFromHeight", "inputs": {"Strength": 0.1}},
+            {"id": "ws", "type": "NormalFromHeight", "space": "world", "inputs": {"Strength": 0.1}},
+            {"id": "tv", "type": "NormalFromHeight", "inputs": {"Strength": 0.1}},
+            {"id": "flat", "type": "NormalFromHeight", "inputs": {"In": 5.0}}
+        ],
+        "edges": [
+            {"from": "uv.Out", "to": "split.In"},
+            {"from": "split.R", "to": "hu.A"},
+            {"from": "split.G", "to": "hv.A"},
+            {"from": "hu.Out", "to": "ts.In"},
+            {"from": "hu.Out", "to": "ws.In"},
+            {"from": "hv.Out", "to": "tv.In"}
+        ]
+    }));
+    let len = (1.0f32 + 0.04).sqrt();
+    let (x, z) = (-0.2 / len, 1.0 / len);
+    let cells = [
+        ("ts", [x, 0.0, z]),
+        ("ws", [x, 0.0, z]),
+        ("flat", [0.0, 0.0, 1.0]),
+    ];
+    for (node, want) in cells {
+        let compiled = compile_preview_with(
+            &graph,
+            PreviewOptions {
+                node,
+                port: None,
+                keep_alpha: true,
+            },
+        )
+        .unwrap_or_else(|e| panic!("{node}: {e}"));
+        let rgba = render(&ctx, compiled, PreviewMesh::Quad, SIZE);
+        for (px, py) in [(1, 1), (4, 2), (6, 6)] {
+            let got = pixel(&rgba, SIZE, px, py);
+            assert!(
+                (0..3).all(|c| (got[c] - want[c]).abs() <= 1e-4),
+                "{node} at ({px}, {py}): got {got:?}, want {want:?}"
+            );
+        }
+    }
+    // In v: the same tilt along the bitangent (its sign is the quad's bitangent convention).
+    let compiled = compile_preview_with(
+        &graph,
+        PreviewOptions {
+            node: "tv",
+            port: None,
+            keep_alpha: true,
+        },
+    )
+    .unwrap();
+    let rgba = render(&ctx, compiled, PreviewMesh::Quad, SIZE);
+    let got = pixel(&rgba, SIZE, 3, 5);
+    assert!(
+        got[0].abs() <= 1e-4
+            && (got[1].abs() - 0.2 / len).abs() <= 1e-4
+            && (got[2] - z).abs() <= 1e-4,
+        "tv: got {got:?}"
+    );
+}

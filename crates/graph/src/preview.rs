@@ -104,9 +104,9 @@ fn column_values(value: &Value) -> Vec<Vec<f32>> {
 pub(crate) fn uniform_expr(reference: &str, ty: ValueType) -> String {
     match ty {
         ValueType::Boolean => format!("(material.{reference} != 0.0)"),
-        ValueType::Matrix2 => format!(
-            "mat2x2<f32>(material.{reference}_c0.xy, material.{reference}_c1.xy)"
-        ),
+        ValueType::Matrix2 => {
+            format!("mat2x2<f32>(material.{reference}_c0.xy, material.{reference}_c1.xy)")
+        }
         ValueType::Matrix3 | ValueType::Matrix4 => format!(
             "{}({})",
             ty.wgsl(),

@@ -355,37 +355,57 @@ pub fn edge_cases(name: &str) -> Vec<Vec<(&'static str, Value)>> {
                 ),
                 ("B", v4(0.5, 0.25, -1.0, 1.0)),
             ],
-            // matrix2 (rows (1, 2), (-0.5, 3)) with vectors, a wider vector (truncated) and
-            // a matrix4 (the product is 2 x 2).
+            // matrix2 (rows (1, 2), (-0.5, 3)) with vectors and a wider vector (truncated);
+            // matrix outputs have no preview colour (nodes.rs checks them on the CPU).
             vec![("A", m2), ("B", v2(0.25, -1.0))],
             vec![("A", v2(0.25, -1.0)), ("B", m2)],
             vec![("A", m2), ("B", v4(2.0, 0.5, 7.0, 9.0))],
-            vec![("A", f(0.5)), ("B", m2)],
         ],
         "SampleGradient" => {
             let g = |fixed: bool, colors: &[[f32; 4]], alphas: &[[f32; 2]]| {
                 Value::Gradient(crate::types::Gradient::new(fixed, colors, alphas).unwrap())
             };
             // Three colour keys (unsorted: sorted on parsing), two alpha keys.
-            let three = [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 1.0], [0.0, 1.0, 0.0, 0.4]];
+            let three = [
+                [1.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 1.0, 1.0],
+                [0.0, 1.0, 0.0, 0.4],
+            ];
             let alphas = [[0.0, 0.25], [1.0, 0.75]];
             let eight: Vec<[f32; 4]> = (0..8)
-                .map(|i| [(i % 3) as f32 * 0.5, (i % 2) as f32, i as f32 / 7.0, i as f32 / 7.0])
+                .map(|i| {
+                    [
+                        (i % 3) as f32 * 0.5,
+                        (i % 2) as f32,
+                        i as f32 / 7.0,
+                        i as f32 / 7.0,
+                    ]
+                })
                 .collect();
             let mut cases = Vec::new();
             for t in [-0.5, 0.0, 0.2, 0.4, 0.401, 0.7, 1.0, 1.5] {
                 for fixed in [false, true] {
-                    cases.push(vec![("Gradient", g(fixed, &three, &alphas)), ("Time", f(t))]);
+                    cases.push(vec![
+                        ("Gradient", g(fixed, &three, &alphas)),
+                        ("Time", f(t)),
+                    ]);
                 }
             }
             for t in [0.05, 0.33, 0.9] {
-                cases.push(vec![("Gradient", g(false, &eight, &alphas)), ("Time", f(t))]);
+                cases.push(vec![
+                    ("Gradient", g(false, &eight, &alphas)),
+                    ("Time", f(t)),
+                ]);
                 cases.push(vec![("Gradient", g(true, &eight, &alphas)), ("Time", f(t))]);
             }
             // One key each: the key's value everywhere. Two keys at one time: a step (away
             // from the key's own time, where 0 / 0 is undefined).
             let one = g(false, &[[0.2, 0.4, 0.6, 0.5]], &[[0.3, 0.5]]);
-            let step = g(false, &[[0.0, 0.0, 0.0, 0.5], [1.0, 1.0, 1.0, 0.5]], &[[1.0, 0.0]]);
+            let step = g(
+                false,
+                &[[0.0, 0.0, 0.0, 0.5], [1.0, 1.0, 1.0, 0.5]],
+                &[[1.0, 0.0]],
+            );
             for t in [0.0, 0.75] {
                 cases.push(vec![("Gradient", one), ("Time", f(t))]);
                 cases.push(vec![("Gradient", step), ("Time", f(t))]);
@@ -620,7 +640,11 @@ fn more_edge_cases(name: &str) -> Vec<Vec<(&'static str, Value)>> {
             uv(0.9, 0.5),
             uv(0.6, 0.3),
             vec![("UV", v2(0.7, 0.45)), ("Roundness", f(1.0))],
-            vec![("UV", v2(0.2, 0.8)), ("Roundness", f(0.0)), ("Sides", f(3.0))],
+            vec![
+                ("UV", v2(0.2, 0.8)),
+                ("Roundness", f(0.0)),
+                ("Sides", f(3.0)),
+            ],
             vec![("UV", v2(0.55, 0.35)), ("Sides", f(4.7)), ("Width", f(0.0))],
             vec![("UV", v2(0.3, 0.4)), ("Sides", f(8.0)), ("Height", f(-0.5))],
         ],

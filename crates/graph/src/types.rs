@@ -404,7 +404,10 @@ impl Gradient {
     pub fn from_json(json: &serde_json::Value) -> Result<Gradient, String> {
         use serde_json::Value as J;
         let J::Object(map) = json else {
-            return Err(format!("a gradient is an object, found {}", json_kind(json)));
+            return Err(format!(
+                "a gradient is an object, found {}",
+                json_kind(json)
+            ));
         };
         for key in map.keys() {
             if !matches!(key.as_str(), "mode" | "colors" | "alphas") {
@@ -438,9 +441,9 @@ impl Gradient {
                 .iter()
                 .enumerate()
                 .map(|(i, item)| {
-                    let nums: Option<Vec<f32>> = item.as_array().and_then(|a| {
-                        a.iter().map(|x| x.as_f64().map(|x| x as f32)).collect()
-                    });
+                    let nums: Option<Vec<f32>> = item
+                        .as_array()
+                        .and_then(|a| a.iter().map(|x| x.as_f64().map(|x| x as f32)).collect());
                     match nums {
                         Some(n) if n.len() == N => {
                             let mut k = [0.0; N];
@@ -854,7 +857,11 @@ mod tests {
         assert_eq!(m2, Value::Matrix2([[1.0, 3.0], [2.0, 4.0]]));
         assert_eq!(
             m2.convert(Matrix3),
-            Some(Value::Matrix3([[1.0, 3.0, 0.0], [2.0, 4.0, 0.0], [0.0, 0.0, 1.0]]))
+            Some(Value::Matrix3([
+                [1.0, 3.0, 0.0],
+                [2.0, 4.0, 0.0],
+                [0.0, 0.0, 1.0]
+            ]))
         );
         let m4 = m2.convert(Matrix4).unwrap();
         assert_eq!(m4.convert(Matrix2), Some(m2));

@@ -1645,25 +1645,35 @@ fn matrix_node_references() {
     // The 2x2 output: M0's and M1's xy as rows (columns (1, 0) and (2, 1)).
     let m2 = eval("MatrixConstruction", rows.clone(), &inputs, "2x2");
     assert_eq!(m2, Value::Matrix2([[1.0, 0.0], [2.0, 1.0]]));
-    let m2c = eval("MatrixConstruction", json!({"axis": "Column"}), &inputs, "2x2");
+    let m2c = eval(
+        "MatrixConstruction",
+        json!({"axis": "Column"}),
+        &inputs,
+        "2x2",
+    );
     assert_eq!(m2c, Value::Matrix2([[1.0, 2.0], [0.0, 1.0]]));
     // Matrix 2x2 rows (1, 2), (3, 4): determinant -2 (promoted), M v and v M.
-    let m = eval(
-        "Matrix2x2",
-        json!({"value": [[1, 2], [3, 4]]}),
-        &[],
-        "Out",
-    );
+    let m = eval("Matrix2x2", json!({"value": [[1, 2], [3, 4]]}), &[], "Out");
     expect(
         eval("MatrixDeterminant", json!({}), &[("In", m)], "Out"),
         f(-2.0),
     );
     expect(
-        eval("Multiply", json!({}), &[("A", m), ("B", v2(1.0, -1.0))], "Out"),
+        eval(
+            "Multiply",
+            json!({}),
+            &[("A", m), ("B", v2(1.0, -1.0))],
+            "Out",
+        ),
         v2(-1.0, -1.0),
     );
     expect(
-        eval("Multiply", json!({}), &[("A", v2(1.0, -1.0)), ("B", m)], "Out"),
+        eval(
+            "Multiply",
+            json!({}),
+            &[("A", v2(1.0, -1.0)), ("B", m)],
+            "Out",
+        ),
         v2(-2.0, -2.0),
     );
     // Matrix x matrix takes the smaller size: a matrix2 times a matrix4 is 2 x 2.
@@ -1807,9 +1817,7 @@ fn sample_gradient_matches_unitys_v1_function() {
             &penumbra_graph::FsFiles,
         )
         .unwrap_or_else(|e| panic!("{e}"));
-        graph
-            .evaluate("s", "Out", &EvalContext::default())
-            .unwrap()
+        graph.evaluate("s", "Out", &EvalContext::default()).unwrap()
     };
     let v4 = |x: f32, y: f32, z: f32, w: f32| Value::Vector4([x, y, z, w]);
     expect(sample("blend", 0.2), v4(0.5, 0.5, 0.0, 0.0));

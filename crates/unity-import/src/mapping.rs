@@ -414,6 +414,7 @@ pub fn node_settings(node: &Node, ty: &str) -> Settings {
                 s.approx("`m_MipSamplingMode` (LOD bias or gradient sampling) is not supported; standard sampling is used".into());
             }
         }
+        "NormalFromHeight" => pick(&mut s, "space", "m_OutputSpace", &["tangent", "world"], 0),
         "NormalUnpack" => pick(
             &mut s,
             "space",
@@ -639,7 +640,11 @@ pub fn node_settings(node: &Node, ty: &str) -> Settings {
                     let row = node.fields.get(&format!("m_Row{r}"))?;
                     ["x", "y", "z", "w"][..dim]
                         .iter()
-                        .map(|k| row.get(*k).and_then(Value::as_f64).map(crate::convert::number))
+                        .map(|k| {
+                            row.get(*k)
+                                .and_then(Value::as_f64)
+                                .map(crate::convert::number)
+                        })
                         .collect::<Option<Vec<Value>>>()
                         .map(Value::Array)
                 })
@@ -695,10 +700,16 @@ pub fn gradient(v: &Value) -> Option<(Value, Vec<String>)> {
         }
         if let Some(Value::Array(keys)) = o.get("m_SerializableAlphaKeys") {
             for k in keys {
-                alphas.push(vec![f(Some(k), "x").unwrap_or(1.0), f(Some(k), "y").unwrap_or(0.0)]);
+                alphas.push(vec![
+                    f(Some(k), "x").unwrap_or(1.0),
+                    f(Some(k), "y").unwrap_or(0.0),
+                ]);
             }
         }
-        mode = o.get("m_SerializableMode").and_then(Value::as_i64).unwrap_or(0);
+        mode = o
+            .get("m_SerializableMode")
+            .and_then(Value::as_i64)
+            .unwrap_or(0);
     } else if o.contains_key("key0") {
         let nc = o.get("m_NumColorKeys").and_then(Value::as_i64).unwrap_or(2);
         let na = o.get("m_NumAlphaKeys").and_then(Value::as_i64).unwrap_or(2);
@@ -729,7 +740,10 @@ pub fn gradient(v: &Value) -> Option<(Value, Vec<String>)> {
         }
         if let Some(Value::Array(keys)) = o.get("alphaKeys") {
             for k in keys {
-                alphas.push(vec![f(Some(k), "alpha").unwrap_or(1.0), f(Some(k), "time").unwrap_or(0.0)]);
+                alphas.push(vec![
+                    f(Some(k), "alpha").unwrap_or(1.0),
+                    f(Some(k), "time").unwrap_or(0.0),
+                ]);
             }
         }
         mode = o.get("mode").and_then(Value::as_i64).unwrap_or(0);
@@ -810,7 +824,10 @@ mod tests {
                     "**placeholder** until Penumbra has the node"
                 };
                 let row = format!("| `{}` | `{p}` | {today} |", m.unity);
-                assert!(docs.contains(&row), "docs/unity-import.md should say `{row}`");
+                assert!(
+                    docs.contains(&row),
+                    "docs/unity-import.md should say `{row}`"
+                );
             }
         }
     }

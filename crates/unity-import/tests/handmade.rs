@@ -753,13 +753,24 @@ fn matrix2_gradients_rounded_polygon_and_is_nan_import_with_their_settings() {
         m.slot(1, "BooleanMaterialSlot", "Out", false, json!(false)),
     ];
     let is_nan = m.node("IsNanNode", "Is NaN", nan_slots, json!({}));
+    let height_slots = vec![
+        m.slot(0, "Vector1MaterialSlot", "In", true, json!(0.0)),
+        m.slot(1, "Vector1MaterialSlot", "Strength", true, json!(0.05)),
+        m.slot(2, "Vector3MaterialSlot", "Out", false, zero4()),
+    ];
+    let height = m.node(
+        "NormalFromHeightNode",
+        "Normal From Height",
+        height_slots,
+        json!({"m_OutputSpace": 1}),
+    );
     let base = m.block(
         "SurfaceDescription.BaseColor",
         "ColorRGBMaterialSlot",
         json!({"x": 0.5, "y": 0.5, "z": 0.5}),
     );
     m.edge(&connected, 2, &base, 0);
-    let _ = (inline, mul, polygon, is_nan);
+    let _ = (inline, mul, polygon, is_nan, height);
     let source = project.join("Assets/Shaders/Issue10.shadergraph");
     std::fs::write(&source, m.text(true)).unwrap();
     let out = project.join("out/issue10.graph.json");
@@ -785,6 +796,9 @@ fn matrix2_gradients_rounded_polygon_and_is_nan_import_with_their_settings() {
     );
     node(&doc, "RoundedPolygon");
     node(&doc, "IsNaN");
+    let height = node(&doc, "NormalFromHeight");
+    assert_eq!(height["space"], "world");
+    assert_eq!(height["inputs"], json!({"Strength": 0.05}));
     let graph = penumbra_graph::load(&out).unwrap_or_else(|e| panic!("{e}"));
     let ctx = EvalContext::default();
     let eval = |id: &str| graph.evaluate(id, "Out", &ctx).unwrap().channels();

@@ -28,8 +28,11 @@ pub(super) const METALS: &[&str] = &[
     "Platinum",
 ];
 
+pub(super) const HEIGHT_SPACES: &[&str] = &["tangent", "world"];
+
 pub(super) static CHOICES: &[(&str, &str, &[&str])] = &[
     ("Constant", "constant", CONSTANTS),
+    ("NormalFromHeight", "space", HEIGHT_SPACES),
     ("DielectricSpecular", "material", DIELECTRICS),
     ("MetalReflectance", "material", METALS),
 ];
@@ -367,6 +370,48 @@ pub(super) static NODES: &[NodeDef] = &[
             1.0 - (d - a.inputs[2].x()) / a.inputs[3].x().max(1e-5),
         ))])
     }))),
+    node!("NormalFromHeight", Artistic, ["space"], |s| {
+        let world = s.choice("space", HEIGHT_SPACES, "tangent")? == "world";
+        // Unity's surface gradient: the height's screen-space change mapped onto the surface
+        // through the position's derivatives (the sign of d makes it independent of which way
+        // the screen's y runs).
+        let mut code = String::from(
+            "let {$}n = IN.normal_ws;\n\
+             let {$}dpx = dpdx(IN.position_ws);\n\
+             let {$}dpy = dpdy(IN.position_ws);\n\
+             let {$}cross_x = cross({$}n, {$}dpx);\n\
+             let {$}cross_y = cross({$}dpy, {$}n);\n\
+             let {$}d = dot({$}dpx, {$}cross_y);\n\
+             let {$}surface = select(1.0, -1.0, {$}d < 0.0) / max(1.192093e-15, abs({$}d));\n\
+             let {$}grad = {$}surface * (dpdx({In}) * {$}cross_y + dpdy({In}) * {$}cross_x);\n\
+             let {$}v = {$}n - {Strength} * {$}grad;\n\
+             // SafeNormalize.\n\
+             let {$}out = {$}v * inverseSqrt(max(1.175494351e-38, dot({$}v, {$}v)));\n",
+        );
+        code.push_str(if world {
+            "let {@Out} = {$}out;"
+        } else {
+            "let {@Out} = vec3<f32>(dot({$}out, IN.tangent_ws), dot({$}out, IN.bitangent_ws), dot({$}out, {$}n));"
+        });
+        Ok(NodeSpec::new(
+            vec![float("In", 0.0), float("Strength", 0.01)],
+            vec![out("Out", V3)],
+            Code::lines(&code),
+        )
+        .requires(&[
+            super::Field::PositionWS,
+            super::Field::NormalWS,
+            super::Field::TangentWS,
+            super::Field::BitangentWS,
+        ])
+        .fragment_only("takes screen-space derivatives of the height and the position")
+        .eval(move |a| {
+            // A point has no derivatives: the gradient is 0 and Out the surface normal.
+            let n = a.ctx.normal_ws();
+            let v = n * (1.0 / n.dot(n).max(f32::MIN_POSITIVE).sqrt());
+            Ok(vec![val3(if world { v } else { a.ctx.to_tangent(v) })])
+        }))
+    }),
     node!("NormalReconstructZ", Artistic, [], |_| Ok(NodeSpec::new(
         vec![fixed("In", Value::Vector2([0.0, 0.0]))],
         vec![out("Out", V3)],
