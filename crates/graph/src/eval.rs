@@ -374,6 +374,8 @@ pub fn hash_tchou_2_2(p: Vec2) -> Vec2 {
 }
 
 /// Hashes.hlsl `Hash_LegacySine_2_1_float` (desktop: no fmod of the angle).
+// Unity's literal, digit for digit (its f32 is what Unity's shader gets).
+#[allow(clippy::excessive_precision)]
 pub fn hash_legacy_sine_2_1(p: Vec2) -> f32 {
     fract((p.x * 12.9898 + p.y * 78.233).sin() * 43758.5453)
 }

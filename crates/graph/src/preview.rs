@@ -93,11 +93,9 @@ fn columns(reference: &str, ty: ValueType) -> Vec<(String, u8)> {
 
 /// The channels of `value` per column (booleans as 0 or 1).
 fn column_values(value: &Value) -> Vec<Vec<f32>> {
-    match value {
-        other => other
-            .matrix_columns()
-            .unwrap_or_else(|| vec![other.channels()]),
-    }
+    value
+        .matrix_columns()
+        .unwrap_or_else(|| vec![value.channels()])
 }
 
 /// The WGSL expression reading constant `reference` of type `ty` from the material block.

@@ -1044,9 +1044,11 @@ fn noise_hashes_match_core_rp_hashes_at_chosen_points() {
     assert_eq!(hash_tchou_2_2_uint([4, 9]), [x, y]);
     // LegacySine 2_1 at (1, 2): frac(sin(12.9898 + 156.466) * 43758.5453).
     let a = 12.9898f32 + 2.0 * 78.233;
+    #[allow(clippy::excessive_precision)] // Hashes.hlsl's literal
+    let multiplier = 43758.5453f32;
     assert_eq!(
         hash_legacy_sine_2_1(Vec2::new(1.0, 2.0)),
-        fract(a.sin() * 43758.5453)
+        fract(a.sin() * multiplier)
     );
     // LegacySine 2_2 at (1, 2): frac(sin((15.27 + 2 * 99.41, 47.63 + 2 * 89.98))), no multiplier.
     let h = hash_legacy_sine_2_2(Vec2::new(1.0, 2.0));
@@ -1481,9 +1483,12 @@ fn parity_node_references() {
         f(1.0),
     );
     // Input.
+    // Unity's literal, close to TAU within the comparison's tolerance.
+    #[allow(clippy::approx_constant)]
+    let tau = 6.2831853;
     expect(
         eval("Constant", json!({"constant": "TAU"}), &[], "Out"),
-        f(6.2831853),
+        f(tau),
     );
     expect(eval("Integer", json!({"value": -7}), &[], "Out"), f(-7.0));
     expect(

@@ -38,6 +38,8 @@ pub(super) static CHOICES: &[(&str, &str, &[&str])] = &[
 ];
 
 /// Unity's Constant node values (as its generated code writes them).
+// Unity's literals, not Rust's exact constants: 3.1415926 is a different f32 from PI.
+#[allow(clippy::approx_constant, clippy::excessive_precision)]
 pub fn constant_value(name: &str) -> f32 {
     match name {
         "PI" => 3.1415926,

@@ -50,10 +50,14 @@ pub fn sign(x: f32) -> f32 {
 }
 
 /// Unity's Random Range hash: `frac(sin(dot(seed, (12.9898, 78.233))) * 43758.5453)`.
+// Unity's literal, digit for digit (its f32 is what Unity's shader gets).
+#[allow(clippy::excessive_precision)]
 pub fn random_range_hash(seed: [f32; 2]) -> f32 {
     fract((seed[0] * 12.9898 + seed[1] * 78.233).sin() * 43758.5453)
 }
 
+// Unity's literal, digit for digit (its f32 is what Unity's shader gets).
+#[allow(clippy::excessive_precision)]
 fn noise_sine_wave(x: f32, min: f32, max: f32) -> f32 {
     let sin_in = x.sin();
     let sin_offset = (x + 1.0).sin();

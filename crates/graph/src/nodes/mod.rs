@@ -81,6 +81,9 @@ pub enum PortType {
 }
 
 /// What an unconnected input port uses.
+// A gradient constant makes `Value` large; node specs are built once per node, so the size
+// costs nothing worth a box.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
 pub enum PortDefault {
     /// A constant (converted to the port's resolved type).

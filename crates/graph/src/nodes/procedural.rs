@@ -123,7 +123,7 @@ fn hard_edge(x: f32) -> f32 {
 
 /// Unity's Polygon distance (before the anti-aliasing).
 pub fn polygon_distance(uv: Vec2, sides: f32, width: f32, height: f32) -> f32 {
-    let pi = 3.14159265359f32;
+    let pi = std::f32::consts::PI; // Unity's PI (3.14159265359) as an f32
     let aw = width * (pi / sides).cos();
     let ah = height * (pi / sides).cos();
     let mut p = (uv * 2.0 - Vec2::ONE) / Vec2::new(aw, ah);
@@ -155,8 +155,8 @@ pub fn rounded_polygon_distance(
     sides: f32,
     roundness: f32,
 ) -> f32 {
-    let pi = 3.14159265359f32;
-    let half_pi = 1.57079632679f32;
+    let pi = std::f32::consts::PI; // Unity's PI (3.14159265359) as an f32
+    let half_pi = std::f32::consts::FRAC_PI_2;
     let eps = 1e-6;
     let mut uv = uv * 2.0 - Vec2::ONE;
     uv.x /= width + if width == 0.0 { eps } else { 0.0 };

@@ -91,6 +91,8 @@ pub(super) static NODES: &[NodeDef] = &[
         )
         .eval(move |a| {
             let r = a.inputs[2].x();
+            // Unity's literal (a different f32 from PI).
+            #[allow(clippy::approx_constant)]
             let r = if degrees { r * (3.1415926 / 180.0) } else { r };
             Ok(vec![val2(rotate_uv(
                 vec2(&a.inputs[0]),
@@ -141,6 +143,8 @@ pub(super) static NODES: &[NodeDef] = &[
     .eval(|a| {
         let d = vec2(&a.inputs[0]) - vec2(&a.inputs[1]);
         let radius = d.length() * 2.0 * a.inputs[2].x();
+        // Unity's 6.28, not TAU.
+        #[allow(clippy::approx_constant)]
         let angle = d.x.atan2(d.y) * 1.0 / 6.28 * a.inputs[3].x();
         Ok(vec![val2(Vec2::new(radius, angle))])
     }))),
