@@ -317,6 +317,22 @@ fn render(args: RenderArgs) -> Result<()> {
             ms(frame_at - frame_start)
         );
         println!("readback + write: {:.1} ms", ms(frame_at.elapsed()));
+        match &renderer.pipelines.driver {
+            Some(driver) => println!(
+                "driver pipeline cache: {} bytes loaded, {} bytes now ({})",
+                driver.loaded_bytes,
+                driver.data().map_or(0, |d| d.len()),
+                driver.path.display()
+            ),
+            None => println!(
+                "driver pipeline cache: none ({})",
+                if renderer.ctx.pipeline_cache {
+                    "the variant cache is off, or wgpu has no cache key for this adapter"
+                } else {
+                    "the adapter does not offer wgpu's PIPELINE_CACHE feature"
+                }
+            ),
+        }
     }
     Ok(())
 }

@@ -21,6 +21,8 @@ pub struct GpuContext {
     pub unclipped_depth: bool,
     /// Whether GPU timestamp queries are available (frame capture timings).
     pub timestamps: bool,
+    /// Whether the adapter offers a driver pipeline cache (wgpu's `PipelineCache`).
+    pub pipeline_cache: bool,
 }
 
 impl GpuContext {
@@ -93,7 +95,8 @@ impl GpuContext {
             | wgpu::Features::TIMESTAMP_QUERY
             | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS
             | wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES
-            | wgpu::Features::FLOAT32_FILTERABLE;
+            | wgpu::Features::FLOAT32_FILTERABLE
+            | wgpu::Features::PIPELINE_CACHE;
         let required_features = supported & optional;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("penumbra device"),
@@ -105,6 +108,7 @@ impl GpuContext {
         Ok(GpuContext {
             unclipped_depth: required_features.contains(wgpu::Features::DEPTH_CLIP_CONTROL),
             timestamps: required_features.contains(wgpu::Features::TIMESTAMP_QUERY),
+            pipeline_cache: required_features.contains(wgpu::Features::PIPELINE_CACHE),
             adapter,
             device,
             queue,

@@ -74,6 +74,8 @@ pub struct PipelineCache {
     pub keys: Vec<PipelineKey>,
     /// By index: whether the pipeline's shader reads `frame.time`.
     pub reads_time: Vec<bool>,
+    /// The driver's own pipeline cache, kept on disk beside the variant cache.
+    pub driver: Option<DriverCache>,
     /// Time spent composing shader variants (naga_oil + naga validation).
     pub compose_time: Duration,
     /// Time spent in wgpu and the driver creating shader modules and pipelines.
@@ -90,6 +92,7 @@ impl PipelineCache {
             pipelines: Vec::new(),
             keys: Vec::new(),
             reads_time: Vec::new(),
+            driver: None,
             compose_time: Duration::ZERO,
             driver_time: Duration::ZERO,
         }
@@ -151,7 +154,17 @@ impl PipelineCache {
         // without one: on a software rasterizer the empty fragment stage still costs per pixel.
         let keep_fragment = key.targets.color.is_some() || *fragment_affects_depth;
         let start = Instant::now();
-        let pipeline = create_pipeline(device, layout, module, asset, pass, &key, keep_fragment);
+        let cache = self.driver.as_ref().map(|d| &d.cache);
+        let pipeline = create_pipeline(
+            device,
+            layout,
+            module,
+            asset,
+            pass,
+            &key,
+            keep_fragment,
+            cache,
+        );
         self.driver_time += start.elapsed();
         let i = self.pipelines.len();
         self.pipelines.push(pipeline);
@@ -159,6 +172,74 @@ impl PipelineCache {
         self.reads_time.push(reads_time);
         self.index.insert(index_key, i);
         Ok(i)
+    }
+}
+
+/// wgpu's `PipelineCache` (the driver's compiled pipelines) with the file it is kept in:
+/// `<variant cache root>/pipelines/<wgpu's key for the adapter and driver>`, so a second run
+/// hands the driver what it compiled in the first. Adapters without the feature have none.
+pub struct DriverCache {
+    /// The cache every pipeline is created with.
+    pub cache: wgpu::PipelineCache,
+    /// Where its data is kept.
+    pub path: std::path::PathBuf,
+    /// Bytes read from `path` when the renderer started (0: none, or unreadable).
+    pub loaded_bytes: usize,
+}
+
+impl DriverCache {
+    /// Opens the driver cache for this device, with the data a previous run saved. `None`
+    /// when the adapter has no pipeline cache, the variant cache is off, or wgpu has no key
+    /// for the adapter. Data from another driver version or damaged data is ignored by the
+    /// driver (`fallback`), and rewritten on save.
+    pub fn open(ctx: &crate::GpuContext) -> Option<DriverCache> {
+        if !ctx.pipeline_cache {
+            return None;
+        }
+        let mode = penumbra_shader::CacheMode::process_default();
+        let key = wgpu::util::pipeline_cache_key(&ctx.info)?;
+        let path = mode.root()?.join("pipelines").join(key);
+        let data = std::fs::read(&path).ok();
+        // SAFETY: wgpu requires the data to come from `PipelineCache::get_data` of a cache
+        // made for an adapter with the same key; the file name is that key, and `fallback`
+        // makes the driver ignore data it does not recognise.
+        let cache = unsafe {
+            ctx.device
+                .create_pipeline_cache(&wgpu::PipelineCacheDescriptor {
+                    label: Some("penumbra driver pipelines"),
+                    data: data.as_deref(),
+                    fallback: true,
+                })
+        };
+        Some(DriverCache {
+            cache,
+            path,
+            loaded_bytes: data.map_or(0, |d| d.len()),
+        })
+    }
+
+    /// The driver's current data (what `save` writes), if it gives any.
+    pub fn data(&self) -> Option<Vec<u8>> {
+        self.cache.get_data()
+    }
+
+    /// Writes the driver's data to disk (a temporary file, then a rename, so a reader or a
+    /// second writer never sees half an entry). Best effort: a cache that cannot be written
+    /// costs only the next run's pipeline compilation.
+    pub fn save(&self) {
+        let Some(data) = self.data() else { return };
+        let Some(folder) = self.path.parent() else {
+            return;
+        };
+        if std::fs::create_dir_all(folder).is_err() {
+            return;
+        }
+        let temporary = folder.join(format!(".{}.tmp", std::process::id()));
+        if std::fs::write(&temporary, &data).is_ok()
+            && std::fs::rename(&temporary, &self.path).is_err()
+        {
+            let _ = std::fs::remove_file(&temporary);
+        }
     }
 }
 
@@ -291,6 +372,7 @@ fn block_discards(
     })
 }
 
+#[allow(clippy::too_many_arguments)]
 fn create_pipeline(
     device: &wgpu::Device,
     layout: &wgpu::PipelineLayout,
@@ -299,6 +381,7 @@ fn create_pipeline(
     pass: &PassDesc,
     key: &PipelineKey,
     keep_fragment: bool,
+    cache: Option<&wgpu::PipelineCache>,
 ) -> wgpu::RenderPipeline {
     let state = pass.state;
     let mask = state.color_mask;
@@ -375,7 +458,7 @@ fn create_pipeline(
         },
         fragment,
         multiview_mask: None,
-        cache: None,
+        cache,
     })
 }
 

@@ -152,8 +152,10 @@ impl Renderer {
             }],
         });
         let tonemap = TonemapPipelines::new(device);
+        let mut pipelines = PipelineCache::new();
+        pipelines.driver = crate::pipeline::DriverCache::open(&ctx);
         Renderer {
-            pipelines: PipelineCache::new(),
+            pipelines,
             shaders: Vec::new(),
             textures: TextureCache::default(),
             layouts: Layouts { frame, objects },
@@ -846,6 +848,17 @@ fn min_shadow_layers(ctx: &GpuContext) -> u32 {
         2
     } else {
         1
+    }
+}
+
+impl Drop for Renderer {
+    /// Keeps what the driver compiled for the next run (adapters with a pipeline cache).
+    fn drop(&mut self) {
+        if let Some(driver) = &self.pipelines.driver {
+            if !self.pipelines.pipelines.is_empty() {
+                driver.save();
+            }
+        }
     }
 }
 

@@ -62,4 +62,20 @@ fn steady_state_frames_allocate_nothing_in_penumbra() {
         allocations, 0,
         "10 frames of update_frame allocated {allocations} times"
     );
+
+    // Whole frames, wgpu's encoders, passes, buffer writes and submits included: reported
+    // (docs/benchmarks.md), not asserted. Once with the casters drawn on every frame, once
+    // with the shadow map reused (the camera and scene hold still).
+    for reuse in [false, true] {
+        res.options.reuse_shadow_maps = reuse;
+        renderer.render(&mut res);
+        renderer.ctx.wait_idle().unwrap();
+        let before = ALLOCATIONS.load(Ordering::Relaxed);
+        for _ in 0..10 {
+            renderer.render(&mut res);
+            renderer.ctx.wait_idle().unwrap();
+        }
+        let per_frame = (ALLOCATIONS.load(Ordering::Relaxed) - before) / 10;
+        eprintln!("whole frames (reuse_shadow_maps = {reuse}): {per_frame} allocations per frame");
+    }
 }

@@ -473,15 +473,19 @@ fn read_shader_name(path: &Path) -> Option<String> {
         .map(str::to_string)
 }
 
-/// Removes every entry under `root` (the `variants` folder only: a root shared with other
-/// files keeps them). Returns what was removed.
+/// Removes every entry under `root`: the `variants` folder and the renderer's driver
+/// pipeline caches (`pipelines`); a root shared with other files keeps them. Returns what
+/// was removed (the variant entries).
 pub fn clear(root: &Path) -> io::Result<CacheInfo> {
     let before = info(root)?;
-    match fs::remove_dir_all(root.join(VARIANTS)) {
-        Ok(()) => Ok(before),
-        Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(before),
-        Err(e) => Err(e),
+    for folder in [VARIANTS, "pipelines"] {
+        match fs::remove_dir_all(root.join(folder)) {
+            Ok(()) => {}
+            Err(e) if e.kind() == io::ErrorKind::NotFound => {}
+            Err(e) => return Err(e),
+        }
     }
+    Ok(before)
 }
 
 #[cfg(test)]
