@@ -39,6 +39,10 @@ fn previews(c: &mut Criterion) {
                     .then(|| c.reference.clone())
                     .filter(|_| c.node == n.id)
             })?;
+            eprintln!(
+                "previewed node: {} ({}), constant {reference}",
+                n.id, n.type_name
+            );
             Some((preview, reference))
         })
         .expect("the cel graph has a node with a float constant");
