@@ -450,3 +450,45 @@ fn test_compiler() -> ShaderCompiler {
         std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("variant-cache"),
     ))
 }
+
+/// A gradient travels through a sub graph: an input of type gradient (with a gradient default),
+/// sampled inside; the caller passes a Gradient node or leaves the default. Every pass and the
+/// sub graph's own preview validate, and the CPU reference samples the right gradient.
+#[test]
+fn gradients_pass_through_sub_graph_inputs() {
+    let sub = r#"{"format": 1, "kind": "subgraph", "name": "Ramp",
+        "inputs": [{"name": "Ramp", "type": "gradient",
+                    "default": {"colors": [[0, 0, 0, 0], [1, 1, 1, 1]], "alphas": [[1, 0]]}},
+                   {"name": "T", "type": "float", "default": 0.25}],
+        "nodes": [{"id": "r", "type": "Property", "property": "Ramp"}, {"id": "t", "type": "Property", "property": "T"},
+                  {"id": "s", "type": "SampleGradient"}],
+        "edges": [{"from": "r.Out", "to": "s.Gradient"}, {"from": "t.Out", "to": "s.Time"}],
+        "outputs": [{"name": "Out", "type": "vector4", "from": "s.Out"}]}"#;
+    let text = r#"{"format": 1, "kind": "unlit",
+        "nodes": [{"id": "g", "type": "Gradient", "value": {"mode": "fixed", "colors": [[1, 0, 0, 0], [0, 1, 0, 0.5]], "alphas": [[1, 0]]}},
+                  {"id": "a", "type": "SubGraph", "graph": "ramp.subgraph.json"},
+                  {"id": "b", "type": "SubGraph", "graph": "ramp.subgraph.json"},
+                  {"id": "add", "type": "Add"}],
+        "edges": [{"from": "g.Out", "to": "a.Ramp"}, {"from": "a.Out", "to": "add.A"}, {"from": "b.Out", "to": "add.B"}],
+        "outputs": {"Color": "add.Out"}}"#;
+    let (g, c) = build(text, &[("g/ramp.subgraph.json", sub)]);
+    check_all(&c);
+    // Fixed mode at 0.25: half way to the second key, so already its green.
+    let a = g.evaluate("a", "Out", &Default::default()).unwrap();
+    assert_eq!(a, penumbra_graph::Value::Vector4([0.0, 1.0, 0.0, 1.0]));
+    // The default: black to white, blended.
+    let b = g.evaluate("b", "Out", &Default::default()).unwrap();
+    assert_eq!(b, penumbra_graph::Value::Vector4([0.25, 0.25, 0.25, 1.0]));
+    let sg = penumbra_graph::load_with(
+        "g/ramp.subgraph.json".as_ref(),
+        &[(PathBuf::from("g/ramp.subgraph.json"), sub.to_string())]
+            .into_iter()
+            .collect::<HashMap<_, _>>(),
+    )
+    .unwrap();
+    let p = penumbra_graph::compile_preview(&sg, "s").unwrap();
+    let mut compiler = test_compiler();
+    compiler
+        .compile(&p.asset, &p.asset.passes[0], &VariantKey::default(), &[])
+        .unwrap_or_else(|e| panic!("{e}\n{}", p.asset.passes[0].source));
+}
