@@ -177,8 +177,18 @@ async fn list_load_metadata() {
             .contains(&json!("tangent")),
         "{from}"
     );
-    // Every type has a colour.
-    assert_eq!(lib["types"].as_array().unwrap().len(), 9);
+    // Every type has a colour (matrix2 and gradient included).
+    let types = lib["types"].as_array().unwrap();
+    assert_eq!(types.len(), 11, "{types:?}");
+    for name in ["matrix2", "gradient", "texture2d", "sampler"] {
+        assert!(
+            types
+                .iter()
+                .any(|t| t["name"] == name
+                    && t["color"].as_str().is_some_and(|c| c.starts_with('#'))),
+            "{name}: {types:?}"
+        );
+    }
 }
 
 #[tokio::test]
