@@ -1,11 +1,17 @@
 #!/usr/bin/env python3
-"""Writes the reference benchmark scenes (reference.scene.toml, reference_many.scene.toml).
+"""Writes the reference benchmark scenes (reference.scene.toml, reference_many.scene.toml,
+reference_lights.scene.toml).
 
 The scenes are defined by issue #3 so that other renderers can be measured on the same work:
 1280x720, MSAA off, a 40 x 40 plane, a grid of UV spheres (32 x 16 segments), one directional
 light with 4 soft shadow cascades (far bounds 5, 12, 25, 50 m) at 2048 texels.
+reference_lights is the reference scene plus 256 point lights of range 3 m scattered over the
+plane (issue #11), from a fixed seed so the file is the same on every run.
 Run from this folder: python3 generate_reference.py
 """
+
+import colorsys
+import random
 
 HEADER = """# {title}
 # Built exactly so that other renderers can be measured on the same work (see docs/benchmarks.md).
@@ -68,7 +74,31 @@ material = "sphere"
 """
 
 
-def write(path, nx, nz, radius, spacing, title):
+LIGHT = """
+[[lights]]
+type = "point"
+name = "lamp_{i}"
+position = [{x:.3f}, {y:.3f}, {z:.3f}]
+color = [{r:.4f}, {g:.4f}, {b:.4f}]
+intensity = {intensity:g}
+range = 3.0
+"""
+
+
+def lights(count, half_extent, seed):
+    """Point lights scattered uniformly over the plane, 0.5 to 1.5 m above it, in bright hues."""
+    rng = random.Random(seed)
+    parts = []
+    for i in range(count):
+        x = rng.uniform(-half_extent, half_extent)
+        z = rng.uniform(-half_extent, half_extent)
+        y = rng.uniform(0.5, 1.5)
+        r, g, b = colorsys.hsv_to_rgb(rng.random(), 0.7, 1.0)
+        parts.append(LIGHT.format(i=i, x=x, y=y, z=z, r=r, g=g, b=b, intensity=1.5))
+    return parts
+
+
+def write(path, nx, nz, radius, spacing, title, extra=()):
     parts = [HEADER.format(title=title)]
     scale = radius / 0.5  # the built-in sphere has radius 0.5
     for i in range(nx):
@@ -76,6 +106,7 @@ def write(path, nx, nz, radius, spacing, title):
             x = (i - (nx - 1) / 2) * spacing
             z = (k - (nz - 1) / 2) * spacing
             parts.append(SPHERE.format(i=i, k=k, x=x, z=z, scale=scale))
+    parts.extend(extra)
     with open(path, "w") as f:
         f.write("".join(parts))
 
@@ -84,3 +115,6 @@ write("reference.scene.toml", 10, 10, 0.4, 1.5,
       "Penumbra reference benchmark scene: 100 spheres on a plane, 4 soft shadow cascades, 1280x720.")
 write("reference_many.scene.toml", 40, 25, 0.3, 1.0,
       "Penumbra reference benchmark scene, many objects: 1000 spheres on a plane, 4 soft shadow cascades, 1280x720.")
+write("reference_lights.scene.toml", 10, 10, 0.4, 1.5,
+      "Penumbra reference benchmark scene with lights: the reference scene plus 256 point lights of range 3 m over the plane.",
+      lights(256, 20.0, 11))

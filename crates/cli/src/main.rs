@@ -98,6 +98,8 @@ enum DebugViewArg {
     None,
     /// Colour each pixel by its shadow cascade.
     Cascades,
+    /// Colour each pixel by its light cluster's light count (black 0, blue 1, green 16, red 32+).
+    LightClusters,
 }
 
 #[derive(Subcommand)]
@@ -229,6 +231,7 @@ fn render(args: RenderArgs) -> Result<()> {
     options.debug_view = match args.debug_view {
         DebugViewArg::None => DebugView::None,
         DebugViewArg::Cascades => DebugView::Cascades,
+        DebugViewArg::LightClusters => DebugView::LightClusters,
     };
     let prepared = penumbra_assets::prepare(scene)?;
     let prepared_at = Instant::now();

@@ -89,6 +89,19 @@ fn keyword_decls(
     k
 }
 
+/// The additional-light keywords a Lit graph's ForwardLit pass declares, as URP's Lit
+/// shaders do: `multi_compile _ _CLUSTER_LIGHT_LOOP` (fragment_blinn_phong's clustered loop) and
+/// `multi_compile_fragment _ _ADDITIONAL_LIGHT_SHADOWS`.
+fn add_light_keywords(decls: &mut KeywordDecls) {
+    use penumbra_shader::keywords::{ADDITIONAL_LIGHT_SHADOWS, CLUSTER_LIGHT_LOOP};
+    decls
+        .multi_compile
+        .push(vec!["_".into(), CLUSTER_LIGHT_LOOP.into()]);
+    decls
+        .multi_compile_fragment
+        .push(vec!["_".into(), ADDITIONAL_LIGHT_SHADOWS.into()]);
+}
+
 fn render_state(g: &ResolvedGraph, errors: &mut Vec<GraphError>) -> RenderState {
     let s = &g.doc.settings;
     let cull = if s.two_sided.unwrap_or(false) {
@@ -204,7 +217,10 @@ pub fn compile_with(
         if p.specular {
             defines.push("_SPECULAR_COLOR".into());
         }
-        let decls = keyword_decls(g, receive, &p.keywords_used, defines);
+        let mut decls = keyword_decls(g, receive, &p.keywords_used, defines);
+        if lit {
+            add_light_keywords(&mut decls);
+        }
         let (name, mode) = if lit {
             ("ForwardLit", LightMode::ForwardLit)
         } else {

@@ -37,6 +37,9 @@ impl SceneResources {
         if !used.is_empty() {
             queue.write_buffer(&self.objects.buffer, 0, bytemuck::cast_slice(used));
         }
+        if !self.prepared.lights.is_empty() {
+            self.lights.write(queue);
+        }
     }
 
     /// Penumbra's own per-frame work, on the CPU only: frame uniforms, cascades, culling, draw
@@ -45,6 +48,12 @@ impl SceneResources {
     pub fn update_frame(&mut self) {
         self.write_frame_uniforms();
         self.build_draw_lists();
+        self.lights.update(
+            &self.prepared.scene.camera,
+            self.options.width,
+            self.options.height,
+            &self.prepared.lights,
+        );
     }
 
     /// Frame uniforms: slot 0 for the forward pass, one slot per cascade for its casters.

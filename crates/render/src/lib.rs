@@ -11,6 +11,7 @@ pub mod device;
 pub mod error;
 mod frame;
 mod fullscreen;
+pub mod lights;
 pub mod material;
 pub mod mesh;
 pub mod output;

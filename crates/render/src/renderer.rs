@@ -30,7 +30,8 @@ use crate::uniforms::{align_to, FrameUniforms, ObjectUniforms, MAX_CASCADES};
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// Defines the pipeline sets on every variant from the scene and view: the soft shadow quality
-/// (`SOFT_SHADOW_QUALITY_LOW`, `_MEDIUM`, `_HIGH`) and `DEBUG_VIEW_CASCADES`. They are defines, not
+/// (`SOFT_SHADOW_QUALITY_LOW`, `_MEDIUM`, `_HIGH`), `DEBUG_VIEW_CASCADES` and
+/// `DEBUG_VIEW_LIGHT_CLUSTERS`. They are defines, not
 /// uniforms branched on, because lavapipe recompiles a shader whose control flow depends on a
 /// uniform alone on every draw (docs/benchmarks.md); and not keywords, so materials' variant
 /// keys stay URP's.
@@ -43,8 +44,10 @@ pub fn pipeline_defines(scene: &penumbra_scene::Scene, debug_view: DebugView) ->
         ShadowFilter::Medium => defines.push("SOFT_SHADOW_QUALITY_MEDIUM"),
         ShadowFilter::High => defines.push("SOFT_SHADOW_QUALITY_HIGH"),
     }
-    if debug_view == DebugView::Cascades {
-        defines.push("DEBUG_VIEW_CASCADES");
+    match debug_view {
+        DebugView::None => {}
+        DebugView::Cascades => defines.push("DEBUG_VIEW_CASCADES"),
+        DebugView::LightClusters => defines.push("DEBUG_VIEW_LIGHT_CLUSTERS"),
     }
     defines.sort_unstable();
     defines
@@ -103,6 +106,7 @@ impl Renderer {
     /// A renderer on `ctx`, with its layouts and full-screen pipelines built.
     pub fn new(ctx: GpuContext) -> Renderer {
         let device = &ctx.device;
+        let light_entries = crate::lights::frame_layout_entries();
         let frame = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("frame layout"),
             entries: &[
@@ -134,6 +138,9 @@ impl Renderer {
                     ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
                     count: None,
                 },
+                light_entries[0],
+                light_entries[1],
+                light_entries[2],
             ],
         });
         let objects = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -401,7 +408,15 @@ impl Renderer {
             .main_light
             .shadows
             .then(|| create_shadow_map(&self.ctx, scene));
-        let frame = self.frame_resources(shadow_map.as_ref());
+        let lights = crate::lights::LightResources::new(
+            device,
+            &self.ctx.queue,
+            &prepared.lights,
+            &scene.camera,
+            options.width,
+            options.height,
+        );
+        let frame = self.frame_resources(shadow_map.as_ref(), &lights);
 
         let capacity = object_capacity(draws.len());
         let object_buffer = device.create_buffer(&wgpu::BufferDescriptor {
@@ -455,6 +470,7 @@ impl Renderer {
             objects,
             targets,
             shadow_map,
+            lights,
             tonemap,
             frame_uniforms: vec![FrameUniforms::zeroed(); 1 + MAX_CASCADES],
             time: 0.0,
@@ -467,7 +483,11 @@ impl Renderer {
         })
     }
 
-    fn frame_resources(&self, shadow_map: Option<&ShadowMap>) -> FrameResources {
+    fn frame_resources(
+        &self,
+        shadow_map: Option<&ShadowMap>,
+        lights: &crate::lights::LightResources,
+    ) -> FrameResources {
         let device = &self.ctx.device;
         // GL infers a view's dimension from the layer count, so array textures there need at
         // least two layers to be sampled as arrays.
@@ -515,6 +535,7 @@ impl Renderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let light_entries = lights.bind_group_entries();
         let group = |view: &wgpu::TextureView, label: &str| {
             device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some(label),
@@ -536,6 +557,9 @@ impl Renderer {
                         binding: 2,
                         resource: wgpu::BindingResource::Sampler(&shadow_sampler),
                     },
+                    light_entries[0].clone(),
+                    light_entries[1].clone(),
+                    light_entries[2].clone(),
                 ],
             })
         };

@@ -23,6 +23,9 @@ pub enum DebugView {
     None,
     /// Tint each pixel by the shadow cascade that covers it.
     Cascades,
+    /// Colour each pixel by how many additional lights its cluster lists (black 0, blue 1,
+    /// green 16, red 32 or more).
+    LightClusters,
 }
 
 /// How to render a scene.
@@ -154,6 +157,8 @@ pub struct SceneResources {
     pub(crate) objects: ObjectResources,
     pub(crate) targets: Targets,
     pub(crate) shadow_map: Option<ShadowMap>,
+    /// Additional lights and their cluster lists.
+    pub(crate) lights: crate::lights::LightResources,
     pub(crate) tonemap: Option<wgpu::BindGroup>,
     pub(crate) frame_uniforms: Vec<FrameUniforms>,
     pub(crate) time: f32,
@@ -175,6 +180,12 @@ impl SceneResources {
     /// Keywords the pipeline enables from the scene (shadow state).
     pub fn pipeline_keywords(&self) -> &BTreeSet<String> {
         &self.prepared.pipeline_keywords
+    }
+
+    /// How many additional lights each cluster of the current frame lists (in the shader's
+    /// cluster order; all 0 without additional lights).
+    pub fn cluster_light_counts(&self) -> impl Iterator<Item = u32> + '_ {
+        self.lights.cluster_counts()
     }
 
     /// The frame plan: the passes of a frame, in order.

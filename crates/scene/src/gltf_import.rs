@@ -7,9 +7,10 @@
 use std::collections::HashSet;
 use std::path::Path;
 
-use glam::{Mat4, Vec4};
+use glam::{Mat4, Vec3, Vec4};
 
 use crate::error::SceneError;
+use crate::lights::{LightDesc, LightKind, LightShadows, DEFAULT_RANGE};
 use crate::mesh::{ImageData, MeshData};
 use crate::tangents;
 
@@ -53,6 +54,18 @@ pub struct GltfPrimitive {
     pub material: GltfMaterial,
 }
 
+/// What a glTF file gives a scene: its selected primitives and its `KHR_lights_punctual` lights.
+#[derive(Debug, Clone, Default)]
+pub struct GltfScene {
+    /// Drawable primitives, as [`load_gltf`] returns them.
+    pub primitives: Vec<GltfPrimitive>,
+    /// The lights of the selected nodes, placed by their nodes' transforms from the file root:
+    /// glTF's half cone angles (radians) converted to full cone angles in degrees, a light
+    /// without `range` (infinite in glTF) given [`DEFAULT_RANGE`], intensity taken as the
+    /// multiplier it is in Penumbra. Named `node/light` (or by index when unnamed).
+    pub lights: Vec<LightDesc>,
+}
+
 /// The largest glTF or GLB file (and external buffer) the importer reads: 1 GiB. Larger models
 /// would not fit the renderer's buffers on most GPUs anyway; a file this big is nearly always a
 /// wrong path or a broken export.
@@ -70,6 +83,16 @@ pub const MAX_TEXTURE_DIMENSION: u32 = 8192;
 /// Errors name the file (and mesh and primitive where one is at fault) and say how to fix it;
 /// a selection that matches nothing lists the names the file has.
 pub fn load_gltf(path: &Path, selection: &GltfSelection) -> Result<Vec<GltfPrimitive>, SceneError> {
+    let scene = load_gltf_scene(path, selection)?;
+    if scene.primitives.is_empty() {
+        return Err(no_primitives(path, selection));
+    }
+    Ok(scene.primitives)
+}
+
+/// Loads the selected primitives and lights of a glTF file (a file may have only lights).
+/// Errors as [`load_gltf`]; a selection with neither primitives nor lights is an error.
+pub fn load_gltf_scene(path: &Path, selection: &GltfSelection) -> Result<GltfScene, SceneError> {
     // Tell a missing file apart from a broken one: the gltf crate reports both as I/O errors.
     let metadata = std::fs::metadata(path).map_err(|e| SceneError::io(path, e))?;
     check_file_size(path, metadata.len())?;
@@ -87,7 +110,11 @@ pub fn load_gltf_slice(
     selection: &GltfSelection,
 ) -> Result<Vec<GltfPrimitive>, SceneError> {
     check_file_size(name, bytes.len() as u64)?;
-    import(name, bytes, None, selection)
+    let scene = import(name, bytes, None, selection)?;
+    if scene.primitives.is_empty() {
+        return Err(no_primitives(name, selection));
+    }
+    Ok(scene.primitives)
 }
 
 /// Parses, validates and reads a glTF document's buffers and images (external files relative
@@ -99,7 +126,7 @@ fn import(
     bytes: &[u8],
     base: Option<&Path>,
     selection: &GltfSelection,
-) -> Result<Vec<GltfPrimitive>, SceneError> {
+) -> Result<GltfScene, SceneError> {
     check_glb_header(path, bytes, bytes.len() as u64)?;
     check_position_accessors(path, bytes)?;
     let fail = |e: gltf::Error| import_error(path, e, Some(bytes.to_vec()));
@@ -246,9 +273,10 @@ fn select_primitives(
     buffers: &[gltf::buffer::Data],
     images: &[gltf::image::Data],
     selection: &GltfSelection,
-) -> Result<Vec<GltfPrimitive>, SceneError> {
+) -> Result<GltfScene, SceneError> {
     check_images(path, document, images)?;
-    let instances = select_instances(path, document, selection)?;
+    let mut light_nodes = Vec::new();
+    let instances = select_instances(path, document, selection, &mut light_nodes)?;
     let mut primitives = Vec::new();
     for (mesh, transform) in instances {
         for primitive in mesh.primitives() {
@@ -257,19 +285,64 @@ fn select_primitives(
             )?);
         }
     }
-    if primitives.is_empty() {
-        let what = match (&selection.node, &selection.mesh) {
-            (Some(node), _) => format!("node `{node}` and its children have"),
-            (None, Some(mesh)) => format!("mesh `{mesh}` has"),
-            (None, None) => "the file's scene has".to_string(),
-        };
-        return Err(SceneError::invalid(
-            path,
-            None,
-            format!("{what} no mesh primitives to draw; select a node that has a mesh, or re-export the model"),
-        ));
+    let lights: Vec<LightDesc> = light_nodes
+        .into_iter()
+        .map(|(node, light, world)| read_light(&node, &light, world))
+        .collect();
+    if primitives.is_empty() && lights.is_empty() {
+        return Err(no_primitives(path, selection));
     }
-    Ok(primitives)
+    Ok(GltfScene { primitives, lights })
+}
+
+fn no_primitives(path: &Path, selection: &GltfSelection) -> SceneError {
+    let what = match (&selection.node, &selection.mesh) {
+        (Some(node), _) => format!("node `{node}` and its children have"),
+        (None, Some(mesh)) => format!("mesh `{mesh}` has"),
+        (None, None) => "the file's scene has".to_string(),
+    };
+    SceneError::invalid(
+        path,
+        None,
+        format!("{what} no mesh primitives to draw; select a node that has a mesh, or re-export the model"),
+    )
+}
+
+/// A `KHR_lights_punctual` light at its node: glTF lights shine down their node's local −Z.
+fn read_light(node: &gltf::Node, light: &gltf::khr_lights_punctual::Light, world: Mat4) -> LightDesc {
+    use gltf::khr_lights_punctual::Kind;
+    let kind = match light.kind() {
+        Kind::Directional => LightKind::Directional,
+        Kind::Point => LightKind::Point,
+        // glTF gives half angles in radians; scene files (and Unity) use full angles in degrees.
+        Kind::Spot {
+            inner_cone_angle,
+            outer_cone_angle,
+        } => LightKind::Spot {
+            inner_angle: 2.0 * inner_cone_angle.to_degrees(),
+            outer_angle: 2.0 * outer_cone_angle.to_degrees(),
+        },
+    };
+    let node_name = node
+        .name()
+        .map_or_else(|| format!("node{}", node.index()), str::to_string);
+    let light_name = light
+        .name()
+        .map_or_else(|| format!("light{}", light.index()), str::to_string);
+    LightDesc {
+        name: format!("{node_name}/{light_name}"),
+        kind,
+        position: world.transform_point3(Vec3::ZERO),
+        direction: world
+            .transform_vector3(Vec3::NEG_Z)
+            .try_normalize()
+            .unwrap_or(Vec3::NEG_Z),
+        color: Vec3::from(light.color()),
+        intensity: light.intensity(),
+        range: light.range().unwrap_or(DEFAULT_RANGE),
+        shadows: LightShadows::default(),
+        line: 0,
+    }
 }
 
 /// Every image must fit a texture ([`MAX_TEXTURE_DIMENSION`]); the error names the image.
@@ -349,11 +422,16 @@ fn unvalidated_mesh_name(bytes: &[u8], mesh: usize) -> Option<String> {
 /// A mesh placed by a node, with the node's world transform (its ancestors' and its own).
 type Instance<'a> = (gltf::Mesh<'a>, Mat4);
 
-/// The meshes the selection covers, each with its transform from the file's root.
+/// A light placed by a node, with the node and its world transform.
+type LightNode<'a> = (gltf::Node<'a>, gltf::khr_lights_punctual::Light<'a>, Mat4);
+
+/// The meshes the selection covers, each with its transform from the file's root; the lights of
+/// the selected nodes go to `lights` (none when the selection is a mesh alone).
 fn select_instances<'a>(
     path: &Path,
     document: &'a gltf::Document,
     selection: &GltfSelection,
+    lights: &mut Vec<LightNode<'a>>,
 ) -> Result<Vec<Instance<'a>>, SceneError> {
     let nodes: Vec<gltf::Node<'a>> = document.nodes().collect();
     let mut parents: Vec<Option<usize>> = vec![None; nodes.len()];
@@ -393,6 +471,13 @@ fn select_instances<'a>(
         }
     }
 
+    if selection.mesh.is_none() {
+        lights.extend(
+            placed
+                .iter()
+                .filter_map(|(node, world)| node.light().map(|l| (node.clone(), l, *world))),
+        );
+    }
     let mut instances: Vec<Instance<'a>> = placed
         .into_iter()
         .filter_map(|(node, world)| node.mesh().map(|mesh| (mesh, world)))
@@ -892,6 +977,62 @@ mod tests {
             ],
             "materials": [{ "pbrMetallicRoughness": { "baseColorFactor": [0.5, 0.25, 1.0, 1.0] } }],
         })
+    }
+
+    /// KHR_lights_punctual: a spot under a translated, rotated parent and a point light with no
+    /// range; half angles in radians become full cone angles in degrees.
+    #[test]
+    fn punctual_lights_are_imported_with_full_cone_degrees() {
+        let dir = TempDir::new("lights");
+        let mut builder = Builder::default();
+        let mut extra = hierarchy(&mut builder, false);
+        let half = std::f32::consts::FRAC_1_SQRT_2;
+        extra["extensionsUsed"] = json!(["KHR_lights_punctual"]);
+        extra["extensions"] = json!({ "KHR_lights_punctual": { "lights": [
+            { "name": "Torch", "type": "spot", "color": [1.0, 0.5, 0.25], "intensity": 3.0, "range": 7.5,
+              "spot": { "innerConeAngle": 0.2, "outerConeAngle": 0.5 } },
+            { "type": "point", "intensity": 2.0 },
+            { "name": "Sun", "type": "directional" },
+        ] } });
+        let nodes = extra["nodes"].as_array_mut().unwrap();
+        // A child of Parent (translated by (1, 2, 3)), rotated -90 degrees about X: its -Z
+        // (the light's axis) points down, -Y.
+        nodes.push(json!({ "name": "TorchNode", "translation": [0.0, 1.0, 0.0], "rotation": [-half, 0.0, 0.0, half],
+                           "extensions": { "KHR_lights_punctual": { "light": 0 } } }));
+        nodes.push(json!({ "translation": [5.0, 0.0, 0.0], "extensions": { "KHR_lights_punctual": { "light": 1 } } }));
+        nodes.push(json!({ "name": "SunNode", "extensions": { "KHR_lights_punctual": { "light": 2 } } }));
+        nodes[0]["children"] = json!([1, 3]);
+        extra["scenes"] = json!([{ "nodes": [0, 2, 4, 5] }]);
+        let doc = builder.document(Some(builder.data_uri()), extra);
+        let path = write_json(&dir, "lights.gltf", &doc);
+        let scene = load_gltf_scene(&path, &GltfSelection::default()).unwrap();
+        assert_eq!(scene.lights.len(), 3);
+        let torch = &scene.lights[0];
+        assert_eq!(torch.name, "TorchNode/Torch");
+        assert!((torch.position - Vec3::new(1.0, 3.0, 3.0)).length() < 1e-5);
+        assert!((torch.direction - Vec3::NEG_Y).length() < 1e-5, "{}", torch.direction);
+        let LightKind::Spot { inner_angle, outer_angle } = torch.kind else {
+            panic!("{:?}", torch.kind)
+        };
+        assert!((inner_angle - 2.0 * 0.2f32.to_degrees()).abs() < 1e-4);
+        assert!((outer_angle - 2.0 * 0.5f32.to_degrees()).abs() < 1e-4);
+        assert_eq!((torch.intensity, torch.range), (3.0, 7.5));
+        assert_eq!(torch.color, Vec3::new(1.0, 0.5, 0.25));
+        let point = &scene.lights[1];
+        assert_eq!(point.kind, LightKind::Point);
+        assert_eq!(point.name, "node4/light1");
+        assert_eq!(point.range, DEFAULT_RANGE, "no range in glTF is infinite; Penumbra uses its default");
+        assert!((point.position - Vec3::new(5.0, 0.0, 0.0)).length() < 1e-6);
+        assert_eq!(scene.lights[2].kind, LightKind::Directional);
+        assert!((scene.lights[2].direction - Vec3::NEG_Z).length() < 1e-6);
+        // A node selection takes the lights below that node only; a mesh selection none.
+        let parent = GltfSelection { node: Some("Parent".into()), mesh: None };
+        let lights = load_gltf_scene(&path, &parent).unwrap().lights;
+        assert_eq!(lights.len(), 1);
+        let mesh = GltfSelection { node: None, mesh: Some("Quad".into()) };
+        assert!(load_gltf_scene(&path, &mesh).unwrap().lights.is_empty());
+        // load_gltf still gives the primitives alone.
+        assert_eq!(load_gltf(&path, &GltfSelection::default()).unwrap().len(), 2);
     }
 
     #[test]

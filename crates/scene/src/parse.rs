@@ -16,10 +16,10 @@ use crate::mesh::BuiltinMesh;
 use crate::scene::*;
 
 /// Every field that may be written with a line:column for errors.
-type S<T> = Spanned<T>;
+pub(crate) type S<T> = Spanned<T>;
 
 /// Where the format is documented, for error fixes.
-const DOCS: &str = "docs/scene-format.md";
+pub(crate) const DOCS: &str = "docs/scene-format.md";
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -33,6 +33,8 @@ struct RawScene {
     materials: BTreeMap<String, S<RawMaterial>>,
     #[serde(default)]
     objects: Vec<S<RawObject>>,
+    #[serde(default)]
+    lights: Vec<S<crate::lights_parse::RawLightDesc>>,
 }
 
 #[derive(Deserialize, Clone, Copy, PartialEq)]
@@ -145,14 +147,14 @@ struct RawObject {
 
 /// The parse state: the text (for line:column), the file name for errors and the folder paths
 /// resolve against.
-struct Parser<'a> {
-    text: &'a str,
-    path: PathBuf,
-    base: PathBuf,
+pub(crate) struct Parser<'a> {
+    pub(crate) text: &'a str,
+    pub(crate) path: PathBuf,
+    pub(crate) base: PathBuf,
 }
 
 /// A byte range in the text.
-type Span = Range<usize>;
+pub(crate) type Span = Range<usize>;
 
 impl Parser<'_> {
     /// 1-based line and column (in characters) of a byte offset.
@@ -166,16 +168,16 @@ impl Parser<'_> {
         (line, column)
     }
 
-    fn line(&self, span: &Span) -> usize {
+    pub(crate) fn line(&self, span: &Span) -> usize {
         self.location(span.start).0
     }
 
-    fn error(&self, span: &Span, message: impl Into<String>) -> SceneError {
+    pub(crate) fn error(&self, span: &Span, message: impl Into<String>) -> SceneError {
         SceneError::invalid(&self.path, Some(self.location(span.start)), message)
     }
 
     /// `field = value: expected ...; fix` for a value that parsed but is out of range.
-    fn bad_value(&self, span: &Span, field: &str, expected: &str, fix: &str) -> SceneError {
+    pub(crate) fn bad_value(&self, span: &Span, field: &str, expected: &str, fix: &str) -> SceneError {
         let written = self.text.get(span.clone()).unwrap_or("?").trim();
         self.error(
             span,
@@ -194,7 +196,7 @@ impl Parser<'_> {
     }
 
     /// A number that must be finite and pass `valid`, else `default` when absent.
-    fn number(
+    pub(crate) fn number(
         &self,
         value: &Option<S<f32>>,
         field: &str,
@@ -210,7 +212,7 @@ impl Parser<'_> {
     }
 
     /// Three finite numbers, else `default` when absent.
-    fn vec3(
+    pub(crate) fn vec3(
         &self,
         value: &Option<S<[f32; 3]>>,
         field: &str,
@@ -229,7 +231,7 @@ impl Parser<'_> {
     }
 
     /// An integer that must pass `valid`, else `default` when absent.
-    fn integer(
+    pub(crate) fn integer(
         &self,
         value: &Option<S<u32>>,
         field: &str,
@@ -246,7 +248,7 @@ impl Parser<'_> {
     }
 
     /// A linear RGB colour (a grey number, `[r, g, b]` or `{ srgb = [r, g, b] }`).
-    fn color3(&self, value: &S<Value>, field: &str) -> Result<Vec3, SceneError> {
+    pub(crate) fn color3(&self, value: &S<Value>, field: &str) -> Result<Vec3, SceneError> {
         let channels = self.color_channels(value, field, 3..=3)?;
         if channels.iter().any(|&c| c < 0.0) {
             return Err(self.bad_value(
@@ -408,10 +410,13 @@ pub(crate) fn parse_scene(text: &str, source: Option<&Path>) -> Result<Scene, Sc
         objects.push(parser.object(raw_object, line, &materials)?);
     }
 
+    let lights = parser.lights(raw.lights)?;
+
     Ok(Scene {
         source: source.map(Path::to_path_buf),
         camera,
         main_light,
+        lights,
         ambient,
         materials,
         objects,
@@ -1502,8 +1507,8 @@ mesh = "models/demo.gltf"
             4,
         );
         assert!(message.contains("unknown field `colour`"), "{message}");
-        let message = error_at("\n[lights]\n", 2);
-        assert!(message.contains("unknown field `lights`"), "{message}");
+        let message = error_at("\n[lightz]\n", 2);
+        assert!(message.contains("unknown field `lightz`"), "{message}");
         let message = error_at("[materials.a]\nshader = \"lit\"\nkeyword = []\n", 3);
         assert!(message.contains("unknown field `keyword`"), "{message}");
     }
@@ -1806,6 +1811,7 @@ mesh = "models/demo.gltf"
             .unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(scene.objects.len(), 5);
         assert_eq!(scene.materials.len(), 3);
+        assert_eq!(scene.lights.len(), 2);
         let ball = &scene.objects[1];
         let expected = Mat4::from_translation(Vec3::new(0.0, 0.5, 0.0));
         assert!(ball.transform().abs_diff_eq(expected, 1e-6));

@@ -8,6 +8,7 @@ use glam::{EulerRot, Mat4, Quat, Vec3, Vec4};
 
 use crate::camera::Camera;
 use crate::error::SceneError;
+use crate::lights::{LightDesc, LightKind, MAX_ADDITIONAL_LIGHTS};
 use crate::mesh::BuiltinMesh;
 
 /// A whole scene: what `penumbra render SCENE` draws.
@@ -19,6 +20,9 @@ pub struct Scene {
     pub camera: Camera,
     /// The main directional light.
     pub main_light: DirectionalLight,
+    /// Additional lights (`[[lights]]`: point, spot, directional), in file order; at most
+    /// [`MAX_ADDITIONAL_LIGHTS`](crate::MAX_ADDITIONAL_LIGHTS).
+    pub lights: Vec<LightDesc>,
     /// Ambient light in Unity's gradient form (a flat colour sets all three).
     pub ambient: Ambient,
     /// Materials by name, in file order.
@@ -328,11 +332,12 @@ impl Scene {
         self.materials.iter().find(|m| m.name == name)
     }
 
-    /// Checks what the parser checks across objects, for scenes built or edited in code: object
-    /// names are unique and every object's `material` names a material of the scene. Errors point
-    /// at the object's line.
+    /// Checks what the parser checks across objects and lights, for scenes built or edited in
+    /// code: object names are unique, every object's `material` names a material of the scene,
+    /// and the lights pass [`validate_lights`]. Errors point at the object's (or light's) line.
     pub fn validate(&self) -> Result<(), SceneError> {
         let path = self.display_path();
+        validate_lights(&path, &self.lights)?;
         let mut seen: Vec<&ObjectDesc> = Vec::new();
         for object in &self.objects {
             if let Some(first) = seen.iter().find(|o| o.name == object.name) {
@@ -369,6 +374,7 @@ impl Default for Scene {
             source: None,
             camera: Camera::default(),
             main_light: DirectionalLight::default(),
+            lights: Vec::new(),
             ambient: Ambient::default(),
             materials: Vec::new(),
             objects: Vec::new(),
@@ -389,6 +395,76 @@ pub fn rotation_from_euler_degrees(degrees: Vec3) -> Quat {
         degrees.x.to_radians(),
         degrees.z.to_radians(),
     )
+}
+
+/// The checks the parser makes on each light, for lights made in code or read from glTF files:
+/// at most [`MAX_ADDITIONAL_LIGHTS`], finite values, intensity 0 or more, range above 0, spot
+/// angles with 0 <= inner <= outer < 180 degrees, a non-zero direction. `path` names the file
+/// in errors; a light's `line` (when not 0) places it.
+pub fn validate_lights(path: &Path, lights: &[LightDesc]) -> Result<(), SceneError> {
+    if let Some(extra) = lights.get(MAX_ADDITIONAL_LIGHTS) {
+        return Err(SceneError::invalid(
+            path,
+            (extra.line > 0).then_some((extra.line, 1)),
+            format!(
+                "the scene has {} additional lights (light `{}` is the first over the limit), more                  than the {MAX_ADDITIONAL_LIGHTS} a scene may have (URP's desktop limit); remove                  lights, or merge nearby ones into one brighter light",
+                lights.len(),
+                extra.name
+            ),
+        ));
+    }
+    for light in lights {
+        let fail = |message: String| {
+            Err(SceneError::invalid(
+                path,
+                (light.line > 0).then_some((light.line, 1)),
+                format!("light `{}`: {message}", light.name),
+            ))
+        };
+        let finite = light.position.is_finite()
+            && light.direction.is_finite()
+            && light.color.is_finite()
+            && light.intensity.is_finite()
+            && light.range.is_finite();
+        if !finite {
+            return fail("a value is nan or infinite; give finite numbers".into());
+        }
+        if light.intensity < 0.0 {
+            return fail(format!(
+                "`intensity` is {}, but it must be 0 or more; remove the minus sign",
+                light.intensity
+            ));
+        }
+        if light.color.min_element() < 0.0 {
+            return fail("`color` has a negative channel; colour channels are 0 or more".into());
+        }
+        if light.kind != LightKind::Directional && light.range <= 0.0 {
+            return fail(format!(
+                "`range` is {} m, but it must be above 0 m (how far the light reaches)",
+                light.range
+            ));
+        }
+        if light.direction.length_squared() < 1e-12 {
+            return fail("`direction` is zero; give the direction the light travels".into());
+        }
+        if let LightKind::Spot {
+            inner_angle,
+            outer_angle,
+        } = light.kind
+        {
+            if !(inner_angle.is_finite() && outer_angle > 0.0 && outer_angle < 180.0) {
+                return fail(format!(
+                    "`outer_angle` is {outer_angle}°; it must be above 0 and below 180 (the full cone angle)"
+                ));
+            }
+            if !(0.0..=outer_angle).contains(&inner_angle) {
+                return fail(format!(
+                    "`outer_angle` ({outer_angle}°) is below `inner_angle` ({inner_angle}°), or                      `inner_angle` is negative; make 0 <= inner_angle <= outer_angle"
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// What errors call a scene parsed from text without a file.

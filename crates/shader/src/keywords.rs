@@ -3,7 +3,7 @@
 
 use std::collections::BTreeSet;
 
-use penumbra_scene::{Scene, ShadowFilter};
+use penumbra_scene::{LightDesc, Scene, ShadowFilter};
 
 /// The main light casts shadows from one cascade (URP's `_MAIN_LIGHT_SHADOWS`).
 pub const MAIN_LIGHT_SHADOWS: &str = "_MAIN_LIGHT_SHADOWS";
@@ -12,15 +12,35 @@ pub const MAIN_LIGHT_SHADOWS_CASCADE: &str = "_MAIN_LIGHT_SHADOWS_CASCADE";
 /// Shadows are filtered (PCF) rather than hard (URP's `_SHADOWS_SOFT`).
 pub const SHADOWS_SOFT: &str = "_SHADOWS_SOFT";
 
-/// Every keyword the pipeline sets; materials cannot set them.
-pub const PIPELINE_KEYWORDS: [&str; 3] =
-    [MAIN_LIGHT_SHADOWS, MAIN_LIGHT_SHADOWS_CASCADE, SHADOWS_SOFT];
+/// The scene has additional lights, shaded through the clustered light list (URP 17.1's
+/// `_CLUSTER_LIGHT_LOOP`; URP 14-16 called its clustered loop `_FORWARD_PLUS`).
+pub const CLUSTER_LIGHT_LOOP: &str = "_CLUSTER_LIGHT_LOOP";
+/// An additional light casts shadows (URP's `_ADDITIONAL_LIGHT_SHADOWS`). Declared and set
+/// from the scene; additional-light shadow maps are not rendered yet, so no library code reads it.
+pub const ADDITIONAL_LIGHT_SHADOWS: &str = "_ADDITIONAL_LIGHT_SHADOWS";
 
-/// The pipeline's shadow keywords for a scene, as URP sets them: `_MAIN_LIGHT_SHADOWS` with one
-/// cascade or `_MAIN_LIGHT_SHADOWS_CASCADE` with more (one exclusive set), `_SHADOWS_SOFT` when the
-/// filter is soft. None when the main light casts no shadows.
-pub fn pipeline_keywords(scene: &Scene) -> BTreeSet<String> {
+/// Every keyword the pipeline sets; materials cannot set them.
+pub const PIPELINE_KEYWORDS: [&str; 5] = [
+    MAIN_LIGHT_SHADOWS,
+    MAIN_LIGHT_SHADOWS_CASCADE,
+    SHADOWS_SOFT,
+    CLUSTER_LIGHT_LOOP,
+    ADDITIONAL_LIGHT_SHADOWS,
+];
+
+/// The pipeline's keywords for a scene and its additional lights (the scene file's and its
+/// glTF files'), as URP sets them: `_MAIN_LIGHT_SHADOWS` with one cascade or
+/// `_MAIN_LIGHT_SHADOWS_CASCADE` with more (one exclusive set) and `_SHADOWS_SOFT` when the
+/// filter is soft, when the main light casts shadows; `_CLUSTER_LIGHT_LOOP` when there are
+/// additional lights, `_ADDITIONAL_LIGHT_SHADOWS` when one of them has `shadows = true`.
+pub fn pipeline_keywords(scene: &Scene, lights: &[LightDesc]) -> BTreeSet<String> {
     let mut keywords = BTreeSet::new();
+    if !lights.is_empty() {
+        keywords.insert(CLUSTER_LIGHT_LOOP.to_string());
+    }
+    if lights.iter().any(|l| l.shadows.enabled) {
+        keywords.insert(ADDITIONAL_LIGHT_SHADOWS.to_string());
+    }
     if scene.main_light.shadows {
         keywords.insert(
             if scene.shadows.cascade_count <= 1 {

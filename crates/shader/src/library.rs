@@ -6,6 +6,7 @@
 //! | `penumbra::globals` | frame (group 0) and object (group 1) uniforms, shadow map bindings |
 //! | `penumbra::transforms` | object / world / view / clip transforms, view direction |
 //! | `penumbra::shadows` | main-light cascades, shadow sampling and filtering, caster bias |
+//! | `penumbra::lights` | additional lights' buffers, URP's distance and angle attenuation, the cluster lookup |
 //! | `penumbra::lighting` | `InputData`, `SurfaceData`, `Light`, Lambert, Blinn-Phong, ambient |
 
 /// (file name, source) of every library module, in dependency order: a module only imports
@@ -14,6 +15,7 @@ pub const MODULES: &[(&str, &str)] = &[
     ("globals.wgsl", include_str!("../wgsl/globals.wgsl")),
     ("transforms.wgsl", include_str!("../wgsl/transforms.wgsl")),
     ("shadows.wgsl", include_str!("../wgsl/shadows.wgsl")),
+    ("lights.wgsl", include_str!("../wgsl/lights.wgsl")),
     ("lighting.wgsl", include_str!("../wgsl/lighting.wgsl")),
 ];
 

@@ -12,7 +12,10 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use glam::Mat4;
-use penumbra_scene::{load_gltf, GltfSelection, ImageData, MeshData, MeshRef, Scene, ShaderRef};
+use penumbra_scene::{
+    load_gltf_scene, validate_lights, GltfSelection, ImageData, LightDesc, MeshData, MeshRef, Scene,
+    ShaderRef,
+};
 
 use crate::asset::ShaderAsset;
 use crate::error::ShaderError;
@@ -114,8 +117,11 @@ pub struct PreparedScene {
     pub images: BTreeMap<PathBuf, Arc<ImageData>>,
     /// Draws in scene order.
     pub draws: Vec<PreparedDraw>,
-    /// Keywords the pipeline enables from the scene (the shadow state).
+    /// Keywords the pipeline enables from the scene (shadow state, additional lights).
     pub pipeline_keywords: BTreeSet<String>,
+    /// Every additional light: the scene file's `[[lights]]`, then each glTF object's
+    /// `KHR_lights_punctual` lights placed by the object's transform (named `object/node/light`).
+    pub lights: Vec<LightDesc>,
 }
 
 /// The name of the material objects without one get (Unity's default material is Lit too).
@@ -177,7 +183,8 @@ pub fn prepare_scene(
         meshes: Vec::new(),
         images: BTreeMap::new(),
         draws: Vec::new(),
-        pipeline_keywords: pipeline_keywords(&scene),
+        pipeline_keywords: BTreeSet::new(),
+        lights: scene.lights.clone(),
         scene: Scene::default(),
     };
     let mut builder = Builder {
@@ -250,7 +257,23 @@ pub fn prepare_scene(
                     node: node.clone(),
                     mesh: mesh.clone(),
                 };
-                for primitive in load_gltf(path, &selection)? {
+                let gltf = load_gltf_scene(path, &selection)?;
+                for light in &gltf.lights {
+                    let mut light = light.clone();
+                    light.name = format!("{}/{}", object.name, light.name);
+                    light.position = object_transform.transform_point3(light.position);
+                    light.direction = object_transform
+                        .transform_vector3(light.direction)
+                        .try_normalize()
+                        .unwrap_or(light.direction);
+                    builder.prepared.lights.push(light);
+                }
+                if !gltf.lights.is_empty() {
+                    // Named after the glTF file: its lights are where a bad value came from.
+                    validate_lights(path, &builder.prepared.lights[scene.lights.len()..])
+                        .map_err(|e| ShaderError::Scene(e.to_string()))?;
+                }
+                for primitive in gltf.primitives {
                     builder.prepared.meshes.push(PreparedMesh {
                         name: format!(
                             "{}:{}",
@@ -275,6 +298,18 @@ pub fn prepare_scene(
             }
         }
     }
+    if prepared.lights.len() > penumbra_scene::MAX_ADDITIONAL_LIGHTS {
+        let extra = &prepared.lights[penumbra_scene::MAX_ADDITIONAL_LIGHTS];
+        return Err(ShaderError::Scene(format!(
+            "{file}: the scene has {} additional lights with those of its glTF files (`{}` is the \
+             first over the limit), more than the {} a scene may have; remove lights from the \
+             scene file or the models",
+            prepared.lights.len(),
+            extra.name,
+            penumbra_scene::MAX_ADDITIONAL_LIGHTS
+        )));
+    }
+    prepared.pipeline_keywords = pipeline_keywords(&scene, &prepared.lights);
     prepared.scene = scene;
     prepared.load_material_images()?;
     Ok(prepared)

@@ -9,10 +9,12 @@
 //
 // Defines: _SPECULAR_COLOR (add Blinn-Phong specular), MAIN_LIGHT_SHADOWS_ANY (defined by the
 // compiler when _MAIN_LIGHT_SHADOWS or _MAIN_LIGHT_SHADOWS_CASCADE is on: the main light is
-// shadowed).
+// shadowed), _CLUSTER_LIGHT_LOOP (the pipeline's keyword when the scene has additional lights:
+// fragment_blinn_phong adds them), DEBUG_VIEW_LIGHT_CLUSTERS (--debug-view light-clusters).
 
 #import penumbra::globals::frame
 #import penumbra::shadows::{main_light_realtime_shadow, main_light_shadow, cascade_debug_color}
+#import penumbra::lights::{additional_lights, distance_attenuation, angle_attenuation, light_cluster_index, light_cluster_light_count, light_cluster_light_index, light_cluster_screen_position, light_cluster_debug_color, HALF_MIN}
 
 /// What the lighting functions need to know about the shaded point (URP InputData).
 struct InputData {
@@ -152,21 +154,48 @@ fn ambient_gradient(normal_ws: vec3<f32>) -> vec3<f32> {
     return select(lower, upper, t >= 0.0);
 }
 
-/// URP UniversalFragmentBlinnPhong for the main light:
-///   light = get_main_light_at(shadow_coord, position_ws)
+/// URP GetAdditionalPerObjectLight: additional light `light_index` (an index into the scene's
+/// light buffer) at a world position. With L = position.xyz - p * position.w (the vector to a
+/// punctual light, or a directional light's direction), d² = max(|L|², HALF_MIN):
+/// direction = L / d, distance_attenuation = distance_attenuation(d², attenuation.xy) *
+/// angle_attenuation(spot_direction, direction, attenuation.zw), shadow_attenuation = 1.
+fn get_additional_per_object_light(light_index: u32, position_ws: vec3<f32>) -> Light {
+    let data = additional_lights[light_index];
+    let light_vector = data.position.xyz - position_ws * data.position.w;
+    let distance_sqr = max(dot(light_vector, light_vector), HALF_MIN);
+    var light: Light;
+    light.direction = light_vector * inverseSqrt(distance_sqr);
+    light.color = data.color.rgb;
+    light.distance_attenuation = distance_attenuation(distance_sqr, data.attenuation.xy)
+        * angle_attenuation(data.spot_direction.xyz, light.direction, data.attenuation.zw);
+    light.shadow_attenuation = 1.0;
+    return light;
+}
+
+/// URP GetAdditionalLightsCount, per pixel: how many additional lights reach the pixel's
+/// cluster. position_cs is the fragment's @builtin(position) (pixels; URP's positionCS in a
+/// fragment shader), position_ws its world position. 0 when the scene has no additional lights.
+/// Loop `for (var i = 0u; i < get_additional_lights_count(p, cs); i++)` as URP's
+/// LIGHT_LOOP_BEGIN / GetAdditionalLight loop.
+fn get_additional_lights_count(position_ws: vec3<f32>, position_cs: vec4<f32>) -> u32 {
+    return light_cluster_light_count(light_cluster_index(position_ws, position_cs));
+}
+
+/// URP GetAdditionalLight(i, positionWS): the index-th light of the pixel's cluster (index <
+/// get_additional_lights_count(position_ws, position_cs)) as the same `Light` get_main_light
+/// returns: direction towards the light, colour x intensity, URP's distance and spot
+/// attenuation, shadow_attenuation 1 (additional-light shadows are not rendered yet).
+fn get_additional_light(index: u32, position_ws: vec3<f32>, position_cs: vec4<f32>) -> Light {
+    let cluster = light_cluster_index(position_ws, position_cs);
+    return get_additional_per_object_light(light_cluster_light_index(cluster, index), position_ws);
+}
+
+/// URP CalculateBlinnPhong: one light's diffuse and (with _SPECULAR_COLOR) specular term,
 ///   c = light.color * light.distance_attenuation * light.shadow_attenuation
-///   rgb = ambient_gradient(N) * albedo * occlusion + lighting_lambert(c, L, N) * albedo
-///       + lighting_specular(c, L, N, V, vec4(specular, 1), smoothness)   (with _SPECULAR_COLOR)
-///       + emission
-///   alpha = surface.alpha
-/// With DEBUG_VIEW_CASCADES defined (the pipeline's cascade debug view) rgb is multiplied by
-/// cascade_debug_color.
-fn fragment_blinn_phong(input: InputData, surface: SurfaceData) -> vec4<f32> {
-    let light = get_main_light_at(input.shadow_coord, input.position_ws);
+///   lighting_lambert(c, L, N) * albedo + lighting_specular(c, L, N, V, vec4(specular, 1), smoothness)
+fn calculate_blinn_phong(light: Light, input: InputData, surface: SurfaceData) -> vec3<f32> {
     let attenuated_color = light.color * (light.distance_attenuation * light.shadow_attenuation);
-    let ambient = ambient_gradient(input.normal_ws) * surface.albedo * surface.occlusion;
-    let diffuse = lighting_lambert(attenuated_color, light.direction, input.normal_ws) * surface.albedo;
-    var color = ambient + diffuse + surface.emission;
+    var color = lighting_lambert(attenuated_color, light.direction, input.normal_ws) * surface.albedo;
 #ifdef _SPECULAR_COLOR
     color += lighting_specular(
         attenuated_color,
@@ -177,8 +206,37 @@ fn fragment_blinn_phong(input: InputData, surface: SurfaceData) -> vec4<f32> {
         surface.smoothness,
     );
 #endif
+    return color;
+}
+
+/// URP UniversalFragmentBlinnPhong:
+///   rgb = ambient_gradient(N) * albedo * occlusion
+///       + calculate_blinn_phong(get_main_light_at(shadow_coord, position_ws))
+///       + sum over the pixel's cluster of calculate_blinn_phong(additional light)  (with _CLUSTER_LIGHT_LOOP)
+///       + emission
+///   alpha = surface.alpha
+/// With DEBUG_VIEW_CASCADES defined (the pipeline's cascade debug view) rgb is multiplied by
+/// cascade_debug_color; with DEBUG_VIEW_LIGHT_CLUSTERS it is replaced by
+/// light_cluster_debug_color of the pixel's cluster light count.
+fn fragment_blinn_phong(input: InputData, surface: SurfaceData) -> vec4<f32> {
+    let light = get_main_light_at(input.shadow_coord, input.position_ws);
+    let ambient = ambient_gradient(input.normal_ws) * surface.albedo * surface.occlusion;
+    var color = ambient + calculate_blinn_phong(light, input, surface) + surface.emission;
+#ifdef _CLUSTER_LIGHT_LOOP
+    // The cluster once per pixel, then URP's loop over the lights that reach it.
+    let cluster = light_cluster_index(input.position_ws, light_cluster_screen_position(input.position_ws));
+    let count = light_cluster_light_count(cluster);
+    for (var i = 0u; i < count; i++) {
+        let additional = get_additional_per_object_light(light_cluster_light_index(cluster, i), input.position_ws);
+        color += calculate_blinn_phong(additional, input, surface);
+    }
+#endif
 #ifdef DEBUG_VIEW_CASCADES
     color *= cascade_debug_color(input.position_ws);
+#endif
+#ifdef DEBUG_VIEW_LIGHT_CLUSTERS
+    let debug_cluster = light_cluster_index(input.position_ws, light_cluster_screen_position(input.position_ws));
+    color = light_cluster_debug_color(light_cluster_light_count(debug_cluster));
 #endif
     return vec4<f32>(color, surface.alpha);
 }
