@@ -63,3 +63,37 @@ fn steady_state_frames_allocate_nothing_in_penumbra() {
         "10 frames of update_frame allocated {allocations} times"
     );
 }
+
+/// With 256 point lights the cluster lists are rebuilt every frame, into storage sized at
+/// prepare: still no allocation.
+#[test]
+fn steady_state_frames_with_lights_allocate_nothing() {
+    let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let scene =
+        penumbra_scene::Scene::load(&repo.join("examples/scenes/reference_lights.scene.toml"))
+            .unwrap_or_else(|e| panic!("{e}"));
+    let prepared = prepare_scene(scene, &mut StandardShaders).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(prepared.lights.len(), 256);
+    let mut renderer = Renderer::new(common::gpu());
+    let options = RenderOptions {
+        width: 64,
+        height: 36,
+        ..RenderOptions::from_scene(&prepared.scene, OutputKind::Png)
+    };
+    let mut res = renderer.prepare(prepared, options).unwrap();
+    renderer.render(&mut res);
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    for frame in 0..10 {
+        res.set_time(frame as f32 / 60.0);
+        // Move the camera so the lists change from frame to frame.
+        res.prepared.scene.camera.position.x = frame as f32 * 0.3;
+        res.update_frame();
+    }
+    let allocations = ALLOCATIONS.load(Ordering::Relaxed) - before;
+    let listed: u32 = res.cluster_light_counts().sum();
+    assert!(listed > 256, "the lights reach many clusters: {listed}");
+    assert_eq!(
+        allocations, 0,
+        "10 frames of update_frame with 256 lights allocated {allocations} times"
+    );
+}

@@ -788,7 +788,8 @@ mod tests {
         let mut compiler = compiler();
         let forward = asset.pass(LightMode::ForwardLit).unwrap();
         let variants = forward.declared_variants();
-        assert_eq!(variants.len(), 6);
+        // 3 shadow modes x soft x the cluster loop x additional-light shadows.
+        assert_eq!(variants.len(), 24);
         for key in &variants {
             let compiled = compiler
                 .compile(&asset, forward, key, &[])
@@ -814,7 +815,7 @@ mod tests {
             .entry_points
             .iter()
             .all(|e| e.stage == naga::ShaderStage::Vertex));
-        assert_eq!(compiler.compile_all(&asset, &[]).unwrap().len(), 7);
+        assert_eq!(compiler.compile_all(&asset, &[]).unwrap().len(), 25);
     }
 
     #[test]

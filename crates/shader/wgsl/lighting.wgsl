@@ -14,7 +14,9 @@
 
 #import penumbra::globals::frame
 #import penumbra::shadows::{main_light_realtime_shadow, main_light_shadow, cascade_debug_color}
-#import penumbra::lights::{additional_lights, distance_attenuation, angle_attenuation, light_cluster_index, light_cluster_light_count, light_cluster_light_index, light_cluster_screen_position, light_cluster_debug_color, HALF_MIN}
+// Imported as a module: `distance_attenuation` is also a field of `Light`, and imported names
+// are substituted as words.
+#import penumbra::lights as lights
 
 /// What the lighting functions need to know about the shaded point (URP InputData).
 struct InputData {
@@ -160,14 +162,14 @@ fn ambient_gradient(normal_ws: vec3<f32>) -> vec3<f32> {
 /// direction = L / d, distance_attenuation = distance_attenuation(d², attenuation.xy) *
 /// angle_attenuation(spot_direction, direction, attenuation.zw), shadow_attenuation = 1.
 fn get_additional_per_object_light(light_index: u32, position_ws: vec3<f32>) -> Light {
-    let data = additional_lights[light_index];
+    let data = lights::additional_lights[light_index];
     let light_vector = data.position.xyz - position_ws * data.position.w;
-    let distance_sqr = max(dot(light_vector, light_vector), HALF_MIN);
+    let distance_sqr = max(dot(light_vector, light_vector), lights::HALF_MIN);
     var light: Light;
     light.direction = light_vector * inverseSqrt(distance_sqr);
     light.color = data.color.rgb;
-    light.distance_attenuation = distance_attenuation(distance_sqr, data.attenuation.xy)
-        * angle_attenuation(data.spot_direction.xyz, light.direction, data.attenuation.zw);
+    light.distance_attenuation = lights::distance_attenuation(distance_sqr, data.attenuation.xy)
+        * lights::angle_attenuation(data.spot_direction.xyz, light.direction, data.attenuation.zw);
     light.shadow_attenuation = 1.0;
     return light;
 }
@@ -178,7 +180,7 @@ fn get_additional_per_object_light(light_index: u32, position_ws: vec3<f32>) -> 
 /// Loop `for (var i = 0u; i < get_additional_lights_count(p, cs); i++)` as URP's
 /// LIGHT_LOOP_BEGIN / GetAdditionalLight loop.
 fn get_additional_lights_count(position_ws: vec3<f32>, position_cs: vec4<f32>) -> u32 {
-    return light_cluster_light_count(light_cluster_index(position_ws, position_cs));
+    return lights::light_cluster_light_count(lights::light_cluster_index(position_ws, position_cs));
 }
 
 /// URP GetAdditionalLight(i, positionWS): the index-th light of the pixel's cluster (index <
@@ -186,8 +188,8 @@ fn get_additional_lights_count(position_ws: vec3<f32>, position_cs: vec4<f32>) -
 /// returns: direction towards the light, colour x intensity, URP's distance and spot
 /// attenuation, shadow_attenuation 1 (additional-light shadows are not rendered yet).
 fn get_additional_light(index: u32, position_ws: vec3<f32>, position_cs: vec4<f32>) -> Light {
-    let cluster = light_cluster_index(position_ws, position_cs);
-    return get_additional_per_object_light(light_cluster_light_index(cluster, index), position_ws);
+    let cluster = lights::light_cluster_index(position_ws, position_cs);
+    return get_additional_per_object_light(lights::light_cluster_light_index(cluster, index), position_ws);
 }
 
 /// URP CalculateBlinnPhong: one light's diffuse and (with _SPECULAR_COLOR) specular term,
@@ -224,10 +226,10 @@ fn fragment_blinn_phong(input: InputData, surface: SurfaceData) -> vec4<f32> {
     var color = ambient + calculate_blinn_phong(light, input, surface) + surface.emission;
 #ifdef _CLUSTER_LIGHT_LOOP
     // The cluster once per pixel, then URP's loop over the lights that reach it.
-    let cluster = light_cluster_index(input.position_ws, light_cluster_screen_position(input.position_ws));
-    let count = light_cluster_light_count(cluster);
+    let cluster = lights::light_cluster_index(input.position_ws, lights::light_cluster_screen_position(input.position_ws));
+    let count = lights::light_cluster_light_count(cluster);
     for (var i = 0u; i < count; i++) {
-        let additional = get_additional_per_object_light(light_cluster_light_index(cluster, i), input.position_ws);
+        let additional = get_additional_per_object_light(lights::light_cluster_light_index(cluster, i), input.position_ws);
         color += calculate_blinn_phong(additional, input, surface);
     }
 #endif
@@ -235,8 +237,8 @@ fn fragment_blinn_phong(input: InputData, surface: SurfaceData) -> vec4<f32> {
     color *= cascade_debug_color(input.position_ws);
 #endif
 #ifdef DEBUG_VIEW_LIGHT_CLUSTERS
-    let debug_cluster = light_cluster_index(input.position_ws, light_cluster_screen_position(input.position_ws));
-    color = light_cluster_debug_color(light_cluster_light_count(debug_cluster));
+    let debug_cluster = lights::light_cluster_index(input.position_ws, lights::light_cluster_screen_position(input.position_ws));
+    color = lights::light_cluster_debug_color(lights::light_cluster_light_count(debug_cluster));
 #endif
     return vec4<f32>(color, surface.alpha);
 }
