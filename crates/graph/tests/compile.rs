@@ -86,7 +86,8 @@ fn lit_graph_interpolators_follow_the_nodes() {
     check_all(&c);
     let forward = c.asset.pass(LightMode::ForwardLit).unwrap();
     assert_eq!(varyings(&forward.source), ["position_ws", "normal_ws"]);
-    assert_eq!(forward.declared_variants().len(), 6);
+    // Main-light shadows (3 x 2) x _CLUSTER_LIGHT_LOOP x _ADDITIONAL_LIGHT_SHADOWS.
+    assert_eq!(forward.declared_variants().len(), 24);
     assert!(
         forward.keywords.defines.is_empty(),
         "no specular: no _SPECULAR_COLOR"
