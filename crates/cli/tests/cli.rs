@@ -43,13 +43,16 @@ fn my_lit_variants_listed() {
     assert!(out.status.success(), "{}", text(&out));
     let stdout = String::from_utf8_lossy(&out.stdout);
     let lines: Vec<&str> = stdout.lines().collect();
-    assert_eq!(lines.last(), Some(&"6 variants"), "{stdout}");
-    assert_eq!(lines.len(), 7);
+    // 3 main-light shadow modes x soft x the cluster loop x additional-light shadows.
+    assert_eq!(lines.last(), Some(&"24 variants"), "{stdout}");
+    assert_eq!(lines.len(), 25);
     for expected in [
         "ForwardLit <no keywords>",
         "ForwardLit _MAIN_LIGHT_SHADOWS",
         "ForwardLit _MAIN_LIGHT_SHADOWS_CASCADE _SHADOWS_SOFT",
         "ForwardLit _SHADOWS_SOFT",
+        "ForwardLit _CLUSTER_LIGHT_LOOP",
+        "ForwardLit _ADDITIONAL_LIGHT_SHADOWS _CLUSTER_LIGHT_LOOP _MAIN_LIGHT_SHADOWS_CASCADE _SHADOWS_SOFT",
     ] {
         assert!(
             lines.contains(&expected),
@@ -65,7 +68,7 @@ fn my_lit_variants_listed() {
     assert!(
         String::from_utf8_lossy(&out.stdout)
             .trim_end()
-            .ends_with("7 variants"),
+            .ends_with("25 variants"),
         "{}",
         text(&out)
     );
@@ -96,6 +99,23 @@ fn variants_used_by_a_scene() {
     assert_eq!(
         String::from_utf8_lossy(&out.stdout),
         "ForwardLit _MAIN_LIGHT_SHADOWS\n1 variants\n"
+    );
+    // An additional light turns on the pipeline's cluster loop.
+    let lit_scene = dir.join("with_a_light.scene.toml");
+    std::fs::write(
+        &lit_scene,
+        "[shadows]\ncascades = 1\nfilter = \"hard\"\n[[lights]]\ntype = \"point\"\nposition = [0, 1, 0]\n[materials.m]\nshader = \"lit\"\n[[objects]]\nname = \"a\"\nmesh = \"cube\"\nmaterial = \"m\"\n",
+    )
+    .unwrap();
+    let out = penumbra()
+        .args(["shader", "variants", "lit", "--pass", "ForwardLit", "--scene"])
+        .arg(&lit_scene)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", text(&out));
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout),
+        "ForwardLit _CLUSTER_LIGHT_LOOP _MAIN_LIGHT_SHADOWS\n1 variants\n"
     );
 }
 
@@ -189,6 +209,21 @@ fn bad_input_is_reported_with_place_and_fix() {
         "wrong-property-type",
         "[materials.m]\nshader = \"lit\"\nproperties = { _Smoothness = [1.0, 2.0] }\n[[objects]]\nname = \"a\"\nmesh = \"cube\"\nmaterial = \"m\"\n",
         &["bad.scene.toml:1", "_Smoothness", "float"],
+    );
+    assert_render_fails(
+        "negative-light-range",
+        "[[lights]]\ntype = \"point\"\nname = \"lamp\"\nposition = [0, 1, 0]\nrange = -3\n",
+        &["bad.scene.toml:5:", "lights.lamp.range = -3", "above 0 m"],
+    );
+    assert_render_fails(
+        "spot-outer-below-inner",
+        "[[lights]]\ntype = \"spot\"\nposition = [0, 1, 0]\ninner_angle = 50\nouter_angle = 30\n",
+        &["bad.scene.toml:4:", "`outer_angle` (30°) is below `inner_angle` (50°)"],
+    );
+    assert_render_fails(
+        "too-many-lights",
+        &"[[lights]]\ntype = \"point\"\nposition = [0, 1, 0]\n".repeat(257),
+        &["bad.scene.toml:769:", "256 additional lights"],
     );
     assert_render_fails(
         "unknown-keyword",
@@ -328,4 +363,32 @@ fn renders_the_demo_png_and_exr() {
     for (got, want) in sky.iter().zip([0.32f32, 0.45, 0.62, 1.0]) {
         assert!((got - want).abs() < 1e-6, "sky {sky:?}");
     }
+}
+
+#[test]
+fn renders_the_lights_scene_and_its_cluster_view() {
+    let dir = temp_dir("cli", "lights");
+    let scene = repo().join("examples/scenes/reference_lights.scene.toml");
+    for (name, view) in [("lit.exr", "none"), ("clusters.exr", "light-clusters")] {
+        let out_file = dir.join(name);
+        let out = penumbra()
+            .arg("render")
+            .arg(&scene)
+            .args(["--width", "96", "--height", "54", "--debug-view", view, "--out"])
+            .arg(&out_file)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", text(&out));
+        assert!(out_file.is_file());
+    }
+    // The cluster view shows light counts: not one flat colour, and some clusters list lights.
+    let image = image::open(dir.join("clusters.exr")).unwrap().to_rgba32f();
+    let mut colours: Vec<[u32; 3]> = image
+        .pixels()
+        .map(|p| [p[0].to_bits(), p[1].to_bits(), p[2].to_bits()])
+        .collect();
+    colours.sort_unstable();
+    colours.dedup();
+    assert!(colours.len() > 3, "{} colours", colours.len());
+    assert!(image.pixels().any(|p| p[2] > 0.5), "some clusters list lights");
 }
