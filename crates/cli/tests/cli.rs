@@ -108,7 +108,14 @@ fn variants_used_by_a_scene() {
     )
     .unwrap();
     let out = penumbra()
-        .args(["shader", "variants", "lit", "--pass", "ForwardLit", "--scene"])
+        .args([
+            "shader",
+            "variants",
+            "lit",
+            "--pass",
+            "ForwardLit",
+            "--scene",
+        ])
         .arg(&lit_scene)
         .output()
         .unwrap();
@@ -218,7 +225,10 @@ fn bad_input_is_reported_with_place_and_fix() {
     assert_render_fails(
         "spot-outer-below-inner",
         "[[lights]]\ntype = \"spot\"\nposition = [0, 1, 0]\ninner_angle = 50\nouter_angle = 30\n",
-        &["bad.scene.toml:4:", "`outer_angle` (30°) is below `inner_angle` (50°)"],
+        &[
+            "bad.scene.toml:4:",
+            "`outer_angle` (30°) is below `inner_angle` (50°)",
+        ],
     );
     assert_render_fails(
         "too-many-lights",
@@ -374,7 +384,15 @@ fn renders_the_lights_scene_and_its_cluster_view() {
         let out = penumbra()
             .arg("render")
             .arg(&scene)
-            .args(["--width", "96", "--height", "54", "--debug-view", view, "--out"])
+            .args([
+                "--width",
+                "96",
+                "--height",
+                "54",
+                "--debug-view",
+                view,
+                "--out",
+            ])
             .arg(&out_file)
             .output()
             .unwrap();
@@ -390,5 +408,8 @@ fn renders_the_lights_scene_and_its_cluster_view() {
     colours.sort_unstable();
     colours.dedup();
     assert!(colours.len() > 3, "{} colours", colours.len());
-    assert!(image.pixels().any(|p| p[2] > 0.5), "some clusters list lights");
+    assert!(
+        image.pixels().any(|p| p[2] > 0.5),
+        "some clusters list lights"
+    );
 }

@@ -306,10 +306,11 @@ impl ClusterLists {
     /// capacity covers `lights`).
     pub fn assign(&mut self, grid: &ClusterGrid, view: &Mat4, lights: &[LightDesc]) {
         self.spheres.clear();
-        self.spheres.extend(lights.iter().map(|light| match light.kind {
-            LightKind::Directional => Vec4::new(0.0, 0.0, 0.0, -1.0),
-            _ => view.transform_point3(light.position).extend(light.range),
-        }));
+        self.spheres
+            .extend(lights.iter().map(|light| match light.kind {
+                LightKind::Directional => Vec4::new(0.0, 0.0, 0.0, -1.0),
+                _ => view.transform_point3(light.position).extend(light.range),
+            }));
         for range in &mut self.ranges {
             *range = [0, 0];
         }
@@ -342,7 +343,8 @@ impl ClusterLists {
                 }
                 let center = sphere.truncate();
                 let radius = sphere.w;
-                let overlaps = |extent: [f32; 2], c: f32| c + radius >= extent[0] && c - radius <= extent[1];
+                let overlaps =
+                    |extent: [f32; 2], c: f32| c + radius >= extent[0] && c - radius <= extent[1];
                 let (s0, s1) = grid.candidate_slices(center, radius);
                 for slice in s0..=s1 {
                     for y in 0..CLUSTER_TILES_Y {
@@ -350,7 +352,10 @@ impl ClusterLists {
                             continue;
                         }
                         for x in 0..CLUSTER_TILES_X {
-                            if !overlaps(grid.columns[(slice * CLUSTER_TILES_X + x) as usize], center.x) {
+                            if !overlaps(
+                                grid.columns[(slice * CLUSTER_TILES_X + x) as usize],
+                                center.x,
+                            ) {
                                 continue;
                             }
                             let cluster = cluster_index(x, y, slice);
@@ -470,7 +475,13 @@ impl LightResources {
     }
 
     /// Rebuilds the grid (the camera may have changed) and the cluster lists.
-    pub(crate) fn update(&mut self, camera: &Camera, width: u32, height: u32, lights: &[LightDesc]) {
+    pub(crate) fn update(
+        &mut self,
+        camera: &Camera,
+        width: u32,
+        height: u32,
+        lights: &[LightDesc],
+    ) {
         if lights.is_empty() {
             return;
         }
@@ -481,7 +492,11 @@ impl LightResources {
     /// Writes the lights, the cluster header and ranges, and the used part of the index list.
     pub(crate) fn write(&self, queue: &wgpu::Queue) {
         if !self.gpu_lights.is_empty() {
-            queue.write_buffer(&self.light_buffer, 0, bytemuck::cast_slice(&self.gpu_lights));
+            queue.write_buffer(
+                &self.light_buffer,
+                0,
+                bytemuck::cast_slice(&self.gpu_lights),
+            );
         }
         queue.write_buffer(
             &self.cluster_buffer,
@@ -494,7 +509,11 @@ impl LightResources {
             bytemuck::cast_slice(&self.lists.ranges),
         );
         if !self.lists.indices.is_empty() {
-            queue.write_buffer(&self.index_buffer, 0, bytemuck::cast_slice(&self.lists.indices));
+            queue.write_buffer(
+                &self.index_buffer,
+                0,
+                bytemuck::cast_slice(&self.lists.indices),
+            );
         }
     }
 
@@ -581,10 +600,21 @@ mod tests {
         let mut non_empty = 0;
         for cluster in 0..CLUSTER_COUNT {
             let expected = brute_force_cluster(&grid, &view, &lights, cluster);
-            assert_eq!(lists.cluster(cluster), expected.as_slice(), "cluster {cluster}");
-            non_empty += (expected.len() > lights.iter().filter(|l| l.kind == LightKind::Directional).count()) as usize;
+            assert_eq!(
+                lists.cluster(cluster),
+                expected.as_slice(),
+                "cluster {cluster}"
+            );
+            non_empty += (expected.len()
+                > lights
+                    .iter()
+                    .filter(|l| l.kind == LightKind::Directional)
+                    .count()) as usize;
         }
-        assert!(non_empty > 50, "the test should reach many clusters: {non_empty}");
+        assert!(
+            non_empty > 50,
+            "the test should reach many clusters: {non_empty}"
+        );
     }
 
     #[test]

@@ -70,7 +70,9 @@ fn compare(frame: &Frame, light: &LightDesc) -> Vec<(f32, Vec3, f32)> {
     let mut worst = 0.0f32;
     for y in 0..frame.height {
         for x in 0..frame.width {
-            let p = frame.ground_point(x, y, 0.0).expect("the plane fills the view");
+            let p = frame
+                .ground_point(x, y, 0.0)
+                .expect("the plane fills the view");
             let (expected, attenuation) = expected_red(light, p);
             let got = frame.red(x, y);
             worst = worst.max((got - expected).abs());
@@ -210,7 +212,10 @@ range = 1.0
             let p = frame.ground_point(x, y, 0.0).unwrap();
             let expected = expected_red(&directional, p).0 + expected_red(&point, p).0;
             let got = frame.red(x, y);
-            assert!((got - expected).abs() < 1e-4, "({x}, {y}): {got} vs {expected}");
+            assert!(
+                (got - expected).abs() < 1e-4,
+                "({x}, {y}): {got} vs {expected}"
+            );
         }
     }
     // Every cluster lists the directional light; some the point light too.

@@ -309,7 +309,11 @@ fn no_primitives(path: &Path, selection: &GltfSelection) -> SceneError {
 }
 
 /// A `KHR_lights_punctual` light at its node: glTF lights shine down their node's local −Z.
-fn read_light(node: &gltf::Node, light: &gltf::khr_lights_punctual::Light, world: Mat4) -> LightDesc {
+fn read_light(
+    node: &gltf::Node,
+    light: &gltf::khr_lights_punctual::Light,
+    world: Mat4,
+) -> LightDesc {
     use gltf::khr_lights_punctual::Kind;
     let kind = match light.kind() {
         Kind::Directional => LightKind::Directional,
@@ -1000,7 +1004,9 @@ mod tests {
         nodes.push(json!({ "name": "TorchNode", "translation": [0.0, 1.0, 0.0], "rotation": [-half, 0.0, 0.0, half],
                            "extensions": { "KHR_lights_punctual": { "light": 0 } } }));
         nodes.push(json!({ "translation": [5.0, 0.0, 0.0], "extensions": { "KHR_lights_punctual": { "light": 1 } } }));
-        nodes.push(json!({ "name": "SunNode", "extensions": { "KHR_lights_punctual": { "light": 2 } } }));
+        nodes.push(
+            json!({ "name": "SunNode", "extensions": { "KHR_lights_punctual": { "light": 2 } } }),
+        );
         nodes[0]["children"] = json!([1, 3]);
         extra["scenes"] = json!([{ "nodes": [0, 2, 4, 5] }]);
         let doc = builder.document(Some(builder.data_uri()), extra);
@@ -1010,8 +1016,16 @@ mod tests {
         let torch = &scene.lights[0];
         assert_eq!(torch.name, "TorchNode/Torch");
         assert!((torch.position - Vec3::new(1.0, 3.0, 3.0)).length() < 1e-5);
-        assert!((torch.direction - Vec3::NEG_Y).length() < 1e-5, "{}", torch.direction);
-        let LightKind::Spot { inner_angle, outer_angle } = torch.kind else {
+        assert!(
+            (torch.direction - Vec3::NEG_Y).length() < 1e-5,
+            "{}",
+            torch.direction
+        );
+        let LightKind::Spot {
+            inner_angle,
+            outer_angle,
+        } = torch.kind
+        else {
             panic!("{:?}", torch.kind)
         };
         assert!((inner_angle - 2.0 * 0.2f32.to_degrees()).abs() < 1e-4);
@@ -1021,18 +1035,30 @@ mod tests {
         let point = &scene.lights[1];
         assert_eq!(point.kind, LightKind::Point);
         assert_eq!(point.name, "node4/light1");
-        assert_eq!(point.range, DEFAULT_RANGE, "no range in glTF is infinite; Penumbra uses its default");
+        assert_eq!(
+            point.range, DEFAULT_RANGE,
+            "no range in glTF is infinite; Penumbra uses its default"
+        );
         assert!((point.position - Vec3::new(5.0, 0.0, 0.0)).length() < 1e-6);
         assert_eq!(scene.lights[2].kind, LightKind::Directional);
         assert!((scene.lights[2].direction - Vec3::NEG_Z).length() < 1e-6);
         // A node selection takes the lights below that node only; a mesh selection none.
-        let parent = GltfSelection { node: Some("Parent".into()), mesh: None };
+        let parent = GltfSelection {
+            node: Some("Parent".into()),
+            mesh: None,
+        };
         let lights = load_gltf_scene(&path, &parent).unwrap().lights;
         assert_eq!(lights.len(), 1);
-        let mesh = GltfSelection { node: None, mesh: Some("Quad".into()) };
+        let mesh = GltfSelection {
+            node: None,
+            mesh: Some("Quad".into()),
+        };
         assert!(load_gltf_scene(&path, &mesh).unwrap().lights.is_empty());
         // load_gltf still gives the primitives alone.
-        assert_eq!(load_gltf(&path, &GltfSelection::default()).unwrap().len(), 2);
+        assert_eq!(
+            load_gltf(&path, &GltfSelection::default()).unwrap().len(),
+            2
+        );
     }
 
     #[test]

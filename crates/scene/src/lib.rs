@@ -18,11 +18,11 @@ mod tangents;
 
 pub use camera::{Camera, Projection};
 pub use error::SceneError;
-pub use lights::{LightDesc, LightKind, LightShadows, MAX_ADDITIONAL_LIGHTS};
-pub use lights_parse::default_inner_angle;
 pub use gltf_import::{
     load_gltf, load_gltf_scene, load_gltf_slice, GltfMaterial, GltfPrimitive, GltfScene,
     GltfSelection,
 };
+pub use lights::{LightDesc, LightKind, LightShadows, MAX_ADDITIONAL_LIGHTS};
+pub use lights_parse::default_inner_angle;
 pub use mesh::{Aabb, BuiltinMesh, ImageData, MeshData};
 pub use scene::*;

@@ -177,7 +177,13 @@ impl Parser<'_> {
     }
 
     /// `field = value: expected ...; fix` for a value that parsed but is out of range.
-    pub(crate) fn bad_value(&self, span: &Span, field: &str, expected: &str, fix: &str) -> SceneError {
+    pub(crate) fn bad_value(
+        &self,
+        span: &Span,
+        field: &str,
+        expected: &str,
+        fix: &str,
+    ) -> SceneError {
         let written = self.text.get(span.clone()).unwrap_or("?").trim();
         self.error(
             span,

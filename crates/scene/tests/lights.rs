@@ -148,10 +148,7 @@ fn outer_angle_below_inner_is_refused() {
 
 #[test]
 fn fields_that_do_not_apply_and_missing_ones_are_errors() {
-    let message = error_at(
-        "[[lights]]\ntype = \"directional\"\nrange = 3\n",
-        3,
-    );
+    let message = error_at("[[lights]]\ntype = \"directional\"\nrange = 3\n", 3);
     assert!(
         message.contains("has no `range`") && message.contains("remove `range`"),
         "{message}"

@@ -13,8 +13,8 @@ use std::sync::Arc;
 
 use glam::Mat4;
 use penumbra_scene::{
-    load_gltf_scene, validate_lights, GltfSelection, ImageData, LightDesc, MeshData, MeshRef, Scene,
-    ShaderRef,
+    load_gltf_scene, validate_lights, GltfSelection, ImageData, LightDesc, MeshData, MeshRef,
+    Scene, ShaderRef,
 };
 
 use crate::asset::ShaderAsset;
