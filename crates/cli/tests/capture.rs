@@ -345,3 +345,28 @@ fn page_opens_in_headless_chromium_and_lists_every_event() {
         );
     }
 }
+
+#[test]
+fn a_capture_lists_the_lights_and_their_cluster_counts() {
+    let dir = temp_dir("capture", "lights");
+    let scene = repo().join("examples/scenes/reference_lights.scene.toml");
+    let events = capture(&dir, Some(&scene), &[]);
+    let lights = events["lights"].as_array().unwrap();
+    assert_eq!(lights.len(), 256);
+    assert_eq!(lights[0]["name"], "lamp_0");
+    assert_eq!(lights[0]["type"], "point");
+    assert_eq!(lights[0]["range"], 3.0);
+    assert_eq!(lights[0]["position"].as_array().unwrap().len(), 3);
+    let clusters = &events["light_clusters"];
+    assert_eq!(clusters["grid"], serde_json::json!([16, 9, 24]));
+    let counts = clusters["counts"].as_array().unwrap();
+    assert_eq!(counts.len(), 16 * 9 * 24);
+    let max = clusters["max_lights"].as_u64().unwrap();
+    assert!(max > 0 && max <= 256, "{max}");
+    assert!(clusters["clusters_with_lights"].as_u64().unwrap() > 10);
+    assert!(events["keywords_from_pipeline"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|k| k == "_CLUSTER_LIGHT_LOOP"));
+}

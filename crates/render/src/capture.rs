@@ -667,6 +667,8 @@ fn record(
         "size": [res.options.width, res.options.height],
         "msaa": res.options.msaa,
         "keywords_from_pipeline": res.pipeline_keywords().iter().collect::<Vec<_>>(),
+        "lights": crate::lights::capture_lights(&res.prepared.lights),
+        "light_clusters": crate::lights::capture_clusters(res.cluster_light_counts()),
         "until": if last_event + 1 < events.len() { json!(last_event) } else { Value::Null },
         "summary": {
             "passes": summary.passes,

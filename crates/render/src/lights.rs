@@ -328,7 +328,7 @@ impl ClusterLists {
                 self.indices.resize(offset as usize, 0);
             }
             for (light, sphere) in self.spheres.iter().enumerate() {
-                let mut visit = |cluster: usize, ranges: &mut [[u32; 2]], indices: &mut [u32]| {
+                let visit = |cluster: usize, ranges: &mut [[u32; 2]], indices: &mut [u32]| {
                     let range = &mut ranges[cluster];
                     if pass == 1 {
                         indices[(range[0] + range[1]) as usize] = light as u32;
@@ -539,6 +539,52 @@ impl LightResources {
     pub fn cluster_counts(&self) -> impl Iterator<Item = u32> + '_ {
         self.lists.ranges.iter().map(|r| r[1])
     }
+}
+
+/// The additional lights as a frame capture lists them: name, type, position, direction (the
+/// way the light travels), colour, intensity, range, cone angles and shadow setting.
+pub(crate) fn capture_lights(lights: &[LightDesc]) -> serde_json::Value {
+    let v3 = |v: Vec3| serde_json::json!([v.x, v.y, v.z]);
+    lights
+        .iter()
+        .map(|light| {
+            let mut value = serde_json::json!({
+                "name": light.name,
+                "type": light.kind.name(),
+                "color": v3(light.color),
+                "intensity": light.intensity,
+                "shadows": light.shadows.enabled,
+            });
+            if light.kind != LightKind::Directional {
+                value["position"] = v3(light.position);
+                value["range"] = serde_json::json!(light.range);
+            }
+            if light.kind != LightKind::Point {
+                value["direction"] = v3(light.direction);
+            }
+            if let LightKind::Spot {
+                inner_angle,
+                outer_angle,
+            } = light.kind
+            {
+                value["inner_angle"] = serde_json::json!(inner_angle);
+                value["outer_angle"] = serde_json::json!(outer_angle);
+            }
+            value
+        })
+        .collect()
+}
+
+/// The cluster grid's light counts as a frame capture lists them: the grid, the largest count,
+/// how many clusters list any light, and every cluster's count in the shader's order.
+pub(crate) fn capture_clusters(counts: impl Iterator<Item = u32>) -> serde_json::Value {
+    let counts: Vec<u32> = counts.collect();
+    serde_json::json!({
+        "grid": [CLUSTER_TILES_X, CLUSTER_TILES_Y, CLUSTER_SLICES],
+        "max_lights": counts.iter().copied().max().unwrap_or(0),
+        "clusters_with_lights": counts.iter().filter(|&&c| c > 0).count(),
+        "counts": counts,
+    })
 }
 
 #[cfg(test)]
