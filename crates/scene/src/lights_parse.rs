@@ -198,7 +198,7 @@ impl Parser<'_> {
                     &raw.inner_angle,
                     &field("inner_angle"),
                     default_inner_angle(outer_angle),
-                    |x| x >= 0.0 && x < 180.0,
+                    |x| (0.0..180.0).contains(&x),
                     "the full inner cone angle in degrees, from 0 to below 180 (Unity's Inner Spot Angle)",
                 )?;
                 if inner_angle > outer_angle {
