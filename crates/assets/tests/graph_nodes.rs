@@ -859,7 +859,11 @@ fn chained_texture_and_shape_nodes_on_the_gpu() {
             {"id": "transpose", "type": "MatrixTranspose"},
             {"id": "rows", "type": "MatrixSplit"},
             {"id": "build3", "type": "MatrixConstruction", "axis": "Column", "inputs": {"M2": [4.0, 5.0, 6.0, 7.0]}},
-            {"id": "cols3", "type": "MatrixSplit", "axis": "Column"}
+            {"id": "cols3", "type": "MatrixSplit", "axis": "Column"},
+            {"id": "m2", "type": "Matrix2x2", "value": [[1, 2], [3, 4]]},
+            {"id": "mv", "type": "Multiply", "inputs": {"B": [1.0, -1.0]}},
+            {"id": "vm", "type": "Multiply", "inputs": {"A": [1.0, -1.0]}},
+            {"id": "rows2", "type": "MatrixSplit"}
         ],
         "edges": [
             {"from": "nan.Out", "to": "is_nan.In"},
@@ -870,7 +874,10 @@ fn chained_texture_and_shape_nodes_on_the_gpu() {
             {"from": "tex.Out", "to": "unpack_obj.Texture"},
             {"from": "build.4x4", "to": "transpose.In"},
             {"from": "transpose.Out", "to": "rows.In"},
-            {"from": "build3.3x3", "to": "cols3.In"}
+            {"from": "build3.3x3", "to": "cols3.In"},
+            {"from": "m2.Out", "to": "mv.A"},
+            {"from": "m2.Out", "to": "vm.B"},
+            {"from": "build.2x2", "to": "rows2.In"}
         ]
     }));
     let cells = [
@@ -888,6 +895,12 @@ fn chained_texture_and_shape_nodes_on_the_gpu() {
         // A matrix3 output promoted into Matrix Split: its column 2 is M2.xyz, padded with 0.
         ("cols3", "M2", [4.0, 5.0, 6.0, 0.0]),
         ("cols3", "M3", [0.0, 0.0, 0.0, 1.0]),
+        // Matrix 2x2 rows (1, 2), (3, 4): M v = (-1, -1), v M = (-2, -2).
+        ("mv", "Out", [-1.0, -1.0, 0.0, 1.0]),
+        ("vm", "Out", [-2.0, -2.0, 0.0, 1.0]),
+        // Matrix Construction's 2x2 (rows M0.xy, M1.xy) promoted into Matrix Split.
+        ("rows2", "M1", [0.0, 3.0, 0.0, 0.0]),
+        ("rows2", "M2", [0.0, 0.0, 1.0, 0.0]),
     ];
     let outputs: Vec<(&str, &str)> = cells.iter().map(|(n, p, _)| (*n, *p)).collect();
     let compiled =
@@ -1007,4 +1020,78 @@ fn procedural_example_matches_its_cpu_reference_per_pixel() {
             distinct.len()
         );
     }
+}
+
+/// Normal From Height on the preview quad (1 x 1, facing the camera, u along world +x): a
+/// height 2u with Strength 0.1 tilts the normal to normalize(-0.2, 0, 1) in tangent space and
+/// in world space (the quad's tangent is +x, its normal +z); a height in v tilts it along the
+/// bitangent by the same amount, and a constant height leaves (0, 0, 1).
+#[test]
+fn normal_from_height_tilts_by_the_height_gradient_on_the_quad() {
+    let ctx = gpu();
+    let graph = graph_from(json!({
+        "format": 1, "kind": "unlit", "name": "height",
+        "nodes": [
+            {"id": "uv", "type": "UV"},
+            {"id": "split", "type": "Split"},
+            {"id": "hu", "type": "Multiply", "inputs": {"B": 2.0}},
+            {"id": "hv", "type": "Multiply", "inputs": {"B": 2.0}},
+            {"id": "ts", "type": "NormalFromHeight", "inputs": {"Strength": 0.1}},
+            {"id": "ws", "type": "NormalFromHeight", "space": "world", "inputs": {"Strength": 0.1}},
+            {"id": "tv", "type": "NormalFromHeight", "inputs": {"Strength": 0.1}},
+            {"id": "flat", "type": "NormalFromHeight", "inputs": {"In": 5.0}}
+        ],
+        "edges": [
+            {"from": "uv.Out", "to": "split.In"},
+            {"from": "split.R", "to": "hu.A"},
+            {"from": "split.G", "to": "hv.A"},
+            {"from": "hu.Out", "to": "ts.In"},
+            {"from": "hu.Out", "to": "ws.In"},
+            {"from": "hv.Out", "to": "tv.In"}
+        ]
+    }));
+    let len = (1.0f32 + 0.04).sqrt();
+    let (x, z) = (-0.2 / len, 1.0 / len);
+    let cells = [
+        ("ts", [x, 0.0, z]),
+        ("ws", [x, 0.0, z]),
+        ("flat", [0.0, 0.0, 1.0]),
+    ];
+    for (node, want) in cells {
+        let compiled = compile_preview_with(
+            &graph,
+            PreviewOptions {
+                node,
+                port: None,
+                keep_alpha: true,
+            },
+        )
+        .unwrap_or_else(|e| panic!("{node}: {e}"));
+        let rgba = render(&ctx, compiled, PreviewMesh::Quad, SIZE);
+        for (px, py) in [(1, 1), (4, 2), (6, 6)] {
+            let got = pixel(&rgba, SIZE, px, py);
+            assert!(
+                (0..3).all(|c| (got[c] - want[c]).abs() <= 1e-4),
+                "{node} at ({px}, {py}): got {got:?}, want {want:?}"
+            );
+        }
+    }
+    // In v: the same tilt along the bitangent (its sign is the quad's bitangent convention).
+    let compiled = compile_preview_with(
+        &graph,
+        PreviewOptions {
+            node: "tv",
+            port: None,
+            keep_alpha: true,
+        },
+    )
+    .unwrap();
+    let rgba = render(&ctx, compiled, PreviewMesh::Quad, SIZE);
+    let got = pixel(&rgba, SIZE, 3, 5);
+    assert!(
+        got[0].abs() <= 1e-4
+            && (got[1].abs() - 0.2 / len).abs() <= 1e-4
+            && (got[2] - z).abs() <= 1e-4,
+        "tv: got {got:?}"
+    );
 }
