@@ -229,8 +229,15 @@ fn fragment_blinn_phong(input: InputData, surface: SurfaceData) -> vec4<f32> {
     let cluster = lights::light_cluster_index(input.position_ws, lights::light_cluster_screen_position(input.position_ws));
     let count = lights::light_cluster_light_count(cluster);
     for (var i = 0u; i < count; i++) {
-        let additional = get_additional_per_object_light(lights::light_cluster_light_index(cluster, i), input.position_ws);
-        color += calculate_blinn_phong(additional, input, surface);
+        let index = lights::light_cluster_light_index(cluster, i);
+        // A cluster lists every light that reaches some of it; skip the shading of one out of
+        // this pixel's range (exactly 0 there: the smooth window is 0 at d² >= range²).
+        let data = lights::additional_lights[index];
+        let to_light = data.position.xyz - input.position_ws * data.position.w;
+        if (dot(to_light, to_light) * data.attenuation.x < 1.0) {
+            let additional = get_additional_per_object_light(index, input.position_ws);
+            color += calculate_blinn_phong(additional, input, surface);
+        }
     }
 #endif
 #ifdef DEBUG_VIEW_CASCADES
