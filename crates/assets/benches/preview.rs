@@ -20,13 +20,14 @@ fn previews(c: &mut Criterion) {
     let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let graph = penumbra_graph::load(&repo.join("examples/graphs/cel/cel.graph.json"))
         .unwrap_or_else(|e| panic!("{e}"));
-    // The first node whose preview has a float constant of its own (a Fresnel power, a
-    // multiplier): the value an artist drags in the editor.
+    // Of the nodes with a float constant of their own (a Fresnel power, a multiplier: the
+    // values an artist drags in the editor), the one whose preview shader is largest: the
+    // deepest chain of nodes, so the slowest preview of the graph to draw and to compile.
     let (preview, reference) = graph
         .nodes
         .iter()
         .filter(|n| !n.output_types.is_empty())
-        .find_map(|n| {
+        .filter_map(|n| {
             let options = penumbra_graph::PreviewOptions {
                 node: &n.id,
                 port: None,
@@ -39,11 +40,21 @@ fn previews(c: &mut Criterion) {
                     .then(|| c.reference.clone())
                     .filter(|_| c.node == n.id)
             })?;
+            let size: usize = preview
+                .compiled
+                .asset
+                .passes
+                .iter()
+                .map(|p| p.source.len())
+                .sum();
+            Some((size, n.id.clone(), n.type_name.clone(), preview, reference))
+        })
+        .max_by_key(|(size, ..)| *size)
+        .map(|(size, id, type_name, preview, reference)| {
             eprintln!(
-                "previewed node: {} ({}), constant {reference}",
-                n.id, n.type_name
+                "previewed node: {id} ({type_name}), constant {reference}, {size} bytes of WGSL"
             );
-            Some((preview, reference))
+            (preview, reference)
         })
         .expect("the cel graph has a node with a float constant");
     let shader = penumbra_assets::loaded_graph(preview.compiled.clone());
