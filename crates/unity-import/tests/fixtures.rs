@@ -189,8 +189,9 @@ fn the_seed_cel_graph_imports_and_passes_graph_check_with_the_lighting_wgsl() {
         .iter()
         .find(|p| p.name == "ForwardLit")
         .unwrap();
-    // Use Fresnel x 3 shadow states x soft, as the hand-made cel.graph.json.
-    assert_eq!(forward.declared_variants().len(), 12);
+    // Use Fresnel x 3 shadow states x soft x the clustered light loop x additional-light
+    // shadows, as the hand-made cel.graph.json.
+    assert_eq!(forward.declared_variants().len(), 48);
     let _ = report;
 
     let doc: serde_json::Value =
