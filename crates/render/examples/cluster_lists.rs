@@ -10,8 +10,8 @@ fn main() {
     let path = std::env::args()
         .nth(1)
         .unwrap_or_else(|| "examples/scenes/reference_lights.scene.toml".into());
-    let scene = penumbra_scene::Scene::load(std::path::Path::new(&path))
-        .unwrap_or_else(|e| panic!("{e}"));
+    let scene =
+        penumbra_scene::Scene::load(std::path::Path::new(&path)).unwrap_or_else(|e| panic!("{e}"));
     let (width, height) = (scene.settings.width, scene.settings.height);
     let view = scene.camera.view_matrix();
     let mut grid = ClusterGrid::new();
