@@ -10,6 +10,10 @@ bash scripts/setup.sh chromium "$@"
 export PENUMBRA_CACHE_DIR="${PENUMBRA_CACHE_DIR:-$(mktemp -d)/penumbra-cache}"
 # Two test threads: the GPU tests share the machine's cores with the software rasterizer.
 cargo test --workspace -- --test-threads=2
+# Lints, warnings as errors; among them the library crates' ban on unwrap, expect and panic
+# outside tests (docs/reliability.md, "Panics"). rustup's minimal profile has no clippy.
+cargo clippy --version >/dev/null 2>&1 || rustup component add clippy
+cargo clippy --workspace --all-targets -- -D warnings
 # The editor's page: built with Node.js, tested in chromium against the real server.
 bash scripts/editor-page.sh
 cargo build -p penumbra

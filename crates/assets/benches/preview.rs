@@ -3,6 +3,7 @@
 //!   drawn and read back (no shader, no pipeline);
 //! - the node's shader changed: a pass source never seen before (composition, a new module and
 //!   pipeline, the driver's compile on first draw), drawn and read back.
+//!
 //! Run: `cargo bench -p penumbra-assets --bench preview` (docs/benchmarks.md has the figures).
 
 use std::path::Path;

@@ -13,6 +13,18 @@
 //! ```
 
 #![warn(missing_docs)]
+// No panics on input-derived data outside tests (docs/reliability.md, "Panics").
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::unreachable,
+        clippy::todo,
+        clippy::unimplemented
+    )
+)]
 
 use std::collections::BTreeSet;
 use std::path::Path;

@@ -15,12 +15,15 @@ use std::sync::Arc;
 use common::{gpu, render_graph_preview};
 use penumbra_graph::eval::{preview_color, values_close, EvalContext};
 use penumbra_graph::nodes::library;
-use penumbra_graph::test_support::{self, close_within, gpu_not_generated};
+use penumbra_graph::test_support::{
+    self, close_within, gpu_not_generated, random_graph, PoolNode, Source,
+};
 use penumbra_graph::{
     compile_preview_grid, compile_preview_with, single_node_graph, CompiledGraph, PreviewOptions,
     ResolvedGraph, Value,
 };
 use penumbra_render::{GpuContext, OutputImage, OutputKind, PreviewMesh};
+use proptest::prelude::*;
 use serde_json::{json, Map, Value as J};
 
 const SIZE: u32 = 8;
@@ -1094,4 +1097,116 @@ fn normal_from_height_tilts_by_the_height_gradient_on_the_quad() {
             && (got[2] - z).abs() <= 1e-4,
         "tv: got {got:?}"
     );
+}
+
+// ---- random constant graphs: the GPU half of the property test ------------------------------------
+
+/// Ordinary constants: the GPU's arithmetic is compared where WGSL defines it, so no huge,
+/// subnormal or overflowing values (crates/graph/tests/properties.rs tries those, for naga).
+fn ordinary() -> impl Strategy<Value = f32> {
+    prop_oneof![
+        6 => -4.0f32..4.0,
+        1 => Just(0.0f32),
+        1 => Just(1.0f32),
+        1 => Just(-1.0f32),
+        1 => Just(0.5f32),
+    ]
+}
+
+fn ordinary_constant() -> impl Strategy<Value = Value> {
+    (1usize..=4, prop::collection::vec(ordinary(), 4))
+        .prop_map(|(width, v)| Value::vector(v.get(..width).unwrap_or(&v)))
+}
+
+fn constant_source() -> impl Strategy<Value = Source> {
+    prop_oneof![
+        1 => Just(Source::Default),
+        2 => ordinary_constant().prop_map(Source::Constant),
+        3 => (any::<usize>(), any::<usize>()).prop_map(|(n, o)| Source::Edge(n, o)),
+    ]
+}
+
+/// Up to 6 nodes, each with sources for its first 4 inputs.
+fn constant_graph_shape() -> impl Strategy<Value = Vec<(usize, Vec<Source>)>> {
+    prop::collection::vec(
+        (any::<usize>(), prop::collection::vec(constant_source(), 4)),
+        1..6,
+    )
+}
+
+/// Side of the preview image: every pixel of a constant graph has the same value.
+const PROPERTY_SIZE: u32 = 2;
+
+/// Previews the last node of a random constant graph on the GPU and compares its pixel with
+/// the CPU reference. `Ok(false)`: not compared (a node's CPU value is not finite).
+fn gpu_matches_cpu(ctx: &GpuContext, text: &str) -> Result<bool, String> {
+    let graph = penumbra_graph::parse(text, Path::new("prop.graph.json"), &penumbra_graph::FsFiles)
+        .map_err(|e| format!("does not resolve: {e}"))?;
+    // WGSL leaves infinities and NaN undefined: a graph with one anywhere is not compared.
+    for node in &graph.nodes {
+        for p in node.spec.iter().flat_map(|s| &s.outputs) {
+            let v = graph
+                .evaluate(&node.id, &p.name, &EvalContext::default())
+                .map_err(|e| format!("CPU reference of {}: {e}", node.id))?;
+            if v.channels().iter().any(|c| !c.is_finite()) {
+                return Ok(false);
+            }
+        }
+    }
+    let last = graph.nodes.last().ok_or("no nodes")?;
+    let port = last
+        .spec
+        .as_ref()
+        .and_then(|s| s.outputs.first())
+        .ok_or("no output")?;
+    let want = graph
+        .evaluate(&last.id, &port.name, &EvalContext::default())
+        .map_err(|e| format!("CPU reference: {e}"))?;
+    let expected = preview_color(&want, true);
+    let compiled = compile_preview_with(
+        &graph,
+        PreviewOptions {
+            node: &last.id,
+            port: None,
+            keep_alpha: true,
+        },
+    )
+    .map_err(|e| format!("preview does not compile: {e}"))?;
+    let rgba = render(ctx, compiled, PreviewMesh::Quad, PROPERTY_SIZE);
+    let got = pixel(&rgba, PROPERTY_SIZE, 0, 0);
+    let tol = graph
+        .nodes
+        .iter()
+        .map(|n| test_support::gpu_tolerance(&n.type_name, &Map::new()))
+        .fold(0.0, f32::max);
+    if (0..4).all(|c| close_within(got[c], expected[c], tol)) {
+        Ok(true)
+    } else {
+        Err(format!(
+            "GPU {got:?}, CPU {expected:?} ({want:?}), tolerance {tol}"
+        ))
+    }
+}
+
+proptest! {
+    // 200 graphs of up to 6 nodes, each a pipeline built on the warm renderer.
+    #![proptest_config(ProptestConfig {
+        cases: 200,
+        failure_persistence: None,
+        max_shrink_iters: 200,
+        ..ProptestConfig::default()
+    })]
+
+    /// For constant inputs, a random graph's preview on the GPU equals its CPU reference within
+    /// the node tests' tolerance (the loosest of its nodes').
+    #[test]
+    fn random_constant_graphs_match_the_cpu_reference(shape in constant_graph_shape()) {
+        thread_local! {
+            static CTX: GpuContext = gpu();
+            static POOL: Vec<PoolNode> = test_support::constant_nodes();
+        }
+        let text = POOL.with(|pool| random_graph(pool, &shape, true));
+        let result = CTX.with(|ctx| gpu_matches_cpu(ctx, &text));
+        prop_assert!(result.is_ok(), "{}\n---- graph ----\n{text}", result.unwrap_err());
+    }
 }

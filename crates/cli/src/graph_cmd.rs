@@ -300,7 +300,7 @@ fn write_outputs(out: Option<&Path>, outputs: Vec<(Option<PathBuf>, Vec<u8>)>) -
     }
     let mut staged = Vec::new();
     for (path, bytes) in &outputs {
-        let path = path.as_ref().expect("output path");
+        let path = path.as_ref().context("an output without a path")?;
         let tmp = path.with_extension(format!(
             "{}.tmp",
             path.extension().and_then(|e| e.to_str()).unwrap_or("out")

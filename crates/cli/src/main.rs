@@ -1,5 +1,18 @@
 //! `penumbra`: render scenes, inspect shader variants, and benchmark frames.
 
+// No panics on input-derived data outside tests (docs/reliability.md, "Panics").
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::unreachable,
+        clippy::todo,
+        clippy::unimplemented
+    )
+)]
+
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -7,7 +20,7 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use penumbra_render::{
-    write_image, DebugView, GpuContext, OutputKind, RenderError, RenderOptions, Renderer,
+    write_image, DebugView, GpuContext, GpuFault, OutputKind, RenderError, RenderOptions, Renderer,
 };
 use penumbra_scene::Scene;
 use penumbra_shader::{ShaderCompiler, VariantKey};
@@ -228,6 +241,19 @@ fn main() -> ExitCode {
     }
 }
 
+/// The environment variable that makes the GPU fail mid-render, for the tests of GPU failure
+/// handling (docs/reliability.md): `lose-device` or `out-of-memory`.
+const GPU_FAULT_VAR: &str = "PENUMBRA_TEST_GPU_FAULT";
+
+/// Injects the failure [`GPU_FAULT_VAR`] asks for, if any.
+fn inject_gpu_fault(ctx: &GpuContext) {
+    match std::env::var(GPU_FAULT_VAR).as_deref() {
+        Ok("lose-device") => ctx.inject_fault(GpuFault::LoseDevice),
+        Ok("out-of-memory") => ctx.inject_fault(GpuFault::OutOfMemory),
+        _ => {}
+    }
+}
+
 fn load_scene(path: Option<&Path>) -> Result<Scene> {
     match path {
         Some(path) => Ok(Scene::load(path)?),
@@ -292,6 +318,7 @@ fn render(args: RenderArgs) -> Result<()> {
     }
     let frame_start = Instant::now();
     renderer.render(&mut res);
+    inject_gpu_fault(&renderer.ctx);
     renderer.ctx.wait_idle()?;
     let frame_at = Instant::now();
     let image = renderer.read_output(&res)?;
@@ -371,41 +398,36 @@ fn variants(args: VariantsArgs) -> Result<()> {
             }
         }
     }
+    // With --compile: the compiler and its progress bar.
     let mut compiler = if args.compile {
-        Some(ShaderCompiler::new()?)
+        Some((
+            ShaderCompiler::new()?,
+            indicatif::ProgressBar::new(listed.len() as u64),
+        ))
     } else {
         None
     };
-    let progress = args
-        .compile
-        .then(|| indicatif::ProgressBar::new(listed.len() as u64));
     let mut failures = 0;
     for (index, key) in &listed {
         let pass = &asset.passes[*index];
         match compiler.as_mut() {
             None => println!("{} {}", pass.name, key),
-            Some(compiler) => {
+            Some((compiler, progress)) => {
                 let start = Instant::now();
                 let result = compiler.compile(asset, pass, key, &[]);
                 let ms = start.elapsed().as_secs_f64() * 1000.0;
                 match result {
-                    Ok(_) => progress
-                        .as_ref()
-                        .unwrap()
-                        .println(format!("{} {}  ({ms:.1} ms)", pass.name, key)),
+                    Ok(_) => progress.println(format!("{} {}  ({ms:.1} ms)", pass.name, key)),
                     Err(e) => {
                         failures += 1;
-                        progress
-                            .as_ref()
-                            .unwrap()
-                            .println(format!("{} {}  FAILED: {e}", pass.name, key));
+                        progress.println(format!("{} {}  FAILED: {e}", pass.name, key));
                     }
                 }
-                progress.as_ref().unwrap().inc(1);
+                progress.inc(1);
             }
         }
     }
-    if let Some(p) = progress {
+    if let Some((_, p)) = compiler {
         p.finish_and_clear();
     }
     println!("{} variants", listed.len());

@@ -413,3 +413,31 @@ fn renders_the_lights_scene_and_its_cluster_view() {
         "some clusters list lights"
     );
 }
+
+/// A device lost or out of memory mid-render (injected through `PENUMBRA_TEST_GPU_FAULT`, after
+/// the frame is submitted and before it is read back) ends with exit code 1, a message that
+/// says what happened, and no output file, not even a partial one.
+#[test]
+fn gpu_failures_mid_render_exit_1_and_write_nothing() {
+    let dir = temp_dir("cli", "gpu-fault");
+    for (fault, expected) in [
+        ("lose-device", "GPU device was lost"),
+        ("out-of-memory", "GPU ran out of memory"),
+    ] {
+        for name in ["out.png", "out.exr"] {
+            let path = dir.join(name);
+            let out = penumbra()
+                .args(["render", "--width", "64", "--height", "36", "--out"])
+                .arg(&path)
+                .env("PENUMBRA_TEST_GPU_FAULT", fault)
+                .output()
+                .unwrap();
+            let message = text(&out);
+            assert_eq!(out.status.code(), Some(1), "{fault} {name}: {message}");
+            assert!(message.contains(expected), "{fault} {name}: {message}");
+            assert!(!message.contains("panicked"), "{fault} {name}: {message}");
+            let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+            assert!(left.is_empty(), "{fault} {name}: files left: {left:?}");
+        }
+    }
+}

@@ -756,7 +756,12 @@ fn compile_doc(state: &State, req: &CompileRequest) -> Result<CompileResult, Api
     if !resolved.errors.is_empty() {
         return Err(unprocessable(&resolved.errors));
     }
-    let graph = resolved.graph.expect("resolved without errors");
+    let Some(graph) = resolved.graph else {
+        return Err(ApiError::new(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "the graph did not resolve".to_string(),
+        ));
+    };
     let compiled =
         compile_with(&graph, CompileOptions::default()).map_err(|e| unprocessable(&e.0))?;
     let passes: Vec<PassInfo> = compiled
@@ -948,11 +953,11 @@ fn previews_doc(state: &State, req: PreviewRequest) -> Result<PreviewsResult, Ap
     }
     let resolved = resolve_doc(state, &req.path, &req.doc)?;
     let Some(graph) = resolved.graph else {
-        let e = &resolved.errors[0];
-        return Err(ApiError::new(
-            StatusCode::UNPROCESSABLE_ENTITY,
-            e.to_string(),
-        ));
+        let message = resolved.errors.first().map_or_else(
+            || "the graph did not resolve".to_string(),
+            |e| e.to_string(),
+        );
+        return Err(ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, message));
     };
     // Compile every preview first, then queue them as one batch: the nodes named in
     // `priority` (the one just edited) first, the main preview last.
@@ -1051,7 +1056,9 @@ fn previews_doc(state: &State, req: PreviewRequest) -> Result<PreviewsResult, Ap
     };
     let mut keys = state.previews.request_batch(batch).into_iter();
     for id in queued {
-        nodes.get_mut(&id).expect("queued node").key = keys.next();
+        if let Some(node) = nodes.get_mut(&id) {
+            node.key = keys.next();
+        }
     }
     if let Some(m) = main.as_mut().filter(|m| m.error.is_none()) {
         m.key = keys.next();

@@ -8,6 +8,18 @@
 //! are limited in size; errors are JSON `{"error": message}`.
 
 #![warn(missing_docs)]
+// No panics on input-derived data outside tests (docs/reliability.md, "Panics").
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::unreachable,
+        clippy::todo,
+        clippy::unimplemented
+    )
+)]
 
 pub mod api;
 pub mod canonical;

@@ -15,7 +15,9 @@
 use std::collections::{HashMap, VecDeque};
 use std::hash::{Hash, Hasher};
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Condvar, Mutex};
+// A poisoned lock (a panic while held, caught by the server) still guards whole values:
+// previews go on with them rather than panic in turn.
+use std::sync::{Arc, Condvar, Mutex, PoisonError};
 use std::time::{Duration, Instant};
 
 use std::path::PathBuf;
@@ -177,6 +179,8 @@ impl Previews {
             counters: Mutex::new(RendererCounters::default()),
         });
         let thread_shared = shared.clone();
+        // Only at server start, from the OS's thread limit: no input reaches it.
+        #[allow(clippy::expect_used)]
         std::thread::Builder::new()
             .name("penumbra-previews".into())
             .spawn(move || render_thread(thread_shared))
@@ -186,13 +190,21 @@ impl Previews {
 
     /// The adapter the previews render on, once the device is open.
     pub fn adapter(&self) -> Option<String> {
-        self.shared.adapter.lock().unwrap().clone()
+        self.shared
+            .adapter
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .clone()
     }
 
     /// What the preview renderer has built so far (pipelines, variants, uniform writes), as
     /// of the last preview drawn: an edited constant adds a uniform write and no pipeline.
     pub fn counters(&self) -> RendererCounters {
-        *self.shared.counters.lock().unwrap()
+        *self
+            .shared
+            .counters
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
     }
 
     /// Marks images drawn from files as stale (a texture or glTF file changed on disk).
@@ -264,7 +276,11 @@ impl Previews {
             })
             .collect();
         {
-            let mut entries = self.shared.entries.lock().unwrap();
+            let mut entries = self
+                .shared
+                .entries
+                .lock()
+                .unwrap_or_else(PoisonError::into_inner);
             for job in prepared {
                 let key = job.key.clone();
                 if matches!(entries.get(&key), None | Some(Entry::Failed(_))) {
@@ -278,7 +294,11 @@ impl Previews {
             }
         }
         if !jobs.is_empty() {
-            let mut queue = self.shared.queue.lock().unwrap();
+            let mut queue = self
+                .shared
+                .queue
+                .lock()
+                .unwrap_or_else(PoisonError::into_inner);
             for job in jobs.into_iter().rev() {
                 queue.push_front(job);
             }
@@ -294,7 +314,11 @@ impl Previews {
 
     /// Whether `key` is known (cached, queued or failed).
     pub fn known(&self, key: &str) -> bool {
-        self.shared.entries.lock().unwrap().contains_key(key)
+        self.shared
+            .entries
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .contains_key(key)
     }
 
     /// Waits until preview `key` is drawn (`Err` with the reason if it failed or is unknown).
@@ -302,7 +326,13 @@ impl Previews {
         let deadline = Instant::now() + timeout;
         let mut events = self.shared.events.subscribe();
         loop {
-            match self.shared.entries.lock().unwrap().get(key) {
+            match self
+                .shared
+                .entries
+                .lock()
+                .unwrap_or_else(PoisonError::into_inner)
+                .get(key)
+            {
                 None => {
                     return Err(format!(
                         "no preview `{key}`; request it with POST /api/previews"
@@ -327,26 +357,35 @@ fn render_thread(shared: Arc<Shared>) {
     // so a preview after the first costs a draw (and a pipeline only for a changed shader).
     let mut renderer = match GpuContext::new() {
         Ok(ctx) => {
-            *shared.adapter.lock().unwrap() = Some(ctx.adapter_description());
+            *shared
+                .adapter
+                .lock()
+                .unwrap_or_else(PoisonError::into_inner) = Some(ctx.adapter_description());
             Ok(Renderer::new(ctx))
         }
         Err(e) => Err(format!("no GPU adapter for previews: {e}")),
     };
     loop {
         let job = {
-            let mut queue = shared.queue.lock().unwrap();
+            let mut queue = shared.queue.lock().unwrap_or_else(PoisonError::into_inner);
             loop {
                 if let Some(job) = queue.pop_front() {
                     break job;
                 }
-                queue = shared.wake.wait(queue).unwrap();
+                queue = shared
+                    .wake
+                    .wait(queue)
+                    .unwrap_or_else(PoisonError::into_inner);
             }
         };
         let start = Instant::now();
         let result = match &mut renderer {
             Ok(renderer) => {
                 let result = render(renderer, &job);
-                *shared.counters.lock().unwrap() = renderer.counters();
+                *shared
+                    .counters
+                    .lock()
+                    .unwrap_or_else(PoisonError::into_inner) = renderer.counters();
                 result
             }
             Err(e) => Err(e.clone()),
@@ -369,7 +408,11 @@ fn render_thread(shared: Arc<Shared>) {
             }),
             Err(m) => Entry::Failed(m),
         };
-        shared.entries.lock().unwrap().insert(job.key, entry);
+        shared
+            .entries
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .insert(job.key, entry);
         let _ = shared.events.send(event);
     }
 }

@@ -193,7 +193,7 @@ fn triangle(
     let mut add = |bin: &mut Vec<u8>, data: Vec<u8>, count: usize, ty: &str, component: u32| {
         let offset = bin.len();
         bin.extend_from_slice(&data);
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         views.push(json!({"buffer": 0, "byteOffset": offset, "byteLength": data.len()}));
@@ -265,11 +265,11 @@ fn triangle(
 fn glb(mut doc: serde_json::Value, bin: &[u8]) -> Vec<u8> {
     doc["buffers"] = json!([{"byteLength": bin.len()}]);
     let mut json_bytes = serde_json::to_vec(&doc).expect("JSON");
-    while json_bytes.len() % 4 != 0 {
+    while !json_bytes.len().is_multiple_of(4) {
         json_bytes.push(b' ');
     }
     let mut bin = bin.to_vec();
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let total = 12 + 8 + json_bytes.len() + 8 + bin.len();
@@ -289,6 +289,7 @@ fn glb(mut doc: serde_json::Value, bin: &[u8]) -> Vec<u8> {
 fn gltf_seeds() -> usize {
     let mut seeds = Seeds::new("gltf");
     let png = std::fs::read(root().join("assets/models/demo_model_normal.png")).expect("a PNG");
+    #[allow(clippy::type_complexity)]
     let cases: [(&str, bool, bool, bool, Option<&[u8]>); 4] = [
         ("plain", false, false, false, None),
         ("indexed_uv", true, true, false, None),

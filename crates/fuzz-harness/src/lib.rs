@@ -16,6 +16,18 @@
 //! (see [`split_files`]), so WGSL files, sub graphs and custom-function files are fuzzed too.
 
 #![warn(missing_docs)]
+// No panics on input-derived data outside tests (docs/reliability.md, "Panics"), except the
+// harness's own `panic!`s: a panic is how a fuzz target reports a finding.
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::unreachable,
+        clippy::todo,
+        clippy::unimplemented
+    )
+)]
 
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -234,6 +246,7 @@ pub fn fuzz_init() {
 }
 
 /// The fuzz targets by name (the names of `fuzz/fuzz_targets/*.rs` and `fuzz/corpus/*`).
+#[allow(clippy::type_complexity)]
 pub const TARGETS: &[(&str, fn(&[u8]))] = &[
     ("scene", scene),
     ("shader", shader),

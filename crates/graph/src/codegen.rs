@@ -343,7 +343,9 @@ impl Gen {
 
     fn port_var(g: &ResolvedGraph, n: usize, port: &str, input: bool) -> String {
         let node = &g.nodes[n];
-        let spec = node.spec.as_ref().unwrap();
+        let Some(spec) = node.spec.as_ref() else {
+            return format!("{}_{port}", node.var);
+        };
         let clash = spec.inputs.iter().any(|p| p.name == port)
             && spec.outputs.iter().any(|p| p.name == port);
         let port: String = port
@@ -360,7 +362,10 @@ impl Gen {
     /// (expression, sampler) of output `p` of node `n`.
     fn out_expr(g: &ResolvedGraph, n: usize, p: usize) -> (String, Option<String>) {
         let node = &g.nodes[n];
-        let spec = node.spec.as_ref().unwrap();
+        // Code is generated only for graphs that resolved without errors: every node has a spec.
+        let Some(spec) = node.spec.as_ref() else {
+            return ("/* node without a spec */".into(), None);
+        };
         match &spec.code {
             Code::Handle { expr, sampler } => (expr.clone(), sampler.clone()),
             Code::PassThrough if node.output_types[0].is_handle() => Self::input_expr(g, n, 0),
@@ -371,7 +376,9 @@ impl Gen {
     /// (expression converted to the port's type, sampler for textures) of input `i` of `n`.
     fn input_expr(g: &ResolvedGraph, n: usize, i: usize) -> (String, Option<String>) {
         let node = &g.nodes[n];
-        let spec = node.spec.as_ref().unwrap();
+        let Some(spec) = node.spec.as_ref() else {
+            return ("/* node without a spec */".into(), None);
+        };
         let want = node.input_types[i];
         match &node.inputs[i] {
             Source::Edge { node: m, port } => {
@@ -447,7 +454,7 @@ impl Gen {
             Code::Exprs(_) | Code::Typed(_) => match match &spec.code {
                 Code::Typed(f) => f(&node.input_types, node.output_types[0]),
                 Code::Exprs(f) => f(node.ty),
-                _ => unreachable!(),
+                _ => Ok(Vec::new()),
             } {
                 Ok(exprs) => {
                     for (p, e) in exprs.iter().enumerate() {
@@ -591,13 +598,12 @@ impl Gen {
                 continue;
             }
             let node = &g.nodes[n];
-            let Some(Code::Keyword(k)) = node.spec.as_ref().map(|s| &s.code) else {
+            let Some((spec, Code::Keyword(k))) = node.spec.as_ref().map(|s| (s, &s.code)) else {
                 self.emit_node(g, n, out);
                 continue;
             };
             let k = k.clone();
             self.keywords_used.insert(k.clone());
-            let spec = node.spec.as_ref().unwrap();
             let _ = writeln!(out, "    // node `{}` (Keyword {k})", node.id);
             for (i, source) in node.inputs.iter().enumerate() {
                 if let Source::Constant(v) = source {
@@ -974,7 +980,7 @@ pub(crate) fn generate_pass(
                 src,
                 "// Preview of node `{}`, output `{}`.",
                 g.nodes[n].id,
-                g.nodes[n].spec.as_ref().unwrap().outputs[port].name
+                g.nodes[n].output_name(port)
             );
         }
     }
@@ -1166,8 +1172,8 @@ pub(crate) fn generate_pass(
     }
     if !used.is_empty() {
         src.push_str("// ---- helper functions (Unity Shader Graph's node functions in WGSL)\n");
-        for name in &used {
-            src.push_str(crate::helpers::helper(name).unwrap().2);
+        for helper in used.iter().filter_map(|name| crate::helpers::helper(name)) {
+            src.push_str(helper.2);
         }
         src.push('\n');
     }

@@ -151,7 +151,9 @@ pub(crate) fn strip_comments(text: &str) -> String {
             out.push_str("  ");
             i += 2;
             while i < bytes.len() && !(bytes[i] == b'*' && bytes.get(i + 1) == Some(&b'/')) {
-                let c = text[i..].chars().next().unwrap();
+                let Some(c) = text.get(i..).and_then(|t| t.chars().next()) else {
+                    break;
+                };
                 blank(&mut out, c);
                 for _ in 1..c.len_utf8() {
                     out.push(' ');
@@ -163,7 +165,9 @@ pub(crate) fn strip_comments(text: &str) -> String {
             }
             i += 2;
         } else {
-            let c = text[i..].chars().next().unwrap();
+            let Some(c) = text.get(i..).and_then(|t| t.chars().next()) else {
+                break;
+            };
             out.push(c);
             i += c.len_utf8();
         }

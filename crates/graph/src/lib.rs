@@ -14,6 +14,18 @@
 //! buffer write ([`PreviewConstants::pack`]), not a new shader.
 
 #![warn(missing_docs)]
+// No panics on input-derived data outside tests (docs/reliability.md, "Panics").
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::unreachable,
+        clippy::todo,
+        clippy::unimplemented
+    )
+)]
 // GraphError carries the file, place, node, port and message a user needs; boxing it everywhere
 // would only obscure the code.
 #![allow(clippy::result_large_err)]
@@ -301,6 +313,6 @@ pub fn single_node_graph(
         "nodes": nodes,
         "edges": edges,
     });
-    let text = serde_json::to_string_pretty(&doc).expect("JSON");
+    let text = format!("{doc:#}");
     parse(&text, Path::new("single_node.graph.json"), &FsFiles)
 }

@@ -178,6 +178,8 @@ pub(crate) fn add_properties(
         }
     }
     let layout = MaterialLayout::of(asset);
+    // The constants were appended as properties just above: the layout has a field for each.
+    #[allow(clippy::expect_used)]
     let constants = found
         .into_iter()
         .map(|f| {

@@ -64,6 +64,20 @@ pub struct ResolvedNode {
     pub typed: bool,
 }
 
+impl ResolvedNode {
+    /// The name of input `i` ("" for a node without a spec or without that input).
+    pub fn input_name(&self, i: usize) -> &str {
+        let port = self.spec.as_ref().and_then(|s| s.inputs.get(i));
+        port.map_or("", |p| p.name.as_str())
+    }
+
+    /// The name of output `p` ("" for a node without a spec or without that output).
+    pub fn output_name(&self, p: usize) -> &str {
+        let port = self.spec.as_ref().and_then(|s| s.outputs.get(p));
+        port.map_or("", |p| p.name.as_str())
+    }
+}
+
 /// A master-stack slot (or sub-graph output) and what feeds it.
 #[derive(Debug, Clone)]
 pub struct ResolvedSlot {
@@ -437,7 +451,11 @@ fn property_desc(
             not_for("mode", p.mode.is_none() && p.hdr.is_none() && p.srgb.is_none())?;
             not_for("min", p.min.is_none() && p.max.is_none())?;
             not_for("filter", p.filter.is_none() && p.wrap.is_none())?;
-            let n: usize = p.ty[6..].parse().unwrap();
+            let n: usize = match p.ty.as_str() {
+                "vector2" => 2,
+                "vector3" => 3,
+                _ => 4,
+            };
             let mut default = [0.0; 4];
             if let Some(v) = &p.default {
                 match number_list(v) {
@@ -1086,7 +1104,7 @@ pub fn resolve(doc: GraphDocument, loader: &mut Loader<'_>) -> (ResolvedGraph, V
                     ),
                 )
                 .at_node(&nodes[tnode].id)
-                .at_port(&nodes[tnode].spec.as_ref().unwrap().inputs[tport].name)
+                .at_port(nodes[tnode].input_name(tport))
                 .at(doc.locate("to", &edge.to)),
             );
             continue;
@@ -1127,7 +1145,7 @@ pub fn resolve(doc: GraphDocument, loader: &mut Loader<'_>) -> (ResolvedGraph, V
         if order.len() < nodes.len() {
             // Report one cycle: walk back along unresolved inputs.
             let stuck: BTreeSet<usize> = (0..nodes.len()).filter(|i| remaining[*i] > 0).collect();
-            let start = *stuck.iter().next().unwrap();
+            let start = stuck.first().copied().unwrap_or_default();
             let mut path = vec![start];
             let mut current = start;
             loop {
@@ -1549,11 +1567,14 @@ fn resolve_node_types(b: &mut Builder<'_>, nodes: &mut [ResolvedNode], n: usize)
     let ty = match resolve_dynamic_vector(&dynamic.iter().map(|(_, t)| *t).collect::<Vec<_>>()) {
         Ok(t) => t,
         Err(bad) => {
-            let (i, _) = dynamic.iter().find(|(_, t)| *t == bad).unwrap();
+            let port = dynamic
+                .iter()
+                .find(|(_, t)| *t == bad)
+                .map(|(i, _)| input_port_name(*i));
             b.error(
                 ErrorKind::TypeMismatch,
                 Some(&id),
-                Some(&input_port_name(*i)),
+                port.as_deref(),
                 format!(
                     "this port takes a float or vector (dynamic vector), but its source is a {bad}; connect a float or vector output"
                 ),
@@ -1590,7 +1611,9 @@ fn resolve_node_types(b: &mut Builder<'_>, nodes: &mut [ResolvedNode], n: usize)
             PortType::Fixed(t) => t,
             PortType::Dynamic => ty,
             PortType::DynamicMatrix => {
-                let (a, bt, _) = mul.unwrap();
+                // Set above whenever a port is DynamicMatrix.
+                let (a, bt, _) =
+                    mul.unwrap_or((ValueType::Float, ValueType::Float, ValueType::Float));
                 if i == 0 {
                     a
                 } else {
@@ -1628,11 +1651,7 @@ fn resolve_node_types(b: &mut Builder<'_>, nodes: &mut [ResolvedNode], n: usize)
             Source::Edge { node, port: p } => {
                 let from = nodes[node].output_types[p];
                 if !from.converts_to(want) {
-                    let src = format!(
-                        "{}.{}",
-                        nodes[node].id,
-                        nodes[node].spec.as_ref().unwrap().outputs[p].name
-                    );
+                    let src = format!("{}.{}", nodes[node].id, nodes[node].output_name(p));
                     b.error(
                         ErrorKind::TypeMismatch,
                         Some(&id),
@@ -1695,7 +1714,7 @@ fn resolve_node_types(b: &mut Builder<'_>, nodes: &mut [ResolvedNode], n: usize)
         .map(|p| match p.ty {
             PortType::Fixed(t) => t,
             PortType::Dynamic => ty,
-            PortType::DynamicMatrix => mul.unwrap().2,
+            PortType::DynamicMatrix => mul.map_or(ValueType::Float, |m| m.2),
             PortType::Any => input_types.first().copied().unwrap_or(ValueType::Float),
             PortType::Appended => appended.unwrap_or(ValueType::Float),
         })

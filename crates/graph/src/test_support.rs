@@ -7,6 +7,9 @@
 //! (`crates/render/tests/graph_nodes.rs`). The choice settings come from the node table
 //! ([`crate::nodes::choices`]), so a new option is tried everywhere without editing a test.
 
+// Test support: its callers are tests, for which a panic is the failure report.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
 use std::sync::Arc;
 
 use serde_json::{json, Map, Value as J};
@@ -901,4 +904,150 @@ pub fn grid_graph(cases: &[NodeCase]) -> Result<Arc<ResolvedGraph>, GraphErrors>
         std::path::Path::new("node_grid.graph.json"),
         &crate::FsFiles,
     )
+}
+
+// ---- random graphs (the property tests) ---------------------------------------------------------
+
+/// A node type of the random-graph pool: its input ports (name, and whether an unconnected one
+/// reads a mesh or camera binding) and output ports, with default settings.
+#[derive(Debug, Clone)]
+pub struct PoolNode {
+    /// The node type.
+    pub name: &'static str,
+    /// Input ports: name, and whether the default is a [`crate::nodes::Binding`].
+    pub inputs: Vec<(String, bool)>,
+    /// Output ports.
+    pub outputs: Vec<String>,
+}
+
+/// Node types whose ports, with default settings, are all floats or vectors (no textures,
+/// samplers, matrices or booleans, which only specific sources can feed), and whose unconnected
+/// inputs need nothing: any float or vector output may feed any of their inputs (Shader Graph's
+/// promotion and truncation rules), so every graph of them is well typed.
+pub fn numeric_nodes() -> Vec<PoolNode> {
+    use crate::nodes::{library, PortDefault, Settings};
+    let numeric = |ty: PortType| match ty {
+        PortType::Dynamic => true,
+        PortType::Fixed(t) => matches!(
+            t,
+            ValueType::Float | ValueType::Vector2 | ValueType::Vector3 | ValueType::Vector4
+        ),
+        _ => false,
+    };
+    let empty = Map::new();
+    library()
+        .iter()
+        .filter(|d| {
+            !matches!(
+                d.name,
+                "Property" | "Keyword" | "CustomFunction" | "SubGraph" | "Redirect"
+                // Its mask must fit its input's width: a rule of its own, tested in nodes.rs.
+                | "Swizzle"
+            )
+        })
+        .filter_map(|d| {
+            let spec = (d.build)(&Settings::new(&empty)).ok()?;
+            let ok = spec.inputs.iter().all(|p| {
+                numeric(p.ty)
+                    && !matches!(
+                        p.default,
+                        PortDefault::Required | PortDefault::TextureSampler
+                    )
+            }) && !spec.outputs.is_empty()
+                && spec.outputs.iter().all(|p| numeric(p.ty));
+            ok.then(|| PoolNode {
+                name: d.name,
+                inputs: spec
+                    .inputs
+                    .iter()
+                    .map(|p| (p.name.clone(), matches!(p.default, PortDefault::Binding(_))))
+                    .collect(),
+                outputs: spec.outputs.iter().map(|p| p.name.clone()).collect(),
+            })
+        })
+        .collect()
+}
+
+/// [`numeric_nodes`] whose outputs depend on their inputs and settings only (not on the mesh,
+/// camera, light, time or pixel: those in [`GPU_NOT_GENERATED`]), so a graph of them with
+/// constant inputs has one value the CPU reference computes.
+pub fn constant_nodes() -> Vec<PoolNode> {
+    numeric_nodes()
+        .into_iter()
+        .filter(|n| gpu_not_generated(n.name).is_none())
+        .collect()
+}
+
+/// One input port's source in a random graph: unconnected (its default), a constant, or an
+/// edge from an earlier node (by index modulo how many precede) and one of its outputs (modulo
+/// how many it has).
+#[derive(Debug, Clone)]
+pub enum Source {
+    /// The port's default.
+    Default,
+    /// A constant.
+    Constant(Value),
+    /// An edge from (earlier node, output).
+    Edge(usize, usize),
+}
+
+/// Builds the graph JSON of a random shape: per node, an index into `pool` (modulo its length)
+/// and the sources of its first inputs; node `n{i}` for shape entry `i`, the last node's first
+/// output feeding `BaseColor`. With `constant`, a port whose default is a binding (or an edge
+/// on the first node, which has no earlier node) gets a constant from [`POOL`] instead, so the
+/// whole graph is constant.
+pub fn random_graph(pool: &[PoolNode], shape: &[(usize, Vec<Source>)], constant: bool) -> String {
+    let mut nodes = Vec::new();
+    let mut edges = Vec::new();
+    let mut outputs_of: Vec<&[String]> = Vec::new();
+    for (i, (type_index, sources)) in shape.iter().enumerate() {
+        let Some(node) = pool.get(type_index % pool.len().max(1)) else {
+            break;
+        };
+        let mut constants = Map::new();
+        for (p, ((port, binding), source)) in node
+            .inputs
+            .iter()
+            .zip(sources.iter().chain(std::iter::repeat(&Source::Default)))
+            .enumerate()
+        {
+            let edge_from = match source {
+                Source::Edge(n, o) if i > 0 => {
+                    let from = n % i;
+                    outputs_of
+                        .get(from)
+                        .and_then(|outs| outs.get(o % outs.len().max(1)))
+                        .map(|out| (from, out))
+                }
+                _ => None,
+            };
+            match (source, edge_from) {
+                (_, Some((from, out))) => edges
+                    .push(json!({"from": format!("n{from}.{out}"), "to": format!("n{i}.{port}")})),
+                (Source::Constant(v), _) => {
+                    constants.insert(port.clone(), v.to_json());
+                }
+                _ if constant && *binding => {
+                    let v = POOL[(i * 5 + p * 3) % POOL.len()];
+                    constants.insert(port.clone(), Value::Float(v).to_json());
+                }
+                _ => {}
+            }
+        }
+        nodes.push(json!({"id": format!("n{i}"), "type": node.name, "inputs": constants}));
+        outputs_of.push(&node.outputs);
+    }
+    let last = outputs_of.len().saturating_sub(1);
+    let base_color = outputs_of
+        .last()
+        .and_then(|outs| outs.first())
+        .map(|out| format!("n{last}.{out}"));
+    let doc = json!({
+        "format": 1,
+        "kind": "unlit",
+        "nodes": nodes,
+        "edges": edges,
+        "outputs": {"BaseColor": base_color},
+    });
+    format!("{doc:#}")
 }

@@ -538,7 +538,7 @@ impl Value {
         }
         if from.is_vector() && to.is_vector() {
             let c = self.channels();
-            let w = to.width().unwrap();
+            let w = to.width()?;
             if c.len() == 1 {
                 return Some(Value::splat(to, c[0]));
             }
@@ -679,7 +679,10 @@ impl Value {
                         items.len()
                     ));
                 }
-                let c: Vec<f32> = items.iter().map(|i| i.as_f64().unwrap() as f32).collect();
+                let c: Vec<f32> = items
+                    .iter()
+                    .map(|i| i.as_f64().unwrap_or_default() as f32)
+                    .collect();
                 Ok(Value::vector(&c))
             }
             J::Array(rows) if rows.iter().all(|r| r.is_array()) => {
@@ -688,8 +691,8 @@ impl Value {
                     .iter()
                     .map(|r| {
                         r.as_array()
-                            .unwrap()
-                            .iter()
+                            .into_iter()
+                            .flatten()
                             .map(|x| x.as_f64().map(|x| x as f32))
                             .collect()
                     })

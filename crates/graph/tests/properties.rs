@@ -11,55 +11,10 @@
 use std::collections::HashMap;
 use std::path::PathBuf;
 
-use penumbra_graph::nodes::{library, PortDefault, PortType, Settings};
-use penumbra_graph::{Value, ValueType};
+use penumbra_graph::test_support::{numeric_nodes, random_graph, PoolNode, Source};
+use penumbra_graph::Value;
 use penumbra_shader::ShaderCompiler;
 use proptest::prelude::*;
-use serde_json::json;
-
-/// Node types whose ports, with default settings, are all floats or vectors (no textures,
-/// samplers, matrices or booleans, which only specific sources can feed), and whose unconnected
-/// inputs need nothing.
-fn numeric_nodes() -> Vec<(&'static str, Vec<String>, Vec<String>)> {
-    let numeric = |ty: PortType| match ty {
-        PortType::Dynamic => true,
-        PortType::Fixed(t) => matches!(
-            t,
-            ValueType::Float | ValueType::Vector2 | ValueType::Vector3 | ValueType::Vector4
-        ),
-        _ => false,
-    };
-    let empty = serde_json::Map::new();
-    library()
-        .iter()
-        .filter(|d| {
-            !matches!(
-                d.name,
-                "Property" | "Keyword" | "CustomFunction" | "SubGraph" | "Redirect"
-                // Its mask must fit its input's width: a rule of its own, tested in nodes.rs.
-                | "Swizzle"
-            )
-        })
-        .filter_map(|d| {
-            let spec = (d.build)(&Settings::new(&empty)).ok()?;
-            let ok = spec.inputs.iter().all(|p| {
-                numeric(p.ty)
-                    && !matches!(
-                        p.default,
-                        PortDefault::Required | PortDefault::TextureSampler
-                    )
-            }) && !spec.outputs.is_empty()
-                && spec.outputs.iter().all(|p| numeric(p.ty));
-            ok.then(|| {
-                (
-                    d.name,
-                    spec.inputs.iter().map(|p| p.name.clone()).collect(),
-                    spec.outputs.iter().map(|p| p.name.clone()).collect(),
-                )
-            })
-        })
-        .collect()
-}
 
 /// A constant worth trying: the edges of f32 as well as ordinary values.
 fn scalar() -> impl Strategy<Value = f32> {
@@ -89,15 +44,6 @@ fn constant() -> impl Strategy<Value = Value> {
     })
 }
 
-/// One input port's source: unconnected (its default), a constant, or an edge from an earlier
-/// node (by index modulo how many precede) and one of its outputs.
-#[derive(Debug, Clone)]
-enum Source {
-    Default,
-    Constant(Value),
-    Edge(usize, usize),
-}
-
 fn source() -> impl Strategy<Value = Source> {
     prop_oneof![
         1 => Just(Source::Default),
@@ -109,44 +55,6 @@ fn source() -> impl Strategy<Value = Source> {
 /// (node type index, sources for up to 4 inputs) per node.
 fn graph_shape() -> impl Strategy<Value = Vec<(usize, Vec<Source>)>> {
     prop::collection::vec((any::<usize>(), prop::collection::vec(source(), 4)), 1..8)
-}
-
-fn build(shape: &[(usize, Vec<Source>)]) -> String {
-    let pool = numeric_nodes();
-    let mut nodes = Vec::new();
-    let mut edges = Vec::new();
-    let mut outputs_of: Vec<&[String]> = Vec::new();
-    for (i, (type_index, sources)) in shape.iter().enumerate() {
-        let (name, inputs, outputs) = &pool[type_index % pool.len()];
-        let mut constants = serde_json::Map::new();
-        for (port, source) in inputs.iter().zip(sources) {
-            match source {
-                Source::Default => {}
-                Source::Constant(v) => {
-                    constants.insert(port.clone(), v.to_json());
-                }
-                Source::Edge(_, _) if i == 0 => {}
-                Source::Edge(n, o) => {
-                    let from = n % i;
-                    let out = &outputs_of[from][o % outputs_of[from].len()];
-                    edges.push(
-                        json!({"from": format!("n{from}.{out}"), "to": format!("n{i}.{port}")}),
-                    );
-                }
-            }
-        }
-        nodes.push(json!({"id": format!("n{i}"), "type": name, "inputs": constants}));
-        outputs_of.push(outputs);
-    }
-    let last = shape.len() - 1;
-    let doc = json!({
-        "format": 1,
-        "kind": "unlit",
-        "nodes": nodes,
-        "edges": edges,
-        "outputs": {"BaseColor": format!("n{last}.{}", outputs_of[last][0])},
-    });
-    serde_json::to_string_pretty(&doc).expect("JSON")
 }
 
 /// Compiles the graph and every node's preview, and validates every variant; `Err` says what
@@ -190,7 +98,10 @@ proptest! {
 
     #[test]
     fn random_graphs_compile_to_valid_wgsl(shape in graph_shape()) {
-        let text = build(&shape);
+        thread_local! {
+            static POOL: Vec<PoolNode> = numeric_nodes();
+        }
+        let text = POOL.with(|pool| random_graph(pool, &shape, false));
         thread_local! {
             static COMPILER: std::cell::RefCell<ShaderCompiler> =
                 std::cell::RefCell::new(ShaderCompiler::new().expect("the shader library compiles"));

@@ -198,6 +198,10 @@ fn write_target(image: &TargetImage, dir: &Path, stem: &str) -> Result<Value, Re
         path: dir.join(name).display().to_string(),
         message: e.to_string(),
     };
+    let mismatch = |name: &str| RenderError::Output {
+        path: dir.join(name).display().to_string(),
+        message: "the image's pixels do not match its size".into(),
+    };
     let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
     let bytes: Vec<u8> = if image.is_depth {
         // Reversed Z: larger is nearer. Normalize over the written depths so the image shows
@@ -242,11 +246,11 @@ fn write_target(image: &TargetImage, dir: &Path, stem: &str) -> Result<Value, Re
             .collect()
     };
     image::RgbaImage::from_raw(image.width, image.height, bytes)
-        .expect("size matches")
+        .ok_or_else(|| mismatch(&png_name))?
         .save_with_format(dir.join(&png_name), image::ImageFormat::Png)
         .map_err(|e| fail(e, &png_name))?;
     image::Rgba32FImage::from_raw(image.width, image.height, image.rgba.clone())
-        .expect("size matches")
+        .ok_or_else(|| mismatch(&exr_name))?
         .save_with_format(dir.join(&exr_name), image::ImageFormat::OpenExr)
         .map_err(|e| fail(e, &exr_name))?;
     let mut out = json!({ "png": png_name, "exr": exr_name });
@@ -394,7 +398,7 @@ pub fn capture_frame(
     let write = |name: &str, text: &str| {
         std::fs::write(staging.join(name), text).map_err(|e| out_err(format!("{name}: {e}")))
     };
-    let text = serde_json::to_string_pretty(&events_json).expect("JSON values serialize");
+    let text = format!("{events_json:#}");
     write("events.json", &text)?;
     write("index.html", &crate::capture_page::page(&text))?;
     if dir.exists() {
@@ -447,7 +451,7 @@ fn record(
         let pass_event = events
             .iter()
             .position(|e| matches!(e, Event::Pass(q) if *q == p))
-            .expect("every pass has an event");
+            .ok_or_else(|| RenderError::Invalid(format!("frame pass {p} has no capture event")))?;
         let executed = pass_event <= last_event;
         let pass_draws: Vec<(usize, u32)> = events
             .iter()
@@ -515,7 +519,9 @@ fn record(
                 FramePass::ShadowCascade(i) => vec![(
                     format!("shadow map, cascade {i}"),
                     res.shadow_map()
-                        .expect("shadow passes have a shadow map")
+                        .ok_or_else(|| {
+                            RenderError::Invalid("a shadow pass without a shadow map".into())
+                        })?
                         .clone(),
                     i,
                     json!({ "depth": 0.0 }),

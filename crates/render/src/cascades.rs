@@ -252,6 +252,8 @@ mod tests {
         }
     }
 
+    // The rounded value the expected cascades were computed with.
+    #[allow(clippy::approx_constant)]
     fn light() -> Vec3 {
         Vec3::new(-1.0, -1.41421, -1.0).normalize()
     }

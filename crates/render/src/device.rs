@@ -1,4 +1,7 @@
-//! The headless GPU device: adapter selection honouring `WGPU_BACKEND` and `WGPU_ADAPTER_NAME`.
+//! The headless GPU device: adapter selection honouring `WGPU_BACKEND` and `WGPU_ADAPTER_NAME`,
+//! and the device's failures (loss, out of memory, rejected commands) turned into errors.
+
+use std::sync::{Arc, Mutex, PoisonError};
 
 use crate::error::RenderError;
 
@@ -23,6 +26,51 @@ pub struct GpuContext {
     pub timestamps: bool,
     /// Whether the adapter offers a driver pipeline cache (wgpu's `PipelineCache`).
     pub pipeline_cache: bool,
+    /// What wgpu's callbacks reported, for [`GpuContext::check`].
+    failures: Arc<Failures>,
+}
+
+/// What wgpu reported through the device's callbacks: its loss, which is final, and the first
+/// error no error scope caught (out of memory, validation, internal). wgpu's default handler
+/// panics on such an error; this one keeps it for the next [`GpuContext::check`].
+#[derive(Debug, Default)]
+struct Failures {
+    lost: Mutex<Option<String>>,
+    error: Mutex<Option<RenderError>>,
+}
+
+impl Failures {
+    fn install(device: &wgpu::Device) -> Arc<Failures> {
+        let failures = Arc::new(Failures::default());
+        let on_error = Arc::clone(&failures);
+        device.on_uncaptured_error(Arc::new(move |error: wgpu::Error| {
+            let error = match error {
+                wgpu::Error::OutOfMemory { source } => RenderError::OutOfMemory(source.to_string()),
+                other => RenderError::Gpu(other.to_string()),
+            };
+            // A poisoned lock only means another thread panicked mid-assignment of an Option.
+            let mut slot = on_error
+                .error
+                .lock()
+                .unwrap_or_else(PoisonError::into_inner);
+            // Keep the first: later errors usually follow from it (a resource that failed).
+            slot.get_or_insert(error);
+        }));
+        let on_lost = Arc::clone(&failures);
+        device.set_device_lost_callback(move |reason, message| {
+            let reason = match reason {
+                wgpu::DeviceLostReason::Destroyed => "destroyed",
+                wgpu::DeviceLostReason::Unknown => "lost by the driver",
+            };
+            let mut slot = on_lost.lost.lock().unwrap_or_else(PoisonError::into_inner);
+            slot.get_or_insert(if message.is_empty() {
+                reason.to_string()
+            } else {
+                format!("{reason}: {message}")
+            });
+        });
+        failures
+    }
 }
 
 impl GpuContext {
@@ -105,7 +153,9 @@ impl GpuContext {
             ..Default::default()
         }))
         .map_err(|e| RenderError::Device(format!("{}: {e}", describe(&info))))?;
+        let failures = Failures::install(&device);
         Ok(GpuContext {
+            failures,
             unclipped_depth: required_features.contains(wgpu::Features::DEPTH_CLIP_CONTROL),
             timestamps: required_features.contains(wgpu::Features::TIMESTAMP_QUERY),
             pipeline_cache: required_features.contains(wgpu::Features::PIPELINE_CACHE),
@@ -121,12 +171,75 @@ impl GpuContext {
         describe(&self.info)
     }
 
-    /// Blocks until all submitted work is done.
+    /// Blocks until all submitted work is done, then [checks](GpuContext::check) for failures.
     pub fn wait_idle(&self) -> Result<(), RenderError> {
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
-            .map(|_| ())
-            .map_err(|e| RenderError::Device(format!("waiting for the GPU failed: {e}")))
+            .map_err(|e| RenderError::Device(format!("waiting for the GPU failed: {e}")))?;
+        self.check()
+    }
+
+    /// The device's loss ([`RenderError::DeviceLost`], returned by every check from then on),
+    /// or the first GPU error since the last check ([`RenderError::OutOfMemory`],
+    /// [`RenderError::Gpu`]; taken, so that a long-lived renderer goes on with its next job).
+    /// The renderer checks after building a scene's resources and after each wait, so a frame
+    /// whose resources or commands failed is never read back.
+    pub fn check(&self) -> Result<(), RenderError> {
+        let lost = self
+            .failures
+            .lost
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner);
+        if let Some(message) = lost.as_ref() {
+            return Err(RenderError::DeviceLost(message.clone()));
+        }
+        drop(lost);
+        let mut error = self
+            .failures
+            .error
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner);
+        match error.take() {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+}
+
+/// A GPU failure [`GpuContext::inject_fault`] can cause, to test how renders fail.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GpuFault {
+    /// The device is destroyed: what a driver reset or a removed GPU looks like to wgpu.
+    LoseDevice,
+    /// A texture no GPU has memory for is created: 8192 x 8192 x 256 layers of RGBA32F
+    /// (256 GiB), inside wgpu's default limits, so it fails for memory rather than validation.
+    OutOfMemory,
+}
+
+impl GpuContext {
+    /// Makes the device fail as `fault` says. For tests (the CLI's `PENUMBRA_TEST_GPU_FAULT`,
+    /// docs/reliability.md); the next [`GpuContext::check`] reports it.
+    pub fn inject_fault(&self, fault: GpuFault) {
+        match fault {
+            GpuFault::LoseDevice => self.device.destroy(),
+            GpuFault::OutOfMemory => {
+                // Dropped at once: only the error it raises matters.
+                let _ = self.device.create_texture(&wgpu::TextureDescriptor {
+                    label: Some("injected out-of-memory"),
+                    size: wgpu::Extent3d {
+                        width: 8192,
+                        height: 8192,
+                        depth_or_array_layers: 256,
+                    },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format: wgpu::TextureFormat::Rgba32Float,
+                    usage: wgpu::TextureUsages::TEXTURE_BINDING,
+                    view_formats: &[],
+                });
+            }
+        }
     }
 }
 

@@ -16,6 +16,26 @@ pub enum RenderError {
     /// The device could not be opened or failed.
     #[error("GPU device error: {0}")]
     Device(String),
+    /// The device was lost (a driver reset, a removed GPU, or `Device::destroy`) during work.
+    #[error(
+        "the GPU device was lost ({0}); the render did not finish. The driver may have reset \
+         the GPU (after a frame that ran too long, or a driver fault) or the GPU was removed: \
+         run again, at a smaller --width/--height or with --msaa 1 if it happens again"
+    )]
+    DeviceLost(String),
+    /// The GPU ran out of memory creating a resource or running a frame.
+    #[error(
+        "the GPU ran out of memory ({0}); the render did not finish. Render at a smaller \
+         --width/--height, with --msaa 1, or with smaller shadow maps and textures"
+    )]
+    OutOfMemory(String),
+    /// wgpu rejected a resource or command (a validation or internal error): a renderer bug
+    /// or an input that reached the GPU without being checked.
+    #[error(
+        "the GPU rejected the render's commands: {0}. This is a bug in Penumbra (an input it \
+         should have refused with a message): please report it with the scene or graph"
+    )]
+    Gpu(String),
     /// A scene, mesh or texture failed to load.
     #[error(transparent)]
     Scene(#[from] penumbra_scene::SceneError),

@@ -4,6 +4,19 @@
 //! after another (`passes/`): shadow casters, forward opaque, tonemap; then readback.
 //! docs/renderer.md documents the API and how to add a pass.
 
+// No panics on input-derived data outside tests (docs/reliability.md, "Panics").
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::unreachable,
+        clippy::todo,
+        clippy::unimplemented
+    )
+)]
+
 pub mod capture;
 mod capture_page;
 pub mod cascades;
@@ -25,7 +38,7 @@ pub mod texture;
 pub mod uniforms;
 
 pub use capture::{capture_frame, CaptureOptions, CaptureSummary};
-pub use device::GpuContext;
+pub use device::{GpuContext, GpuFault};
 pub use error::RenderError;
 pub use output::{write_image, OutputImage, OutputKind};
 pub use passes::{FramePass, PassRecording};

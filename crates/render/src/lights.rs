@@ -674,7 +674,7 @@ mod tests {
                 far: 100.0,
             },
         );
-        check(camera.clone(), 1280, 720, 1);
+        check(camera, 1280, 720, 1);
         check(camera, 333, 177, 2);
         // Lights behind and around the camera too.
         let inside = Camera {

@@ -75,6 +75,7 @@ pub fn material_bind_group_layout(
 
 impl GpuMaterial {
     /// Creates the uniform buffer, textures and bind group of a material.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         device: &wgpu::Device,
         queue: &wgpu::Queue,

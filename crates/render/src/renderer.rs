@@ -296,6 +296,7 @@ impl Renderer {
     }
 
     /// The pipelines of one draw (forward, and caster when it casts into a shadowed scene).
+    #[allow(clippy::type_complexity)]
     fn draw_pipelines(
         &mut self,
         res_prepared: &PreparedScene,
@@ -465,6 +466,9 @@ impl Renderer {
         let per_caster = 16 + std::mem::size_of::<crate::uniforms::ObjectUniforms>();
         let inputs_capacity = 8 + MAX_CASCADES
             * (std::mem::size_of::<FrameUniforms>() + 4 + draws.len() * per_caster);
+        // A target or buffer the GPU had no memory for (or a lost device) fails here, before
+        // a frame is drawn into it.
+        self.ctx.check()?;
         Ok(SceneResources {
             options,
             materials,
@@ -796,7 +800,9 @@ impl Renderer {
             ));
         }
         res.prepare_frame(&self.ctx.queue);
-        let profiler = res.profiler.as_ref().expect("created above");
+        let Some(profiler) = res.profiler.as_ref() else {
+            return Err(RenderError::Invalid("the frame profiler is missing".into()));
+        };
         let mut encoder = self
             .ctx
             .device

@@ -221,7 +221,7 @@ range = 1.0
     // Every cluster lists the directional light; some the point light too.
     let counts: Vec<u32> = frame.resources.cluster_light_counts().collect();
     assert!(counts.iter().all(|&c| c >= 1));
-    assert!(counts.iter().any(|&c| c == 2));
+    assert!(counts.contains(&2));
 
     let debug = render_with(&ctx, &scene(lights), SIZE, SIZE, DebugView::LightClusters);
     let pixel = |x: u32, y: u32| {

@@ -441,7 +441,10 @@ fn select_instances<'a>(
     let mut parents: Vec<Option<usize>> = vec![None; nodes.len()];
     for node in &nodes {
         for child in node.children() {
-            parents[child.index()] = Some(node.index());
+            // A child index past the nodes is the gltf crate's to refuse; never a panic here.
+            if let Some(parent) = parents.get_mut(child.index()) {
+                *parent = Some(node.index());
+            }
         }
     }
     let roots: Vec<gltf::Node<'a>> = match document
@@ -767,10 +770,12 @@ fn to_rgba8(image: &gltf::image::Data) -> ImageData {
                 .round() as u8,
         }
     };
-    let pixel_count = image.width as usize * image.height as usize;
+    // Saturating: the size is the file's; only the pixels it has are converted.
+    let pixel_count = (image.width as usize).saturating_mul(image.height as usize);
     let stride = channels * bytes_per_channel;
+    let pixel_count = pixel_count.min(pixels.len() / stride.max(1));
     let mut rgba8 = Vec::with_capacity(pixel_count * 4);
-    for pixel in 0..pixel_count.min(pixels.len() / stride.max(1)) {
+    for pixel in 0..pixel_count {
         let base = pixel * stride;
         let c = |i: usize| channel(base + i * bytes_per_channel);
         rgba8.extend_from_slice(&match channels {

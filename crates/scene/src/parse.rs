@@ -1101,7 +1101,9 @@ impl Parser<'_> {
                 })
             }
             Value::Table(table) if table.len() == 1 => {
-                let (name, parameters) = table.iter().next().expect("one entry");
+                let Some((name, parameters)) = table.iter().next() else {
+                    return Err(unknown("a mesh table names one built-in mesh"));
+                };
                 let Some(builtin) = BuiltinMesh::from_name(name) else {
                     return Err(unknown(&format!(
                         "`{name}` is not a mesh this renderer knows"

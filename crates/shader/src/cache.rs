@@ -219,7 +219,9 @@ pub(crate) fn hash128(bytes: &[u8]) -> u128 {
     let mut b: u64 = 0x1319_8a2e_0370_7344;
     let mut chunks = bytes.chunks_exact(8);
     for chunk in &mut chunks {
-        let w = u64::from_le_bytes(chunk.try_into().expect("8 bytes"));
+        let mut word = [0u8; 8];
+        word.copy_from_slice(chunk);
+        let w = u64::from_le_bytes(word);
         a = (a ^ w).wrapping_mul(P1).rotate_left(29);
         b = (b ^ w.rotate_left(17)).wrapping_mul(P2).rotate_left(31) ^ a;
     }
@@ -367,7 +369,9 @@ fn decode(bytes: &[u8], key: &str) -> Option<Payload> {
 static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 
 fn write_atomically(path: &Path, bytes: &[u8]) -> io::Result<()> {
-    let dir = path.parent().expect("entries live in a folder");
+    let dir = path
+        .parent()
+        .ok_or_else(|| io::Error::other("a cache entry's path has no folder"))?;
     fs::create_dir_all(dir)?;
     // Unique per process and per write, so concurrent writers never share a temporary file.
     let temp = dir.join(format!(

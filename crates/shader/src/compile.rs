@@ -176,13 +176,16 @@ impl ShaderCompiler {
     }
 
     fn composer(&mut self) -> Result<&mut Composer, ShaderError> {
-        if self.composer.is_none() {
-            let start = Instant::now();
-            let composer = library_composer(&self.decorations)?;
-            self.cache.stats.library_setup_time += start.elapsed();
-            self.composer = Some(composer);
-        }
-        Ok(self.composer.as_mut().expect("just built"))
+        let composer = match self.composer.take() {
+            Some(composer) => composer,
+            None => {
+                let start = Instant::now();
+                let composer = library_composer(&self.decorations)?;
+                self.cache.stats.library_setup_time += start.elapsed();
+                composer
+            }
+        };
+        Ok(self.composer.insert(composer))
     }
 
     /// Compiles one variant of `pass`: the material declarations (`MaterialLayout::wgsl`) and the
@@ -249,9 +252,8 @@ impl ShaderCompiler {
         }
 
         self.check_imports(pass, &pass_file, &keywords)?;
-        self.composer()?;
+        let composer = self.composer()?;
         let start = Instant::now();
-        let composer = self.composer.as_mut().expect("built above");
         let result = catch_unwind(AssertUnwindSafe(|| {
             composer
                 .make_naga_module(NagaModuleDescriptor {
@@ -273,8 +275,11 @@ impl ShaderCompiler {
                     pass_lines,
                     composed: &composed,
                 };
+                // Built by `self.composer()` above.
+                #[allow(clippy::expect_used)]
+                let composer = self.composer.as_ref().expect("built above");
                 return Err(wgsl_error(
-                    self.composer.as_ref().expect("built above"),
+                    composer,
                     &self.decorations,
                     &e,
                     Some(&top),

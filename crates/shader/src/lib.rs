@@ -6,6 +6,18 @@
 //! to wgpu.
 
 #![warn(missing_docs)]
+// No panics on input-derived data outside tests (docs/reliability.md, "Panics").
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::unreachable,
+        clippy::todo,
+        clippy::unimplemented
+    )
+)]
 
 pub mod asset;
 pub mod cache;

@@ -151,9 +151,11 @@ impl PreparedScene {
                 if let Some(MaterialValue::Texture(TextureSource::File(path))) =
                     material.value(&property.reference)
                 {
-                    if !self.images.contains_key(&path) {
-                        let image = ImageData::load(&path)?;
-                        self.images.insert(path, Arc::new(image));
+                    if let std::collections::btree_map::Entry::Vacant(slot) =
+                        self.images.entry(path)
+                    {
+                        let image = ImageData::load(slot.key())?;
+                        slot.insert(Arc::new(image));
                     }
                 }
             }

@@ -807,10 +807,9 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
                 .as_ref()
                 .and_then(|id| self.nodes_by_id.get(id))
                 .map(|i| &self.g.nodes[*i]);
-            match active.map(|n| n.class.as_str()) {
-                Some("PBRMasterNode") => {
+            match active.map(|n| (n, n.class.as_str())) {
+                Some((n, "PBRMasterNode")) => {
                     self.kind = GraphKind::Lit;
-                    let n = active.unwrap();
                     let mut notes = vec!["Penumbra's Lit is Blinn-Phong (Unity's Simple Lit), not URP's PBR Lit: lighting differs unless, like the cel shader, the graph lights itself through Emission".to_string()];
                     if n.int("m_Model") == Some(0) {
                         notes.push("the Specular workflow maps its Specular slot".into());
@@ -840,9 +839,8 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
                     // SG 7 clips when the threshold is connected or above zero.
                     set(&mut settings, "alpha_clip", Value::Bool(clip));
                 }
-                Some("UnlitMasterNode") => {
+                Some((n, "UnlitMasterNode")) => {
                     self.kind = GraphKind::Unlit;
-                    let n = active.unwrap();
                     master.push(entry("Unlit master", "unlit", Outcome::Imported, vec![]));
                     if n.int("m_SurfaceType").unwrap_or(0) != 0 {
                         master.push(entry(
@@ -873,7 +871,7 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
                     Outcome::Unsupported,
                     vec![format!(
                         "master node {} is not supported; imported as an Unlit graph",
-                        other.unwrap_or("(none)")
+                        other.map_or("(none)", |(_, class)| class)
                     )],
                 )),
             }
@@ -916,7 +914,7 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
                         "UniversalLitSubTarget" => {
                             self.kind = GraphKind::Lit;
                             let mut notes = vec!["Penumbra's Lit is Blinn-Phong (Unity's Simple Lit), not URP's PBR Lit: lighting differs unless, like the cel shader, the graph lights itself through Emission".to_string()];
-                            let s = t.get("(subtarget)").unwrap();
+                            let s = t.get("(subtarget)").unwrap_or(&Value::Null);
                             if s.get("m_ClearCoat").and_then(Value::as_bool) == Some(true) {
                                 notes.push("Clear Coat is not supported".into());
                             }
@@ -1373,7 +1371,10 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
                     continue;
                 }
             };
-            let ty = ty.unwrap();
+            // Every arm above that has no type continues the loop.
+            let Some(ty) = ty else {
+                continue;
+            };
             if sub {
                 let pv = if ty.is_handle() {
                     None

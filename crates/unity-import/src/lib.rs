@@ -20,6 +20,18 @@
 //! imported. Everything runs on the CPU; nothing is written until [`write_files`].
 
 #![warn(missing_docs)]
+// No panics on input-derived data outside tests (docs/reliability.md, "Panics").
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::unreachable,
+        clippy::todo,
+        clippy::unimplemented
+    )
+)]
 
 pub mod convert;
 pub mod error;

@@ -189,7 +189,10 @@ impl Report {
 
     /// The report as JSON.
     pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self).expect("the report serializes") + "\n"
+        // Plain structs of strings, numbers and lists: serializing cannot fail.
+        #[allow(clippy::expect_used)]
+        let text = serde_json::to_string_pretty(self).expect("the report serializes");
+        text + "\n"
     }
 
     /// The report as text for the terminal.

@@ -557,7 +557,13 @@ fn read_multi(
         };
         by_id.insert(id.to_string(), (*offset, o));
     }
-    let root = objects[0].1.as_object().expect("checked by parse");
+    let Some(root) = objects.first().and_then(|(_, o)| o.as_object()) else {
+        return Err(ImportError::new(
+            path,
+            None,
+            "the file has no graph object; the file is damaged".to_string(),
+        ));
+    };
     let lookup = |id: &str, what: &str| -> Result<&Map<String, Value>, ImportError> {
         by_id.get(id).map(|(_, o)| *o).ok_or_else(|| {
             ImportError::new(
