@@ -661,6 +661,9 @@ fn geometry_and_scene_input_nodes_match_the_preview_scene() {
         let n = SIZE as f32;
         [(x as f32 + 0.5) / n - 0.5, 0.5 - (y as f32 + 0.5) / n, 0.0]
     }
+    fn uv(i: u32) -> f32 {
+        (i as f32 + 0.5) / SIZE as f32
+    }
     let light = glam::Vec3::new(0.4, 0.6, 0.7).normalize();
     type Expect = Box<dyn Fn(u32, u32) -> [f32; 4]>;
     let v3 = |v: [f32; 3]| [v[0], v[1], v[2], 1.0];
@@ -762,6 +765,126 @@ fn geometry_and_scene_input_nodes_match_the_preview_scene() {
             json!({"id": "n", "type": "MainLight"}),
             Some("ShadowAttenuation"),
             Box::new(move |_, _| [1.0; 4]),
+        ),
+        // A built-in mesh has no colours (white) and no UV1-UV3 (they copy UV0).
+        (
+            json!({"id": "n", "type": "VertexColor"}),
+            None,
+            Box::new(move |_, _| [1.0; 4]),
+        ),
+        (
+            json!({"id": "n", "type": "UV", "channel": "UV2"}),
+            None,
+            Box::new(move |x, y| [uv(x), uv(y), 0.0, 0.0]),
+        ),
+        (
+            json!({"id": "n", "type": "TilingAndOffset", "uv_channel": "UV3", "inputs": {"Offset": [1.0, 2.0]}}),
+            None,
+            Box::new(move |x, y| [uv(x) + 1.0, uv(y) + 2.0, 0.0, 1.0]),
+        ),
+        // Each of the quad's triangles starts at vertex 0, its provoking vertex.
+        (
+            json!({"id": "n", "type": "VertexID"}),
+            None,
+            Box::new(move |_, _| [0.0, 0.0, 0.0, 1.0]),
+        ),
+        // Drawn alone: index 0 within its draw (not its slot in the object buffer).
+        (
+            json!({"id": "n", "type": "InstanceID"}),
+            None,
+            Box::new(move |_, _| [0.0, 0.0, 0.0, 1.0]),
+        ),
+        // Orthographic: towards the camera is its +Z axis in every space here.
+        (
+            json!({"id": "n", "type": "ViewVector", "space": "world"}),
+            None,
+            Box::new(move |_, _| v3([0.0, 0.0, 1.0])),
+        ),
+        (
+            json!({"id": "n", "type": "ViewVector", "space": "tangent"}),
+            None,
+            Box::new(move |_, _| v3([0.0, 0.0, 1.0])),
+        ),
+        // Unity's pixel coordinates: y counts up from the bottom row.
+        (
+            json!({"id": "n", "type": "ScreenPosition", "mode": "pixel"}),
+            None,
+            Box::new(move |x, y| [x as f32 + 0.5, SIZE as f32 - (y as f32 + 0.5), 0.0, 0.0]),
+        ),
+        (
+            json!({"id": "n", "type": "Camera"}),
+            Some("Position"),
+            Box::new(move |_, _| v3([0.0, 0.0, 3.0])),
+        ),
+        (
+            json!({"id": "n", "type": "Camera"}),
+            Some("Direction"),
+            Box::new(move |_, _| v3([0.0, 0.0, -1.0])),
+        ),
+        (
+            json!({"id": "n", "type": "Camera"}),
+            Some("Orthographic"),
+            Box::new(move |_, _| [1.0; 4]),
+        ),
+        (
+            json!({"id": "n", "type": "Camera"}),
+            Some("NearPlane"),
+            Box::new(move |_, _| [0.1, 0.1, 0.1, 1.0]),
+        ),
+        (
+            json!({"id": "n", "type": "Camera"}),
+            Some("FarPlane"),
+            Box::new(move |_, _| [10.0, 10.0, 10.0, 1.0]),
+        ),
+        (
+            json!({"id": "n", "type": "Camera"}),
+            Some("ZBufferSign"),
+            Box::new(move |_, _| [-1.0, -1.0, -1.0, 1.0]),
+        ),
+        (
+            json!({"id": "n", "type": "Camera"}),
+            Some("Width"),
+            Box::new(move |_, _| [0.5, 0.5, 0.5, 1.0]),
+        ),
+        (
+            json!({"id": "n", "type": "Camera"}),
+            Some("Height"),
+            Box::new(move |_, _| [0.5, 0.5, 0.5, 1.0]),
+        ),
+        (
+            json!({"id": "n", "type": "Screen"}),
+            Some("Width"),
+            Box::new(move |_, _| [SIZE as f32, SIZE as f32, SIZE as f32, 1.0]),
+        ),
+        (
+            json!({"id": "n", "type": "Screen"}),
+            Some("Height"),
+            Box::new(move |_, _| [SIZE as f32, SIZE as f32, SIZE as f32, 1.0]),
+        ),
+        (
+            json!({"id": "n", "type": "Object"}),
+            Some("Position"),
+            Box::new(move |_, _| v3([0.0; 3])),
+        ),
+        (
+            json!({"id": "n", "type": "Object"}),
+            Some("Scale"),
+            Box::new(move |_, _| v3([1.0; 3])),
+        ),
+        (
+            json!({"id": "n", "type": "Object"}),
+            Some("WorldBoundsMin"),
+            Box::new(move |_, _| v3([-0.5, -0.5, 0.0])),
+        ),
+        (
+            json!({"id": "n", "type": "Object"}),
+            Some("WorldBoundsMax"),
+            Box::new(move |_, _| v3([0.5, 0.5, 0.0])),
+        ),
+        (
+            json!({"id": "n", "type": "Object"}),
+            Some("BoundsSize"),
+            Box::new(move |_, _| v3([1.0, 1.0, 0.0])),
         ),
     ];
     let mut checked = 0;
@@ -1094,4 +1217,45 @@ fn normal_from_height_tilts_by_the_height_gradient_on_the_quad() {
             && (got[2] - z).abs() <= 1e-4,
         "tv: got {got:?}"
     );
+}
+
+/// The vertex-colour example (examples/scenes/vertex_color.scene.toml): a glTF's COLOR_0 and
+/// TEXCOORD_1 reach the graph through Vertex Color and a UV1-bound Tiling And Offset. Each quad
+/// has one colour and one UV1 on all its corners, so its pixels hold them exactly: the left
+/// (1, 0, 0) x 1, the right (0.2, 0.6, 1) x 0.5.
+#[test]
+fn vertex_color_example_shows_the_gltf_colours() {
+    let ctx = gpu();
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenes/vertex_color.scene.toml");
+    let scene = penumbra_scene::Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let prepared = penumbra_assets::prepare(scene).unwrap_or_else(|e| panic!("{e}"));
+    let options = penumbra_render::RenderOptions::from_scene(&prepared.scene, OutputKind::Exr);
+    let (width, height) = (options.width, options.height);
+    assert_eq!((width, height), (64, 32));
+    let mut renderer = penumbra_render::Renderer::new(ctx);
+    let mut res = renderer
+        .prepare(prepared, options)
+        .unwrap_or_else(|e| panic!("{e}"));
+    renderer.render(&mut res);
+    let rgba = match renderer.read_output(&res).unwrap() {
+        OutputImage::Float { rgba, .. } => rgba,
+        OutputImage::Srgb8 { .. } => panic!("EXR output is float"),
+    };
+    let at = |x: u32, y: u32| {
+        let i = ((y * width + x) * 4) as usize;
+        [rgba[i], rgba[i + 1], rgba[i + 2]]
+    };
+    for (x, y, want) in [
+        (4, 4, [1.0, 0.0, 0.0]),
+        (20, 28, [1.0, 0.0, 0.0]),
+        (40, 4, [0.1, 0.3, 0.5]),
+        (60, 16, [0.1, 0.3, 0.5]),
+    ] {
+        let got = at(x, y);
+        assert!(
+            (0..3).all(|c| (got[c] - want[c]).abs() <= 1e-6),
+            "pixel ({x}, {y}): got {got:?}, want {want:?}"
+        );
+    }
 }

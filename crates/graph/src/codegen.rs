@@ -24,6 +24,9 @@ use crate::types::{convert_expr, Value, ValueType};
 pub(crate) fn binding_field(b: Binding) -> Field {
     match b {
         Binding::Uv0 => Field::Uv0,
+        Binding::Uv1 => Field::Uv1,
+        Binding::Uv2 => Field::Uv2,
+        Binding::Uv3 => Field::Uv3,
         Binding::PositionOS => Field::PositionOS,
         Binding::NormalOS => Field::NormalOS,
         Binding::TangentOS => Field::TangentOS,
@@ -36,7 +39,9 @@ pub(crate) fn binding_field(b: Binding) -> Field {
 
 fn binding_expr(b: Binding) -> String {
     match b {
-        Binding::Uv0 => "IN.uv0.xy".to_string(),
+        Binding::Uv0 | Binding::Uv1 | Binding::Uv2 | Binding::Uv3 => {
+            format!("IN.{}.xy", binding_field(b).member())
+        }
         Binding::ScreenPosition => {
             "vec4<f32>(IN.screen_position.xy / IN.screen_position.w, 0.0, 0.0)".to_string()
         }
@@ -106,6 +111,11 @@ enum Interp {
     TangentWS,
     Uv,
     ScreenPosition,
+    Uv1,
+    Uv2,
+    Uv3,
+    Color,
+    VertexId,
 }
 
 impl Interp {
@@ -116,12 +126,19 @@ impl Interp {
             Interp::TangentWS => "tangent_ws",
             Interp::Uv => "uv",
             Interp::ScreenPosition => "screen_position",
+            Interp::Uv1 => "uv1",
+            Interp::Uv2 => "uv2",
+            Interp::Uv3 => "uv3",
+            Interp::Color => "color",
+            Interp::VertexId => "vertex_id",
         }
     }
     fn ty(self) -> &'static str {
         match self {
             Interp::PositionWS | Interp::NormalWS => "vec3<f32>",
-            Interp::Uv => "vec2<f32>",
+            Interp::Uv | Interp::Uv1 | Interp::Uv2 | Interp::Uv3 => "vec2<f32>",
+            // An index is not interpolated: the fragment gets its triangle's provoking vertex.
+            Interp::VertexId => "f32",
             _ => "vec4<f32>",
         }
     }
@@ -133,6 +150,11 @@ impl Interp {
             Interp::TangentWS => "output.tangent_ws = vec4<f32>(transforms::object_to_world_direction(tangent_os.xyz), tangent_os.w * transforms::odd_negative_scale());",
             Interp::Uv => "output.uv = input.uv;",
             Interp::ScreenPosition => "output.screen_position = sg_screen_position(output.position_cs);",
+            Interp::Uv1 => "output.uv1 = extra.uv1_xy;",
+            Interp::Uv2 => "output.uv2 = extra.uv2_xy;",
+            Interp::Uv3 => "output.uv3 = extra.uv3_xy;",
+            Interp::Color => "output.color = extra.color;",
+            Interp::VertexId => "output.vertex_id = f32(input.vertex_id);",
         }
     }
 }
@@ -166,6 +188,11 @@ fn field_interps(f: Field) -> &'static [Interp] {
         Field::TangentWS | Field::BitangentWS => &[Interp::TangentWS],
         Field::Uv0 => &[Interp::Uv],
         Field::ScreenPosition => &[Interp::ScreenPosition],
+        Field::Uv1 => &[Interp::Uv1],
+        Field::Uv2 => &[Interp::Uv2],
+        Field::Uv3 => &[Interp::Uv3],
+        Field::VertexColor => &[Interp::Color],
+        Field::VertexId => &[Interp::VertexId],
         _ => &[],
     }
 }
@@ -206,6 +233,16 @@ fn field_expr(f: Field, stage: Stage, two_sided: bool) -> &'static str {
         // Fragment-only node; the vertex stage never asks for it.
         FrontFace if v => "true",
         FrontFace => "front_facing",
+        Uv1 if v => "vec4<f32>(extra.uv1_xy, 0.0, 0.0)",
+        Uv2 if v => "vec4<f32>(extra.uv2_xy, 0.0, 0.0)",
+        Uv3 if v => "vec4<f32>(extra.uv3_xy, 0.0, 0.0)",
+        Uv1 => "vec4<f32>(input.uv1, 0.0, 0.0)",
+        Uv2 => "vec4<f32>(input.uv2, 0.0, 0.0)",
+        Uv3 => "vec4<f32>(input.uv3, 0.0, 0.0)",
+        VertexColor if v => "extra.color",
+        VertexColor => "input.color",
+        VertexId if v => "f32(input.vertex_id)",
+        VertexId => "input.vertex_id",
     }
 }
 
@@ -993,7 +1030,17 @@ pub(crate) fn generate_pass(
     src.push('\n');
     src.push_str("// Vertex to fragment: only what the fragment stage's nodes need.\nstruct Varyings {\n    @builtin(position) position_cs: vec4<f32>,\n");
     for (loc, i) in interps.iter().enumerate() {
-        let _ = writeln!(src, "    @location({loc}) {}: {},", i.member(), i.ty());
+        let flat = if *i == Interp::VertexId {
+            "@interpolate(flat) "
+        } else {
+            ""
+        };
+        let _ = writeln!(
+            src,
+            "    @location({loc}) {flat}{}: {},",
+            i.member(),
+            i.ty()
+        );
     }
     // The instance, so the fragment stage reads the same object values (URP's
     // UNITY_TRANSFER_INSTANCE_ID).
@@ -1044,7 +1091,20 @@ pub(crate) fn generate_pass(
 
     // Entry points.
     let mut entries = String::new();
-    entries.push_str("@vertex\nfn vertex(input: globals::Attributes) -> Varyings {\n    globals::setup_instance_id(input.instance_id);\n");
+    // The second vertex stream (colour, UV1-UV3) is a parameter only where a field reads it.
+    let extra = if vertex_order
+        .iter()
+        .chain(&fragment_order)
+        .any(|f| f.extra_stream())
+    {
+        ", extra: globals::ExtraAttributes"
+    } else {
+        ""
+    };
+    let _ = writeln!(
+        entries,
+        "@vertex\nfn vertex(input: globals::Attributes{extra}) -> Varyings {{\n    globals::setup_instance_id(input.instance_id);"
+    );
     if !vertex_slots.is_empty() {
         entries.push_str("    var IN: GraphInputs;\n");
         for f in &vertex_order {

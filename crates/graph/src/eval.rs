@@ -23,6 +23,20 @@ pub struct EvalContext {
     pub tangent_os: Vec4,
     /// UV0.
     pub uv: Vec2,
+    /// UV1, UV2, UV3 (copies of UV0 on a mesh without them).
+    pub extra_uvs: [Vec2; 3],
+    /// Vertex colour (white on a mesh without colours).
+    pub vertex_color: Vec4,
+    /// The vertex's index in its mesh.
+    pub vertex_id: u32,
+    /// The instance's index within its instanced draw (Shader Graph's Instance ID).
+    pub instance_id: u32,
+    /// Object-space bounds of the mesh (min, max).
+    pub bounds_os: (Vec3, Vec3),
+    /// Near and far plane distances (far is infinite for the default infinite projection).
+    pub near_far: (f32, f32),
+    /// An orthographic camera's half width and half height; `None` for a perspective camera.
+    pub orthographic: Option<Vec2>,
     /// Object to world.
     pub object_to_world: Mat4,
     /// World to view (the camera looks down -Z).
@@ -61,6 +75,14 @@ impl Default for EvalContext {
             normal_os: Vec3::new(0.0, 0.0, 1.0),
             tangent_os: Vec4::new(1.0, 0.0, 0.0, 1.0),
             uv: Vec2::new(0.5, 0.5),
+            extra_uvs: [Vec2::new(0.5, 0.5); 3],
+            vertex_color: Vec4::ONE,
+            vertex_id: 0,
+            instance_id: 0,
+            // The unit sphere's bounds.
+            bounds_os: (Vec3::splat(-1.0), Vec3::splat(1.0)),
+            near_far: (0.1, f32::INFINITY),
+            orthographic: None,
             object_to_world: Mat4::IDENTITY,
             view: Mat4::look_at_rh(camera_position, Vec3::ZERO, Vec3::Y),
             projection: Mat4::perspective_infinite_reverse_rh(1.0, 1.0, 0.1),
@@ -138,6 +160,31 @@ impl EvalContext {
         let c = self.projection * self.view * self.position_ws().extend(1.0);
         Vec4::new(0.5 * (c.x + c.w), 0.5 * (c.w - c.y), c.z, c.w)
     }
+    /// The camera's forward direction (its -Z axis) in world space.
+    pub fn camera_direction(&self) -> Vec3 {
+        // Row 2 of the view rotation is the camera's +Z axis.
+        let v = mat3(self.view).transpose();
+        -v.z_axis.normalize()
+    }
+    /// Shader Graph's View Vector in world space (URP's GetWorldSpaceViewDir): towards the
+    /// camera, unnormalized; for an orthographic camera its backward axis.
+    pub fn view_vector_ws(&self) -> Vec3 {
+        if self.orthographic.is_some() {
+            -self.camera_direction()
+        } else {
+            self.camera_position - self.position_ws()
+        }
+    }
+    /// World-space bounds of the transformed mesh (min, max).
+    pub fn world_bounds(&self) -> (Vec3, Vec3) {
+        let m = self.object_to_world;
+        let center = m.transform_point3((self.bounds_os.0 + self.bounds_os.1) * 0.5);
+        let half = (self.bounds_os.1 - self.bounds_os.0) * 0.5;
+        let extent = (m.x_axis.truncate() * half.x).abs()
+            + (m.y_axis.truncate() * half.y).abs()
+            + (m.z_axis.truncate() * half.z).abs();
+        (center - extent, center + extent)
+    }
     /// A port binding's value, as the compiled shader computes it.
     pub fn binding(&self, b: crate::nodes::Binding) -> Value {
         match b {
@@ -174,6 +221,16 @@ impl EvalContext {
             ScreenPosition => Value::Vector4(self.screen_position().to_array()),
             // The context's point faces the camera.
             FrontFace => Value::Boolean(true),
+            Uv1 | Uv2 | Uv3 => {
+                let uv = self.extra_uvs[match field {
+                    Uv1 => 0,
+                    Uv2 => 1,
+                    _ => 2,
+                }];
+                Value::Vector4([uv.x, uv.y, 0.0, 0.0])
+            }
+            VertexColor => Value::Vector4(self.vertex_color.to_array()),
+            VertexId => Value::Float(self.vertex_id as f32),
         }
     }
 }

@@ -1762,7 +1762,13 @@ fn build_node(
         return None;
     };
     for key in raw.settings.keys() {
-        if !def.settings.contains(&key.as_str()) {
+        // `uv_channel` belongs to every node with a UV-bound port; checked once it is built.
+        let uv_setting = key == UV_CHANNEL_SETTING
+            && !matches!(
+                def.name,
+                "Property" | "Keyword" | "CustomFunction" | "SubGraph"
+            );
+        if !def.settings.contains(&key.as_str()) && !uv_setting {
             errors.push(err(
                 ErrorKind::Invalid,
                 Some(key),
@@ -1964,7 +1970,7 @@ fn build_node(
             }
             Some(function.node_spec())
         }
-        _ => match (def.build)(&settings) {
+        _ => match (def.build)(&settings).and_then(|spec| uv_channel(spec, def.name, &settings)) {
             Ok(spec) => Some(spec),
             Err(m) => {
                 errors.push(err(ErrorKind::Invalid, None, m));
@@ -1972,6 +1978,36 @@ fn build_node(
             }
         },
     }
+}
+
+/// The setting that picks the UV set of a node's UV-bound ports (Unity's UV channel dropdown
+/// on an unconnected UV port).
+pub const UV_CHANNEL_SETTING: &str = "uv_channel";
+
+/// Applies a node's `uv_channel` setting to its UV0-bound ports.
+fn uv_channel(mut spec: NodeSpec, node: &str, settings: &Settings<'_>) -> Result<NodeSpec, String> {
+    if settings.get(UV_CHANNEL_SETTING).is_none() {
+        return Ok(spec);
+    }
+    let bound: Vec<usize> = (0..spec.inputs.len())
+        .filter(|&i| spec.inputs[i].default == PortDefault::Binding(Binding::Uv0))
+        .collect();
+    if bound.is_empty() {
+        return Err(format!(
+            "`{node}` nodes have no UV port, so no setting `{UV_CHANNEL_SETTING}`; remove it"
+        ));
+    }
+    let channel = settings.choice(UV_CHANNEL_SETTING, crate::nodes::UV_CHANNELS, "UV0")?;
+    let binding = match channel {
+        "UV1" => Binding::Uv1,
+        "UV2" => Binding::Uv2,
+        "UV3" => Binding::Uv3,
+        _ => Binding::Uv0,
+    };
+    for i in bound {
+        spec.inputs[i].default = PortDefault::Binding(binding);
+    }
+    Ok(spec)
 }
 
 impl ResolvedGraph {

@@ -185,6 +185,16 @@ pub const GPU_NOT_GENERATED: &[(&str, &str)] = &[
     ("SamplerState", "a sampler has no preview colour"),
     ("UV", "mesh value: checked per pixel on the preview quad"),
     (
+        "VertexColor",
+        "mesh value: white on the preview quad; the vertex-colour example checks a glTF's",
+    ),
+    ("VertexID", "mesh value: checked on the preview quad"),
+    ("InstanceID", "draw value: checked on the preview quad"),
+    ("ViewVector", "camera: checked against the preview scene"),
+    ("Camera", "camera: checked against the preview scene"),
+    ("Object", "object: checked against the preview scene"),
+    ("Screen", "frame value: checked against the preview scene"),
+    (
         "SampleTexture2D",
         "samples a texture: the white default is checked",
     ),

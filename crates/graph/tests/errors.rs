@@ -485,3 +485,34 @@ fn test_compiler() -> penumbra_shader::ShaderCompiler {
         std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("variant-cache"),
     ))
 }
+
+#[test]
+fn uv_channel_7_is_refused_naming_the_node() {
+    // The UV node's own setting and the `uv_channel` of a node with a UV port.
+    for (node, key) in [
+        (r#"{"id": "uv", "type": "UV", "channel": "UV7"}"#, "channel"),
+        (
+            r#"{"id": "uv", "type": "TilingAndOffset", "uv_channel": "UV7"}"#,
+            "uv_channel",
+        ),
+    ] {
+        let e = errors(&graph(node, "", r#""BaseColor": "uv.Out""#));
+        let err = one(&e, ErrorKind::Invalid);
+        assert_eq!(err.node.as_deref(), Some("uv"), "{err}");
+        let text = err.to_string();
+        assert!(text.contains("uv"), "{text}");
+        assert!(
+            err.message.contains(&format!("`{key}` is `UV7`")) && err.message.contains("`UV3`"),
+            "{err}"
+        );
+    }
+    // A node without a UV port has no `uv_channel`.
+    let e = errors(&graph(
+        r#"{"id": "add", "type": "Add", "uv_channel": "UV1"}"#,
+        "",
+        r#""BaseColor": "add.Out""#,
+    ));
+    let err = one(&e, ErrorKind::Invalid);
+    assert_eq!(err.node.as_deref(), Some("add"), "{err}");
+    assert!(err.message.contains("no UV port"), "{err}");
+}

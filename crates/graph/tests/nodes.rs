@@ -893,6 +893,121 @@ fn utility_and_input_references() {
     assert!(e.contains("no CPU reference"), "{e}");
 }
 
+/// The mesh, camera and object input nodes' CPU references: the default context's point
+/// (0, 0, 1) seen by a perspective camera at (0, 0, 3) looking down -Z, then a moved, rotated
+/// and scaled object and an orthographic camera.
+#[test]
+fn mesh_camera_and_object_references() {
+    let at = |ty: &str, settings: J, port: &str, ctx: &EvalContext| {
+        single_node_graph(ty, obj(settings), &[])
+            .unwrap_or_else(|e| panic!("{ty}: {e}"))
+            .evaluate("node", port, ctx)
+            .unwrap_or_else(|e| panic!("{ty}: {e}"))
+    };
+    let ctx = EvalContext::default();
+    let none = json!({});
+    // View Vector is not normalized: the point is 2 m from the camera. The view rotation and
+    // the object transform are identities, and T, B, N are +X, +Y, +Z at the default point.
+    for space in ["world", "view", "object", "tangent"] {
+        expect(
+            at("ViewVector", json!({"space": space}), "Out", &ctx),
+            v3(0.0, 0.0, 2.0),
+        );
+    }
+    expect(
+        at("Camera", none.clone(), "Position", &ctx),
+        v3(0.0, 0.0, 3.0),
+    );
+    expect(
+        at("Camera", none.clone(), "Direction", &ctx),
+        v3(0.0, 0.0, -1.0),
+    );
+    expect(at("Camera", none.clone(), "Orthographic", &ctx), f(0.0));
+    expect(at("Camera", none.clone(), "NearPlane", &ctx), f(0.1));
+    expect(at("Camera", none.clone(), "ZBufferSign", &ctx), f(-1.0));
+    expect(at("Camera", none.clone(), "Width", &ctx), f(0.0));
+    expect(at("Screen", none.clone(), "Width", &ctx), f(256.0));
+    expect(at("Screen", none.clone(), "Height", &ctx), f(256.0));
+    expect(
+        at("VertexColor", none.clone(), "Out", &ctx),
+        Value::Vector4([1.0; 4]),
+    );
+    expect(at("VertexID", none.clone(), "Out", &ctx), f(0.0));
+    expect(at("InstanceID", none.clone(), "Out", &ctx), f(0.0));
+    // Pixel mode: the default point is the target's centre, (128, 128) with y up.
+    expect(
+        at("ScreenPosition", json!({"mode": "pixel"}), "Out", &ctx),
+        Value::Vector4([128.0, 128.0, 0.0, 0.0]),
+    );
+
+    // An object moved to (1, 2, 3), turned 90 degrees about +Z and scaled (2, 3, 4): its unit
+    // cube bounds (-1..1) span x in [1 - 3, 1 + 3] (the scaled y axis now lies along x).
+    let transform = glam::Mat4::from_scale_rotation_translation(
+        glam::Vec3::new(2.0, 3.0, 4.0),
+        glam::Quat::from_rotation_z(std::f32::consts::FRAC_PI_2),
+        glam::Vec3::new(1.0, 2.0, 3.0),
+    );
+    let moved = EvalContext {
+        object_to_world: transform,
+        extra_uvs: [glam::Vec2::new(0.25, 0.75); 3],
+        vertex_color: glam::Vec4::new(0.1, 0.2, 0.3, 0.4),
+        vertex_id: 7,
+        instance_id: 3,
+        orthographic: Some(glam::Vec2::new(2.0, 1.0)),
+        near_far: (0.5, 20.0),
+        ..EvalContext::default()
+    };
+    expect(
+        at("Object", none.clone(), "Position", &moved),
+        v3(1.0, 2.0, 3.0),
+    );
+    expect(
+        at("Object", none.clone(), "Scale", &moved),
+        v3(2.0, 3.0, 4.0),
+    );
+    expect(
+        at("Object", none.clone(), "WorldBoundsMin", &moved),
+        v3(-2.0, 0.0, -1.0),
+    );
+    expect(
+        at("Object", none.clone(), "WorldBoundsMax", &moved),
+        v3(4.0, 4.0, 7.0),
+    );
+    expect(
+        at("Object", none.clone(), "BoundsSize", &moved),
+        v3(6.0, 4.0, 8.0),
+    );
+    expect(at("Camera", none.clone(), "Orthographic", &moved), f(1.0));
+    expect(at("Camera", none.clone(), "FarPlane", &moved), f(20.0));
+    expect(at("Camera", none.clone(), "Width", &moved), f(2.0));
+    expect(at("Camera", none.clone(), "Height", &moved), f(1.0));
+    // Orthographic: the view vector is the camera's backward axis, unit length.
+    expect(
+        at("ViewVector", json!({"space": "world"}), "Out", &moved),
+        v3(0.0, 0.0, 1.0),
+    );
+    expect(
+        at("UV", json!({"channel": "UV2"}), "Out", &moved),
+        Value::Vector4([0.25, 0.75, 0.0, 0.0]),
+    );
+    expect(
+        at("VertexColor", none.clone(), "Out", &moved),
+        Value::Vector4([0.1, 0.2, 0.3, 0.4]),
+    );
+    expect(at("VertexID", none.clone(), "Out", &moved), f(7.0));
+    expect(at("InstanceID", none.clone(), "Out", &moved), f(3.0));
+    // A UV port bound to UV1 reads the second set.
+    expect(
+        at(
+            "TilingAndOffset",
+            json!({"uv_channel": "UV1"}),
+            "Out",
+            &moved,
+        ),
+        Value::Vector2([0.25, 0.75]),
+    );
+}
+
 #[test]
 fn preview_colours_follow_shader_graph() {
     use penumbra_graph::eval::preview_color;

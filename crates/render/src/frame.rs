@@ -4,7 +4,7 @@
 
 use bytemuck::Zeroable;
 use glam::Vec3;
-use penumbra_scene::ShadowFilter;
+use penumbra_scene::{Camera, Projection, ShadowFilter};
 
 use crate::cascades::{caster_reaches_cascade, fit_cascades_into, light_rotation};
 use crate::passes::DrawList;
@@ -148,6 +148,12 @@ impl SceneResources {
                 1.0 / self.options.height as f32,
             ],
             shadow_light_direction: v4(towards_light),
+            camera_direction_ws: v4(scene.camera.forward()),
+            camera_params: camera_params(&scene.camera),
+            camera_ortho_size: match scene.camera.projection {
+                Projection::Orthographic { size, .. } => [size * aspect, size, 0.0, 0.0],
+                Projection::Perspective { .. } => [0.0; 4],
+            },
             ..FrameUniforms::zeroed()
         };
         if shadows_on {
@@ -243,13 +249,43 @@ impl SceneResources {
 
         let staging = &mut self.objects.staging;
         staging.clear();
-        let mut place = |list: &mut DrawList| {
+        let mut place = |list: &mut DrawList, caster: bool| {
             list.first_instance = staging.len() as u32;
-            staging.extend(list.draws.iter().map(|&d| draws[d as usize].object));
+            // Shader Graph's Instance ID: the index within the instanced draw, counted over
+            // the runs `passes::record_list` batches (same pipeline, material and mesh). A
+            // labelled or occlusion-queried recording draws them one by one but keeps these
+            // values, so a capture shades exactly what the frame does.
+            let key = |d: u32| {
+                let draw = &draws[d as usize];
+                let pipeline = if caster { draw.caster } else { draw.forward };
+                (pipeline.map(|p| p.1), draw.material, draw.mesh)
+            };
+            let mut index = 0u32;
+            for (k, &d) in list.draws.iter().enumerate() {
+                if k > 0 && key(list.draws[k - 1]) != key(d) {
+                    index = 0;
+                }
+                let mut object = draws[d as usize].object;
+                object.params[1] = index as f32;
+                staging.push(object);
+                index += 1;
+            }
         };
-        place(&mut self.forward_list);
+        place(&mut self.forward_list, false);
         for list in &mut self.cascade_lists {
-            place(list);
+            place(list, true);
         }
     }
+}
+
+/// `FrameUniforms::camera_params`: (near, far, orthographic flag, z-buffer sign). The sign is
+/// -1 because Penumbra's depth is always reversed Z: Unity's Camera node page documents -1 for
+/// a reversed Z buffer.
+fn camera_params(camera: &Camera) -> [f32; 4] {
+    let (near, far) = camera.near_far();
+    let orthographic = match camera.projection {
+        Projection::Orthographic { .. } => 1.0,
+        Projection::Perspective { .. } => 0.0,
+    };
+    [near, far, orthographic, -1.0]
 }

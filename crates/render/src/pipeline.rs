@@ -9,7 +9,7 @@ use penumbra_shader::{
 };
 
 use crate::error::RenderError;
-use crate::mesh::vertex_layout;
+use crate::mesh::{extra_vertex_layout, vertex_layout};
 
 /// What a pipeline renders into.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -424,7 +424,7 @@ fn create_pipeline(
             compilation_options: Default::default(),
             targets: &color_targets,
         });
-    let vertex_buffers = [Some(vertex_layout())];
+    let vertex_buffers = [Some(vertex_layout()), Some(extra_vertex_layout())];
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some(&format!("{} / {} [{}]", asset.name, pass.name, key.variant)),
         layout: Some(layout),

@@ -400,7 +400,7 @@ impl Renderer {
                 caster,
                 center,
                 radius,
-                object: object_uniforms(&d.transform, d.receive_shadows),
+                object: object_uniforms(&d.transform, &meshes[d.mesh].bounds, d.receive_shadows),
             });
         }
 

@@ -272,12 +272,31 @@ pub(crate) fn world_sphere(bounds: &Aabb, transform: &Mat4) -> (Vec3, f32) {
     (center, radius)
 }
 
-/// The object values of a draw.
-pub(crate) fn object_uniforms(transform: &Mat4, receive_shadows: bool) -> ObjectUniforms {
+/// The world-space axis-aligned box of a transformed box (Unity's renderer bounds).
+pub(crate) fn world_bounds(bounds: &Aabb, transform: &Mat4) -> (Vec3, Vec3) {
+    let center = transform.transform_point3((bounds.min + bounds.max) * 0.5);
+    let half = (bounds.max - bounds.min) * 0.5;
+    // Each world axis spans the absolute sum of the box's transformed half axes.
+    let extent = (transform.x_axis.truncate() * half.x).abs()
+        + (transform.y_axis.truncate() * half.y).abs()
+        + (transform.z_axis.truncate() * half.z).abs();
+    (center - extent, center + extent)
+}
+
+/// The object values of a draw; the Instance ID (`params.y`) is set per pass when the draw
+/// lists are built.
+pub(crate) fn object_uniforms(
+    transform: &Mat4,
+    bounds: &Aabb,
+    receive_shadows: bool,
+) -> ObjectUniforms {
+    let (min, max) = world_bounds(bounds, transform);
     ObjectUniforms {
         object_to_world: transform.to_cols_array_2d(),
         world_to_object: transform.inverse().to_cols_array_2d(),
         params: [if receive_shadows { 1.0 } else { 0.0 }, 0.0, 0.0, 0.0],
+        bounds_min_ws: [min.x, min.y, min.z, 0.0],
+        bounds_max_ws: [max.x, max.y, max.z, 0.0],
     }
 }
 

@@ -47,6 +47,12 @@ pub struct FrameUniforms {
     pub shadow_params: [f32; 4],
     /// (fade scale, fade bias, blend fraction, resolution).
     pub shadow_fade: [f32; 4],
+    /// xyz: the camera's forward direction (its -Z axis), world space.
+    pub camera_direction_ws: [f32; 4],
+    /// (near, far, 1 if orthographic else 0, z-buffer sign -1: reversed Z).
+    pub camera_params: [f32; 4],
+    /// xy: an orthographic camera's half width and half height; 0 for perspective.
+    pub camera_ortho_size: [f32; 4],
 }
 
 /// `ObjectUniforms` in globals.wgsl.
@@ -57,8 +63,12 @@ pub struct ObjectUniforms {
     pub object_to_world: [[f32; 4]; 4],
     /// World to object (its transpose transforms normals).
     pub world_to_object: [[f32; 4]; 4],
-    /// x: receive shadows (1 or 0).
+    /// x: receive shadows (1 or 0); y: index within the instanced draw (Instance ID).
     pub params: [f32; 4],
+    /// xyz: world-space bounds minimum of the transformed mesh.
+    pub bounds_min_ws: [f32; 4],
+    /// xyz: world-space bounds maximum of the transformed mesh.
+    pub bounds_max_ws: [f32; 4],
 }
 
 /// Rounds `size` up to a multiple of `alignment`.

@@ -656,6 +656,17 @@ fn read_vertices(
     let normals: Option<Vec<[f32; 3]>> = reader.read_normals().map(Iterator::collect);
     let uvs: Option<Vec<[f32; 2]>> = reader.read_tex_coords(0).map(|t| t.into_f32().collect());
     let file_tangents: Option<Vec<[f32; 4]>> = reader.read_tangents().map(Iterator::collect);
+    // COLOR_0 as linear RGBA (an RGB set gets alpha 1; normalized integers become 0..1).
+    let colors: Vec<[f32; 4]> = reader
+        .read_colors(0)
+        .map(|c| c.into_rgba_f32().collect())
+        .unwrap_or_default();
+    let extra_uvs: [Vec<[f32; 2]>; 3] = [1, 2, 3].map(|set| {
+        reader
+            .read_tex_coords(set)
+            .map(|t| t.into_f32().collect())
+            .unwrap_or_default()
+    });
     let indices: Vec<u32> = match reader.read_indices() {
         Some(indices) => indices.into_u32().collect(),
         None => (0..count as u32).collect(),
@@ -683,6 +694,17 @@ fn read_vertices(
     if let Some(tangents) = &file_tangents {
         check_finite("TANGENT", tangents)?;
     }
+    check_finite("COLOR_0", &colors)?;
+    if !colors.is_empty() {
+        check("COLOR_0", colors.len())?;
+    }
+    for (i, set) in extra_uvs.iter().enumerate() {
+        let name = format!("TEXCOORD_{}", i + 1);
+        check_finite(&name, set)?;
+        if !set.is_empty() {
+            check(&name, set.len())?;
+        }
+    }
     let has_uvs = uvs.is_some();
     let has_tangents = file_tangents.is_some();
     let mut mesh = MeshData {
@@ -690,6 +712,8 @@ fn read_vertices(
         tangents: file_tangents.unwrap_or_default(),
         positions,
         normals: Vec::new(),
+        colors,
+        extra_uvs,
         indices,
     };
     check("TEXCOORD_0", mesh.uvs.len())?;

@@ -27,6 +27,12 @@ pub struct MeshData {
     /// Object-space unit tangents along +u; w is the bitangent sign (bitangent =
     /// w * cross(normal, tangent), pointing towards the top of the texture; see the module docs).
     pub tangents: Vec<[f32; 4]>,
+    /// Vertex colours (glTF COLOR_0), linear RGBA; empty when the mesh has none (the renderer
+    /// then uses white). Built-in meshes have none.
+    pub colors: Vec<[f32; 4]>,
+    /// UV1, UV2 and UV3 (glTF TEXCOORD_1..3); a set is empty when the mesh lacks it (the
+    /// renderer then uses UV0). Built-in meshes have none.
+    pub extra_uvs: [Vec<[f32; 2]>; 3],
     /// Triangle-list indices.
     pub indices: Vec<u32>,
 }

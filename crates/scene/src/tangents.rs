@@ -27,6 +27,19 @@ pub(crate) fn compute_flat_normals(mesh: &mut MeshData) {
     } else {
         Vec::new()
     };
+    // Optional streams (vertex colours, UV1-UV3) follow their corners when present.
+    fn unweld<T: Copy>(corners: &[u32], values: &[T], count: usize) -> Vec<T> {
+        if values.len() == count {
+            corners.iter().map(|&i| values[i as usize]).collect()
+        } else {
+            Vec::new()
+        }
+    }
+    let count = mesh.positions.len();
+    mesh.colors = unweld(&corners, &mesh.colors, count);
+    for set in &mut mesh.extra_uvs {
+        *set = unweld(&corners, set, count);
+    }
     let mut normals = Vec::with_capacity(positions.len());
     for triangle in positions.chunks_exact(3) {
         let [a, b, c] = [triangle[0], triangle[1], triangle[2]].map(Vec3::from);
@@ -110,6 +123,14 @@ pub(crate) fn generate_mikktspace_tangents(mesh: &mut MeshData) {
                         mesh.positions.push(mesh.positions[vertex]);
                         mesh.normals.push(mesh.normals[vertex]);
                         mesh.uvs.push(mesh.uvs[vertex]);
+                        if mesh.colors.len() > vertex {
+                            mesh.colors.push(mesh.colors[vertex]);
+                        }
+                        for set in &mut mesh.extra_uvs {
+                            if set.len() > vertex {
+                                set.push(set[vertex]);
+                            }
+                        }
                         tangents.push(Some(tangent));
                         (mesh.positions.len() - 1) as u32
                     });
@@ -223,6 +244,7 @@ mod tests {
             ],
             tangents: vec![],
             indices: vec![0, 3, 4, 0, 4, 1, 1, 4, 5, 1, 5, 2],
+            ..MeshData::default()
         };
         generate_mikktspace_tangents(&mut mesh);
         assert_well_formed(&mesh);

@@ -45,6 +45,15 @@ struct FrameUniforms {
     // x: fade scale, y: fade bias (fade = saturate(distance^2 * x + y), as URP's _MainLightShadowParams.zw);
     // z: cascade blend band as a fraction of each cascade's radius; w: shadow-map resolution in texels.
     shadow_fade: vec4<f32>,
+    // Camera values Shader Graph's Camera node reads: xyz the direction the camera looks in
+    // (its -Z axis), world space.
+    camera_direction_ws: vec4<f32>,
+    // x: near plane, y: far plane (metres, positive); z: 1 for an orthographic camera, else 0
+    // (unity_OrthoParams.w); w: z-buffer sign, -1 (Penumbra's depth is always reversed Z).
+    camera_params: vec4<f32>,
+    // xy: an orthographic camera's half width and half height (unity_OrthoParams.xy, the
+    // orthographic size x aspect and the size); 0 for a perspective camera. zw unused.
+    camera_ortho_size: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;
@@ -59,8 +68,13 @@ struct ObjectUniforms {
     object_to_world: mat4x4<f32>,
     // Inverse of object_to_world; normals transform by its transpose.
     world_to_object: mat4x4<f32>,
-    // x: 1 when the object receives shadows, else 0.
+    // x: 1 when the object receives shadows, else 0; y: the instance's index within its
+    // instanced draw (Shader Graph's Instance ID: 0 for an object drawn alone).
     params: vec4<f32>,
+    // World-space axis-aligned bounds of the transformed mesh (Unity's unity_RendererBounds_Min
+    // and _Max): xyz, w unused.
+    bounds_min_ws: vec4<f32>,
+    bounds_max_ws: vec4<f32>,
 }
 
 @group(1) @binding(0) var<storage, read> objects: array<ObjectUniforms>;
@@ -77,14 +91,28 @@ fn setup_instance_id(instance_id: u32) {
     object = objects[instance_id];
 }
 
-// The renderer's vertex layout (one interleaved buffer); shaders take their vertex input as
-// this struct. instance_id is the index into `objects` (pass it on to the fragment stage with
-// @interpolate(flat) when the fragment stage needs object values, as URP's
-// UNITY_TRANSFER_INSTANCE_ID).
+// The renderer's vertex layout, buffer slot 0 (one interleaved buffer); shaders take their
+// vertex input as this struct. instance_id is the index into `objects` (pass it on to the
+// fragment stage with @interpolate(flat) when the fragment stage needs object values, as URP's
+// UNITY_TRANSFER_INSTANCE_ID). vertex_id is the vertex's index in its mesh (SV_VertexID).
 struct Attributes {
     @location(0) position_os: vec3<f32>,
     @location(1) normal_os: vec3<f32>,
     @location(2) uv: vec2<f32>,
     @location(3) tangent_os: vec4<f32>,
     @builtin(instance_index) instance_id: u32,
+    @builtin(vertex_index) vertex_id: u32,
+}
+
+// The renderer's second vertex stream, buffer slot 1: vertex colour and UV1-UV3. Every mesh
+// has it (white and copies of UV0 where the model has none), so a shader may take it as a
+// second vertex-stage parameter whatever it draws; shaders that do not read it leave it out.
+struct ExtraAttributes {
+    // glTF COLOR_0, linear RGBA; white where the mesh has no colours.
+    @location(4) color: vec4<f32>,
+    // glTF TEXCOORD_1..3; UV0 where the mesh has no such set. (naga_oil refuses library
+    // identifiers that end in a digit, hence the suffix.)
+    @location(5) uv1_xy: vec2<f32>,
+    @location(6) uv2_xy: vec2<f32>,
+    @location(7) uv3_xy: vec2<f32>,
 }

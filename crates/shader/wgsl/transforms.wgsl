@@ -60,6 +60,16 @@ fn world_space_view_direction(position_ws: vec3<f32>) -> vec3<f32> {
     return select(perspective, orthographic, is_orthographic_camera());
 }
 
+/// Unnormalized vector from a surface point towards the camera (URP GetWorldSpaceViewDir,
+/// Shader Graph's View Vector): camera position - point for a perspective camera; for an
+/// orthographic one the camera's +Z axis (unit length), as URP gives.
+fn world_space_view_vector(position_ws: vec3<f32>) -> vec3<f32> {
+    let perspective = frame.camera_position_ws.xyz - position_ws;
+    let v = frame.view;
+    let orthographic = normalize(vec3<f32>(v[0][2], v[1][2], v[2][2]));
+    return select(perspective, orthographic, is_orthographic_camera());
+}
+
 /// -1 when object_to_world mirrors (negative determinant), else 1 (URP GetOddNegativeScale);
 /// mirrored objects need their bitangent flipped.
 fn odd_negative_scale() -> f32 {

@@ -1655,6 +1655,10 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
             ("CustomFunctionNode", _) => self.custom_function(n)?,
             ("MainLightDirectionNode", _) => self.main_light_direction(n),
             ("UVNode", _) => self.flipped_input(n, "UV", Flip::OneMinusY),
+            // Pixel mode already counts y up from the bottom, as Unity's.
+            ("ScreenPositionNode", _) if n.int("m_ScreenSpaceType") == Some(4) => {
+                self.mapped(n, "ScreenPosition", Vec::new())
+            }
             ("ScreenPositionNode", _) => {
                 let flip = match n.int("m_ScreenSpaceType").unwrap_or(0) {
                     1 => Flip::WMinusY,
@@ -1926,15 +1930,21 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
         };
         let (want, insert_ty, space): (Option<Binding>, &str, i64) = match b {
             SlotBinding::Uv(ch) => {
-                if ch != 0 {
+                if ch > 3 {
                     notes.push(format!(
-                        "`{}` reads UV{ch}; Penumbra meshes have UV0 only",
+                        "`{}` reads UV{ch}; Penumbra meshes have UV0 to UV3, so UV0 is read",
                         s.name
                     ));
                 }
+                let channel = (1..=3).contains(&ch).then(|| format!("UV{ch}"));
                 if current == Some(Binding::Uv0) && is_uv_sink(ty, &port.name) {
+                    // The node's UV ports read the chosen set (`uv_channel`).
+                    if let Some(c) = &channel {
+                        node.settings
+                            .insert("uv_channel".into(), Value::from(c.as_str()));
+                    }
                     return (
-                        if ch != 0 {
+                        if ch > 3 {
                             Outcome::Approximated
                         } else {
                             Outcome::Imported
@@ -1944,12 +1954,16 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
                 }
                 // A UV input of a non-sampling node reads Unity's UV: UV, then 1 - v.
                 let uv = self.fresh_id(&format!("{}_uv", node.id));
-                self.add_node(OutNode::new(&uv, "UV", Map::new()), Some(n), -160.0);
+                let mut uv_settings = Map::new();
+                if let Some(c) = channel {
+                    uv_settings.insert("channel".into(), Value::from(c));
+                }
+                self.add_node(OutNode::new(&uv, "UV", uv_settings), Some(n), -160.0);
                 let src = self.make_flip(&format!("{uv}.Out"), &uv, Flip::OneMinusY, Some(n));
                 self.uv_flips += 1;
                 self.edge(src, format!("{}.{}", node.id, port.name));
                 return (
-                    if ch != 0 {
+                    if ch > 3 {
                         Outcome::Approximated
                     } else {
                         Outcome::Converted

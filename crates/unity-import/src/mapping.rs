@@ -343,7 +343,8 @@ pub fn node_settings(node: &Node, ty: &str) -> Settings {
         }
     };
     match ty {
-        "Position" | "NormalVector" | "TangentVector" | "BitangentVector" | "ViewDirection" => {
+        "Position" | "NormalVector" | "TangentVector" | "BitangentVector" | "ViewDirection"
+        | "ViewVector" => {
             let v = int("m_Space").unwrap_or(2);
             match space(v) {
                 Some(name) => s.set("space", name),
@@ -509,15 +510,17 @@ pub fn node_settings(node: &Node, ty: &str) -> Settings {
             &mut s,
             "mode",
             "m_ScreenSpaceType",
-            &["default", "raw", "center", "tiled"],
+            &["default", "raw", "center", "tiled", "pixel"],
             0,
         ),
         "UV" => {
             let ch = int("m_OutputChannel").unwrap_or(0);
-            if ch != 0 {
-                s.approx(format!(
-                    "UV channel {ch} is not supported (Penumbra meshes have UV0 only); UV0 is used"
-                ));
+            match ch {
+                0 => {}
+                1..=3 => s.set("channel", format!("UV{ch}")),
+                _ => s.approx(format!(
+                    "UV channel {ch} is not supported (Penumbra meshes have UV0 to UV3); UV0 is used"
+                )),
             }
         }
         "Swizzle" => {

@@ -153,8 +153,9 @@ const MATRICES: &[&str] = &[
     "projection",
     "view_projection",
 ];
-const UV_CHANNELS: &[&str] = &["UV0"];
-const SCREEN_MODES: &[&str] = &["default", "raw", "center", "tiled"];
+/// UV sets a mesh carries (glTF TEXCOORD_0..3); Unity's UV4-UV7 have no glTF counterpart here.
+pub const UV_CHANNELS: &[&str] = &["UV0", "UV1", "UV2", "UV3"];
+const SCREEN_MODES: &[&str] = &["default", "raw", "center", "tiled", "pixel"];
 const TEXTURE_TYPES: &[&str] = &["default", "normal"];
 const NORMAL_SPACES: &[&str] = &["tangent", "object"];
 const FILTERS: &[&str] = &["Point", "Linear", "Trilinear"];
@@ -181,6 +182,7 @@ pub(super) static CHOICES: &[(&str, &str, &[&str])] = &[
     ("TangentVector", "space", SPACES3),
     ("BitangentVector", "space", SPACES3),
     ("ViewDirection", "space", SPACES3),
+    ("ViewVector", "space", SPACES3),
     ("Transform", "from", SPACES),
     ("Transform", "to", SPACES),
     ("Transform", "conversion", CONVERSIONS),
@@ -249,6 +251,58 @@ fn space_expr(vector: &str, space: &str) -> (&'static str, Option<Field>) {
         ("view", _) => ("IN.view_dir_ts", Some(ViewDirTS)),
         _ => ("vec3<f32>(0.0)", None),
     }
+}
+
+/// The `GraphInputs` field of a UV channel (one of `UV_CHANNELS`).
+pub(crate) fn uv_field(channel: &str) -> Field {
+    match channel {
+        "UV1" => Field::Uv1,
+        "UV2" => Field::Uv2,
+        "UV3" => Field::Uv3,
+        _ => Field::Uv0,
+    }
+}
+
+/// Unity's View Vector: from the point towards the camera, unnormalized (URP's
+/// GetWorldSpaceViewDir), in the chosen space; directions transform by the 3x3 part.
+fn view_vector_node(s: &Settings<'_>) -> Result<NodeSpec, String> {
+    let space = s.choice("space", SPACES3, "world")?;
+    let world = "transforms::world_space_view_vector(IN.position_ws)";
+    let (expr, fields): (String, Vec<Field>) = match space {
+        "object" => (
+            format!("sg_mat3(globals::object.world_to_object) * {world}"),
+            vec![Field::PositionWS],
+        ),
+        "view" => (
+            format!("sg_mat3(globals::frame.view) * {world}"),
+            vec![Field::PositionWS],
+        ),
+        "tangent" => (
+            format!(
+                "transpose(mat3x3<f32>(IN.tangent_ws, IN.bitangent_ws, IN.normal_ws)) * {world}"
+            ),
+            vec![
+                Field::PositionWS,
+                Field::TangentWS,
+                Field::BitangentWS,
+                Field::NormalWS,
+            ],
+        ),
+        _ => (world.to_string(), vec![Field::PositionWS]),
+    };
+    Ok(input_node(vec![out("Out", V3)], &[expr.as_str()], &fields)
+        .helpers(&["sg_mat3"])
+        .eval(move |a| {
+            let c = a.ctx;
+            let w = c.view_vector_ws();
+            let v = match space {
+                "object" => Mat3::from_mat4(c.world_to_object()) * w,
+                "view" => Mat3::from_mat4(c.view) * w,
+                "tangent" => c.to_tangent(w),
+                _ => w,
+            };
+            Ok(vec![val3(v)])
+        }))
 }
 
 fn geometry_node(vector: &'static str, s: &Settings<'_>) -> Result<NodeSpec, String> {
@@ -800,10 +854,29 @@ static LIBRARY: &[NodeDef] = &[
             .collect())
     }))),
     node!("UV", Input, ["channel"], |s| {
-        s.choice("channel", UV_CHANNELS, "UV0")?;
-        Ok(input_node(vec![out("Out", V4)], &["IN.uv0"], &[Field::Uv0])
-            .eval(field_eval(Field::Uv0)))
+        let field = uv_field(s.choice("channel", UV_CHANNELS, "UV0")?);
+        let expr = format!("IN.{}", field.member());
+        Ok(input_node(vec![out("Out", V4)], &[expr.as_str()], &[field]).eval(field_eval(field)))
     }),
+    node!("VertexColor", Input, [], |_| Ok(input_node(
+        vec![out("Out", V4)],
+        &["IN.vertex_color"],
+        &[Field::VertexColor]
+    )
+    .eval(field_eval(Field::VertexColor)))),
+    node!("VertexID", Input, [], |_| Ok(input_node(
+        vec![out("Out", F)],
+        &["IN.vertex_id"],
+        &[Field::VertexId]
+    )
+    .eval(field_eval(Field::VertexId)))),
+    node!("InstanceID", Input, [], |_| Ok(input_node(
+        vec![out("Out", F)],
+        &["globals::object.params.y"],
+        &[]
+    )
+    .eval(|a| Ok(vec![Value::Float(a.ctx.instance_id as f32)])))),
+    node!("ViewVector", Input, ["space"], view_vector_node),
     node!("Position", Input, ["space"], |s| geometry_node(
         "position", s
     )),
@@ -826,7 +899,9 @@ static LIBRARY: &[NodeDef] = &[
             "default" => "let {@Out} = vec4<f32>(IN.screen_position.xy / IN.screen_position.w, 0.0, 0.0);",
             "raw" => "let {@Out} = IN.screen_position;",
             "center" => "let {@Out} = vec4<f32>(IN.screen_position.xy / IN.screen_position.w * 2.0 - 1.0, 0.0, 0.0);",
-            _ => "let {$}t = fract(IN.screen_position.xy / IN.screen_position.w * 2.0 - 1.0);\nlet {@Out} = vec4<f32>({$}t.x * globals::frame.screen_size.x / globals::frame.screen_size.y, {$}t.y, 0.0, 0.0);",
+            "tiled" => "let {$}t = fract(IN.screen_position.xy / IN.screen_position.w * 2.0 - 1.0);\nlet {@Out} = vec4<f32>({$}t.x * globals::frame.screen_size.x / globals::frame.screen_size.y, {$}t.y, 0.0, 0.0);",
+            // Unity's pixel y counts up from the bottom row; Penumbra's screen y runs down.
+            _ => "let {$}p = IN.screen_position.xy / IN.screen_position.w;\nlet {@Out} = vec4<f32>({$}p.x * globals::frame.screen_size.x, (1.0 - {$}p.y) * globals::frame.screen_size.y, 0.0, 0.0);",
         };
         Ok(
             NodeSpec::new(vec![], vec![out("Out", V4)], Code::lines(lines))
@@ -838,6 +913,10 @@ static LIBRARY: &[NodeDef] = &[
                         "default" => Vec4::new(x, y, 0.0, 0.0),
                         "raw" => r,
                         "center" => Vec4::new(x * 2.0 - 1.0, y * 2.0 - 1.0, 0.0, 0.0),
+                        "pixel" => {
+                            let s = a.ctx.screen_size;
+                            Vec4::new(x * s.x, (1.0 - y) * s.y, 0.0, 0.0)
+                        }
                         _ => {
                             let s = a.ctx.screen_size;
                             Vec4::new(
@@ -865,6 +944,90 @@ static LIBRARY: &[NodeDef] = &[
         val3(a.ctx.ambient_sky),
         val3(a.ctx.ambient_equator),
         val3(a.ctx.ambient_ground)
+    ])))),
+    node!("Camera", Input, [], |_| Ok(input_node(
+        vec![
+            out("Position", V3),
+            out("Direction", V3),
+            out("Orthographic", F),
+            out("NearPlane", F),
+            out("FarPlane", F),
+            out("ZBufferSign", F),
+            out("Width", F),
+            out("Height", F)
+        ],
+        &[
+            "globals::frame.camera_position_ws.xyz",
+            "globals::frame.camera_direction_ws.xyz",
+            "globals::frame.camera_params.z",
+            "globals::frame.camera_params.x",
+            "globals::frame.camera_params.y",
+            "globals::frame.camera_params.w",
+            "globals::frame.camera_ortho_size.x",
+            "globals::frame.camera_ortho_size.y"
+        ],
+        &[]
+    )
+    .eval(|a| {
+        let c = a.ctx;
+        let size = c.orthographic.unwrap_or(glam::Vec2::ZERO);
+        let f = Value::Float;
+        Ok(vec![
+            val3(c.camera_position),
+            val3(c.camera_direction()),
+            f(if c.orthographic.is_some() { 1.0 } else { 0.0 }),
+            f(c.near_far.0),
+            f(c.near_far.1),
+            f(-1.0),
+            f(size.x),
+            f(size.y),
+        ])
+    }))),
+    node!("Object", Input, [], |_| {
+        Ok(NodeSpec::new(
+        vec![],
+        vec![
+            out("Position", V3),
+            out("Scale", V3),
+            out("WorldBoundsMin", V3),
+            out("WorldBoundsMax", V3),
+            out("BoundsSize", V3)
+        ],
+        Code::exprs(&[
+            "globals::object.object_to_world[3].xyz",
+            "vec3<f32>(length(globals::object.object_to_world[0].xyz), length(globals::object.object_to_world[1].xyz), length(globals::object.object_to_world[2].xyz))",
+            "globals::object.bounds_min_ws.xyz",
+            "globals::object.bounds_max_ws.xyz",
+            "globals::object.bounds_max_ws.xyz - globals::object.bounds_min_ws.xyz"
+        ]),
+    )
+    .eval(|a| {
+        let m = a.ctx.object_to_world;
+        let (min, max) = a.ctx.world_bounds();
+        Ok(vec![
+            val3(m.w_axis.truncate()),
+            val3(Vec3::new(
+                m.x_axis.truncate().length(),
+                m.y_axis.truncate().length(),
+                m.z_axis.truncate().length(),
+            )),
+            val3(min),
+            val3(max),
+            val3(max - min),
+        ])
+    }))
+    }),
+    node!("Screen", Input, [], |_| Ok(input_node(
+        vec![out("Width", F), out("Height", F)],
+        &[
+            "globals::frame.screen_size.x",
+            "globals::frame.screen_size.y"
+        ],
+        &[]
+    )
+    .eval(|a| Ok(vec![
+        Value::Float(a.ctx.screen_size.x),
+        Value::Float(a.ctx.screen_size.y)
     ])))),
     node!("MainLight", Input, [], |_| {
         Ok(NodeSpec::new(

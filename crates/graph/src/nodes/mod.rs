@@ -28,7 +28,7 @@ use std::sync::Arc;
 use crate::eval::EvalContext;
 use crate::types::{Value, ValueType};
 
-pub use library::{choices, library, node_def, NodeDef};
+pub use library::{choices, library, node_def, NodeDef, UV_CHANNELS};
 
 /// Node categories: the top level of Unity's Node Library (docs/nodes.md has one section each).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -101,6 +101,12 @@ pub enum PortDefault {
 pub enum Binding {
     /// UV0 (vector2).
     Uv0,
+    /// UV1 (vector2; UV0 on a mesh without a second set).
+    Uv1,
+    /// UV2 (vector2; UV0 on a mesh without a third set).
+    Uv2,
+    /// UV3 (vector2; UV0 on a mesh without a fourth set).
+    Uv3,
     /// Object-space position (vector3).
     PositionOS,
     /// Object-space normal.
@@ -121,7 +127,7 @@ impl Binding {
     /// The binding's type.
     pub fn ty(self) -> ValueType {
         match self {
-            Binding::Uv0 => ValueType::Vector2,
+            Binding::Uv0 | Binding::Uv1 | Binding::Uv2 | Binding::Uv3 => ValueType::Vector2,
             Binding::ScreenPosition => ValueType::Vector4,
             _ => ValueType::Vector3,
         }
@@ -131,6 +137,9 @@ impl Binding {
     pub fn name(self) -> &'static str {
         match self {
             Binding::Uv0 => "UV0",
+            Binding::Uv1 => "UV1",
+            Binding::Uv2 => "UV2",
+            Binding::Uv3 => "UV3",
             Binding::PositionOS => "Object Space Position",
             Binding::NormalOS => "Object Space Normal",
             Binding::TangentOS => "Object Space Tangent",
@@ -207,9 +216,29 @@ pub enum Field {
     ScreenPosition,
     /// Whether the fragment's triangle faces the camera (fragment stage only).
     FrontFace,
+    /// UV1 as a vector4 (u, v, 0, 0).
+    Uv1,
+    /// UV2 as a vector4.
+    Uv2,
+    /// UV3 as a vector4.
+    Uv3,
+    /// Vertex colour (glTF COLOR_0; white when the mesh has none).
+    VertexColor,
+    /// The vertex's index in its mesh, as a float (flat in the fragment stage: the
+    /// triangle's provoking vertex).
+    VertexId,
 }
 
 impl Field {
+    /// Whether the vertex stage reads this field from the second vertex stream
+    /// (`penumbra::globals::ExtraAttributes`).
+    pub fn extra_stream(self) -> bool {
+        matches!(
+            self,
+            Field::Uv1 | Field::Uv2 | Field::Uv3 | Field::VertexColor
+        )
+    }
+
     /// The struct member name.
     pub fn member(self) -> &'static str {
         match self {
@@ -232,14 +261,25 @@ impl Field {
             Field::Uv0 => "uv0",
             Field::ScreenPosition => "screen_position",
             Field::FrontFace => "front_face",
+            Field::Uv1 => "uv1",
+            Field::Uv2 => "uv2",
+            Field::Uv3 => "uv3",
+            Field::VertexColor => "vertex_color",
+            Field::VertexId => "vertex_id",
         }
     }
 
     /// The member's type.
     pub fn ty(self) -> ValueType {
         match self {
-            Field::Uv0 | Field::ScreenPosition => ValueType::Vector4,
+            Field::Uv0
+            | Field::Uv1
+            | Field::Uv2
+            | Field::Uv3
+            | Field::VertexColor
+            | Field::ScreenPosition => ValueType::Vector4,
             Field::FrontFace => ValueType::Boolean,
+            Field::VertexId => ValueType::Float,
             _ => ValueType::Vector3,
         }
     }

@@ -139,6 +139,7 @@ pub(crate) fn draw_list<'a>(
         let mesh = &res.meshes[draw.mesh];
         if draw.mesh != bound.2 {
             pass.set_vertex_buffer(0, mesh.vertex_buffer.slice(..));
+            pass.set_vertex_buffer(1, mesh.extra_buffer.slice(..));
             pass.set_index_buffer(mesh.index_buffer.slice(..), wgpu::IndexFormat::Uint32);
             bound.2 = draw.mesh;
         }
