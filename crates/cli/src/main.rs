@@ -93,6 +93,20 @@ struct RenderArgs {
     /// Override the scene's shadow-map depth format (`shadows.depth_format`).
     #[arg(long, value_enum)]
     shadow_depth: Option<ShadowDepthArg>,
+    /// Override the scene's cascade blend band (`shadows.blend`: 0 to 1, a fraction of each
+    /// cascade; 0, the default, blends nothing, as URP).
+    #[arg(long, value_parser = parse_cascade_blend)]
+    cascade_blend: Option<f32>,
+}
+
+/// `--cascade-blend`: a number from 0 to 1, as `shadows.blend` in a scene file.
+fn parse_cascade_blend(text: &str) -> std::result::Result<f32, String> {
+    match text.parse::<f32>() {
+        Ok(value) if (0.0..=1.0).contains(&value) => Ok(value),
+        _ => Err(format!(
+            "`{text}` is not a blend band: give a fraction of each cascade from 0 to 1 (0 = no blending)"
+        )),
+    }
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -174,6 +188,10 @@ struct BenchArgs {
     /// they would draw (a still camera over a still scene reuses it by default).
     #[arg(long)]
     no_shadow_reuse: bool,
+    /// Override the scene's cascade blend band (`shadows.blend`: 0 to 1, a fraction of each
+    /// cascade; 0, the default, blends nothing, as URP).
+    #[arg(long, value_parser = parse_cascade_blend)]
+    cascade_blend: Option<f32>,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -256,6 +274,9 @@ fn render(args: RenderArgs) -> Result<()> {
     let kind = output_kind(&args.out)?;
     let mut scene = load_scene(args.scene.as_deref())?;
     ShadowDepthArg::apply(args.shadow_depth, &mut scene);
+    if let Some(blend) = args.cascade_blend {
+        scene.shadows.blend = blend;
+    }
     let mut options = RenderOptions::from_scene(&scene, kind);
     options.width = args.width.unwrap_or(options.width);
     options.height = args.height.unwrap_or(options.height);
@@ -419,6 +440,9 @@ fn bench(args: BenchArgs) -> Result<()> {
     use penumbra_scene::ShadowFilter;
     let mut scene = load_scene(args.scene.as_deref())?;
     ShadowDepthArg::apply(args.shadow_depth, &mut scene);
+    if let Some(blend) = args.cascade_blend {
+        scene.shadows.blend = blend;
+    }
     if let Some(shadows) = args.shadows {
         scene.main_light.shadows = !matches!(shadows, ShadowsArg::Off);
         scene.shadows.filter = match shadows {

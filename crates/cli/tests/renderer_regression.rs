@@ -8,6 +8,9 @@
 //! UnpackNormal (x, y = rg * 2 - 1, z rebuilt) and an exact float `bump` default (docs/nodes.md):
 //! a documented fix that moves the cel shading of normal-mapped surfaces. It was rendered again
 //! after that fix, with the second-generation renderer, and now guards it.
+//!
+//! Each scene is rendered with the first generation's settings where a default changed since:
+//! 32-bit float shadow maps and a 10 % cascade blend band.
 
 mod common;
 
@@ -29,6 +32,9 @@ fn check_scene(name: &str) {
         // The first generation's shadow maps were 32-bit float; 16 bits (the default now) are
         // checked by the shadow tests instead.
         .args(["--shadow-depth", "depth32float"])
+        // The first generation blended cascades over 10 % of each (its default; the default is
+        // now URP's, no blending).
+        .args(["--cascade-blend", "0.1"])
         .args(["--width", "320", "--height", "180", "--out"])
         .arg(&out)
         .output()

@@ -30,8 +30,9 @@ use crate::uniforms::{align_to, FrameUniforms, ObjectUniforms, MAX_CASCADES};
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// Defines the pipeline sets on every variant from the scene and view: the soft shadow quality
-/// (`SOFT_SHADOW_QUALITY_LOW`, `_MEDIUM`, `_HIGH`), `DEBUG_VIEW_CASCADES` and
-/// `DEBUG_VIEW_LIGHT_CLUSTERS`. They are defines, not
+/// (`SOFT_SHADOW_QUALITY_LOW`, `_MEDIUM`, `_HIGH`), `MAIN_LIGHT_CASCADE_BLEND` (the scene blends
+/// neighbouring cascades: `shadows.blend > 0` with two or more cascades), `DEBUG_VIEW_CASCADES`
+/// and `DEBUG_VIEW_LIGHT_CLUSTERS`. They are defines, not
 /// uniforms branched on, because lavapipe recompiles a shader whose control flow depends on a
 /// uniform alone on every draw (docs/benchmarks.md); and not keywords, so materials' variant
 /// keys stay URP's.
@@ -43,6 +44,12 @@ pub fn pipeline_defines(scene: &penumbra_scene::Scene, debug_view: DebugView) ->
         ShadowFilter::Low => defines.push("SOFT_SHADOW_QUALITY_LOW"),
         ShadowFilter::Medium => defines.push("SOFT_SHADOW_QUALITY_MEDIUM"),
         ShadowFilter::High => defines.push("SOFT_SHADOW_QUALITY_HIGH"),
+    }
+    // A software rasterizer runs both sides of a per-pixel branch for every pixel, so the blend
+    // band's second lookup would cost every pixel a second filtered lookup even with blend 0:
+    // compiled only into scenes that blend.
+    if scene.main_light.shadows && scene.shadows.cascade_count > 1 && scene.shadows.blend > 0.0 {
+        defines.push("MAIN_LIGHT_CASCADE_BLEND");
     }
     match debug_view {
         DebugView::None => {}

@@ -224,7 +224,8 @@ pub struct ShadowSettings {
     pub cascade_count: u32,
     /// Cascade far bounds as fractions of `distance` (`cascade_count - 1` values, increasing).
     pub splits: Vec<f32>,
-    /// Width of the blend band between neighbouring cascades, as a fraction of each cascade (0 = off).
+    /// Width of the blend band between neighbouring cascades, as a fraction of each cascade (0 = off,
+    /// the default: URP does not blend cascades). A band costs a second filtered lookup in it.
     pub blend: f32,
     /// Shadow distance in metres (default 50).
     pub distance: f32,
@@ -286,14 +287,14 @@ impl Default for Settings {
 }
 
 impl Default for ShadowSettings {
-    /// URP's defaults: 2048 texels, 4 cascades at URP's splits, 50 m, 10 % fade and blend,
-    /// medium soft filtering, a 16-bit shadow map.
+    /// URP's defaults: 2048 texels, 4 cascades at URP's splits, 50 m, a 10 % fade, no blend band
+    /// between cascades (URP has none), medium soft filtering, a 16-bit shadow map.
     fn default() -> Self {
         ShadowSettings {
             resolution: 2048,
             cascade_count: 4,
             splits: ShadowSettings::default_splits(4),
-            blend: 0.1,
+            blend: 0.0,
             distance: 50.0,
             fade: 0.1,
             filter: ShadowFilter::Medium,

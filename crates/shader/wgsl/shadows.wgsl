@@ -12,9 +12,10 @@
 // - Only textureSampleCompareLevel is used: it needs no derivatives, so every function here is
 //   safe in non-uniform control flow.
 //
-// Defines: _MAIN_LIGHT_SHADOWS (one cascade), _MAIN_LIGHT_SHADOWS_CASCADE (cascade selection and
-// blending), _SHADOWS_SOFT (filtered sampling; quality from the pipeline define SOFT_SHADOW_QUALITY_LOW,
-// _MEDIUM or _HIGH, medium when none).
+// Defines: _MAIN_LIGHT_SHADOWS (one cascade), _MAIN_LIGHT_SHADOWS_CASCADE (cascade selection),
+// MAIN_LIGHT_CASCADE_BLEND (the pipeline's define when the scene blends neighbouring cascades:
+// the blend band), _SHADOWS_SOFT (filtered sampling; quality from the pipeline define
+// SOFT_SHADOW_QUALITY_LOW, _MEDIUM or _HIGH, medium when none).
 
 #import penumbra::globals::{frame, object, main_light_shadow_map, main_light_shadow_sampler}
 
@@ -93,6 +94,7 @@ fn transform_world_to_shadow_coord(position_ws: vec3<f32>) -> vec4<f32> {
 /// main_light_cascade_blend for a point already in light space.
 fn cascade_blend_light_space(position_ls: vec3<f32>, cascade: u32) -> f32 {
 #ifdef _MAIN_LIGHT_SHADOWS_CASCADE
+#ifdef MAIN_LIGHT_CASCADE_BLEND
     // Written without branches on uniform values alone: lavapipe specializes a shader on the
     // uniforms its control flow depends on and recompiles it on every draw (docs/benchmarks.md).
     let band = frame.shadow_fade.z;
@@ -108,13 +110,17 @@ fn cascade_blend_light_space(position_ls: vec3<f32>, cascade: u32) -> f32 {
 #else
     return 0.0;
 #endif
+#else
+    return 0.0;
+#endif
 }
 
 /// Weight of cascade `cascade + 1` in the blend band of `cascade` (0 = use `cascade` only).
 /// The band is the outer frame.shadow_fade.z fraction of the cascade sphere's radius: with
 /// r = radius and d = distance to the centre, t = saturate((d / r - (1 - band)) / band) and the
-/// weight is smoothstep(0, 1, t). Zero without _MAIN_LIGHT_SHADOWS_CASCADE, when band <= 0, for
-/// the last cascade, and where the next cascade's sphere does not contain the point.
+/// weight is smoothstep(0, 1, t). Zero without _MAIN_LIGHT_SHADOWS_CASCADE or
+/// MAIN_LIGHT_CASCADE_BLEND, when band <= 0, for the last cascade, and where the next cascade's
+/// sphere does not contain the point.
 fn main_light_cascade_blend(position_ws: vec3<f32>, cascade: u32) -> f32 {
     return cascade_blend_light_space(world_to_light_space(position_ws), cascade);
 }
@@ -310,12 +316,16 @@ fn main_light_shadow_fade(position_ws: vec3<f32>) -> f32 {
 }
 
 /// URP MainLightShadow: the complete main-light attenuation at a receiver. The realtime shadow
-/// of shadow_coord's cascade, blended towards the next cascade's in the blend band
-/// (main_light_cascade_blend, which needs the world position: that is why the blend lives here
-/// and not in the shadow coordinate), then faded out with distance:
+/// of shadow_coord's cascade, blended towards the next cascade's in the blend band when the
+/// scene blends (MAIN_LIGHT_CASCADE_BLEND; main_light_cascade_blend, which needs the world
+/// position: that is why the blend lives here and not in the shadow coordinate), then faded out
+/// with distance:
 /// mix(attenuation, 1, main_light_shadow_fade(position_ws)).
 fn main_light_shadow(shadow_coord: vec4<f32>, position_ws: vec3<f32>) -> f32 {
     var attenuation = main_light_realtime_shadow(shadow_coord);
+#ifdef MAIN_LIGHT_CASCADE_BLEND
+    // Only where the scene blends: a SIMD software rasterizer runs this branch's lookup for
+    // every pixel, inside the band or not (docs/benchmarks.md).
     let cascade = u32(shadow_coord.w);
     let position_ls = world_to_light_space(position_ws);
     let blend = cascade_blend_light_space(position_ls, cascade);
@@ -323,6 +333,7 @@ fn main_light_shadow(shadow_coord: vec4<f32>, position_ws: vec3<f32>) -> f32 {
         let next = main_light_realtime_shadow(shadow_coord_light_space(position_ls, cascade + 1u));
         attenuation = mix(attenuation, next, blend);
     }
+#endif
     return mix(attenuation, 1.0, main_light_shadow_fade(position_ws));
 }
 
