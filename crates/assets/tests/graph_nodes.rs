@@ -1259,3 +1259,82 @@ fn vertex_color_example_shows_the_gltf_colours() {
         );
     }
 }
+
+/// Instance ID and Object in a real scene: two quads sharing mesh, material and pipeline are
+/// one instanced draw, so the first (equal distance: scene order) reads Instance ID 0 and the
+/// second 1, while each reads its own world bounds (max x 0 for the left quad, 1 for the right).
+#[test]
+fn instanced_quads_read_their_instance_id_and_own_bounds() {
+    let ctx = gpu();
+    let dir = std::env::temp_dir().join(format!("penumbra-instance-id-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let graph = json!({
+        "format": 1, "kind": "unlit", "name": "instance id",
+        "nodes": [
+            {"id": "instance", "type": "InstanceID"},
+            {"id": "object", "type": "Object"},
+            {"id": "max", "type": "Split"},
+            {"id": "out", "type": "Vector3"}
+        ],
+        "edges": [
+            {"from": "instance.Out", "to": "out.X"},
+            {"from": "object.WorldBoundsMax", "to": "max.In"},
+            {"from": "max.R", "to": "out.Y"}
+        ],
+        "outputs": {"Color": "out.Out"}
+    });
+    std::fs::write(dir.join("id.graph.json"), graph.to_string()).unwrap();
+    let text = r#"
+[camera]
+projection = "orthographic"
+size = 0.5
+position = [0.0, 0.0, 3.0]
+target = [0.0, 0.0, 0.0]
+
+[settings]
+clear_color = [0.0, 0.0, 0.0, 1.0]
+tonemapping = "none"
+msaa = 1
+width = 16
+height = 8
+
+[materials.id]
+graph = "id.graph.json"
+
+[[objects]]
+name = "left"
+mesh = "quad"
+position = [-0.5, 0.0, 0.0]
+material = "id"
+
+[[objects]]
+name = "right"
+mesh = "quad"
+position = [0.5, 0.0, 0.0]
+material = "id"
+"#;
+    let path = dir.join("ids.scene.toml");
+    let scene = penumbra_scene::Scene::parse(text, Some(&path)).unwrap_or_else(|e| panic!("{e}"));
+    let prepared = penumbra_assets::prepare(scene).unwrap_or_else(|e| panic!("{e}"));
+    let options = penumbra_render::RenderOptions::from_scene(&prepared.scene, OutputKind::Exr);
+    let mut renderer = penumbra_render::Renderer::new(ctx);
+    let mut res = renderer
+        .prepare(prepared, options)
+        .unwrap_or_else(|e| panic!("{e}"));
+    renderer.render(&mut res);
+    let rgba = match renderer.read_output(&res).unwrap() {
+        OutputImage::Float { rgba, .. } => rgba,
+        OutputImage::Srgb8 { .. } => panic!("EXR output is float"),
+    };
+    for (x, want) in [(3u32, [0.0, 0.0]), (12, [1.0, 1.0])] {
+        let got = pixel(&rgba, 16, x, 4);
+        assert!(
+            (got[0] - want[0]).abs() <= 1e-6 && (got[1] - want[1]).abs() <= 1e-6,
+            "pixel ({x}, 4): got {got:?}, want instance {} and bounds max x {}",
+            want[0],
+            want[1]
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
