@@ -92,11 +92,20 @@ async fn index(state: Shared) -> Response {
 }
 
 async fn static_file(state: Shared, uri: axum::http::Uri) -> Response {
-    let rel = uri.path().trim_start_matches('/');
-    if rel.split('/').any(|c| c == ".." || c.is_empty()) || rel.contains('\\') {
-        return ApiError::not_found(format!("no file `{rel}`")).into_response();
+    match page_file(&state.page, uri.path()) {
+        Ok(path) => serve_file(&path).await,
+        Err(e) => e.into_response(),
     }
-    serve_file(&state.page.join(rel)).await
+}
+
+/// The file of the built page at `page` that a request's URI path names; refuses `..`, empty
+/// components and backslashes, so nothing outside the page folder is served.
+pub fn page_file(page: &Path, uri_path: &str) -> Result<PathBuf, ApiError> {
+    let rel = uri_path.trim_start_matches('/');
+    if rel.split('/').any(|c| c == ".." || c.is_empty()) || rel.contains('\\') {
+        return Err(ApiError::not_found(format!("no file `{rel}`")));
+    }
+    Ok(page.join(rel))
 }
 
 async fn serve_file(path: &Path) -> Response {
@@ -1242,6 +1251,62 @@ fn new_doc(state: &State, req: &NewRequest) -> Result<Loaded, ApiError> {
 async fn new_graph(state: Shared, Body(req): Body<NewRequest>) -> ApiResult<Loaded> {
     let state = state.0.clone();
     blocking(move || new_doc(&state, &req)).await
+}
+
+// ---- without HTTP ----------------------------------------------------------------------------
+
+/// The API calls that take a JSON body, by the last part of their route (`POST /api/NAME`).
+pub const JSON_CALLS: &[&str] = &[
+    "check",
+    "connect",
+    "compatible",
+    "compile",
+    "previews",
+    "save",
+    "new",
+];
+
+/// Runs one `POST /api/NAME` call on a JSON body as its handler does, without the HTTP layer:
+/// the body is deserialized into the call's request (as the `Body` extractor does, so a body
+/// the server refuses is refused here, as a 400 or 422) and handed to the same function. Returns
+/// the reply's JSON. For the `editor_request` fuzz target and tests; `GET /api/graph` is
+/// [`load_graph_file`].
+pub fn call_json(state: &State, name: &str, body: &[u8]) -> Result<Value, ApiError> {
+    fn parse<T: serde::de::DeserializeOwned>(body: &[u8]) -> Result<T, ApiError> {
+        serde_json::from_slice(body).map_err(|e| {
+            let status = if e.is_data() {
+                StatusCode::UNPROCESSABLE_ENTITY
+            } else {
+                StatusCode::BAD_REQUEST
+            };
+            ApiError::new(
+                status,
+                format!("the request body is not what this call takes: {e}"),
+            )
+        })
+    }
+    fn reply<T: Serialize>(value: T) -> Result<Value, ApiError> {
+        serde_json::to_value(value)
+            .map_err(|e| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()))
+    }
+    match name {
+        "check" => {
+            let req: CheckRequest = parse(body)?;
+            reply(check_doc(state, &req.path, &req.doc, req.validate)?)
+        }
+        "connect" => reply(connect_doc(state, &parse(body)?)?),
+        "compatible" => reply(compatible_doc(state, &parse(body)?)?),
+        "compile" => reply(compile_doc(state, &parse(body)?)?),
+        "previews" => reply(previews_doc(state, parse(body)?)?),
+        "save" => reply(save_doc(state, &parse(body)?)?),
+        "new" => reply(new_doc(state, &parse(body)?)?),
+        _ => Err(ApiError::not_found(format!("no call `/api/{name}`"))),
+    }
+}
+
+/// `GET /api/graph?path=REL` without the HTTP layer: the graph file `rel` of the project.
+pub fn load_graph_file(state: &State, rel: &str) -> Result<Loaded, ApiError> {
+    read_graph(state, rel)
 }
 
 // ---- events -----------------------------------------------------------------------------------

@@ -232,6 +232,21 @@ pub fn build_state(config: &Config, port: u16) -> Result<Arc<State>, EditorError
     }))
 }
 
+/// The state of an editor that serves nothing and opens no GPU (previews are queued, never
+/// drawn), for calling the API's functions directly: the `editor_request` fuzz target.
+pub fn state_without_server(project: Project, page: PathBuf) -> Arc<State> {
+    let (events, _) = broadcast::channel(16);
+    Arc::new(State {
+        project,
+        open: None,
+        token: String::new(),
+        port: 0,
+        page,
+        previews: Previews::without_renderer(events.clone()),
+        events,
+    })
+}
+
 /// A running editor server.
 pub struct Server {
     /// The address it listens on.

@@ -184,6 +184,23 @@ impl Previews {
         Previews { shared }
     }
 
+    /// A preview service with no render thread and no GPU: requests are keyed and stay
+    /// queued, never drawn. For running the API's request handling where no device should be
+    /// opened (the `editor_request` fuzz target).
+    pub fn without_renderer(events: broadcast::Sender<Event>) -> Previews {
+        Previews {
+            shared: Arc::new(Shared {
+                entries: Mutex::new(HashMap::new()),
+                queue: Mutex::new(VecDeque::new()),
+                wake: Condvar::new(),
+                events,
+                texture_epoch: AtomicU64::new(0),
+                adapter: Mutex::new(None),
+                counters: Mutex::new(RendererCounters::default()),
+            }),
+        }
+    }
+
     /// The adapter the previews render on, once the device is open.
     pub fn adapter(&self) -> Option<String> {
         self.shared.adapter.lock().unwrap().clone()

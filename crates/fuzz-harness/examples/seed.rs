@@ -1,5 +1,6 @@
 //! Writes seed inputs for every fuzz target to `fuzz/seeds/TARGET/` from the repository's
-//! examples, documentation and node library: `cargo run -p penumbra-fuzz-harness --example seed`.
+//! examples, documentation, node library and Unity fixtures: `cargo build --workspace --examples`,
+//! then `target/debug/examples/seed` (see docs/reliability.md).
 //! `cargo fuzz cmin` then minimises seeds and findings into the committed `fuzz/corpus/TARGET/`
 //! (docs/reliability.md gives the commands).
 
@@ -306,12 +307,219 @@ fn gltf_seeds() -> usize {
     seeds.count
 }
 
+/// Every file under `dir`, as paths relative to `base` with `/` separators, sorted.
+fn files_under(dir: &Path, base: &Path, out: &mut Vec<String>) {
+    let mut entries: Vec<_> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .flatten()
+        .map(|e| e.path())
+        .collect();
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            files_under(&p, base, out);
+        } else if let Ok(rel) = p.strip_prefix(base) {
+            out.push(rel.to_string_lossy().replace('\\', "/"));
+        }
+    }
+}
+
+fn unity_seeds() -> usize {
+    let mut seeds = Seeds::new("unity");
+    let fixtures = root().join("tests/data/unity-graphs");
+    let wgsl = read("examples/graphs/cel/get_lighting.wgsl");
+    let mut projects: Vec<_> = std::fs::read_dir(&fixtures)
+        .expect("the Unity fixtures")
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.join("Assets").is_dir())
+        .collect();
+    projects.sort();
+    for project in projects {
+        let mut files = Vec::new();
+        files_under(&project.join("Assets"), &project, &mut files);
+        let texts: Vec<(String, String)> = files
+            .iter()
+            .map(|f| {
+                let text = std::fs::read_to_string(project.join(f)).unwrap_or_default();
+                (f.clone(), text)
+            })
+            .collect();
+        let project_name = project.file_name().unwrap_or_default().to_string_lossy();
+        for (name, text) in &texts {
+            if !(name.ends_with(".shadergraph") || name.ends_with(".shadersubgraph")) {
+                continue;
+            }
+            // The project's .meta files and other sub graphs (not its other graphs: they would
+            // only make the input larger), and for a Custom Function's HLSL file (present only
+            // as a .meta) the HLSL and the WGSL that replaces it, so that path is covered.
+            let mut extra: Vec<(String, String)> = texts
+                .iter()
+                .filter(|(n, _)| n != name && !n.ends_with(".shadergraph"))
+                .cloned()
+                .collect();
+            for (n, _) in &texts {
+                // The cel project's GetLighting.hlsl is the seed's get_lighting.wgsl.
+                if let Some(hlsl) = n
+                    .strip_suffix("GetLighting.hlsl.meta")
+                    .map(|h| format!("{h}GetLighting"))
+                {
+                    let hlsl = hlsl.as_str();
+                    extra.push((format!("{hlsl}.hlsl"), String::new()));
+                    extra.push((format!("{hlsl}.wgsl"), wgsl.clone()));
+                }
+            }
+            let extra: Vec<(&str, &str)> = extra
+                .iter()
+                .map(|(n, t)| (n.as_str(), t.as_str()))
+                .collect();
+            let stem = Path::new(name)
+                .file_stem()
+                .unwrap_or_default()
+                .to_string_lossy();
+            seeds.add(&format!("{project_name}_{stem}"), join_files(text, &extra));
+        }
+    }
+    seeds.count
+}
+
+fn editor_seeds() -> usize {
+    let mut seeds = Seeds::new("editor_request");
+    let cel: serde_json::Value =
+        serde_json::from_str(&read("examples/graphs/cel/cel.graph.json")).expect("the cel graph");
+    let lit: serde_json::Value = json!({
+        "format": 1, "kind": "lit", "name": "t",
+        "properties": [{"name": "Base Color", "reference": "_BaseColor", "type": "color", "default": [1, 1, 1, 1]}],
+        "keywords": [],
+        "nodes": [{"id": "base_color", "type": "Property", "property": "_BaseColor"}, {"id": "m", "type": "Multiply"}],
+        "edges": [],
+        "outputs": {"BaseColor": "base_color.Out"}
+    });
+    let mut add = |name: &str, call: &str, body: String| {
+        seeds.add(name, format!("{call}\n{body}"));
+    };
+    let body = |v: serde_json::Value| serde_json::to_string(&v).expect("JSON");
+    let path = "cel/cel.graph.json";
+    add(
+        "check_cel",
+        "check",
+        body(json!({"path": path, "doc": cel})),
+    );
+    add(
+        "check_lit",
+        "check",
+        body(json!({"path": "t.graph.json", "doc": lit})),
+    );
+    add(
+        "connect",
+        "connect",
+        body(json!({"path": "t.graph.json", "doc": lit, "from": "base_color.Out", "to": "m.A"})),
+    );
+    add(
+        "compatible_from",
+        "compatible",
+        body(json!({"path": "t.graph.json", "doc": lit, "from": "base_color.Out"})),
+    );
+    add(
+        "compatible_to",
+        "compatible",
+        body(json!({"path": "t.graph.json", "doc": lit, "to": "m.B"})),
+    );
+    add(
+        "compile",
+        "compile",
+        body(json!({"path": path, "doc": cel, "pass": "ForwardLit", "keywords": ["FRESNEL_ON"]})),
+    );
+    add(
+        "compile_glsl",
+        "compile",
+        body(json!({"path": "t.graph.json", "doc": lit, "target": "glsl"})),
+    );
+    add(
+        "previews",
+        "previews",
+        body(
+            json!({"path": "t.graph.json", "doc": lit, "size": 64, "mesh": "cube", "main_view": {"yaw": 30, "pitch": -10, "zoom": 2, "light": [0, -1, 0]}, "keywords": [], "priority": ["m"]}),
+        ),
+    );
+    add(
+        "previews_model",
+        "previews",
+        body(
+            json!({"path": "t.graph.json", "doc": lit, "main_model": "escape/model.glb", "nodes": ["m"]}),
+        ),
+    );
+    add(
+        "save_new",
+        "save",
+        body(json!({"path": "cel/new.graph.json", "doc": lit})),
+    );
+    add(
+        "save_over",
+        "save",
+        body(json!({"path": path, "doc": cel, "force": true})),
+    );
+    add(
+        "save_escape",
+        "save",
+        body(json!({"path": "escape/x.graph.json", "doc": lit})),
+    );
+    add(
+        "save_link",
+        "save",
+        body(json!({"path": "link.graph.json", "doc": lit, "force": true})),
+    );
+    add(
+        "save_parent",
+        "save",
+        body(json!({"path": "cel/../../x.graph.json", "doc": lit})),
+    );
+    add(
+        "new_lit",
+        "new",
+        body(json!({"path": "n/a.graph.json", "kind": "lit"})),
+    );
+    add(
+        "new_subgraph",
+        "new",
+        body(json!({"path": "escape/b.subgraph.json", "kind": "subgraph"})),
+    );
+    for (i, rel) in [
+        path,
+        "cel/main_lighting.subgraph.json",
+        "escape/secret.graph.json",
+        "link.graph.json",
+        "/etc/x.graph.json",
+        "./cel/./cel.graph.json",
+    ]
+    .iter()
+    .enumerate()
+    {
+        add(&format!("graph{i}"), "graph", rel.to_string());
+    }
+    add("page", "page", "/assets/index.js".into());
+    add("page_up", "page", "/assets/../../x".into());
+    for (i, block) in blocks("docs/graph-format.md", "json").iter().enumerate() {
+        let Ok(doc) = serde_json::from_str::<serde_json::Value>(block) else {
+            continue;
+        };
+        add(
+            &format!("check_doc{i}"),
+            "check",
+            body(json!({"path": "d.graph.json", "doc": doc})),
+        );
+    }
+    seeds.count
+}
+
 fn main() {
     let counts = [
         ("scene", scene_seeds()),
         ("shader", shader_seeds()),
         ("graph", graph_seeds()),
         ("gltf", gltf_seeds()),
+        ("unity", unity_seeds()),
+        ("editor_request", editor_seeds()),
     ];
     for (target, count) in counts {
         println!("fuzz/seeds/{target}: {count} inputs");

@@ -64,3 +64,13 @@ fn graph_corpus() {
 fn gltf_corpus() {
     replay("gltf");
 }
+
+#[test]
+fn unity_corpus() {
+    replay("unity");
+}
+
+#[test]
+fn editor_request_corpus() {
+    replay("editor_request");
+}

@@ -79,10 +79,35 @@ pub struct ImageData {
 
 impl ImageData {
     /// Decodes an image file (PNG, or another format the `image` crate reads) to RGBA8; errors
-    /// name the file.
+    /// name the file. A side over [`MAX_TEXTURE_DIMENSION`](crate::gltf_import::MAX_TEXTURE_DIMENSION)
+    /// is refused from the file's header, before anything is decoded.
     pub fn load(path: &std::path::Path) -> Result<ImageData, crate::SceneError> {
         let bytes = std::fs::read(path).map_err(|e| crate::SceneError::io(path, e))?;
-        let decoded = image::load_from_memory(&bytes).map_err(|e| {
+        ImageData::decode(&bytes, path)
+    }
+
+    /// Decodes image bytes as [`ImageData::load`] does; `path` names them in errors.
+    pub fn decode(bytes: &[u8], path: &std::path::Path) -> Result<ImageData, crate::SceneError> {
+        use crate::gltf_import::MAX_TEXTURE_DIMENSION;
+        // The header alone: a few bytes can declare a 100000 x 100000 image, which no GPU could
+        // hold and whose decoding would be refused only at the image crate's allocation limit.
+        let header = image::ImageReader::new(std::io::Cursor::new(bytes))
+            .with_guessed_format()
+            .ok()
+            .and_then(|reader| reader.into_dimensions().ok());
+        if let Some((width, height)) = header {
+            if width > MAX_TEXTURE_DIMENSION || height > MAX_TEXTURE_DIMENSION {
+                return Err(crate::SceneError::invalid(
+                    path,
+                    None,
+                    format!(
+                        "the image is {width}x{height} pixels, larger than the \
+                         {MAX_TEXTURE_DIMENSION}x{MAX_TEXTURE_DIMENSION} every GPU supports; scale it down"
+                    ),
+                ));
+            }
+        }
+        let decoded = image::load_from_memory(bytes).map_err(|e| {
             crate::SceneError::invalid(
                 path,
                 None,

@@ -8,7 +8,7 @@
 //! compile (the graph compiler sits above it).
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use glam::Mat4;
@@ -127,6 +127,13 @@ pub struct PreparedScene {
 /// The name of the material objects without one get (Unity's default material is Lit too).
 pub const DEFAULT_MATERIAL: &str = "default (lit)";
 
+/// The most decoded image-file data one scene may hold: 1 GiB of RGBA8 (four 8192 x 8192
+/// textures, or 64 at 2048 x 2048). The renderer uploads every image with its mip chain (a
+/// third more), so this keeps a scene's textures within what a GPU with 2 GiB of memory, or an
+/// integrated GPU sharing the system's, can hold next to its targets; a scene that needs more
+/// nearly always names full-resolution source images by mistake.
+pub const MAX_SCENE_TEXTURE_BYTES: usize = 1 << 30;
+
 impl PreparedScene {
     /// The scene's file for messages, or `<built-in scene>`.
     pub fn scene_file(&self) -> String {
@@ -153,6 +160,13 @@ impl PreparedScene {
                 {
                     if !self.images.contains_key(&path) {
                         let image = ImageData::load(&path)?;
+                        within_texture_budget(
+                            &self.images,
+                            &path,
+                            &image,
+                            &scene_file(&self.scene),
+                            MAX_SCENE_TEXTURE_BYTES,
+                        )?;
                         self.images.insert(path, Arc::new(image));
                     }
                 }
@@ -160,6 +174,29 @@ impl PreparedScene {
         }
         Ok(())
     }
+}
+
+/// Refuses `image` (from `path`) when it would bring the decoded images over `limit` bytes.
+fn within_texture_budget(
+    images: &BTreeMap<PathBuf, Arc<ImageData>>,
+    path: &Path,
+    image: &ImageData,
+    scene_file: &str,
+    limit: usize,
+) -> Result<(), ShaderError> {
+    let total = images.values().map(|i| i.rgba8.len()).sum::<usize>() + image.rgba8.len();
+    if total <= limit {
+        return Ok(());
+    }
+    Err(ShaderError::Scene(format!(
+        "{scene_file}: image {} ({}x{}) brings the scene's decoded textures to {} MiB, over the \
+         limit of {} MiB; use smaller images (or fewer)",
+        path.display(),
+        image.width,
+        image.height,
+        total.div_ceil(1 << 20),
+        limit >> 20
+    )))
 }
 
 fn scene_file(scene: &Scene) -> String {
@@ -382,5 +419,49 @@ impl Builder<'_> {
             ));
         }
         self.lit_material(&format!("{primitive} (glTF)"), &values)
+    }
+}
+
+#[cfg(test)]
+mod texture_budget_tests {
+    use super::*;
+
+    fn image(side: u32) -> Arc<ImageData> {
+        Arc::new(ImageData {
+            width: side,
+            height: side,
+            rgba8: vec![0; (side * side * 4) as usize],
+        })
+    }
+
+    #[test]
+    fn images_over_the_scene_texture_budget_are_refused_naming_the_file() {
+        let mut images = BTreeMap::new();
+        images.insert(PathBuf::from("a.png"), image(256));
+        let limit = 2 << 20;
+        // 256 KiB held + 1 MiB new fits 2 MiB; 256 KiB + 2 MiB does not.
+        assert!(within_texture_budget(
+            &images,
+            Path::new("b.png"),
+            &image(512),
+            "s.scene.toml",
+            limit
+        )
+        .is_ok());
+        let e = within_texture_budget(
+            &images,
+            Path::new("big.png"),
+            &image(1024),
+            "s.scene.toml",
+            limit,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("s.scene.toml") && e.contains("big.png") && e.contains("1024x1024"),
+            "{e}"
+        );
+        assert!(e.contains("over the limit of 2 MiB"), "{e}");
+        assert_eq!(MAX_SCENE_TEXTURE_BYTES, 1 << 30);
     }
 }

@@ -553,7 +553,18 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
             || g.path.extension().and_then(|e| e.to_str()) == Some("shadersubgraph");
         let mut incoming = HashMap::new();
         let mut outgoing: HashMap<(String, i64), Vec<(String, i64)>> = HashMap::new();
-        for e in &g.edges {
+        // Only an edge between two slots the file has connects anything: `edges` drops the
+        // others with a warning, so the slots they name stay unconnected and take their values
+        // (a texture slot its texture), as in Unity.
+        let slots: HashSet<(&str, i64, bool)> = g
+            .nodes
+            .iter()
+            .flat_map(|n| n.slots.iter().map(|s| (n.id.as_str(), s.id, s.input)))
+            .collect();
+        for e in g.edges.iter().filter(|e| {
+            slots.contains(&(e.from_node.as_str(), e.from_slot, false))
+                && slots.contains(&(e.to_node.as_str(), e.to_slot, true))
+        }) {
             incoming.insert(
                 (e.to_node.clone(), e.to_slot),
                 (e.from_node.clone(), e.from_slot),
@@ -2691,6 +2702,16 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
                     self.report.warnings.push(format!(
                         "an edge comes from node {}, which the file does not have; dropped",
                         e.from_node
+                    ));
+                } else if !self
+                    .nodes_by_id
+                    .get(&e.from_node)
+                    .and_then(|&i| self.g.nodes.get(i))
+                    .is_some_and(|n| n.slots.iter().any(|s| s.id == e.from_slot && !s.input))
+                {
+                    self.report.warnings.push(format!(
+                        "an edge comes from slot {} of node {}, which is not an output of it; dropped",
+                        e.from_slot, e.from_node
                     ));
                 }
                 continue;

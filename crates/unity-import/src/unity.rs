@@ -520,12 +520,27 @@ fn slot(
             format!("slot `{ty}` has no integer `m_Id`"),
         )
     })?;
+    // Unity writes 0 (input) or 1 (output) on every slot; guessing would turn a damaged input
+    // into an output and leave its node's port without its value.
+    let input = match fields.get("m_SlotType").and_then(Value::as_i64) {
+        Some(0) => true,
+        Some(1) => false,
+        _ => {
+            return Err(ImportError::new(
+                path,
+                Some(place.to_string()),
+                format!(
+                    "slot `{ty}` (m_Id {id}) has no `m_SlotType` 0 (input) or 1 (output); the file is damaged: save it again in Unity"
+                ),
+            ))
+        }
+    };
     Ok(Slot {
         id,
         class: short(ty),
         name: string(&fields, "m_ShaderOutputName"),
         display: string(&fields, "m_DisplayName"),
-        input: fields.get("m_SlotType").and_then(Value::as_i64) == Some(0),
+        input,
         fields,
     })
 }
