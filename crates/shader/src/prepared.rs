@@ -439,7 +439,7 @@ mod texture_budget_tests {
         let mut images = BTreeMap::new();
         images.insert(PathBuf::from("a.png"), image(256));
         let limit = 2 << 20;
-        // 256 KiB held + 1 MiB new fits 2 MiB; 256 KiB + 2 MiB does not.
+        // 256 KiB held + 1 MiB new fits 2 MiB; 256 KiB + 4 MiB does not.
         assert!(within_texture_budget(
             &images,
             Path::new("b.png"),
