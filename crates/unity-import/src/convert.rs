@@ -1286,6 +1286,15 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
                             notes.push("Unity's sRGB colour converted to linear".into());
                             outcome = outcome.max(Outcome::Converted);
                         }
+                        // A Default-mode colour holds 0 to 1 (Unity's picker cannot go higher);
+                        // a file that says more would fail `graph check`, so clamp and say so.
+                        if v.iter().any(|x| *x > 1.0) {
+                            for x in v.iter_mut() {
+                                *x = x.min(1.0);
+                            }
+                            notes.push("the colour is not HDR but has components above 1; they are clamped to 1 (make the property HDR in Unity to keep them)".into());
+                            outcome = outcome.max(Outcome::Approximated);
+                        }
                     } else {
                         extra.push(("hdr", Value::Bool(true)));
                     }

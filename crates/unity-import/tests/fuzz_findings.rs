@@ -99,3 +99,41 @@ fn an_edge_from_a_slot_the_node_lacks_leaves_the_input_its_value() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_colour_above_one_that_is_not_hdr_is_clamped_with_a_note() {
+    // Fuzzer input (unity run 3): a Default-mode (not HDR) colour property whose value had a
+    // component above 1; the imported property failed `graph check` ("has components above 1
+    // but is not HDR"). Here ColorExample's Base Color with r = 2.
+    let text = fixture("shader-graph-basics-2022-3/Assets/Shaders/ColorExample.shadergraph");
+    let value = "\"m_Value\": {\n        \"r\": 0.0,";
+    assert!(text.contains(value));
+    let damaged = text.replace(value, "\"m_Value\": {\n        \"r\": 2.0,");
+    let (dir, graph) = project("colour", "c.shadergraph", &damaged);
+    let out = dir.join("out/c.graph.json");
+    let options = ImportOptions {
+        out: Some(out.clone()),
+        ..ImportOptions::default()
+    };
+    let imported = import(&graph, &options).unwrap();
+    let property = imported.report.graphs[0]
+        .properties
+        .iter()
+        .find(|p| p.reference == "_Base_Color")
+        .expect("the Base Color property");
+    assert_eq!(
+        property.outcome,
+        penumbra_unity_import::Outcome::Approximated
+    );
+    assert!(
+        property.notes.iter().any(|n| n.contains("clamped to 1")),
+        "{:?}",
+        property.notes
+    );
+    penumbra_unity_import::write_files(&imported.files, false).unwrap();
+    if let Err(errors) = penumbra_graph::load(&out) {
+        let text = std::fs::read_to_string(&out).unwrap_or_default();
+        panic!("the imported graph does not resolve: {errors}\n{text}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
