@@ -27,6 +27,12 @@ pub struct MeshData {
     /// Object-space unit tangents along +u; w is the bitangent sign (bitangent =
     /// w * cross(normal, tangent), pointing towards the top of the texture; see the module docs).
     pub tangents: Vec<[f32; 4]>,
+    /// Vertex colours (glTF COLOR_0), linear RGBA; empty when the mesh has none (the renderer
+    /// then uses white). Built-in meshes have none.
+    pub colors: Vec<[f32; 4]>,
+    /// UV1, UV2 and UV3 (glTF TEXCOORD_1..3); a set is empty when the mesh lacks it (the
+    /// renderer then uses UV0). Built-in meshes have none.
+    pub extra_uvs: [Vec<[f32; 2]>; 3],
     /// Triangle-list indices.
     pub indices: Vec<u32>,
 }
@@ -73,10 +79,35 @@ pub struct ImageData {
 
 impl ImageData {
     /// Decodes an image file (PNG, or another format the `image` crate reads) to RGBA8; errors
-    /// name the file.
+    /// name the file. A side over [`MAX_TEXTURE_DIMENSION`](crate::gltf_import::MAX_TEXTURE_DIMENSION)
+    /// is refused from the file's header, before anything is decoded.
     pub fn load(path: &std::path::Path) -> Result<ImageData, crate::SceneError> {
         let bytes = std::fs::read(path).map_err(|e| crate::SceneError::io(path, e))?;
-        let decoded = image::load_from_memory(&bytes).map_err(|e| {
+        ImageData::decode(&bytes, path)
+    }
+
+    /// Decodes image bytes as [`ImageData::load`] does; `path` names them in errors.
+    pub fn decode(bytes: &[u8], path: &std::path::Path) -> Result<ImageData, crate::SceneError> {
+        use crate::gltf_import::MAX_TEXTURE_DIMENSION;
+        // The header alone: a few bytes can declare a 100000 x 100000 image, which no GPU could
+        // hold and whose decoding would be refused only at the image crate's allocation limit.
+        let header = image::ImageReader::new(std::io::Cursor::new(bytes))
+            .with_guessed_format()
+            .ok()
+            .and_then(|reader| reader.into_dimensions().ok());
+        if let Some((width, height)) = header {
+            if width > MAX_TEXTURE_DIMENSION || height > MAX_TEXTURE_DIMENSION {
+                return Err(crate::SceneError::invalid(
+                    path,
+                    None,
+                    format!(
+                        "the image is {width}x{height} pixels, larger than the \
+                         {MAX_TEXTURE_DIMENSION}x{MAX_TEXTURE_DIMENSION} every GPU supports; scale it down"
+                    ),
+                ));
+            }
+        }
+        let decoded = image::load_from_memory(bytes).map_err(|e| {
             crate::SceneError::invalid(
                 path,
                 None,

@@ -553,7 +553,18 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
             || g.path.extension().and_then(|e| e.to_str()) == Some("shadersubgraph");
         let mut incoming = HashMap::new();
         let mut outgoing: HashMap<(String, i64), Vec<(String, i64)>> = HashMap::new();
-        for e in &g.edges {
+        // Only an edge between two slots the file has connects anything: `edges` drops the
+        // others with a warning, so the slots they name stay unconnected and take their values
+        // (a texture slot its texture), as in Unity.
+        let slots: HashSet<(&str, i64, bool)> = g
+            .nodes
+            .iter()
+            .flat_map(|n| n.slots.iter().map(|s| (n.id.as_str(), s.id, s.input)))
+            .collect();
+        for e in g.edges.iter().filter(|e| {
+            slots.contains(&(e.from_node.as_str(), e.from_slot, false))
+                && slots.contains(&(e.to_node.as_str(), e.to_slot, true))
+        }) {
             incoming.insert(
                 (e.to_node.clone(), e.to_slot),
                 (e.from_node.clone(), e.from_slot),
@@ -1273,6 +1284,15 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
                             notes.push("Unity's sRGB colour converted to linear".into());
                             outcome = outcome.max(Outcome::Converted);
                         }
+                        // A Default-mode colour holds 0 to 1 (Unity's picker cannot go higher);
+                        // a file that says more would fail `graph check`, so clamp and say so.
+                        if v.iter().any(|x| *x > 1.0) {
+                            for x in v.iter_mut() {
+                                *x = x.min(1.0);
+                            }
+                            notes.push("the colour is not HDR but has components above 1; they are clamped to 1 (make the property HDR in Unity to keep them)".into());
+                            outcome = outcome.max(Outcome::Approximated);
+                        }
                     } else {
                         extra.push(("hdr", Value::Bool(true)));
                     }
@@ -1656,6 +1676,10 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
             ("CustomFunctionNode", _) => self.custom_function(n)?,
             ("MainLightDirectionNode", _) => self.main_light_direction(n),
             ("UVNode", _) => self.flipped_input(n, "UV", Flip::OneMinusY),
+            // Pixel mode already counts y up from the bottom, as Unity's.
+            ("ScreenPositionNode", _) if n.int("m_ScreenSpaceType") == Some(4) => {
+                self.mapped(n, "ScreenPosition", Vec::new())
+            }
             ("ScreenPositionNode", _) => {
                 let flip = match n.int("m_ScreenSpaceType").unwrap_or(0) {
                     1 => Flip::WMinusY,
@@ -1927,15 +1951,21 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
         };
         let (want, insert_ty, space): (Option<Binding>, &str, i64) = match b {
             SlotBinding::Uv(ch) => {
-                if ch != 0 {
+                if ch > 3 {
                     notes.push(format!(
-                        "`{}` reads UV{ch}; Penumbra meshes have UV0 only",
+                        "`{}` reads UV{ch}; Penumbra meshes have UV0 to UV3, so UV0 is read",
                         s.name
                     ));
                 }
+                let channel = (1..=3).contains(&ch).then(|| format!("UV{ch}"));
                 if current == Some(Binding::Uv0) && is_uv_sink(ty, &port.name) {
+                    // The node's UV ports read the chosen set (`uv_channel`).
+                    if let Some(c) = &channel {
+                        node.settings
+                            .insert("uv_channel".into(), Value::from(c.as_str()));
+                    }
                     return (
-                        if ch != 0 {
+                        if ch > 3 {
                             Outcome::Approximated
                         } else {
                             Outcome::Imported
@@ -1945,12 +1975,16 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
                 }
                 // A UV input of a non-sampling node reads Unity's UV: UV, then 1 - v.
                 let uv = self.fresh_id(&format!("{}_uv", node.id));
-                self.add_node(OutNode::new(&uv, "UV", Map::new()), Some(n), -160.0);
+                let mut uv_settings = Map::new();
+                if let Some(c) = channel {
+                    uv_settings.insert("channel".into(), Value::from(c));
+                }
+                self.add_node(OutNode::new(&uv, "UV", uv_settings), Some(n), -160.0);
                 let src = self.make_flip(&format!("{uv}.Out"), &uv, Flip::OneMinusY, Some(n));
                 self.uv_flips += 1;
                 self.edge(src, format!("{}.{}", node.id, port.name));
                 return (
-                    if ch != 0 {
+                    if ch > 3 {
                         Outcome::Approximated
                     } else {
                         Outcome::Converted
@@ -2678,6 +2712,16 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
                     self.report.warnings.push(format!(
                         "an edge comes from node {}, which the file does not have; dropped",
                         e.from_node
+                    ));
+                } else if !self
+                    .nodes_by_id
+                    .get(&e.from_node)
+                    .and_then(|&i| self.g.nodes.get(i))
+                    .is_some_and(|n| n.slots.iter().any(|s| s.id == e.from_slot && !s.input))
+                {
+                    self.report.warnings.push(format!(
+                        "an edge comes from slot {} of node {}, which is not an output of it; dropped",
+                        e.from_slot, e.from_node
                     ));
                 }
                 continue;
