@@ -24,6 +24,7 @@ use penumbra_graph::{
 };
 use penumbra_render::{GpuContext, OutputImage, OutputKind, PreviewMesh};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 use serde_json::{json, Map, Value as J};
 
 const SIZE: u32 = 8;
@@ -1276,6 +1277,39 @@ fn gpu_matches_cpu(ctx: &GpuContext, text: &str) -> Result<bool, String> {
             }
         }
     }
+    // Inputs where WGSL leaves a node undefined (atan2(0, 0), pow(0, 0), ...): the per-node
+    // tests' skip rule, applied to each node's constant or upstream values.
+    let doc: serde_json::Value = serde_json::from_str(text).map_err(|e| e.to_string())?;
+    for node in &graph.nodes {
+        let settings = doc["nodes"]
+            .as_array()
+            .and_then(|nodes| nodes.iter().find(|n| n["id"] == node.id.as_str()))
+            .and_then(|n| n["settings"].as_object().cloned())
+            .unwrap_or_default();
+        let mut inputs = Vec::new();
+        for (i, source) in node.inputs.iter().enumerate() {
+            let value = match source {
+                penumbra_graph::resolve::Source::Constant(v) => v.clone(),
+                penumbra_graph::resolve::Source::Edge { node: from, port } => {
+                    let from = &graph.nodes[*from];
+                    let name = from
+                        .spec
+                        .as_ref()
+                        .and_then(|s| s.outputs.get(*port))
+                        .map(|p| p.name.clone())
+                        .ok_or("edge from a missing port")?;
+                    graph
+                        .evaluate(&from.id, &name, &EvalContext::default())
+                        .map_err(|e| format!("CPU reference of {}: {e}", from.id))?
+                }
+                _ => continue,
+            };
+            inputs.push((node.input_name(i).to_string(), value));
+        }
+        if test_support::skip(&node.type_name, &settings, &inputs) {
+            return Ok(false);
+        }
+    }
     let last = graph.nodes.last().ok_or("no nodes")?;
     let port = last
         .spec
@@ -1317,13 +1351,17 @@ proptest! {
         cases: 200,
         failure_persistence: None,
         max_shrink_iters: 200,
+        // A fixed seed keeps the test command deterministic; PROPTEST_RNG_SEED explores others.
+        rng_seed: std::env::var("PROPTEST_RNG_SEED")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .map_or(RngSeed::Fixed(20_261_221), RngSeed::Fixed),
         ..ProptestConfig::default()
     })]
 
     /// For constant inputs, a random graph's preview on the GPU equals its CPU reference within
     /// the node tests' tolerance (the loosest of its nodes').
     #[test]
-    #[ignore = "open finding: a node at default inputs (0, 0) differs, GPU 2.356 vs CPU 0 (docs/reliability.md)"]
     fn random_constant_graphs_match_the_cpu_reference(shape in constant_graph_shape()) {
         // A static, never dropped: a device dropped with a thread's locals panics in wgpu.
         static CTX: std::sync::OnceLock<GpuContext> = std::sync::OnceLock::new();

@@ -801,6 +801,17 @@ fn more_skips(
             (None, Some(h)) => h[0] == 0.0,
             _ => false,
         },
+        // At the centre the angle is atan2(0, 0), undefined (lavapipe: 3π/4).
+        "PolarCoordinates" => match (get("UV"), get("Center")) {
+            (Some(uv), Some(c)) => (0..2).all(|i| {
+                uv[if uv.len() == 1 {
+                    0
+                } else {
+                    i.min(uv.len() - 1)
+                }] == c[if c.len() == 1 { 0 } else { i.min(c.len() - 1) }]
+            }),
+            _ => false,
+        },
         // atan2(0, 0) is undefined.
         "Arctangent2" => match (get("A"), get("B")) {
             (Some(a), Some(b)) => (0..a.len().max(b.len())).any(|i| {
