@@ -1289,7 +1289,7 @@ fn gpu_matches_cpu(ctx: &GpuContext, text: &str) -> Result<bool, String> {
         let mut inputs = Vec::new();
         for (i, source) in node.inputs.iter().enumerate() {
             let value = match source {
-                penumbra_graph::resolve::Source::Constant(v) => v.clone(),
+                penumbra_graph::resolve::Source::Constant(v) => *v,
                 penumbra_graph::resolve::Source::Edge { node: from, port } => {
                     let from = &graph.nodes[*from];
                     let name = from
