@@ -16,7 +16,7 @@ use crate::device::GpuContext;
 use crate::error::RenderError;
 use crate::output::{read_texture_layer, FLOAT_FORMAT, HDR_FORMAT};
 use crate::passes::{FramePass, PassRecording};
-use crate::renderer::{Renderer, DEPTH_FORMAT};
+use crate::renderer::{Renderer, DEPTH_FORMAT, DEPTH_STENCIL_FORMAT};
 use crate::resources::SceneResources;
 use crate::texture::{linear_to_srgb, srgb_to_linear};
 
@@ -64,6 +64,7 @@ fn light_mode_of(pass: FramePass) -> &'static str {
         FramePass::CopyDepth => "CopyDepth",
         FramePass::CopyColor => "CopyColor",
         FramePass::Tonemap => "Tonemap",
+        FramePass::RenderObjects(_) => "RenderObjects",
     }
 }
 
@@ -73,6 +74,7 @@ fn group_of(pass: FramePass) -> &'static str {
         FramePass::Forward | FramePass::Transparent => "forward rendering pass",
         FramePass::CopyDepth | FramePass::CopyColor => "forward rendering pass",
         FramePass::Tonemap => "tonemap",
+        FramePass::RenderObjects(_) => "render features",
     }
 }
 
@@ -146,16 +148,18 @@ fn read_target(
     let (width, height) = (texture.width(), texture.height());
     let format = texture.format();
     let bytes_per_pixel = match format {
-        DEPTH_FORMAT => 4,
+        DEPTH_FORMAT | DEPTH_STENCIL_FORMAT => 4,
         wgpu::TextureFormat::Depth16Unorm => 2,
         _ => format.block_copy_size(None).unwrap_or(4),
     };
     let data = read_texture_layer(ctx, texture, layer, bytes_per_pixel)?;
     let rgba: Vec<f32> = match format {
-        DEPTH_FORMAT | wgpu::TextureFormat::R32Float => bytemuck::cast_slice::<u8, f32>(&data)
-            .iter()
-            .flat_map(|&d| [d, d, d, 1.0])
-            .collect(),
+        DEPTH_FORMAT | DEPTH_STENCIL_FORMAT | wgpu::TextureFormat::R32Float => {
+            bytemuck::cast_slice::<u8, f32>(&data)
+                .iter()
+                .flat_map(|&d| [d, d, d, 1.0])
+                .collect()
+        }
         wgpu::TextureFormat::Depth16Unorm => bytemuck::cast_slice::<u8, u16>(&data)
             .iter()
             .flat_map(|&d| {
@@ -186,7 +190,10 @@ fn read_target(
         rgba,
         is_depth: matches!(
             format,
-            DEPTH_FORMAT | wgpu::TextureFormat::Depth16Unorm | wgpu::TextureFormat::R32Float
+            DEPTH_FORMAT
+                | DEPTH_STENCIL_FORMAT
+                | wgpu::TextureFormat::Depth16Unorm
+                | wgpu::TextureFormat::R32Float
         ),
     })
 }
@@ -530,7 +537,7 @@ fn record(
                     i,
                     json!({ "depth": 0.0 }),
                 )],
-                FramePass::Forward | FramePass::Transparent => {
+                FramePass::Forward | FramePass::Transparent | FramePass::RenderObjects(_) => {
                     let c = scene.settings.clear_color;
                     let depth = if res.options.msaa > 1 {
                         resolve_depth_sample0(ctx, &res.targets.depth_texture)
@@ -594,7 +601,7 @@ fn record(
                 let mut files = write_target(&image, dir, &stem)?;
                 let mut value = json!({
                     "name": name,
-                    "format": format!("{:?}", if name == "camera depth" { DEPTH_FORMAT } else { texture.format() }),
+                    "format": format!("{:?}", if name == "camera depth" { res.targets.depth_format } else { texture.format() }),
                     "size": [image.width, image.height],
                     "clear": clear,
                 });
@@ -618,13 +625,11 @@ fn record(
         let mut draw_values = Vec::new();
         for &(id, d) in &pass_draws {
             let draw = &res.draws[d as usize];
-            let caster = matches!(pass, FramePass::ShadowCascade(_));
-            let Some((pass_index, pipeline)) = (if caster { draw.caster } else { draw.forward })
-            else {
+            let Some(((pass_index, pipeline), material_index)) = res.draw_in_pass(pass, d) else {
                 continue;
             };
-            let gpu = &res.materials[draw.material];
-            let material = &res.prepared.materials[draw.material].material;
+            let gpu = &res.materials[material_index];
+            let material = &res.prepared.materials[material_index].material;
             let shader = &renderer.shaders[gpu.shader].asset;
             let shader_pass = &shader.passes[pass_index];
             let key = &renderer.pipelines.keys[pipeline];
@@ -659,7 +664,7 @@ fn record(
             "id": pass_event,
             "kind": "pass",
             "executed": executed,
-            "name": pass.label(),
+            "name": res.pass_label(pass),
             "group": group_of(pass),
             "light_mode": light_mode_of(pass),
             "time_ms": time_ms,

@@ -145,6 +145,7 @@ impl GpuContext {
             | wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES
             | wgpu::Features::FLOAT32_FILTERABLE
             | wgpu::Features::FLOAT32_BLENDABLE
+            | wgpu::Features::DEPTH32FLOAT_STENCIL8
             | wgpu::Features::PIPELINE_CACHE;
         let required_features = supported & optional;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {

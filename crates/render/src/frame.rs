@@ -274,34 +274,84 @@ impl SceneResources {
             }
         }
 
+        // Render features: their filtered draws, opaque front to back, transparent back to
+        // front (URP's common opaque and transparent sorting).
+        for feature in &mut self.features {
+            let list = &mut feature.list.draws;
+            list.clear();
+            list.extend(
+                (0..draws.len() as u32).filter(|&d| feature.pipelines[d as usize].is_some()),
+            );
+            let pipelines = &feature.pipelines;
+            match feature.queue {
+                penumbra_scene::QueueFilter::Opaque => list.sort_unstable_by(|&a, &b| {
+                    let (da, db) = (&draws[a as usize], &draws[b as usize]);
+                    da.queue
+                        .cmp(&db.queue)
+                        .then(distance(da).total_cmp(&distance(db)))
+                        .then(
+                            (pipelines[a as usize], da.mesh).cmp(&(pipelines[b as usize], db.mesh)),
+                        )
+                        .then(a.cmp(&b))
+                }),
+                penumbra_scene::QueueFilter::Transparent => list.sort_unstable_by(|&a, &b| {
+                    let (da, db) = (&draws[a as usize], &draws[b as usize]);
+                    da.queue
+                        .cmp(&db.queue)
+                        .then(
+                            db.center
+                                .distance_squared(eye)
+                                .total_cmp(&da.center.distance_squared(eye)),
+                        )
+                        .then(a.cmp(&b))
+                }),
+            }
+        }
+
         let staging = &mut self.objects.staging;
         staging.clear();
-        let mut place = |list: &mut DrawList, caster: bool| {
-            list.first_instance = staging.len() as u32;
-            // Shader Graph's Instance ID: the index within the instanced draw, counted over
-            // the runs `passes::record_list` batches (same pipeline, material and mesh). A
-            // labelled or occlusion-queried recording draws them one by one but keeps these
-            // values, so a capture shades exactly what the frame does.
-            let key = |d: u32| {
-                let draw = &draws[d as usize];
-                let pipeline = if caster { draw.caster } else { draw.forward };
-                (pipeline.map(|p| p.1), draw.material, draw.mesh)
-            };
-            let mut index = 0u32;
-            for (k, &d) in list.draws.iter().enumerate() {
-                if k > 0 && key(list.draws[k - 1]) != key(d) {
-                    index = 0;
+        let mut place =
+            |list: &mut DrawList, key: &dyn Fn(u32) -> (Option<usize>, usize, usize)| {
+                list.first_instance = staging.len() as u32;
+                // Shader Graph's Instance ID: the index within the instanced draw, counted over
+                // the runs `passes::draw_list` batches (same pipeline, material and mesh). A
+                // labelled or occlusion-queried recording draws them one by one but keeps these
+                // values, so a capture shades exactly what the frame does.
+                let mut index = 0u32;
+                for (k, &d) in list.draws.iter().enumerate() {
+                    if k > 0 && key(list.draws[k - 1]) != key(d) {
+                        index = 0;
+                    }
+                    let mut object = draws[d as usize].object;
+                    object.params[1] = index as f32;
+                    staging.push(object);
+                    index += 1;
                 }
-                let mut object = draws[d as usize].object;
-                object.params[1] = index as f32;
-                staging.push(object);
-                index += 1;
-            }
+            };
+        let forward_key = |d: u32| {
+            let draw = &draws[d as usize];
+            (draw.forward.map(|p| p.1), draw.material, draw.mesh)
         };
-        place(&mut self.forward_list, false);
-        place(&mut self.transparent_list, false);
+        let caster_key = |d: u32| {
+            let draw = &draws[d as usize];
+            (draw.caster.map(|p| p.1), draw.material, draw.mesh)
+        };
+        place(&mut self.forward_list, &forward_key);
+        place(&mut self.transparent_list, &forward_key);
         for list in &mut self.cascade_lists {
-            place(list, true);
+            place(list, &caster_key);
+        }
+        for feature in &mut self.features {
+            let (pipelines, material) = (&feature.pipelines, feature.override_material);
+            let feature_key = |d: u32| {
+                let draw = &draws[d as usize];
+                (
+                    pipelines[d as usize].map(|p| p.1),
+                    material.unwrap_or(draw.material),
+                    draw.mesh,
+                )
+            };
+            place(&mut feature.list, &feature_key);
         }
     }
 }

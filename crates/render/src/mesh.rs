@@ -1,5 +1,5 @@
 //! GPU meshes: two interleaved vertex buffers, slot 0 (position, normal, UV0, tangent) and
-//! slot 1 (vertex colour, UV1-UV3), and u32 indices.
+//! slot 1 (vertex colour, UV1-UV3, the smoothed normal), and u32 indices.
 //!
 //! Every pipeline declares both streams and every mesh fills both (white colour and copies of
 //! UV0 where the model has none), so any shader may read the second stream
@@ -39,7 +39,8 @@ pub fn vertex_layout() -> wgpu::VertexBufferLayout<'static> {
 }
 
 /// The second vertex stream (buffer slot 1): `@location(4) color: vec4<f32>`,
-/// `@location(5..=7) uv1_xy..uv3_xy: vec2<f32>` (`penumbra::globals::ExtraAttributes`).
+/// `@location(5..=7) uv1_xy..uv3_xy: vec2<f32>`, `@location(8) smooth_normal_os: vec3<f32>`
+/// (`penumbra::globals::ExtraAttributes`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct ExtraVertex {
@@ -47,11 +48,15 @@ pub struct ExtraVertex {
     pub color: [f32; 4],
     /// UV1 to UV3 (glTF TEXCOORD_1..3); UV0 where the mesh lacks the set.
     pub uvs: [[f32; 2]; 3],
+    /// The smoothed normal for outlines (an object's `smooth_normals = true`); the normal
+    /// where none was baked.
+    pub smooth_normal: [f32; 3],
 }
 
 /// The wgpu description of [`ExtraVertex`].
-pub const EXTRA_VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 4] =
-    wgpu::vertex_attr_array![4 => Float32x4, 5 => Float32x2, 6 => Float32x2, 7 => Float32x2];
+pub const EXTRA_VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 5] = wgpu::vertex_attr_array![
+    4 => Float32x4, 5 => Float32x2, 6 => Float32x2, 7 => Float32x2, 8 => Float32x3
+];
 
 /// The vertex buffer layout of [`ExtraVertex`] (slot 1).
 pub fn extra_vertex_layout() -> wgpu::VertexBufferLayout<'static> {
@@ -111,6 +116,11 @@ impl GpuMesh {
                         uv(&mesh.extra_uvs[1]),
                         uv(&mesh.extra_uvs[2]),
                     ],
+                    smooth_normal: mesh
+                        .smooth_normals
+                        .get(i)
+                        .copied()
+                        .unwrap_or(vertices[i].normal),
                 }
             })
             .collect();

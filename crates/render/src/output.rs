@@ -75,7 +75,12 @@ pub fn read_texture_layer(
                 y: 0,
                 z: layer,
             },
-            aspect: wgpu::TextureAspect::All,
+            // A depth-stencil target is read as its depth.
+            aspect: if texture.format().has_stencil_aspect() {
+                wgpu::TextureAspect::DepthOnly
+            } else {
+                wgpu::TextureAspect::All
+            },
         },
         wgpu::TexelCopyBufferInfo {
             buffer: &buffer,

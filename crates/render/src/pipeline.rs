@@ -37,6 +37,19 @@ pub struct PipelineKey {
     pub defines: Vec<&'static str>,
     /// Target formats (the vertex layout is the same for every pipeline).
     pub targets: TargetFormats,
+    /// Depth and stencil state a render feature puts over the pass's own.
+    pub state: StateOverride,
+}
+
+/// Depth and stencil state over a pass's own, as a Render Objects feature's overrides.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub struct StateOverride {
+    /// Depth write (`None`: the pass's `ZWrite`).
+    pub depth_write: Option<bool>,
+    /// Depth test by Unity's compare names (`None`: the pass's `ZTest`).
+    pub depth_test: Option<penumbra_scene::CompareFunction>,
+    /// Stencil test and writes (`None`: none).
+    pub stencil: Option<penumbra_scene::StencilSettings>,
 }
 
 /// A module key: one composed variant of one pass, by the pass's content (so an edited graph
@@ -75,7 +88,16 @@ pub struct PipelineCache {
             crate::camera_textures::CameraTextureUse,
         ),
     >,
-    index: HashMap<(u64, VariantKey, Vec<&'static str>, TargetFormats), usize>,
+    index: HashMap<
+        (
+            u64,
+            VariantKey,
+            Vec<&'static str>,
+            TargetFormats,
+            StateOverride,
+        ),
+        usize,
+    >,
     /// Pipelines by index.
     pub pipelines: Vec<wgpu::RenderPipeline>,
     /// Keys by index (for captures and reports).
@@ -130,6 +152,7 @@ impl PipelineCache {
             key.variant.clone(),
             key.defines.clone(),
             key.targets,
+            key.state,
         );
         if let Some(&i) = self.index.get(&index_key) {
             return Ok(i);
@@ -261,6 +284,59 @@ impl DriverCache {
 impl Default for PipelineCache {
     fn default() -> Self {
         PipelineCache::new()
+    }
+}
+
+/// A Unity compare function as a depth test under reversed Z (nearer is greater).
+pub fn reversed_z_compare_function(test: penumbra_scene::CompareFunction) -> wgpu::CompareFunction {
+    use penumbra_scene::CompareFunction as C;
+    match test {
+        C::Never => wgpu::CompareFunction::Never,
+        C::Less => wgpu::CompareFunction::Greater,
+        C::Equal => wgpu::CompareFunction::Equal,
+        C::LessEqual => wgpu::CompareFunction::GreaterEqual,
+        C::Greater => wgpu::CompareFunction::Less,
+        C::NotEqual => wgpu::CompareFunction::NotEqual,
+        C::GreaterEqual => wgpu::CompareFunction::LessEqual,
+        C::Always => wgpu::CompareFunction::Always,
+    }
+}
+
+/// A Unity stencil state as wgpu's: Unity, like wgpu, compares `reference` (left) with the
+/// stored value, both masked by the read mask; one state for both faces.
+pub fn stencil_state(stencil: &penumbra_scene::StencilSettings) -> wgpu::StencilState {
+    use penumbra_scene::{CompareFunction as C, StencilOp as O};
+    let compare = match stencil.compare {
+        C::Never => wgpu::CompareFunction::Never,
+        C::Less => wgpu::CompareFunction::Less,
+        C::Equal => wgpu::CompareFunction::Equal,
+        C::LessEqual => wgpu::CompareFunction::LessEqual,
+        C::Greater => wgpu::CompareFunction::Greater,
+        C::NotEqual => wgpu::CompareFunction::NotEqual,
+        C::GreaterEqual => wgpu::CompareFunction::GreaterEqual,
+        C::Always => wgpu::CompareFunction::Always,
+    };
+    let op = |o: O| match o {
+        O::Keep => wgpu::StencilOperation::Keep,
+        O::Zero => wgpu::StencilOperation::Zero,
+        O::Replace => wgpu::StencilOperation::Replace,
+        O::IncrementSaturate => wgpu::StencilOperation::IncrementClamp,
+        O::DecrementSaturate => wgpu::StencilOperation::DecrementClamp,
+        O::Invert => wgpu::StencilOperation::Invert,
+        O::IncrementWrap => wgpu::StencilOperation::IncrementWrap,
+        O::DecrementWrap => wgpu::StencilOperation::DecrementWrap,
+    };
+    let face = wgpu::StencilFaceState {
+        compare,
+        fail_op: op(stencil.fail),
+        depth_fail_op: op(stencil.depth_fail),
+        pass_op: op(stencil.pass),
+    };
+    wgpu::StencilState {
+        front: face,
+        back: face,
+        read_mask: stencil.read_mask as u32,
+        write_mask: stencil.write_mask as u32,
     }
 }
 
@@ -475,9 +551,17 @@ fn create_pipeline(
         },
         depth_stencil: Some(wgpu::DepthStencilState {
             format: key.targets.depth,
-            depth_write_enabled: Some(state.depth_write),
-            depth_compare: Some(reversed_z_compare(state.depth_test)),
-            stencil: Default::default(),
+            depth_write_enabled: Some(key.state.depth_write.unwrap_or(state.depth_write)),
+            depth_compare: Some(key.state.depth_test.map_or(
+                reversed_z_compare(state.depth_test),
+                reversed_z_compare_function,
+            )),
+            stencil: key
+                .state
+                .stencil
+                .as_ref()
+                .map(stencil_state)
+                .unwrap_or_default(),
             bias: Default::default(),
         }),
         multisample: wgpu::MultisampleState {

@@ -184,6 +184,8 @@ pub fn preview_scene(mesh: PreviewMesh) -> Scene {
         material: Some("preview".into()),
         cast_shadows: false,
         receive_shadows: false,
+        layer: 0,
+        smooth_normals: false,
         line: 0,
     }];
     scene

@@ -16,8 +16,9 @@ use crate::error::RenderError;
 use crate::material::{material_bind_group_layout, GpuMaterial};
 use crate::mesh::GpuMesh;
 use crate::output::{read_texture_layer, OutputImage, OutputKind, FLOAT_FORMAT, LDR_FORMAT};
+use crate::passes::render_objects::FeatureDraws;
 use crate::passes::{self, tonemap::TonemapPipelines, DrawList, FramePass, PassRecording};
-use crate::pipeline::{PipelineCache, PipelineKey, TargetFormats};
+use crate::pipeline::{PipelineCache, PipelineKey, StateOverride, TargetFormats};
 use crate::resources::{
     object_capacity, object_uniforms, world_sphere, DebugView, Draw, FrameResources,
     ObjectResources, RenderOptions, SceneResources, ShadowMap, ShadowReuse, Targets, FORWARD_MODES,
@@ -28,6 +29,10 @@ use crate::uniforms::{align_to, FrameUniforms, ObjectUniforms, MAX_CASCADES};
 
 /// The depth format of the camera and shadow maps (reversed Z: clear to 0, `GreaterEqual`).
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// The camera depth format when a render feature uses stencil: the same 32-bit float depth
+/// with an 8-bit stencil aspect.
+pub const DEPTH_STENCIL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32FloatStencil8;
 
 /// Defines the pipeline sets on every variant from the scene and view: the soft shadow quality
 /// (`SOFT_SHADOW_QUALITY_LOW`, `_MEDIUM`, `_HIGH`), `MAIN_LIGHT_CASCADE_BLEND` (the scene blends
@@ -264,14 +269,40 @@ impl Renderer {
         targets: TargetFormats,
         defines: &[&'static str],
     ) -> Result<Option<(usize, usize)>, RenderError> {
-        let entry = &prepared.materials[material];
-        let asset = self.shaders[shader].asset.clone();
+        let asset = &self.shaders[shader].asset;
         let Some(pass) = modes
             .iter()
             .find_map(|&mode| asset.passes.iter().position(|p| p.light_mode == mode))
         else {
             return Ok(None);
         };
+        let pipeline = self.pass_pipeline(
+            prepared,
+            material,
+            shader,
+            pass,
+            targets,
+            defines,
+            StateOverride::default(),
+        )?;
+        Ok(Some((pass, pipeline)))
+    }
+
+    /// The pipeline of pass `pass` of `material`'s shader (registry id `shader`), in the
+    /// material's variant, with `state` over the pass's depth and stencil state.
+    #[allow(clippy::too_many_arguments)]
+    fn pass_pipeline(
+        &mut self,
+        prepared: &PreparedScene,
+        material: usize,
+        shader: usize,
+        pass: usize,
+        targets: TargetFormats,
+        defines: &[&'static str],
+        state: StateOverride,
+    ) -> Result<usize, RenderError> {
+        let entry = &prepared.materials[material];
+        let asset = self.shaders[shader].asset.clone();
         let blended = asset.passes[pass].state.blend != penumbra_shader::BlendMode::Off;
         if blended
             && targets.color == Some(wgpu::TextureFormat::Rgba32Float)
@@ -297,22 +328,127 @@ impl Renderer {
             variant,
             defines: defines.to_vec(),
             targets,
+            state,
         };
         let entry = &self.shaders[shader];
-        let pipeline = self.pipelines.get_or_create(
+        self.pipelines.get_or_create(
             &self.ctx.device,
             &asset,
             &entry.pipeline_layout,
             entry.pass_hashes[pass],
             key,
-        )?;
-        Ok(Some((pass, pipeline)))
+        )
     }
 
-    fn forward_targets(&self, res_format: wgpu::TextureFormat, msaa: u32) -> TargetFormats {
+    /// Each Render Objects feature of the scene with its pipeline per draw, and a warning for
+    /// each enabled feature that draws nothing.
+    fn feature_draws(
+        &mut self,
+        prepared: &PreparedScene,
+        draws: &[Draw],
+        materials: &[GpuMaterial],
+        targets: TargetFormats,
+        defines: &[&'static str],
+    ) -> Result<(Vec<FeatureDraws>, Vec<String>), RenderError> {
+        use penumbra_scene::{QueueFilter, RenderFeatureKind};
+        let mut features = Vec::new();
+        let mut warnings = Vec::new();
+        for feature in prepared.scene.render_features.iter().filter(|f| f.enabled) {
+            let RenderFeatureKind::RenderObjects(objects) = &feature.kind;
+            let override_material = match &objects.override_material {
+                Some(name) => Some(
+                    prepared
+                        .materials
+                        .iter()
+                        .position(|m| &m.material.name == name)
+                        .ok_or_else(|| {
+                            RenderError::Invalid(format!(
+                                "render feature `{}`: the scene has no material `{name}`",
+                                feature.name
+                            ))
+                        })?,
+                ),
+                None => None,
+            };
+            let modes: Vec<penumbra_shader::LightMode> = if objects.light_modes.is_empty() {
+                FORWARD_MODES.to_vec()
+            } else {
+                objects
+                    .light_modes
+                    .iter()
+                    .filter_map(|m| penumbra_shader::LightMode::parse(m))
+                    .collect()
+            };
+            let state = StateOverride {
+                depth_write: objects.depth_write,
+                depth_test: objects.depth_test,
+                stencil: objects.stencil,
+            };
+            let mut pipelines = vec![None; draws.len()];
+            for (d, draw) in draws.iter().enumerate() {
+                let in_queue = match objects.queue {
+                    QueueFilter::Opaque => !draw.queue.is_transparent(),
+                    QueueFilter::Transparent => draw.queue.is_transparent(),
+                };
+                let on_layer = objects.layer_mask & (1 << prepared.draws[d].layer.min(31)) != 0;
+                if !in_queue || !on_layer {
+                    continue;
+                }
+                let material = override_material.unwrap_or(draw.material);
+                let shader = materials[material].shader;
+                let asset = &self.shaders[shader].asset;
+                let pass = match (&objects.override_pass, override_material) {
+                    (Some(name), Some(_)) => asset.passes.iter().position(|p| &p.name == name),
+                    (None, Some(_)) => (!asset.passes.is_empty()).then_some(0),
+                    _ => modes
+                        .iter()
+                        .find_map(|&mode| asset.passes.iter().position(|p| p.light_mode == mode)),
+                };
+                if let Some(pass) = pass {
+                    let pipeline = self
+                        .pass_pipeline(prepared, material, shader, pass, targets, defines, state)?;
+                    pipelines[d] = Some((pass, pipeline));
+                }
+            }
+            if pipelines.iter().all(Option::is_none) {
+                warnings.push(format!(
+                    "{}:{}: render feature `{}` draws nothing: no object in its queue and layers \
+                     has a pass it draws{}",
+                    prepared.scene_file(),
+                    feature.line,
+                    feature.name,
+                    if objects.light_modes.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" (light modes {})", objects.light_modes.join(", "))
+                    }
+                ));
+            }
+            features.push(FeatureDraws {
+                name: feature.name.clone(),
+                event: objects.event,
+                queue: objects.queue,
+                pipelines,
+                override_material,
+                stencil_reference: objects.stencil.map_or(0, |s| s.reference as u32),
+                list: DrawList {
+                    draws: Vec::with_capacity(draws.len()),
+                    first_instance: 0,
+                },
+            });
+        }
+        Ok((features, warnings))
+    }
+
+    fn forward_targets(
+        &self,
+        res_format: wgpu::TextureFormat,
+        depth: wgpu::TextureFormat,
+        msaa: u32,
+    ) -> TargetFormats {
         TargetFormats {
             color: Some(res_format),
-            depth: DEPTH_FORMAT,
+            depth,
             samples: msaa,
             unclipped_depth: false,
         }
@@ -404,6 +540,7 @@ impl Renderer {
             }
         }
         let defines = pipeline_defines(scene, options.debug_view);
+        let depth_format = self.camera_depth_format(scene)?;
 
         let mut materials = Vec::with_capacity(prepared.materials.len());
         for m in 0..prepared.materials.len() {
@@ -414,7 +551,7 @@ impl Renderer {
             .iter()
             .map(|m| GpuMesh::upload(&self.ctx.device, &m.name, &m.data))
             .collect();
-        let forward_targets = self.forward_targets(scene_format, options.msaa);
+        let forward_targets = self.forward_targets(scene_format, depth_format, options.msaa);
         let mut draws = Vec::with_capacity(prepared.draws.len());
         for (i, d) in prepared.draws.iter().enumerate() {
             let (forward, caster) = self.draw_pipelines(
@@ -439,8 +576,17 @@ impl Renderer {
             });
         }
 
+        let (features, warnings) =
+            self.feature_draws(&prepared, &draws, &materials, forward_targets, &defines)?;
+        let scene = &prepared.scene;
         let device = &self.ctx.device;
-        let targets = create_targets(device, &options, scene_format, scene.settings.hdr);
+        let targets = create_targets(
+            device,
+            &options,
+            scene_format,
+            depth_format,
+            scene.settings.hdr,
+        );
         let shadow_map = scene
             .main_light
             .shadows
@@ -455,13 +601,14 @@ impl Renderer {
         );
         let camera_textures = self.camera_textures(
             &draws,
+            &features,
             &targets,
             &options,
             scene.settings.opaque_downsampling,
         )?;
         let frame = self.frame_resources(shadow_map.as_ref(), &lights, camera_textures.as_ref());
 
-        let capacity = object_capacity(draws.len());
+        let capacity = object_capacity(draws.len(), features.len());
         let object_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("objects"),
             size: (capacity * std::mem::size_of::<ObjectUniforms>()) as u64,
@@ -488,6 +635,7 @@ impl Renderer {
         let plan = frame_plan(
             shadow_map.as_ref().map_or(0, |map| map.layer_views.len()),
             &draws,
+            &features,
             camera_textures.as_ref().map(|c| c.uses).unwrap_or_default(),
             tonemap.is_some(),
         );
@@ -528,7 +676,10 @@ impl Renderer {
             time_set: false,
             smooth_delta: 0.0,
             smooth_delta_started: false,
+            first_camera_pass: first_camera_pass(&plan),
             plan,
+            features,
+            warnings,
             profiler: None,
             clamp_casters_in_vertex: !self.ctx.unclipped_depth,
             shadow_reuse: ShadowReuse {
@@ -541,25 +692,65 @@ impl Renderer {
         })
     }
 
-    /// What the transparent queue's pipelines read of the camera textures.
-    fn camera_texture_use(&self, draws: &[Draw]) -> crate::camera_textures::CameraTextureUse {
+    /// What the pipelines drawn after URP's copies (the transparent queue's, and those of
+    /// render features from `BeforeRenderingTransparents` on) read of the camera textures.
+    fn camera_texture_use(
+        &self,
+        draws: &[Draw],
+        features: &[FeatureDraws],
+    ) -> crate::camera_textures::CameraTextureUse {
+        let late_features = features
+            .iter()
+            .filter(|f| f.event >= penumbra_scene::RenderPassEvent::BeforeRenderingTransparents)
+            .flat_map(|f| f.pipelines.iter().flatten());
         draws
             .iter()
             .filter(|d| d.queue.is_transparent())
-            .filter_map(|d| d.forward)
-            .map(|(_, pipeline)| self.pipelines.camera_use[pipeline])
+            .filter_map(|d| d.forward.as_ref())
+            .chain(late_features)
+            .map(|&(_, pipeline)| self.pipelines.camera_use[pipeline])
             .fold(Default::default(), |a, b| a.union(b))
+    }
+
+    /// The camera depth format: with a stencil aspect when a render feature uses stencil.
+    fn camera_depth_format(
+        &self,
+        scene: &penumbra_scene::Scene,
+    ) -> Result<wgpu::TextureFormat, RenderError> {
+        let Some(feature) = scene
+            .render_features
+            .iter()
+            .find(|f| f.enabled && f.uses_stencil())
+        else {
+            return Ok(DEPTH_FORMAT);
+        };
+        if !self
+            .ctx
+            .device
+            .features()
+            .contains(wgpu::Features::DEPTH32FLOAT_STENCIL8)
+        {
+            return Err(RenderError::Invalid(format!(
+                "render feature `{}` uses stencil, but the adapter {} has no Depth32FloatStencil8 \
+                 target (the only stencil format whose depth Penumbra can read back); remove its \
+                 `stencil` table",
+                feature.name,
+                self.ctx.adapter_description()
+            )));
+        }
+        Ok(DEPTH_STENCIL_FORMAT)
     }
 
     /// The camera textures the scene's transparent draws read, or `None`.
     fn camera_textures(
         &self,
         draws: &[Draw],
+        features: &[FeatureDraws],
         targets: &crate::resources::Targets,
         options: &RenderOptions,
         downsampling: penumbra_scene::OpaqueDownsampling,
     ) -> Result<Option<crate::camera_textures::CameraTextures>, RenderError> {
-        let uses = self.camera_texture_use(draws);
+        let uses = self.camera_texture_use(draws, features);
         if !uses.any() {
             return Ok(None);
         }
@@ -864,7 +1055,11 @@ impl Renderer {
     ) -> Result<(), RenderError> {
         res.shadow_reuse.material_epoch += 1;
         let registry = res.materials[material].shader;
-        let forward_targets = self.forward_targets(res.targets.scene_format, res.options.msaa);
+        let forward_targets = self.forward_targets(
+            res.targets.scene_format,
+            res.targets.depth_format,
+            res.options.msaa,
+        );
         let defines = res.defines.clone();
         for d in 0..res.draws.len() {
             if res.draws[d].material == material {
@@ -875,9 +1070,18 @@ impl Renderer {
                 res.draws[d].queue = res.prepared.materials[material].material.queue();
             }
         }
+        let (features, warnings) = self.feature_draws(
+            &res.prepared,
+            &res.draws,
+            &res.materials,
+            forward_targets,
+            &defines,
+        )?;
+        res.features = features;
+        res.warnings = warnings;
         // A material may have moved into or out of the transparent queues, or started or
         // stopped reading the camera textures.
-        let uses = self.camera_texture_use(&res.draws);
+        let uses = self.camera_texture_use(&res.draws, &res.features);
         if uses
             != res
                 .camera_textures
@@ -887,6 +1091,7 @@ impl Renderer {
         {
             res.camera_textures = self.camera_textures(
                 &res.draws,
+                &res.features,
                 &res.targets,
                 &res.options,
                 res.prepared.scene.settings.opaque_downsampling,
@@ -902,10 +1107,12 @@ impl Renderer {
                 .as_ref()
                 .map_or(0, |map| map.layer_views.len()),
             &res.draws,
+            &res.features,
             uses,
             res.tonemap.is_some(),
         );
         if plan != res.plan {
+            res.first_camera_pass = first_camera_pass(&plan);
             res.plan = plan;
             res.profiler = None;
         }
@@ -972,6 +1179,9 @@ impl Renderer {
                 }
             }
             FramePass::Tonemap => passes::tonemap::encode(res, &self.tonemap, encoder, recording),
+            FramePass::RenderObjects(i) => {
+                passes::render_objects::encode(res, pipelines, encoder, i, recording)
+            }
         }
     }
 
@@ -1129,6 +1339,7 @@ fn create_targets(
     device: &wgpu::Device,
     options: &RenderOptions,
     scene_format: wgpu::TextureFormat,
+    depth_format: wgpu::TextureFormat,
     hdr: bool,
 ) -> Targets {
     let size = wgpu::Extent3d {
@@ -1165,7 +1376,7 @@ fn create_targets(
     // Readable for frame captures: copied directly, or (multisampled) loaded by a shader.
     let depth = make(
         "camera depth",
-        DEPTH_FORMAT,
+        depth_format,
         options.msaa,
         attach | wgpu::TextureUsages::COPY_SRC | wgpu::TextureUsages::TEXTURE_BINDING,
     );
@@ -1184,34 +1395,66 @@ fn create_targets(
         output,
         output_view,
         scene_format,
+        depth_format,
+        depth_has_stencil: depth_format.has_stencil_aspect(),
     }
 }
 
-/// The passes of a frame: a caster pass per cascade, the opaque forward pass, the camera
-/// texture copies the transparent draws read, the transparent pass when a draw is in a
-/// transparent queue, and tonemapping for an HDR PNG.
+/// The passes of a frame, each at its URP event: a caster pass per cascade
+/// (`BeforeRenderingShadows`), the opaque forward pass (`BeforeRenderingOpaques`), the camera
+/// texture copies the later draws read (`AfterRenderingSkybox`), the transparent pass when a
+/// draw is in a transparent queue (`BeforeRenderingTransparents`), tonemapping for an HDR PNG
+/// (`BeforeRenderingPostProcessing`); each render feature runs after the passes of lower
+/// events and before those of its own, features at one event in file order.
 fn frame_plan(
     cascades: usize,
     draws: &[Draw],
+    features: &[FeatureDraws],
     camera: crate::camera_textures::CameraTextureUse,
     tonemap: bool,
 ) -> Vec<FramePass> {
-    let mut plan: Vec<FramePass> = (0..cascades as u32).map(FramePass::ShadowCascade).collect();
-    plan.push(FramePass::Forward);
+    use penumbra_scene::RenderPassEvent as E;
+    let mut own: Vec<(E, FramePass)> = (0..cascades as u32)
+        .map(|i| (E::BeforeRenderingShadows, FramePass::ShadowCascade(i)))
+        .collect();
+    own.push((E::BeforeRenderingOpaques, FramePass::Forward));
     if camera.depth {
-        plan.push(FramePass::CopyDepth);
+        own.push((E::AfterRenderingSkybox, FramePass::CopyDepth));
     }
     if camera.opaque {
-        plan.push(FramePass::CopyColor);
+        own.push((E::AfterRenderingSkybox, FramePass::CopyColor));
     }
     if draws
         .iter()
         .any(|d| d.forward.is_some() && d.queue.is_transparent())
     {
-        plan.push(FramePass::Transparent);
+        own.push((E::BeforeRenderingTransparents, FramePass::Transparent));
     }
     if tonemap {
-        plan.push(FramePass::Tonemap);
+        own.push((E::BeforeRenderingPostProcessing, FramePass::Tonemap));
     }
-    plan
+    // (event, features before Penumbra's own passes, file order)
+    let mut ordered: Vec<(E, u8, usize, FramePass)> = own
+        .into_iter()
+        .enumerate()
+        .map(|(i, (event, pass))| (event, 1, i, pass))
+        .collect();
+    ordered.extend(
+        features
+            .iter()
+            .enumerate()
+            .map(|(i, f)| (f.event, 0, i, FramePass::RenderObjects(i as u32))),
+    );
+    ordered.sort_by_key(|&(event, kind, order, _)| (event, kind, order));
+    ordered.into_iter().map(|(_, _, _, pass)| pass).collect()
+}
+
+/// The plan's first pass into the camera colour and depth, which clears them.
+fn first_camera_pass(plan: &[FramePass]) -> Option<FramePass> {
+    plan.iter().copied().find(|p| {
+        matches!(
+            p,
+            FramePass::Forward | FramePass::Transparent | FramePass::RenderObjects(_)
+        )
+    })
 }

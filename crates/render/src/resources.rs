@@ -135,6 +135,11 @@ pub(crate) struct Targets {
     pub(crate) output: wgpu::Texture,
     pub(crate) output_view: wgpu::TextureView,
     pub(crate) scene_format: wgpu::TextureFormat,
+    /// The camera depth format: `Depth32Float`, or `Depth32FloatStencil8` when a render
+    /// feature tests or writes stencil.
+    pub(crate) depth_format: wgpu::TextureFormat,
+    /// Whether `depth_format` has a stencil aspect (cleared with the depth, then kept).
+    pub(crate) depth_has_stencil: bool,
 }
 
 pub(crate) struct ShadowMap {
@@ -181,6 +186,11 @@ pub struct SceneResources {
     pub(crate) smooth_delta: f32,
     pub(crate) smooth_delta_started: bool,
     pub(crate) plan: Vec<FramePass>,
+    /// The plan's first pass into the camera targets, which clears them.
+    pub(crate) first_camera_pass: Option<FramePass>,
+    /// The Render Objects features, in the order of the scene's `[[render_features]]`.
+    pub(crate) features: Vec<crate::passes::render_objects::FeatureDraws>,
+    pub(crate) warnings: Vec<String>,
     pub(crate) profiler: Option<Profiler>,
     /// Without unclipped depth (DEPTH_CLIP_CONTROL) casters are clamped onto the near plane per
     /// vertex instead.
@@ -281,7 +291,39 @@ impl SceneResources {
             FramePass::Transparent => &self.transparent_list.draws,
             FramePass::CopyDepth | FramePass::CopyColor => &[],
             FramePass::Tonemap => &[],
+            FramePass::RenderObjects(i) => self
+                .features
+                .get(i as usize)
+                .map_or(&[][..], |f| &f.list.draws),
         }
+    }
+
+    /// The (pass index, pipeline) and material draw `d` is drawn with in `pass`, if it is.
+    pub(crate) fn draw_in_pass(&self, pass: FramePass, d: u32) -> Option<((usize, usize), usize)> {
+        use crate::passes::DrawSource;
+        let source = match pass {
+            FramePass::ShadowCascade(_) => DrawSource::Caster,
+            FramePass::Forward | FramePass::Transparent => DrawSource::Forward,
+            FramePass::RenderObjects(i) => DrawSource::Feature(self.features.get(i as usize)?),
+            FramePass::CopyDepth | FramePass::CopyColor | FramePass::Tonemap => return None,
+        };
+        Some((source.pipeline(self, d)?, source.material(self, d)))
+    }
+
+    /// A pass's label: a render feature's is its name.
+    pub fn pass_label(&self, pass: FramePass) -> &str {
+        match pass {
+            FramePass::RenderObjects(i) => self
+                .features
+                .get(i as usize)
+                .map_or(pass.label(), |f| f.name.as_str()),
+            other => other.label(),
+        }
+    }
+
+    /// Warnings from preparing the scene (a render feature whose filter matches nothing).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
     }
 }
 
@@ -331,6 +373,8 @@ pub(crate) fn object_uniforms(
 }
 
 /// Capacity of the object buffer: every draw in the forward pass and in every cascade.
-pub(crate) fn object_capacity(draws: usize) -> usize {
-    draws.max(1) * (1 + MAX_CASCADES)
+/// Object-buffer entries a frame may fill: each draw once in the forward or transparent list,
+/// once per cascade and once per render feature.
+pub(crate) fn object_capacity(draws: usize, features: usize) -> usize {
+    draws.max(1) * (1 + MAX_CASCADES + features)
 }

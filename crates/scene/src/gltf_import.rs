@@ -717,6 +717,7 @@ fn read_vertices(
         normals: Vec::new(),
         colors,
         extra_uvs,
+        smooth_normals: Vec::new(),
         indices,
     };
     check("TEXCOORD_0", mesh.uvs.len())?;

@@ -20,6 +20,8 @@
 
 pub mod camera;
 pub mod error;
+pub mod features;
+mod features_parse;
 pub mod gltf_import;
 pub mod lights;
 mod lights_parse;
@@ -30,6 +32,10 @@ mod tangents;
 
 pub use camera::{Camera, Projection};
 pub use error::SceneError;
+pub use features::{
+    CompareFunction, QueueFilter, RenderFeature, RenderFeatureKind, RenderObjects, RenderPassEvent,
+    StencilOp, StencilSettings,
+};
 pub use gltf_import::{
     load_gltf, load_gltf_scene, load_gltf_slice, GltfMaterial, GltfPrimitive, GltfScene,
     GltfSelection,

@@ -33,6 +33,10 @@ pub struct MeshData {
     /// UV1, UV2 and UV3 (glTF TEXCOORD_1..3); a set is empty when the mesh lacks it (the
     /// renderer then uses UV0). Built-in meshes have none.
     pub extra_uvs: [Vec<[f32; 2]>; 3],
+    /// Normals averaged over the vertices that share a position (`smooth_normal_os`, for
+    /// inverted-hull outlines on hard-edged meshes), from [`MeshData::bake_smooth_normals`];
+    /// empty when not baked (the renderer then copies the normal).
+    pub smooth_normals: Vec<[f32; 3]>,
     /// Triangle-list indices.
     pub indices: Vec<u32>,
 }
@@ -185,6 +189,30 @@ impl MeshData {
             }
             BuiltinMesh::Torus => torus(),
         }
+    }
+
+    /// Fills `smooth_normals`: for each vertex, the normalized sum of the normals of every
+    /// vertex at exactly the same position, so the split vertices of a hard edge (a cube's
+    /// corner) all get one direction and a hull extruded along it stays closed. A sum that
+    /// cancels out (opposite faces at one point) keeps the vertex's own normal.
+    pub fn bake_smooth_normals(&mut self) {
+        let mut sums: std::collections::HashMap<[u32; 3], Vec3> =
+            std::collections::HashMap::with_capacity(self.positions.len());
+        let key = |p: &[f32; 3]| p.map(|c| if c == 0.0 { 0 } else { c.to_bits() });
+        for (p, n) in self.positions.iter().zip(&self.normals) {
+            *sums.entry(key(p)).or_insert(Vec3::ZERO) += Vec3::from(*n);
+        }
+        self.smooth_normals = self
+            .positions
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let own = self.normals.get(i).copied().unwrap_or([0.0, 1.0, 0.0]);
+                sums.get(&key(p))
+                    .and_then(|sum| sum.try_normalize())
+                    .map_or(own, |n| n.to_array())
+            })
+            .collect();
     }
 
     /// Object-space bounds of the positions (a zero-size box at the origin for an empty mesh).

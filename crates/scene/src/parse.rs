@@ -35,6 +35,8 @@ struct RawScene {
     objects: Vec<S<RawObject>>,
     #[serde(default)]
     lights: Vec<S<crate::lights_parse::RawLightDesc>>,
+    #[serde(default)]
+    render_features: Vec<S<crate::features_parse::RawFeature>>,
 }
 
 #[derive(Deserialize, Clone, Copy, PartialEq)]
@@ -174,6 +176,8 @@ struct RawObject {
     material: Option<S<String>>,
     cast_shadows: Option<bool>,
     receive_shadows: Option<bool>,
+    layer: Option<S<u32>>,
+    smooth_normals: Option<bool>,
 }
 
 /// The parse state: the text (for line:column), the file name for errors and the folder paths
@@ -448,6 +452,7 @@ pub(crate) fn parse_scene(text: &str, source: Option<&Path>) -> Result<Scene, Sc
     }
 
     let lights = parser.lights(raw.lights)?;
+    let render_features = parser.render_features(raw.render_features, &materials)?;
 
     Ok(Scene {
         source: source.map(Path::to_path_buf),
@@ -459,6 +464,7 @@ pub(crate) fn parse_scene(text: &str, source: Option<&Path>) -> Result<Scene, Sc
         objects,
         settings,
         shadows,
+        render_features,
     })
 }
 
@@ -1088,6 +1094,15 @@ impl Parser<'_> {
             material,
             cast_shadows: raw.cast_shadows.unwrap_or(true),
             receive_shadows: raw.receive_shadows.unwrap_or(true),
+            layer: self.integer(
+                &raw.layer,
+                &format!("objects.{name}.layer"),
+                0,
+                |l| l <= 31,
+                "a layer number from 0 to 31, as Unity's layers",
+                "change the layer number",
+            )?,
+            smooth_normals: raw.smooth_normals.unwrap_or(false),
             line,
             mesh,
             name,

@@ -33,6 +33,9 @@ pub struct Scene {
     pub settings: Settings,
     /// Main-light shadow settings (`[shadows]`).
     pub shadows: ShadowSettings,
+    /// Render features (`[[render_features]]`), in file order (the order they run in at equal
+    /// events).
+    pub render_features: Vec<crate::features::RenderFeature>,
 }
 
 /// The main directional light.
@@ -157,6 +160,11 @@ pub struct ObjectDesc {
     pub cast_shadows: bool,
     /// Whether the object's lit pass samples the shadow map.
     pub receive_shadows: bool,
+    /// Unity's layer, 0 to 31, which render features filter on (`layers`).
+    pub layer: u32,
+    /// Whether the mesh's `smooth_normal_os` attribute holds normals averaged over vertices at
+    /// the same position (for outlines on hard-edged meshes); otherwise it copies the normal.
+    pub smooth_normals: bool,
     /// 1-based line of the object's table in the scene file, for error messages.
     pub line: usize,
 }
@@ -432,6 +440,7 @@ impl Default for Scene {
             objects: Vec::new(),
             settings: Settings::default(),
             shadows: ShadowSettings::default(),
+            render_features: Vec::new(),
         }
     }
 }

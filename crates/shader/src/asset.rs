@@ -218,9 +218,21 @@ pub enum LightMode {
     DepthOnly,
     /// Unlit forward pass.
     Unlit,
+    /// An outline pass: drawn only by a Render Objects feature that lists it (the inverted-hull
+    /// recipe of docs/render-features.md), never by the forward passes.
+    Outline,
 }
 
 impl LightMode {
+    /// Every tag, as written in files.
+    pub const NAMES: [&'static str; 5] = [
+        "ForwardLit",
+        "ShadowCaster",
+        "DepthOnly",
+        "Unlit",
+        "Outline",
+    ];
+
     /// The tag as written in files (`ForwardLit`).
     pub fn as_str(self) -> &'static str {
         match self {
@@ -228,7 +240,21 @@ impl LightMode {
             LightMode::ShadowCaster => "ShadowCaster",
             LightMode::DepthOnly => "DepthOnly",
             LightMode::Unlit => "Unlit",
+            LightMode::Outline => "Outline",
         }
+    }
+
+    /// The tag a file's name means, if any.
+    pub fn parse(name: &str) -> Option<LightMode> {
+        [
+            LightMode::ForwardLit,
+            LightMode::ShadowCaster,
+            LightMode::DepthOnly,
+            LightMode::Unlit,
+            LightMode::Outline,
+        ]
+        .into_iter()
+        .find(|m| m.as_str() == name)
     }
 }
 

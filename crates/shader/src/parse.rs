@@ -639,6 +639,7 @@ fn parse_pass(
             ("ShadowCaster", LightMode::ShadowCaster),
             ("DepthOnly", LightMode::DepthOnly),
             ("Unlit", LightMode::Unlit),
+            ("Outline", LightMode::Outline),
         ],
     )?;
     let entry = |value: &Spanned<String>, stage: &str| -> Result<String, ShaderError> {
@@ -661,7 +662,12 @@ fn parse_pass(
         .as_ref()
         .map(|f| entry(f, "fragment"))
         .transpose()?;
-    if fragment_entry.is_none() && matches!(light_mode, LightMode::ForwardLit | LightMode::Unlit) {
+    if fragment_entry.is_none()
+        && matches!(
+            light_mode,
+            LightMode::ForwardLit | LightMode::Unlit | LightMode::Outline
+        )
+    {
         return Err(ctx.err_at(
             &p.light_mode,
             format!(

@@ -100,6 +100,8 @@ pub struct PreparedDraw {
     pub cast_shadows: bool,
     /// Whether the draw receives shadows.
     pub receive_shadows: bool,
+    /// The object's layer (0 to 31), which render features filter on.
+    pub layer: u32,
 }
 
 /// Everything a renderer needs to draw a scene, built on the CPU.
@@ -267,14 +269,20 @@ pub fn prepare_scene(
                 transform,
                 cast_shadows: object.cast_shadows,
                 receive_shadows: object.receive_shadows,
+                layer: object.layer,
             })
         };
         match &object.mesh {
             MeshRef::Builtin(builtin) => {
-                let mesh = *builtin_meshes.entry(*builtin).or_insert_with(|| {
+                let smooth = object.smooth_normals;
+                let mesh = *builtin_meshes.entry((*builtin, smooth)).or_insert_with(|| {
+                    let mut data = MeshData::builtin(*builtin);
+                    if smooth {
+                        data.bake_smooth_normals();
+                    }
                     builder.prepared.meshes.push(PreparedMesh {
                         name: format!("{builtin:?}").to_lowercase(),
-                        data: Arc::new(MeshData::builtin(*builtin)),
+                        data: Arc::new(data),
                     });
                     builder.prepared.meshes.len() - 1
                 });
@@ -311,7 +319,10 @@ pub fn prepare_scene(
                     validate_lights(path, &builder.prepared.lights[scene.lights.len()..])
                         .map_err(|e| ShaderError::Scene(e.to_string()))?;
                 }
-                for primitive in gltf.primitives {
+                for mut primitive in gltf.primitives {
+                    if object.smooth_normals {
+                        primitive.mesh.bake_smooth_normals();
+                    }
                     builder.prepared.meshes.push(PreparedMesh {
                         name: format!(
                             "{}:{}",
@@ -348,9 +359,56 @@ pub fn prepare_scene(
         )));
     }
     prepared.pipeline_keywords = pipeline_keywords(&scene, &prepared.lights);
+    check_render_features(&scene, &prepared, &file)?;
     prepared.scene = scene;
     prepared.load_material_images()?;
     Ok(prepared)
+}
+
+/// Checks what the scene parser cannot: that each Render Objects feature's light-mode tags
+/// are tags shaders can have, and that its override pass is a pass of the override material.
+fn check_render_features(
+    scene: &Scene,
+    prepared: &PreparedScene,
+    file: &str,
+) -> Result<(), ShaderError> {
+    use penumbra_scene::RenderFeatureKind;
+    for feature in &scene.render_features {
+        let RenderFeatureKind::RenderObjects(objects) = &feature.kind;
+        for tag in &objects.light_modes {
+            if crate::asset::LightMode::parse(tag).is_none() {
+                return Err(ShaderError::Scene(format!(
+                    "{file}:{}: render feature `{}` lists light mode `{tag}`, which no pass can \
+                     have; the light modes are {}",
+                    feature.line,
+                    feature.name,
+                    crate::asset::LightMode::NAMES.join(", ")
+                )));
+            }
+        }
+        if let (Some(material), Some(pass)) = (&objects.override_material, &objects.override_pass) {
+            let Some(entry) = prepared
+                .materials
+                .iter()
+                .find(|m| &m.material.name == material)
+            else {
+                continue;
+            };
+            let passes = &entry.material.shader.passes;
+            if !passes.iter().any(|p| &p.name == pass) {
+                let names: Vec<&str> = passes.iter().map(|p| p.name.as_str()).collect();
+                return Err(ShaderError::Scene(format!(
+                    "{file}:{}: render feature `{}` draws pass `{pass}` of material `{material}`, \
+                     whose shader `{}` has no such pass; its passes are {}",
+                    feature.line,
+                    feature.name,
+                    entry.material.shader.name,
+                    names.join(", ")
+                )));
+            }
+        }
+    }
+    Ok(())
 }
 
 struct Builder<'a> {

@@ -112,7 +112,8 @@ struct Attributes {
     @builtin(vertex_index) vertex_id: u32,
 }
 
-// The renderer's second vertex stream, buffer slot 1: vertex colour and UV1-UV3. Every mesh
+// The renderer's second vertex stream, buffer slot 1: vertex colour, UV1-UV3 and the smoothed
+// normal. Every mesh
 // has it (white and copies of UV0 where the model has none), so a shader may take it as a
 // second vertex-stage parameter whatever it draws; shaders that do not read it leave it out.
 struct ExtraAttributes {
@@ -123,6 +124,10 @@ struct ExtraAttributes {
     @location(5) uv1_xy: vec2<f32>,
     @location(6) uv2_xy: vec2<f32>,
     @location(7) uv3_xy: vec2<f32>,
+    // Normals averaged over the vertices at one position, baked when the scene object sets
+    // `smooth_normals = true` (inverted-hull outlines stay closed over hard edges); the
+    // vertex normal otherwise.
+    @location(8) smooth_normal_os: vec3<f32>,
 }
 
 /// URP SampleSceneColor: the opaque texture at normalized screen position uv ((0, 0) top-left),

@@ -123,3 +123,19 @@ fn get_vertex_normal_inputs(normal_os: vec3<f32>, tangent_os: vec4<f32>) -> Vert
     inputs.bitangent_ws = cross(inputs.normal_ws, inputs.tangent_ws) * bitangent_sign;
     return inputs;
 }
+
+/// A clip-space position moved `pixels` screen pixels along the screen direction of a
+/// world-space normal (the inverted-hull outline's extrusion): the direction is taken in pixels
+/// (clip xy scaled by the screen size, so it is corrected for aspect), and the offset is scaled
+/// by w, so the width on screen is the same at any distance. A normal pointing straight at the
+/// camera has no screen direction and is not moved.
+fn extrude_clip_position_in_pixels(position_cs: vec4<f32>, normal_ws: vec3<f32>, pixels: f32) -> vec4<f32> {
+    let normal_px = (frame.view_projection * vec4<f32>(normal_ws, 0.0)).xy * frame.screen_size.xy;
+    let length_px = length(normal_px);
+    if length_px < 1e-6 {
+        return position_cs;
+    }
+    // Clip x and y span 2 over the screen's width and height.
+    let offset = normal_px / length_px * pixels * 2.0 * frame.screen_size.zw * position_cs.w;
+    return vec4<f32>(position_cs.xy + offset, position_cs.zw);
+}

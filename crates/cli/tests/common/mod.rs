@@ -19,9 +19,12 @@ pub fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-/// A fresh, empty folder for one test (`prefix` keeps test files apart).
+/// A fresh, empty folder for one test (`prefix` keeps test files apart), under the target
+/// folder's scratch space rather than the system's: captures write hundreds of MiB, and a
+/// folder left there is removed with the build, not kept until the machine's next reboot.
 pub fn temp_dir(prefix: &str, name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("penumbra-{prefix}-{name}-{}", std::process::id()));
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("penumbra-{prefix}-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir

@@ -1,7 +1,7 @@
 //! The forward opaque pass: every draw's ForwardLit (or Unlit) pass into the camera's colour
 //! and depth targets, front to back so each pixel is shaded about once.
 
-use super::{draw_list, FramePass, PassRecording};
+use super::{draw_list, DrawSource, FramePass, PassRecording};
 use crate::resources::SceneResources;
 
 /// Records the forward pass (clearing colour to the scene's clear colour and depth to 0).
@@ -24,7 +24,7 @@ pub fn encode(
         pipelines,
         &mut pass,
         &res.forward_list,
-        false,
+        DrawSource::Forward,
         recording,
     );
     drop(pass);
@@ -32,8 +32,8 @@ pub fn encode(
 }
 
 /// Begins a render pass into the camera's colour and depth targets with `frame` (a forward
-/// slot's bind group) and the objects bound: cleared for the opaque pass, loaded for passes
-/// drawn over it. Both are stored, since later passes and captures read them.
+/// slot's bind group) and the objects bound: cleared by the frame's first pass into them (the
+/// opaque pass, or a feature before it), loaded by passes drawn over it. Both are stored, since later passes and captures read them.
 pub(crate) fn begin_camera_pass<'a>(
     res: &'a SceneResources,
     encoder: &'a mut wgpu::CommandEncoder,
@@ -41,7 +41,7 @@ pub(crate) fn begin_camera_pass<'a>(
     which: FramePass,
     frame: &'a wgpu::BindGroup,
 ) -> wgpu::RenderPass<'a> {
-    let clear = which == FramePass::Forward;
+    let clear = res.first_camera_pass == Some(which);
     let c = res.prepared.scene.settings.clear_color;
     let color_load = if clear {
         wgpu::LoadOp::Clear(wgpu::Color {
@@ -58,8 +58,16 @@ pub(crate) fn begin_camera_pass<'a>(
     } else {
         wgpu::LoadOp::Load
     };
+    let stencil_ops = res.targets.depth_has_stencil.then_some(wgpu::Operations {
+        load: if clear {
+            wgpu::LoadOp::Clear(0)
+        } else {
+            wgpu::LoadOp::Load
+        },
+        store: wgpu::StoreOp::Store,
+    });
     let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-        label: Some(which.label()),
+        label: Some(res.pass_label(which)),
         color_attachments: &[Some(wgpu::RenderPassColorAttachment {
             view: &res.targets.color,
             depth_slice: None,
@@ -75,7 +83,7 @@ pub(crate) fn begin_camera_pass<'a>(
                 load: depth_load,
                 store: wgpu::StoreOp::Store,
             }),
-            stencil_ops: None,
+            stencil_ops,
         }),
         timestamp_writes: recording.timestamp_writes(),
         occlusion_query_set: recording.occlusion,

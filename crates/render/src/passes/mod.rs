@@ -3,6 +3,7 @@
 //! [`FramePass`]es the renderer runs; docs/renderer.md says how to add one.
 
 pub mod forward;
+pub mod render_objects;
 pub mod shadow_caster;
 pub mod tonemap;
 pub mod transparent;
@@ -29,6 +30,8 @@ pub enum FramePass {
     CopyColor,
     /// Tonemapping of the HDR scene colour into the 8-bit output.
     Tonemap,
+    /// A Render Objects feature's draws (index into `SceneResources::features`), at its event.
+    RenderObjects(u32),
 }
 
 const SHADOW_PASS_LABELS: [&str; MAX_CASCADES] = [
@@ -48,6 +51,39 @@ impl FramePass {
             FramePass::CopyDepth => "copy depth",
             FramePass::CopyColor => "copy color",
             FramePass::Tonemap => "tonemap",
+            FramePass::RenderObjects(_) => "render objects",
+        }
+    }
+}
+
+/// Where a draw list's pipelines and materials come from.
+#[derive(Clone, Copy)]
+pub(crate) enum DrawSource<'a> {
+    /// Each draw's forward pipeline and material.
+    Forward,
+    /// Each draw's shadow-caster pipeline and material.
+    Caster,
+    /// A render feature's pipeline per draw, and its override material if it has one.
+    Feature(&'a render_objects::FeatureDraws),
+}
+
+impl DrawSource<'_> {
+    /// (pass index, pipeline index) of draw `d`, if it is drawn.
+    pub(crate) fn pipeline(&self, res: &SceneResources, d: u32) -> Option<(usize, usize)> {
+        match self {
+            DrawSource::Forward => res.draws[d as usize].forward,
+            DrawSource::Caster => res.draws[d as usize].caster,
+            DrawSource::Feature(feature) => feature.pipelines[d as usize],
+        }
+    }
+
+    /// The material draw `d` binds.
+    pub(crate) fn material(&self, res: &SceneResources, d: u32) -> usize {
+        match self {
+            DrawSource::Feature(feature) => feature
+                .override_material
+                .unwrap_or(res.draws[d as usize].material),
+            _ => res.draws[d as usize].material,
         }
     }
 }
@@ -103,17 +139,12 @@ pub(crate) fn draw_list<'a>(
     pipelines: &'a [wgpu::RenderPipeline],
     pass: &mut wgpu::RenderPass<'a>,
     list: &DrawList,
-    caster: bool,
+    source: DrawSource,
     recording: &PassRecording,
 ) {
-    let pipeline_of = |d: u32| {
-        let draw = &res.draws[d as usize];
-        if caster {
-            draw.caster
-        } else {
-            draw.forward
-        }
-    };
+    let pipeline_of = |d: u32| source.pipeline(res, d);
+    // Occlusion queries are indexed by draw: only the forward passes count samples.
+    let queried = matches!(source, DrawSource::Forward);
     let order = &list.draws[..list
         .draws
         .len()
@@ -122,6 +153,7 @@ pub(crate) fn draw_list<'a>(
     let mut start = 0;
     while start < order.len() {
         let draw = &res.draws[order[start] as usize];
+        let material = source.material(res, order[start]);
         let Some((_, pipeline)) = pipeline_of(order[start]) else {
             start += 1;
             continue;
@@ -131,7 +163,7 @@ pub(crate) fn draw_list<'a>(
             while end < order.len() {
                 let next = &res.draws[order[end] as usize];
                 let same = pipeline_of(order[end]).map(|p| p.1) == Some(pipeline)
-                    && next.material == draw.material
+                    && source.material(res, order[end]) == material
                     && next.mesh == draw.mesh;
                 if !same {
                     break;
@@ -146,9 +178,9 @@ pub(crate) fn draw_list<'a>(
             pass.set_pipeline(&pipelines[pipeline]);
             bound.0 = pipeline;
         }
-        if draw.material != bound.1 {
-            pass.set_bind_group(2, &res.materials[draw.material].bind_group, &[]);
-            bound.1 = draw.material;
+        if material != bound.1 {
+            pass.set_bind_group(2, &res.materials[material].bind_group, &[]);
+            bound.1 = material;
         }
         let mesh = &res.meshes[draw.mesh];
         if draw.mesh != bound.2 {
@@ -159,7 +191,7 @@ pub(crate) fn draw_list<'a>(
         }
         let first = list.first_instance + start as u32;
         let instances = first..list.first_instance + end as u32;
-        let query = recording.occlusion.is_some() && !caster;
+        let query = recording.occlusion.is_some() && queried;
         if query {
             pass.begin_occlusion_query(order[start]);
         }

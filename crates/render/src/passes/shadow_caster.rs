@@ -1,7 +1,7 @@
 //! The main light's shadow-caster pass: the ShadowCaster pass of every caster that reaches a
 //! cascade, into that cascade's layer of the shadow map (reversed-Z depth, cleared to 0).
 
-use super::{draw_list, FramePass, PassRecording};
+use super::{draw_list, DrawSource, FramePass, PassRecording};
 use crate::resources::SceneResources;
 
 /// Records cascade `cascade`'s caster pass. The first cascade opens the "shadow passes" debug
@@ -49,7 +49,7 @@ pub fn encode(
         pipelines,
         &mut pass,
         &res.cascade_lists[i],
-        true,
+        DrawSource::Caster,
         recording,
     );
     drop(pass);

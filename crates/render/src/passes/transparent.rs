@@ -4,7 +4,7 @@
 //! holds the camera textures copied after the opaques (Scene Depth, Scene Color).
 
 use super::forward::begin_camera_pass;
-use super::{draw_list, FramePass, PassRecording};
+use super::{draw_list, DrawSource, FramePass, PassRecording};
 use crate::resources::SceneResources;
 
 /// Records the transparent pass, loading the colour and depth the opaque pass left.
@@ -27,7 +27,7 @@ pub fn encode(
         pipelines,
         &mut pass,
         &res.transparent_list,
-        false,
+        DrawSource::Forward,
         recording,
     );
     drop(pass);

@@ -1,0 +1,361 @@
+//! `[[render_features]]` in scene files: the raw table and its checks (docs/scene-format.md,
+//! docs/render-features.md).
+
+use serde::Deserialize;
+
+use crate::error::SceneError;
+use crate::features::*;
+use crate::parse::{Parser, S};
+use crate::scene::MaterialDesc;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawFeature {
+    #[serde(rename = "type")]
+    kind: S<String>,
+    name: Option<S<String>>,
+    enabled: Option<bool>,
+    event: Option<S<String>>,
+    queue: Option<S<String>>,
+    layers: Option<S<Vec<u32>>>,
+    light_modes: Option<Vec<S<String>>>,
+    override_material: Option<S<String>>,
+    override_pass: Option<S<String>>,
+    depth_write: Option<bool>,
+    depth_test: Option<S<String>>,
+    stencil: Option<S<RawStencil>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawStencil {
+    reference: Option<S<u32>>,
+    read_mask: Option<S<u32>>,
+    write_mask: Option<S<u32>>,
+    compare: Option<S<String>>,
+    pass: Option<S<String>>,
+    fail: Option<S<String>>,
+    depth_fail: Option<S<String>>,
+}
+
+/// The feature types, as written in `type`.
+const FEATURE_TYPES: [&str; 1] = ["render_objects"];
+
+const COMPARE_FUNCTIONS: [(&str, CompareFunction); 8] = [
+    ("Never", CompareFunction::Never),
+    ("Less", CompareFunction::Less),
+    ("Equal", CompareFunction::Equal),
+    ("LessEqual", CompareFunction::LessEqual),
+    ("Greater", CompareFunction::Greater),
+    ("NotEqual", CompareFunction::NotEqual),
+    ("GreaterEqual", CompareFunction::GreaterEqual),
+    ("Always", CompareFunction::Always),
+];
+
+const STENCIL_OPS: [(&str, StencilOp); 8] = [
+    ("Keep", StencilOp::Keep),
+    ("Zero", StencilOp::Zero),
+    ("Replace", StencilOp::Replace),
+    ("IncrementSaturate", StencilOp::IncrementSaturate),
+    ("DecrementSaturate", StencilOp::DecrementSaturate),
+    ("Invert", StencilOp::Invert),
+    ("IncrementWrap", StencilOp::IncrementWrap),
+    ("DecrementWrap", StencilOp::DecrementWrap),
+];
+
+/// URP events Penumbra's forward renderer has no point for, with why.
+const REFUSED_EVENTS: [(&str, &str); 6] = [
+    ("BeforeRenderingGbuffer", "Penumbra renders forward, with no G-buffer"),
+    ("AfterRenderingGbuffer", "Penumbra renders forward, with no G-buffer"),
+    ("BeforeRenderingDeferredLights", "Penumbra renders forward, with no deferred lights"),
+    ("AfterRenderingDeferredLights", "Penumbra renders forward, with no deferred lights"),
+    (
+        "AfterRenderingPostProcessing",
+        "after post-processing the frame is the 8-bit tonemapped output, which features do not draw into",
+    ),
+    (
+        "AfterRendering",
+        "after post-processing the frame is the 8-bit tonemapped output, which features do not draw into",
+    ),
+];
+
+impl Parser<'_> {
+    /// Every `[[render_features]]` entry, checked; override materials must be scene materials.
+    pub(crate) fn render_features(
+        &self,
+        raw: Vec<S<RawFeature>>,
+        materials: &[MaterialDesc],
+    ) -> Result<Vec<RenderFeature>, SceneError> {
+        let mut features: Vec<RenderFeature> = Vec::with_capacity(raw.len());
+        for (index, raw_feature) in raw.into_iter().enumerate() {
+            let span = raw_feature.span();
+            let line = self.line(&span);
+            let feature = self.render_feature(raw_feature.into_inner(), index, line, materials)?;
+            if let Some(first) = features.iter().find(|f| f.name == feature.name) {
+                return Err(self.error(
+                    &span,
+                    format!(
+                        "render feature name `{}` is used twice, on line {} and line {line}; names \
+                         label the features' passes in captures, so give each a unique `name`",
+                        feature.name, first.line
+                    ),
+                ));
+            }
+            features.push(feature);
+        }
+        Ok(features)
+    }
+
+    fn render_feature(
+        &self,
+        raw: RawFeature,
+        index: usize,
+        line: usize,
+        materials: &[MaterialDesc],
+    ) -> Result<RenderFeature, SceneError> {
+        let name = match &raw.name {
+            Some(name) if name.get_ref().trim().is_empty() => return Err(self.error(
+                &name.span(),
+                "a render feature has an empty `name`; give it a unique name, or leave `name` out",
+            )),
+            Some(name) => name.get_ref().clone(),
+            None => format!("render feature {}", index + 1),
+        };
+        let field = |f: &str| format!("render_features.{name}.{f}");
+        if raw.kind.get_ref() != "render_objects" {
+            return Err(self.error(
+                &raw.kind.span(),
+                format!(
+                    "`{} = \"{}\"`: unknown render feature type; the types are {} (see docs/render-features.md)",
+                    field("type"),
+                    raw.kind.get_ref(),
+                    FEATURE_TYPES.join(", ")
+                ),
+            ));
+        }
+        let Some(event) = &raw.event else {
+            return Err(self.error(
+                &raw.kind.span(),
+                format!(
+                    "render feature `{name}` has no `event`; say where in the frame it draws, e.g. \
+                     event = \"AfterRenderingOpaques\" (the events: {})",
+                    event_names()
+                ),
+            ));
+        };
+        let event = self.event(event, &field("event"))?;
+        let queue = match &raw.queue {
+            None => QueueFilter::Opaque,
+            Some(q) => match q.get_ref().as_str() {
+                "opaque" => QueueFilter::Opaque,
+                "transparent" => QueueFilter::Transparent,
+                _ => {
+                    return Err(self.bad_value(
+                        &q.span(),
+                        &field("queue"),
+                        "\"opaque\" (queues up to 2500) or \"transparent\" (above 2500)",
+                        "write one of those",
+                    ))
+                }
+            },
+        };
+        let layer_mask = match &raw.layers {
+            None => u32::MAX,
+            Some(layers) => {
+                let mut mask = 0u32;
+                for &layer in layers.get_ref() {
+                    if layer > 31 {
+                        return Err(self.bad_value(
+                            &layers.span(),
+                            &field("layers"),
+                            "layer numbers 0 to 31, as Unity's layers",
+                            "change the layer number",
+                        ));
+                    }
+                    mask |= 1 << layer;
+                }
+                if mask == 0 {
+                    return Err(self.bad_value(
+                        &layers.span(),
+                        &field("layers"),
+                        "at least one layer number",
+                        "list the layers to draw, or leave `layers` out to draw every layer",
+                    ));
+                }
+                mask
+            }
+        };
+        let mut light_modes = Vec::new();
+        for mode in raw.light_modes.iter().flatten() {
+            if mode.get_ref().trim().is_empty() {
+                return Err(self.error(
+                    &mode.span(),
+                    format!("`{}` has an empty tag; remove it", field("light_modes")),
+                ));
+            }
+            light_modes.push(mode.get_ref().clone());
+        }
+        let override_material = match &raw.override_material {
+            None => None,
+            Some(m) => {
+                if !materials.iter().any(|d| &d.name == m.get_ref()) {
+                    let known: Vec<&str> = materials.iter().map(|d| d.name.as_str()).collect();
+                    return Err(self.error(
+                        &m.span(),
+                        format!(
+                            "`{} = \"{}\"` names no material of this scene; the materials are {}; \
+                             declare it under [materials.{}] or fix the name",
+                            field("override_material"),
+                            m.get_ref(),
+                            if known.is_empty() {
+                                "none".to_string()
+                            } else {
+                                known.join(", ")
+                            },
+                            m.get_ref()
+                        ),
+                    ));
+                }
+                Some(m.get_ref().clone())
+            }
+        };
+        if let (Some(pass), None) = (&raw.override_pass, &override_material) {
+            return Err(self.error(
+                &pass.span(),
+                format!(
+                    "`{}` chooses a pass of the override material, but the feature has no \
+                     `override_material`; add one, or remove `override_pass`",
+                    field("override_pass")
+                ),
+            ));
+        }
+        if override_material.is_some() && !light_modes.is_empty() {
+            return Err(self.error(
+                &raw.kind.span(),
+                format!(
+                    "render feature `{name}` has both `light_modes` and `override_material`; an \
+                     override material draws every filtered object with its own pass, so remove \
+                     one of them"
+                ),
+            ));
+        }
+        let depth_test = raw
+            .depth_test
+            .as_ref()
+            .map(|t| self.compare(t, &field("depth_test")))
+            .transpose()?;
+        let stencil = raw
+            .stencil
+            .as_ref()
+            .map(|s| self.stencil(s.get_ref(), &field("stencil")))
+            .transpose()?;
+        Ok(RenderFeature {
+            name: name.clone(),
+            enabled: raw.enabled.unwrap_or(true),
+            kind: RenderFeatureKind::RenderObjects(RenderObjects {
+                event,
+                queue,
+                layer_mask,
+                light_modes,
+                override_material,
+                override_pass: raw.override_pass.as_ref().map(|p| p.get_ref().clone()),
+                depth_write: raw.depth_write,
+                depth_test,
+                stencil,
+            }),
+            line,
+        })
+    }
+
+    fn event(&self, value: &S<String>, field: &str) -> Result<RenderPassEvent, SceneError> {
+        let written = value.get_ref().as_str();
+        if let Some(event) = RenderPassEvent::ALL.iter().find(|e| e.name() == written) {
+            return Ok(*event);
+        }
+        let why = REFUSED_EVENTS
+            .iter()
+            .find(|(n, _)| *n == written)
+            .map(|(_, why)| format!("URP's `{written}` has no place in Penumbra's frame: {why}"))
+            .unwrap_or_else(|| format!("`{written}` is not one of URP's RenderPassEvent names"));
+        Err(self.error(
+            &value.span(),
+            format!(
+                "`{field}`: {why}; the events are {} (see docs/render-features.md)",
+                event_names()
+            ),
+        ))
+    }
+
+    fn compare(&self, value: &S<String>, field: &str) -> Result<CompareFunction, SceneError> {
+        lookup(&COMPARE_FUNCTIONS, value.get_ref()).ok_or_else(|| {
+            self.bad_value(
+                &value.span(),
+                field,
+                &format!(
+                    "one of Unity's compare functions: {}",
+                    names_of(&COMPARE_FUNCTIONS)
+                ),
+                "write one of those",
+            )
+        })
+    }
+
+    fn stencil_op(&self, value: &Option<S<String>>, field: &str) -> Result<StencilOp, SceneError> {
+        let Some(value) = value else {
+            return Ok(StencilOp::Keep);
+        };
+        lookup(&STENCIL_OPS, value.get_ref()).ok_or_else(|| {
+            self.bad_value(
+                &value.span(),
+                field,
+                &format!(
+                    "one of Unity's stencil operations: {}",
+                    names_of(&STENCIL_OPS)
+                ),
+                "write one of those",
+            )
+        })
+    }
+
+    fn stencil(&self, raw: &RawStencil, field: &str) -> Result<StencilSettings, SceneError> {
+        let byte = |value: &Option<S<u32>>, f: &str, default: u32| {
+            self.integer(
+                value,
+                &format!("{field}.{f}"),
+                default,
+                |v| v <= 255,
+                "an integer from 0 to 255",
+                "change the value",
+            )
+            .map(|v| v as u8)
+        };
+        Ok(StencilSettings {
+            reference: byte(&raw.reference, "reference", 0)?,
+            read_mask: byte(&raw.read_mask, "read_mask", 255)?,
+            write_mask: byte(&raw.write_mask, "write_mask", 255)?,
+            compare: match &raw.compare {
+                None => CompareFunction::Always,
+                Some(c) => self.compare(c, &format!("{field}.compare"))?,
+            },
+            pass: self.stencil_op(&raw.pass, &format!("{field}.pass"))?,
+            fail: self.stencil_op(&raw.fail, &format!("{field}.fail"))?,
+            depth_fail: self.stencil_op(&raw.depth_fail, &format!("{field}.depth_fail"))?,
+        })
+    }
+}
+
+fn lookup<T: Copy>(table: &[(&str, T)], name: &str) -> Option<T> {
+    table.iter().find(|(n, _)| *n == name).map(|(_, v)| *v)
+}
+
+fn names_of<T>(table: &[(&str, T)]) -> String {
+    table.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+}
+
+fn event_names() -> String {
+    RenderPassEvent::ALL
+        .iter()
+        .map(|e| e.name())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
