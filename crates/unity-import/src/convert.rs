@@ -201,6 +201,67 @@ fn slot_type(class: &str) -> Option<ValueType> {
     })
 }
 
+/// What a Unity slot class carries, for Unity's rule on which outputs may feed which inputs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum SlotKind {
+    /// Floats, vectors, booleans and the geometry slots (UV, Position, ...).
+    Vector,
+    /// A fixed-size matrix.
+    Matrix,
+    /// Dynamic Matrix: any matrix.
+    DynamicMatrix,
+    /// Dynamic Value: any vector or matrix.
+    DynamicValue,
+    /// A texture, sampler or gradient: only the same class's family connects.
+    Object(&'static str),
+    /// A class the importer does not know: not second-guessed.
+    Unknown,
+}
+
+fn slot_kind(class: &str) -> SlotKind {
+    match class {
+        "Vector1MaterialSlot" | "Vector2MaterialSlot" | "Vector3MaterialSlot"
+        | "Vector4MaterialSlot" | "BooleanMaterialSlot" | "ColorRGBMaterialSlot"
+        | "ColorRGBAMaterialSlot" | "UVMaterialSlot" | "PositionMaterialSlot"
+        | "NormalMaterialSlot" | "TangentMaterialSlot" | "BitangentMaterialSlot"
+        | "ViewDirectionMaterialSlot" | "ScreenPositionMaterialSlot"
+        | "VertexColorMaterialSlot" | "DynamicVectorMaterialSlot" => SlotKind::Vector,
+        "Matrix2MaterialSlot" | "Matrix3MaterialSlot" | "Matrix4MaterialSlot" => SlotKind::Matrix,
+        "DynamicMatrixMaterialSlot" => SlotKind::DynamicMatrix,
+        "DynamicValueMaterialSlot" => SlotKind::DynamicValue,
+        "Texture2DMaterialSlot" | "Texture2DInputMaterialSlot" => SlotKind::Object("texture 2D"),
+        "Texture2DArrayMaterialSlot" | "Texture2DArrayInputMaterialSlot" => {
+            SlotKind::Object("texture 2D array")
+        }
+        "Texture3DMaterialSlot" | "Texture3DInputMaterialSlot" => SlotKind::Object("texture 3D"),
+        "CubemapMaterialSlot" | "CubemapInputMaterialSlot" => SlotKind::Object("cubemap"),
+        "VirtualTextureMaterialSlot" | "VirtualTextureInputMaterialSlot" => {
+            SlotKind::Object("virtual texture")
+        }
+        "SamplerStateMaterialSlot" => SlotKind::Object("sampler state"),
+        "GradientMaterialSlot" | "GradientInputMaterialSlot" => SlotKind::Object("gradient"),
+        _ => SlotKind::Unknown,
+    }
+}
+
+/// Whether an output of class `from` may feed an input of class `to`, as Shader Graph's
+/// editor allows (`MaterialSlot.IsCompatibleWith`): textures, samplers and gradients only
+/// into their own kind, matrices only into matrix or dynamic inputs, vectors (promoted or
+/// truncated) into vector or Dynamic Value inputs. Unity never saves another edge.
+fn slots_connect(from: &str, to: &str) -> bool {
+    use SlotKind::*;
+    match (slot_kind(from), slot_kind(to)) {
+        (Unknown, _) | (_, Unknown) => true,
+        (Object(a), Object(b)) => a == b,
+        (Object(_), _) | (_, Object(_)) => false,
+        (Vector, Vector | DynamicValue) => true,
+        (Vector, _) => false,
+        (Matrix | DynamicMatrix, Matrix | DynamicMatrix | DynamicValue) => true,
+        (Matrix | DynamicMatrix, Vector) => false,
+        (DynamicValue, _) => true,
+    }
+}
+
 /// Which unconnected slot classes mean "the mesh or camera value" rather than a constant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum SlotBinding {
@@ -517,6 +578,9 @@ struct Conv<'i, 'a, 'g> {
     nodes_by_id: HashMap<String, usize>,
     incoming: HashMap<(String, i64), (String, i64)>,
     outgoing: HashMap<(String, i64), Vec<(String, i64)>>,
+    /// Edges (by index in the file) between slots the file has that the import drops, with the
+    /// warning saying why: a type Unity does not connect, or a second edge into one input.
+    refused_edges: HashMap<usize, String>,
     used_ids: HashSet<String>,
     out_nodes: Vec<OutNode>,
     out_edges: Vec<(String, String)>,
@@ -620,15 +684,51 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
         // Only an edge between two slots the file has connects anything: `edges` drops the
         // others with a warning, so the slots they name stay unconnected and take their values
         // (a texture slot its texture), as in Unity.
-        let slots: HashSet<(&str, i64, bool)> = g
+        let slots: HashMap<(&str, i64, bool), &Slot> = g
             .nodes
             .iter()
-            .flat_map(|n| n.slots.iter().map(|s| (n.id.as_str(), s.id, s.input)))
+            .flat_map(|n| n.slots.iter().map(|s| ((n.id.as_str(), s.id, s.input), s)))
             .collect();
-        for e in g.edges.iter().filter(|e| {
-            slots.contains(&(e.from_node.as_str(), e.from_slot, false))
-                && slots.contains(&(e.to_node.as_str(), e.to_slot, true))
-        }) {
+        let mut refused_edges = HashMap::new();
+        for (i, e) in g.edges.iter().enumerate() {
+            let (Some(from), Some(to)) = (
+                slots.get(&(e.from_node.as_str(), e.from_slot, false)),
+                slots.get(&(e.to_node.as_str(), e.to_slot, true)),
+            ) else {
+                continue;
+            };
+            let to_node = g.nodes.iter().find(|n| n.id == e.to_node);
+            let input = format!(
+                "input `{}` (slot {}) of node `{}` ({})",
+                to.display,
+                e.to_slot,
+                to_node.map_or("", |n| n.name.as_str()),
+                e.to_node
+            );
+            if !slots_connect(&from.class, &to.class) {
+                // Shader Graph's editor cannot make this edge; an input keeps its own value
+                // (a texture slot its texture) rather than the importer inventing a conversion.
+                refused_edges.insert(
+                    i,
+                    format!(
+                        "an edge from a {} output into {input}, a {} slot, which Unity does not connect; dropped, the input keeps its value",
+                        from.class, to.class
+                    ),
+                );
+                continue;
+            }
+            if let Some((first, first_slot)) = incoming.get(&(e.to_node.clone(), e.to_slot)) {
+                // Unity reads an input's first edge (`GetEdges(slot)[0]`) and its editor
+                // replaces an input's edge rather than adding one.
+                refused_edges.insert(
+                    i,
+                    format!(
+                        "{input} has a second edge (from slot {} of node {}); Unity keeps one edge per input, so the first (from slot {first_slot} of node {first}) is used and this one dropped",
+                        e.from_slot, e.from_node
+                    ),
+                );
+                continue;
+            }
             incoming.insert(
                 (e.to_node.clone(), e.to_slot),
                 (e.from_node.clone(), e.from_slot),
@@ -697,6 +797,7 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
                 .collect(),
             incoming,
             outgoing,
+            refused_edges,
             used_ids: HashSet::new(),
             out_nodes: Vec::new(),
             out_edges: Vec::new(),
@@ -1832,7 +1933,7 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
             ("UVNode", _) => self.flipped_input(n, "UV", Flip::OneMinusY),
             // Pixel mode already counts y up from the bottom, as Unity's.
             ("ScreenPositionNode", _) if n.int("m_ScreenSpaceType") == Some(4) => {
-                self.mapped(n, "ScreenPosition", Vec::new())
+                self.mapped(n, "ScreenPosition", Vec::new())?
             }
             ("ScreenPositionNode", _) => {
                 let flip = match n.int("m_ScreenSpaceType").unwrap_or(0) {
@@ -1842,8 +1943,8 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
                 };
                 self.flipped_input(n, "ScreenPosition", flip)
             }
-            ("RedirectNodeData", _) => self.mapped(n, "Redirect", Vec::new()),
-            (_, Some(How::Node(ty))) => self.mapped(n, ty, Vec::new()),
+            ("RedirectNodeData", _) => self.mapped(n, "Redirect", Vec::new())?,
+            (_, Some(How::Node(ty))) => self.mapped(n, ty, Vec::new())?,
             (_, Some(How::Unsupported(why))) => self.placeholder(n, why.to_string()),
             (_, _) => self.placeholder(
                 n,
@@ -1868,20 +1969,41 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
     }
 
     /// A node of Penumbra type `ty` (a placeholder while the library lacks it).
-    fn mapped(&mut self, n: &Node, ty: &str, mut notes: Vec<String>) {
+    fn mapped(&mut self, n: &Node, ty: &str, mut notes: Vec<String>) -> Result<(), ImportError> {
         let Some(def) = node_def(ty) else {
-            return self.placeholder(
+            self.placeholder(
                 n,
                 format!("Penumbra has no `{ty}` node yet; it imports once the node library has it"),
             );
+            return Ok(());
         };
         let settings = mapping::node_settings(n, ty);
         let spec = match (def.build)(&penumbra_graph::nodes::Settings::new(&settings.fields)) {
             Ok(s) => s,
             Err(m) => {
-                return self.placeholder(n, format!("its settings do not map ({m})"));
+                self.placeholder(n, format!("its settings do not map ({m})"));
+                return Ok(());
             }
         };
+        // An input the node cannot do without (a sampler's Texture) must come from a Unity
+        // slot: Unity writes every slot of a built-in node, so its absence means a damaged file
+        // (an `m_Slots` list that lost entries), which imported would only fail `graph check`.
+        if let Some(missing) = spec.inputs.iter().find(|p| {
+            p.default == PortDefault::Required
+                && !n
+                    .slots
+                    .iter()
+                    .any(|s| s.input && mapping::port_name(ty, &s.name) == p.name)
+        }) {
+            return Err(ImportError::new(
+                &self.g.path,
+                self.place(n),
+                format!(
+                    "this {} has no `{}` input slot, which Unity always writes for it; its `m_Slots` list is damaged: save the file again in Unity",
+                    n.class, missing.name
+                ),
+            ));
+        }
         notes.extend(settings.notes);
         let mut outcome = if settings.approximated {
             Outcome::Approximated
@@ -1921,6 +2043,7 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
         notes.extend(extra);
         self.add_node(node, Some(n), 0.0);
         self.push_entry(n, vec![id], outcome, notes);
+        Ok(())
     }
 
     /// Registers where each Unity slot of `n` lands on Penumbra node `node` (ports `inputs`,
@@ -2883,7 +3006,11 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
 
     fn edges(&mut self) {
         let edges = self.g.edges.clone();
-        for e in &edges {
+        for (i, e) in edges.iter().enumerate() {
+            if let Some(why) = self.refused_edges.get(&i) {
+                self.report.warnings.push(why.clone());
+                continue;
+            }
             let Some(src) = self
                 .sources
                 .get(&(e.from_node.clone(), e.from_slot))

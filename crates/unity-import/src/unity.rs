@@ -437,6 +437,7 @@ fn read_old(path: &Path, root: &Map<String, Value>) -> Result<UnityGraph, Import
             let (sty, sf) = unwrap(path, &format!("{place}.m_SerializableSlots[{j}]"), s)?;
             slots.push(slot(path, &format!("{place} slot {j}"), &sty, sf)?);
         }
+        unique_slot_ids(path, &place, &string(&fields, "m_Name"), &ty, &slots)?;
         let group = string(&fields, "m_GroupGuidSerialized");
         g.nodes.push(Node {
             id: string(&fields, "m_GuidSerialized"),
@@ -543,6 +544,34 @@ fn slot(
         input,
         fields,
     })
+}
+
+/// Refuses a node two of whose slots share an `m_Id`. Unity numbers a node's slots uniquely
+/// (edges name a slot by node and id alone), so such a file is damaged; importing it would
+/// send an edge to whichever slot happened to be read last (a texture into a UV input).
+fn unique_slot_ids(
+    path: &Path,
+    place: &str,
+    name: &str,
+    ty: &str,
+    slots: &[Slot],
+) -> Result<(), ImportError> {
+    for (i, s) in slots.iter().enumerate() {
+        if let Some(other) = slots.iter().take(i).find(|o| o.id == s.id) {
+            return Err(ImportError::new(
+                path,
+                Some(place.to_string()),
+                format!(
+                    "node `{name}` ({}) has two slots with `m_Id` {}: `{}` and `{}`; Unity gives each slot of a node its own id, so the file is damaged: save it again in Unity",
+                    short(ty),
+                    s.id,
+                    other.display,
+                    s.display
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 // ---- the multi-JSON format --------------------------------------------------------------------
@@ -653,6 +682,8 @@ fn read_multi(
             let place = place_of(&sid).unwrap_or_default();
             slots.push(slot(path, &place, &ty(s), s.clone())?);
         }
+        let place = place_of(&id).unwrap_or_default();
+        unique_slot_ids(path, &place, &string(o, "m_Name"), &ty(o), &slots)?;
         let group = o
             .get("m_Group")
             .and_then(|r| r.get("m_Id"))

@@ -137,3 +137,139 @@ fn a_colour_above_one_that_is_not_hdr_is_clamped_with_a_note() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A fuzzer input from `tests/data/fuzz/` (the `unity` target's format: the main graph, then
+/// `---- file: NAME` sections with the Unity project's other files), written out as the
+/// target writes it: the graph as `Assets/fuzz.shadergraph`. Returns the project folder, the
+/// graph and the options `penumbra import unity` would use on it.
+fn fuzz_input(test: &str, name: &str) -> (PathBuf, PathBuf, ImportOptions) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/fuzz")
+        .join(name);
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut parts = text.split("\n---- file: ");
+    let main = parts.next().unwrap();
+    let (dir, graph) = project(test, "fuzz.shadergraph", main);
+    for part in parts {
+        let (file, body) = part.split_once('\n').unwrap_or((part, ""));
+        let file = dir.join(file.trim());
+        std::fs::create_dir_all(file.parent().unwrap()).unwrap();
+        std::fs::write(file, body).unwrap();
+    }
+    let options = ImportOptions {
+        out: Some(dir.join("out/fuzz.graph.json")),
+        unity_project: Some(dir.clone()),
+        map_known_functions: true,
+        ..ImportOptions::default()
+    };
+    (dir, graph, options)
+}
+
+/// The import's warnings, over all its graphs.
+fn warnings(imported: &penumbra_unity_import::Import) -> Vec<String> {
+    imported
+        .report
+        .graphs
+        .iter()
+        .flat_map(|g| g.warnings.iter().cloned())
+        .collect()
+}
+
+/// Writes the import and checks that the graph resolves and compiles.
+fn assert_resolves(imported: &penumbra_unity_import::Import, out: &Path) {
+    penumbra_unity_import::write_files(&imported.files, false).unwrap();
+    if let Err(errors) = penumbra_graph::load(out) {
+        let text = std::fs::read_to_string(out).unwrap_or_default();
+        panic!("the imported graph does not resolve: {errors}\n{text}");
+    }
+}
+
+#[test]
+fn two_slots_with_one_id_are_refused_naming_the_node() {
+    // Finding 7 (unity run 3): TextureNormals with its Sample Texture 2D's UV slot renumbered
+    // `m_Id` 1, the Texture slot's id. The property's edge into slot 1 reached the UV input
+    // (the slot read last), and the importer's UV flip failed `graph check` with "Multiply
+    // takes floats, vectors or matrices, but this source is a texture2d", naming a node the
+    // user never made.
+    let (dir, graph, options) = fuzz_input("slot-ids", "texture_into_uv_slot");
+    let e = import(&graph, &options).unwrap_err().to_string();
+    assert!(
+        e.contains("fuzz.shadergraph")
+            && e.contains("node `Sample Texture 2D` (SampleTexture2DNode)")
+            && e.contains("two slots with `m_Id` 1: `Texture` and `UV`")
+            && e.contains("save it again in Unity"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn an_edge_unity_cannot_make_is_dropped_with_a_warning() {
+    // The edge of finding 7 made directly: TextureGradient's texture property edge moved from
+    // the Sample Texture 2D's Texture slot (1) to its UV slot (2). Unity's editor cannot
+    // connect a texture to a UV input; the edge is dropped, naming the input, and the Texture
+    // input keeps its own texture, so the graph imports and compiles.
+    let text = fixture(TEXTURE_GRADIENT);
+    let edge = r#""m_Id": "21923980dffb4182a695b3bf4afab37a"
+                },
+                "m_SlotId": 1"#;
+    assert!(text.contains(edge));
+    let damaged = text.replace(edge, &edge.replace("\"m_SlotId\": 1", "\"m_SlotId\": 2"));
+    let (dir, graph) = project("edge-type", "t.shadergraph", &damaged);
+    let out = dir.join("out/t.graph.json");
+    let options = ImportOptions {
+        out: Some(out.clone()),
+        ..ImportOptions::default()
+    };
+    let imported = import(&graph, &options).unwrap();
+    let warnings = warnings(&imported);
+    assert!(
+        warnings.iter().any(|w| w.contains(
+            "an edge from a Texture2DMaterialSlot output into input `UV` (slot 2) of node `Sample Texture 2D` (21923980dffb4182a695b3bf4afab37a), a UVMaterialSlot slot, which Unity does not connect; dropped"
+        )),
+        "{warnings:?}"
+    );
+    assert_resolves(&imported, &out);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_node_without_its_texture_slot_is_refused_naming_it() {
+    // Finding 8 (unity run 3): AlphaClipExample with a Sample Texture 2D's `m_Slots` key
+    // misspelt, so the node has no slots (their objects are skipped as unused). It imported
+    // without its Texture input and failed `graph check` with "`SampleTexture2D` needs this
+    // input connected", which the report did not explain.
+    let (dir, graph, options) = fuzz_input("no-slots", "node_without_its_slots");
+    let e = import(&graph, &options).unwrap_err().to_string();
+    assert!(
+        e.contains("fuzz.shadergraph:node `Sample Texture 2D` (")
+            && e.contains("SampleTexture2DNode has no `Texture` input slot")
+            && e.contains("save the file again in Unity"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_second_edge_into_one_input_is_dropped_with_a_warning() {
+    // Finding 9 (unity run 5): CustomTerrain with an edge's output slot changed, so two edges
+    // went into one Multiply input. Both were written and the graph failed `graph check` with
+    // "input `multiply_4.B` has more than one edge". Unity reads an input's first edge; so
+    // does the importer now, warning about the other.
+    let (dir, graph, options) = fuzz_input("two-edges", "two_edges_into_one_input");
+    let out = options.out.clone().unwrap();
+    let imported = import(&graph, &options).unwrap();
+    let warnings = warnings(&imported);
+    let second: Vec<&String> = warnings
+        .iter()
+        .filter(|w| w.contains("has a second edge"))
+        .collect();
+    assert!(
+        second.len() == 1
+            && second[0].contains("of node `Multiply` (")
+            && second[0].contains("Unity keeps one edge per input, so the first"),
+        "{warnings:?}"
+    );
+    assert_resolves(&imported, &out);
+    std::fs::remove_dir_all(&dir).ok();
+}
