@@ -220,12 +220,22 @@ enum SlotKind {
 
 fn slot_kind(class: &str) -> SlotKind {
     match class {
-        "Vector1MaterialSlot" | "Vector2MaterialSlot" | "Vector3MaterialSlot"
-        | "Vector4MaterialSlot" | "BooleanMaterialSlot" | "ColorRGBMaterialSlot"
-        | "ColorRGBAMaterialSlot" | "UVMaterialSlot" | "PositionMaterialSlot"
-        | "NormalMaterialSlot" | "TangentMaterialSlot" | "BitangentMaterialSlot"
-        | "ViewDirectionMaterialSlot" | "ScreenPositionMaterialSlot"
-        | "VertexColorMaterialSlot" | "DynamicVectorMaterialSlot" => SlotKind::Vector,
+        "Vector1MaterialSlot"
+        | "Vector2MaterialSlot"
+        | "Vector3MaterialSlot"
+        | "Vector4MaterialSlot"
+        | "BooleanMaterialSlot"
+        | "ColorRGBMaterialSlot"
+        | "ColorRGBAMaterialSlot"
+        | "UVMaterialSlot"
+        | "PositionMaterialSlot"
+        | "NormalMaterialSlot"
+        | "TangentMaterialSlot"
+        | "BitangentMaterialSlot"
+        | "ViewDirectionMaterialSlot"
+        | "ScreenPositionMaterialSlot"
+        | "VertexColorMaterialSlot"
+        | "DynamicVectorMaterialSlot" => SlotKind::Vector,
         "Matrix2MaterialSlot" | "Matrix3MaterialSlot" | "Matrix4MaterialSlot" => SlotKind::Matrix,
         "DynamicMatrixMaterialSlot" => SlotKind::DynamicMatrix,
         "DynamicValueMaterialSlot" => SlotKind::DynamicValue,
