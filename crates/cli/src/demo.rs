@@ -31,6 +31,18 @@ const CEL_FILES: [(&str, &[u8]); 5] = [
     ),
 ];
 
+/// The outline shader (examples/shaders/outline/) the demo's Outlines feature draws with.
+const OUTLINE_FILES: [(&str, &[u8]); 2] = [
+    (
+        "outline.shader.toml",
+        include_bytes!("../../../examples/shaders/outline/outline.shader.toml"),
+    ),
+    (
+        "outline.wgsl",
+        include_bytes!("../../../examples/shaders/outline/outline.wgsl"),
+    ),
+];
+
 /// Writes the demo's files to a cache folder (the scene refers to them by relative path, as
 /// in the repository) and loads the scene from there.
 pub fn load() -> Result<Scene> {
@@ -46,6 +58,11 @@ pub fn load() -> Result<Scene> {
     std::fs::create_dir_all(&cel).with_context(|| format!("creating {}", cel.display()))?;
     for (name, bytes) in CEL_FILES {
         put(&cel.join(name), bytes)?;
+    }
+    let outline = dir.join("examples/shaders/outline");
+    std::fs::create_dir_all(&outline).with_context(|| format!("creating {}", outline.display()))?;
+    for (name, bytes) in OUTLINE_FILES {
+        put(&outline.join(name), bytes)?;
     }
     let path = scenes.join("demo.scene.toml");
     put(&path, SCENE.as_bytes())?;

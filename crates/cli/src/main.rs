@@ -343,6 +343,9 @@ fn render(args: RenderArgs) -> Result<()> {
     let mut renderer = Renderer::new(GpuContext::new()?);
     let device_at = Instant::now();
     let mut res = renderer.prepare(prepared, options)?;
+    for warning in res.warnings() {
+        eprintln!("warning: {warning}");
+    }
     let resources_at = Instant::now();
     let still_camera = res.prepared.scene.camera;
     let set_frame =

@@ -117,8 +117,28 @@ fn demo_capture_orders_shadow_passes_first_with_pipeline_keywords() {
             .join(pass["targets"][0]["images"]["exr"].as_str().unwrap())
             .exists());
     }
+    // The demo's inverted-hull outlines: a render feature after the opaque pass, drawing the
+    // outline material's Outline pass over the objects of layer 1 (all but the ground).
+    let outlines = passes
+        .iter()
+        .position(|p| p["name"] == "Outlines")
+        .expect("the Outlines feature pass");
+    assert_eq!(passes[outlines - 1]["name"], "forward opaque");
+    let outlined: Vec<&str> = passes[outlines]["draws"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| {
+            assert_eq!(d["pass"], "Outline");
+            d["object"].as_str().unwrap()
+        })
+        .collect();
+    assert!(
+        outlined.contains(&"sphere") && outlined.contains(&"cube") && !outlined.contains(&"ground"),
+        "{outlined:?}"
+    );
     let s = &events["summary"];
-    assert_eq!(s["passes"], 6);
+    assert_eq!(s["passes"], 7);
     assert!(s["draws"].as_u64().unwrap() > 8 && s["triangles"].as_u64().unwrap() > 1000);
     assert!(
         s["variants_used"].as_u64().unwrap() >= 2 && s["variants_declared"].as_u64().unwrap() >= 7

@@ -222,11 +222,18 @@ impl SceneResources {
     fn build_draw_lists(&mut self) {
         let draws = &self.draws;
         let eye = self.prepared.scene.camera.position;
+        let settings = &self.prepared.scene.settings;
+        let prepared_draws = &self.prepared.draws;
+        // URP's Opaque and Transparent Layer Masks: objects outside them are left to features.
+        let on_layer =
+            |d: u32, mask: u32| mask & (1 << prepared_draws[d as usize].layer.min(31)) != 0;
         let forward = &mut self.forward_list.draws;
         forward.clear();
         forward.extend((0..draws.len() as u32).filter(|&d| {
             let draw = &draws[d as usize];
-            draw.forward.is_some() && !draw.queue.is_transparent()
+            draw.forward.is_some()
+                && !draw.queue.is_transparent()
+                && on_layer(d, settings.opaque_layer_mask)
         }));
         // Opaque draws front to back, so each pixel is shaded about once; equal distances keep
         // draws that can share an instanced draw together.
@@ -245,7 +252,9 @@ impl SceneResources {
         transparent.clear();
         transparent.extend((0..draws.len() as u32).filter(|&d| {
             let draw = &draws[d as usize];
-            draw.forward.is_some() && draw.queue.is_transparent()
+            draw.forward.is_some()
+                && draw.queue.is_transparent()
+                && on_layer(d, settings.transparent_layer_mask)
         }));
         transparent.sort_unstable_by(|&a, &b| {
             let (da, db) = (&draws[a as usize], &draws[b as usize]);

@@ -121,7 +121,11 @@ impl Parser<'_> {
             Some(name) => name.get_ref().clone(),
             None => format!("render feature {}", index + 1),
         };
-        let field = |f: &str| format!("render_features.{name}.{f}");
+        let table = match &raw.name {
+            Some(_) => format!("render_features.{name}"),
+            None => format!("render_features[{}]", index + 1),
+        };
+        let field = |f: &str| format!("{table}.{f}");
         if raw.kind.get_ref() != "render_objects" {
             return Err(self.error(
                 &raw.kind.span(),
@@ -159,32 +163,7 @@ impl Parser<'_> {
                 }
             },
         };
-        let layer_mask = match &raw.layers {
-            None => u32::MAX,
-            Some(layers) => {
-                let mut mask = 0u32;
-                for &layer in layers.get_ref() {
-                    if layer > 31 {
-                        return Err(self.bad_value(
-                            &layers.span(),
-                            &field("layers"),
-                            "layer numbers 0 to 31, as Unity's layers",
-                            "change the layer number",
-                        ));
-                    }
-                    mask |= 1 << layer;
-                }
-                if mask == 0 {
-                    return Err(self.bad_value(
-                        &layers.span(),
-                        &field("layers"),
-                        "at least one layer number",
-                        "list the layers to draw, or leave `layers` out to draw every layer",
-                    ));
-                }
-                mask
-            }
-        };
+        let layer_mask = self.layer_mask(&raw.layers, &field("layers"))?;
         let mut light_modes = Vec::new();
         for mode in raw.light_modes.iter().flatten() {
             if mode.get_ref().trim().is_empty() {
@@ -265,6 +244,38 @@ impl Parser<'_> {
             }),
             line,
         })
+    }
+
+    /// A list of layer numbers as a mask; every layer when absent.
+    pub(crate) fn layer_mask(
+        &self,
+        layers: &Option<S<Vec<u32>>>,
+        field: &str,
+    ) -> Result<u32, SceneError> {
+        let Some(layers) = layers else {
+            return Ok(u32::MAX);
+        };
+        let mut mask = 0u32;
+        for &layer in layers.get_ref() {
+            if layer > 31 {
+                return Err(self.bad_value(
+                    &layers.span(),
+                    field,
+                    "layer numbers 0 to 31, as Unity's layers",
+                    "change the layer number",
+                ));
+            }
+            mask |= 1 << layer;
+        }
+        if mask == 0 {
+            return Err(self.bad_value(
+                &layers.span(),
+                field,
+                "at least one layer number",
+                "list the layers to draw, or leave the field out to draw every layer",
+            ));
+        }
+        Ok(mask)
     }
 
     fn event(&self, value: &S<String>, field: &str) -> Result<RenderPassEvent, SceneError> {
@@ -358,4 +369,122 @@ fn event_names() -> String {
         .map(|e| e.name())
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{RenderFeatureKind, RenderPassEvent, Scene, StencilOp};
+
+    const MATERIALS: &str = "[materials.outline]\nshader = \"lit\"\n";
+
+    fn parse(features: &str) -> Result<Scene, String> {
+        Scene::parse(&format!("{MATERIALS}{features}"), None).map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn a_render_objects_feature_reads_every_setting() {
+        let scene = parse(
+            "[[render_features]]\ntype = \"render_objects\"\nname = \"see through\"\n\
+             event = \"AfterRenderingTransparents\"\nqueue = \"transparent\"\nlayers = [1, 3]\n\
+             override_material = \"outline\"\ndepth_write = false\ndepth_test = \"Greater\"\n\
+             stencil = { reference = 2, compare = \"NotEqual\", pass = \"IncrementWrap\" }\n",
+        )
+        .unwrap();
+        let feature = &scene.render_features[0];
+        assert_eq!(feature.name, "see through");
+        assert!(feature.enabled && feature.uses_stencil());
+        let RenderFeatureKind::RenderObjects(objects) = &feature.kind;
+        assert_eq!(objects.event, RenderPassEvent::AfterRenderingTransparents);
+        assert_eq!(objects.layer_mask, 0b1010);
+        assert_eq!(objects.depth_write, Some(false));
+        let stencil = objects.stencil.unwrap();
+        assert_eq!((stencil.reference, stencil.read_mask), (2, 255));
+        assert_eq!(
+            (stencil.pass, stencil.fail),
+            (StencilOp::IncrementWrap, StencilOp::Keep)
+        );
+    }
+
+    #[test]
+    fn bad_features_are_refused_with_the_valid_choices() {
+        let feature = |body: &str| {
+            parse(&format!(
+                "[[render_features]]\ntype = \"render_objects\"\n{body}"
+            ))
+            .unwrap_err()
+        };
+        let unknown_type = parse("[[render_features]]\ntype = \"bloom_fx\"\n").unwrap_err();
+        assert!(
+            unknown_type.contains("unknown render feature type")
+                && unknown_type.contains("render_objects"),
+            "{unknown_type}"
+        );
+        let no_event = feature("");
+        assert!(
+            no_event.contains("has no `event`") && no_event.contains("AfterRenderingOpaques"),
+            "{no_event}"
+        );
+        let unknown_event = feature("event = \"AfterOpaques\"\n");
+        assert!(
+            unknown_event.contains("not one of URP's RenderPassEvent names")
+                && unknown_event.contains("BeforeRenderingPostProcessing"),
+            "{unknown_event}"
+        );
+        let gbuffer = feature("event = \"AfterRenderingGbuffer\"\n");
+        assert!(gbuffer.contains("no G-buffer"), "{gbuffer}");
+        let after_post = feature("event = \"AfterRenderingPostProcessing\"\n");
+        assert!(
+            after_post.contains("8-bit tonemapped output"),
+            "{after_post}"
+        );
+        let material = feature("event = \"AfterRenderingOpaques\"\noverride_material = \"ink\"\n");
+        assert!(
+            material.contains("names no material") && material.contains("outline"),
+            "{material}"
+        );
+        let layer = feature("event = \"AfterRenderingOpaques\"\nlayers = [32]\n");
+        assert!(
+            layer.contains("0 to 31")
+                && layer.contains(":6:")
+                && layer.contains("render_features[1].layers"),
+            "{layer}"
+        );
+        let stencil = feature("event = \"AfterRenderingOpaques\"\nstencil = { reference = 300 }\n");
+        assert!(stencil.contains("0 to 255"), "{stencil}");
+        let op = feature("event = \"AfterRenderingOpaques\"\nstencil = { pass = \"Increment\" }\n");
+        assert!(op.contains("IncrementSaturate"), "{op}");
+        let both = feature(
+            "event = \"AfterRenderingOpaques\"\noverride_material = \"outline\"\nlight_modes = [\"Outline\"]\n",
+        );
+        assert!(both.contains("remove one of them"), "{both}");
+        let twice = parse(
+            "[[render_features]]\ntype = \"render_objects\"\nname = \"a\"\nevent = \"AfterRenderingOpaques\"\n\
+             [[render_features]]\ntype = \"render_objects\"\nname = \"a\"\nevent = \"AfterRenderingOpaques\"\n",
+        )
+        .unwrap_err();
+        assert!(twice.contains("used twice"), "{twice}");
+    }
+
+    #[test]
+    fn object_layers_and_renderer_layer_masks() {
+        let scene = Scene::parse(
+            "[settings]\nopaque_layers = [0, 2]\n[[objects]]\nname = \"a\"\nmesh = \"cube\"\nlayer = 2\nsmooth_normals = true\n",
+            None,
+        )
+        .unwrap();
+        assert_eq!(scene.settings.opaque_layer_mask, 0b101);
+        assert_eq!(scene.settings.transparent_layer_mask, u32::MAX);
+        assert_eq!(scene.objects[0].layer, 2);
+        assert!(scene.objects[0].smooth_normals);
+        let bad = Scene::parse(
+            "[[objects]]\nname = \"a\"\nmesh = \"cube\"\nlayer = 40\n",
+            None,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            bad.contains("objects.a.layer") && bad.contains("0 to 31"),
+            "{bad}"
+        );
+    }
 }

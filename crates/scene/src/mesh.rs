@@ -363,6 +363,27 @@ fn torus() -> MeshData {
 pub(crate) mod tests {
     use super::*;
 
+    #[test]
+    fn smooth_normals_join_a_cubes_split_corners() {
+        let mut cube = MeshData::builtin(BuiltinMesh::Cube);
+        cube.bake_smooth_normals();
+        assert_eq!(cube.smooth_normals.len(), cube.positions.len());
+        let diagonal = 1.0 / 3f32.sqrt();
+        for (p, n) in cube.positions.iter().zip(&cube.smooth_normals) {
+            // Every vertex is a corner: three faces' normals, summed, point along the diagonal.
+            for c in 0..3 {
+                let want = p[c].signum() * diagonal;
+                assert!((n[c] - want).abs() < 1e-6, "corner {p:?}: {n:?}");
+            }
+        }
+        // A sphere is smooth already: its seam's duplicated vertices keep the same normal.
+        let mut sphere = MeshData::builtin(BuiltinMesh::DEFAULT_SPHERE);
+        sphere.bake_smooth_normals();
+        for (n, s) in sphere.normals.iter().zip(&sphere.smooth_normals) {
+            assert!((Vec3::from(*n) - Vec3::from(*s)).length() < 1e-5);
+        }
+    }
+
     fn all_builtins() -> Vec<BuiltinMesh> {
         vec![
             BuiltinMesh::DEFAULT_SPHERE,

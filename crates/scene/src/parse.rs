@@ -99,6 +99,8 @@ struct RawSettings {
     height: Option<S<u32>>,
     material_quality: Option<RawMaterialQuality>,
     opaque_downsampling: Option<RawDownsampling>,
+    opaque_layers: Option<S<Vec<u32>>>,
+    transparent_layers: Option<S<Vec<u32>>>,
 }
 
 #[derive(Deserialize)]
@@ -726,6 +728,9 @@ impl Parser<'_> {
                 Some(RawDownsampling::Box4x) => OpaqueDownsampling::Box4x,
                 Some(RawDownsampling::Bilinear4x) => OpaqueDownsampling::Bilinear4x,
             },
+            opaque_layer_mask: self.layer_mask(&raw.opaque_layers, "settings.opaque_layers")?,
+            transparent_layer_mask: self
+                .layer_mask(&raw.transparent_layers, "settings.transparent_layers")?,
         })
     }
 

@@ -218,6 +218,11 @@ pub struct Settings {
     pub material_quality: MaterialQuality,
     /// URP's Opaque Downsampling of the opaque texture (Scene Color).
     pub opaque_downsampling: OpaqueDownsampling,
+    /// URP's Opaque Layer Mask: bit `n` set, the opaque pass draws objects of layer `n`
+    /// (objects left out are drawn only by render features).
+    pub opaque_layer_mask: u32,
+    /// URP's Transparent Layer Mask, for the transparent pass.
+    pub transparent_layer_mask: u32,
 }
 
 /// URP's Opaque Downsampling: the size and filter of the copy Scene Color reads.
@@ -327,6 +332,8 @@ impl Default for Settings {
             height: 720,
             material_quality: MaterialQuality::High,
             opaque_downsampling: OpaqueDownsampling::default(),
+            opaque_layer_mask: u32::MAX,
+            transparent_layer_mask: u32::MAX,
         }
     }
 }
