@@ -1929,3 +1929,427 @@ fn scene_materials_choose_enum_entries_and_scenes_the_material_quality() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+// ---- Triplanar and the parallax nodes -------------------------------------------------------------
+
+/// Writes a 4 x 4 linear RGBA image and returns its texels (as floats, row by row).
+fn write_texels(path: &Path, texels: &[[u8; 4]; 16]) -> Vec<glam::Vec4> {
+    let mut img = image::RgbaImage::new(4, 4);
+    for (i, t) in texels.iter().enumerate() {
+        img.put_pixel(i as u32 % 4, i as u32 / 4, image::Rgba(*t));
+    }
+    img.save(path).unwrap();
+    texels
+        .iter()
+        .map(|t| glam::Vec4::new(t[0] as f32, t[1] as f32, t[2] as f32, t[3] as f32) / 255.0)
+        .collect()
+}
+
+/// A Point + Repeat lookup of a 4 x 4 image at `uv`; `None` within 2% of a texel edge (where
+/// the GPU's rounding could pick the neighbour).
+fn point_repeat(texels: &[glam::Vec4], uv: glam::Vec2) -> Option<glam::Vec4> {
+    let t = (uv - uv.floor()) * 4.0;
+    let f = t - t.floor();
+    if !(f.x > 0.02 && f.x < 0.98 && f.y > 0.02 && f.y < 0.98) {
+        return None;
+    }
+    let (x, y) = ((t.x as usize).min(3), (t.y as usize).min(3));
+    Some(texels[y * 4 + x])
+}
+
+/// Triplanar on the 8 x 8 preview quad (world = object space, T = +X, B = +Y, N = +Z), point
+/// sampled with Repeat wrap: Position = the quad's position + (0.13, 0.29, 0.37) and a constant
+/// tilted Normal, so all three projections and weights matter; each pixel is compared with
+/// `triplanar_uvs` / `triplanar_weights` / `triplanar_blend` / `triplanar_normal` over the
+/// texels. The Normal type with the flat `bump` default gives the normal itself.
+#[test]
+fn triplanar_blends_three_point_sampled_projections() {
+    use penumbra_graph::nodes::{
+        triplanar_blend, triplanar_normal, triplanar_uvs, triplanar_weights,
+    };
+    let ctx = gpu();
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("triplanar");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut raw = [[0u8; 4]; 16];
+    for (i, t) in raw.iter_mut().enumerate() {
+        let i = i as u32;
+        *t = [i * 16 + 5, 250 - i * 13, (i * 37) % 251, 255 - i * 7].map(|c| c as u8);
+    }
+    let texels = write_texels(&dir.join("colors.png"), &raw);
+    let normal = glam::Vec3::new(0.48, -0.36, 0.8);
+    let offset = glam::Vec3::new(0.13, 0.29, 0.37);
+    let (tile, blend) = (1.0f32, 2.0f32);
+    let node = |id: &str, ty: &str| {
+        json!({"id": id, "type": "Triplanar", "texture_type": ty,
+               "inputs": {"Normal": [normal.x, normal.y, normal.z], "Tile": tile, "Blend": blend}})
+    };
+    let mut world = node("normal_world", "normal");
+    world["normal_output_space"] = json!("world");
+    let mut object_in = node("normal_object", "normal");
+    object_in["input_space"] = json!("object");
+    let text = json!({
+        "format": 1, "kind": "unlit", "name": "triplanar",
+        "properties": [
+            {"name": "Colors", "reference": "_Colors", "type": "texture2d", "default": "colors.png", "srgb": false},
+            {"name": "Normals", "reference": "_Normals", "type": "texture2d", "default": "colors.png", "srgb": false},
+            {"name": "Bump", "reference": "_Bump", "type": "texture2d", "default": "bump"}
+        ],
+        "nodes": [
+            {"id": "tex", "type": "Property", "property": "_Colors"},
+            {"id": "ntex", "type": "Property", "property": "_Normals"},
+            {"id": "bump", "type": "Property", "property": "_Bump"},
+            {"id": "point", "type": "SamplerState", "filter": "Point", "wrap": "Repeat"},
+            {"id": "pos", "type": "Position", "space": "world"},
+            {"id": "shift", "type": "Add", "inputs": {"B": [offset.x, offset.y, offset.z]}},
+            node("default", "default"),
+            node("normal_tangent", "normal"),
+            world,
+            object_in,
+            node("flat", "normal")
+        ],
+        "edges": [
+            {"from": "pos.Out", "to": "shift.A"},
+            {"from": "tex.Out", "to": "default.Texture"},
+            {"from": "point.Out", "to": "default.Sampler"},
+            {"from": "shift.Out", "to": "default.Position"},
+            {"from": "ntex.Out", "to": "normal_tangent.Texture"},
+            {"from": "point.Out", "to": "normal_tangent.Sampler"},
+            {"from": "shift.Out", "to": "normal_tangent.Position"},
+            {"from": "ntex.Out", "to": "normal_world.Texture"},
+            {"from": "point.Out", "to": "normal_world.Sampler"},
+            {"from": "shift.Out", "to": "normal_world.Position"},
+            {"from": "ntex.Out", "to": "normal_object.Texture"},
+            {"from": "point.Out", "to": "normal_object.Sampler"},
+            {"from": "shift.Out", "to": "normal_object.Position"},
+            {"from": "bump.Out", "to": "flat.Texture"}
+        ]
+    })
+    .to_string();
+    let path = dir.join("triplanar.graph.json");
+    std::fs::write(&path, &text).unwrap();
+    let graph = penumbra_graph::parse(&text, &path, &penumbra_graph::FsFiles)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let w = triplanar_weights(normal, blend);
+    assert!((w.dot(glam::Vec3::ONE) - 1.0).abs() < 1e-6 && w.min_element() > 0.1);
+    for node in [
+        "default",
+        "normal_tangent",
+        "normal_world",
+        "normal_object",
+        "flat",
+    ] {
+        let compiled = compile_preview_with(
+            &graph,
+            PreviewOptions {
+                node,
+                port: None,
+                keep_alpha: true,
+            },
+        )
+        .unwrap_or_else(|e| panic!("{node}: {e}"));
+        let rgba = render(&ctx, compiled, PreviewMesh::Quad, SIZE);
+        for py in 0..SIZE {
+            for px in 0..SIZE {
+                let got = pixel(&rgba, SIZE, px, py);
+                let n = SIZE as f32;
+                let p = glam::Vec3::new(
+                    (px as f32 + 0.5) / n - 0.5,
+                    0.5 - (py as f32 + 0.5) / n,
+                    0.0,
+                ) + offset;
+                let want = if node == "flat" {
+                    normal.extend(1.0)
+                } else {
+                    let uvs = triplanar_uvs(p, tile);
+                    let samples = uvs.map(|uv| {
+                        point_repeat(&texels, uv)
+                            .unwrap_or_else(|| panic!("test design: uv {uv} is on a texel edge"))
+                    });
+                    if node == "default" {
+                        triplanar_blend(samples, w)
+                    } else {
+                        let unpacked =
+                            samples.map(|s| penumbra_graph::nodes::unpack_normal_rg(s.x, s.y));
+                        // The quad's frames are the identity: every output space is the same.
+                        triplanar_normal(unpacked, normal, w).extend(1.0)
+                    }
+                };
+                assert!(
+                    (0..4).all(|i| (got[i] - want[i]).abs() <= 1e-4),
+                    "{node} at ({px}, {py}): got {got:?}, want {want}"
+                );
+            }
+        }
+    }
+}
+
+/// Renders a scene file's text (written to `dir`) to float RGBA.
+fn render_scene_text(ctx: &GpuContext, dir: &Path, text: &str) -> Vec<f32> {
+    let path = dir.join("test.scene.toml");
+    let scene = penumbra_scene::Scene::parse(text, Some(&path)).unwrap_or_else(|e| panic!("{e}"));
+    let prepared = penumbra_assets::prepare(scene).unwrap_or_else(|e| panic!("{e}"));
+    let options = penumbra_render::RenderOptions::from_scene(&prepared.scene, OutputKind::Exr);
+    let mut renderer = penumbra_render::Renderer::new(ctx.clone());
+    let mut res = renderer
+        .prepare(prepared, options)
+        .unwrap_or_else(|e| panic!("{e}"));
+    renderer.render(&mut res);
+    match renderer.read_output(&res).unwrap() {
+        OutputImage::Float { rgba, .. } => rgba,
+        OutputImage::Srgb8 { .. } => panic!("EXR output is float"),
+    }
+}
+
+/// One tilted quad (scale 2, `rotation` in degrees) filling an 8 x 8 orthographic view from +Z:
+/// the view direction is +Z everywhere, so its tangent-space value is the same at every pixel.
+/// Returns (scene text, rotation, per-pixel UV0 of the quad).
+fn tilted_quad_scene(graph: &str, rotation: [f32; 3]) -> (String, glam::Quat, Vec<glam::Vec2>) {
+    let text = format!(
+        r#"
+[camera]
+projection = "orthographic"
+size = 0.5
+position = [0.0, 0.0, 3.0]
+target = [0.0, 0.0, 0.0]
+
+[settings]
+clear_color = [0.0, 0.0, 0.0, 1.0]
+tonemapping = "none"
+msaa = 1
+width = 8
+height = 8
+
+[materials.m]
+graph = "{graph}"
+
+[[objects]]
+name = "quad"
+mesh = "quad"
+scale = 2.0
+rotation = [{}, {}, {}]
+material = "m"
+"#,
+        rotation[0], rotation[1], rotation[2]
+    );
+    let q = penumbra_scene::rotation_from_euler_degrees(glam::Vec3::from(rotation));
+    let n = q * glam::Vec3::Z;
+    let mut uvs = Vec::new();
+    for py in 0..8 {
+        for px in 0..8 {
+            let x = -0.5 + (px as f32 + 0.5) / 8.0;
+            let y = 0.5 - (py as f32 + 0.5) / 8.0;
+            // The ray (x, y, 3) - t Z meets the plane through the origin with normal n.
+            let z = -(n.x * x + n.y * y) / n.z;
+            let local = q.inverse() * glam::Vec3::new(x, y, z) / 2.0;
+            uvs.push(glam::Vec2::new(local.x + 0.5, 0.5 - local.y));
+        }
+    }
+    (text, q, uvs)
+}
+
+/// Parallax Mapping and Parallax Occlusion Mapping on tilted quads: the tangent-space view is
+/// (Z·T, Z·B, Z·N) at every pixel, so each pixel's ParallaxUVs (and POM's PixelDepthOffset)
+/// follow from its UV0 by `parallax_offset` / `parallax_occlusion_mapping`. Parallax Mapping
+/// reads a 4 x 4 heightmap's green channel at the pixel's UV (point sampled); POM a constant
+/// height h, where the secant search lands exactly on h: offset (1 − h) view.xy / −view.z.
+#[test]
+fn parallax_nodes_offset_uvs_by_the_tangent_space_view() {
+    use penumbra_graph::nodes::{parallax_occlusion_mapping, parallax_offset, PomInputs};
+    let ctx = gpu();
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("parallax");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut raw = [[0u8; 4]; 16];
+    for (i, t) in raw.iter_mut().enumerate() {
+        *t = [9, (i as u8) * 15 + 20, 200, 255];
+    }
+    let texels = write_texels(&dir.join("height.png"), &raw);
+    let h = 115.0 / 255.0;
+    write_texels(&dir.join("flat.png"), &[[115, 0, 0, 255]; 16]);
+    let (amplitude, pom_amplitude, steps) = (8.0f32, 10.0f32, 6.0f32);
+    let graph = |name: &str, tex: &str, node: J, depth: bool| {
+        let mut edges = vec![
+            json!({"from": "tex.Out", "to": "p.Heightmap"}),
+            json!({"from": "point.Out", "to": "p.HeightmapSampler"}),
+            json!({"from": "p.ParallaxUVs", "to": "uv.In"}),
+        ];
+        if depth {
+            edges.push(json!({"from": "p.PixelDepthOffset", "to": "out.Z"}));
+        }
+        edges.push(json!({"from": "uv.R", "to": "out.X"}));
+        edges.push(json!({"from": "uv.G", "to": "out.Y"}));
+        let text = json!({
+            "format": 1, "kind": "unlit", "name": name,
+            "properties": [{"name": "Height", "reference": "_Height", "type": "texture2d", "default": tex, "srgb": false}],
+            "nodes": [
+                {"id": "tex", "type": "Property", "property": "_Height"},
+                {"id": "point", "type": "SamplerState", "filter": "Point", "wrap": "Repeat"},
+                node,
+                {"id": "uv", "type": "Split"},
+                {"id": "out", "type": "Vector3"}
+            ],
+            "edges": edges,
+            "outputs": {"Color": "out.Out"}
+        });
+        std::fs::write(dir.join(format!("{name}.graph.json")), text.to_string()).unwrap();
+        format!("{name}.graph.json")
+    };
+    let parallax = graph(
+        "parallax",
+        "height.png",
+        json!({"id": "p", "type": "ParallaxMapping", "inputs": {"Amplitude": amplitude}}),
+        false,
+    );
+    let pom = graph(
+        "pom",
+        "flat.png",
+        json!({"id": "p", "type": "ParallaxOcclusionMapping",
+               "inputs": {"Amplitude": pom_amplitude, "Steps": steps}}),
+        true,
+    );
+    for rotation in [[0.0, 35.0, 0.0], [-25.0, 20.0, 0.0]] {
+        for (graph, is_pom) in [(&parallax, false), (&pom, true)] {
+            let (text, q, uvs) = tilted_quad_scene(graph, rotation);
+            let rgba = render_scene_text(&ctx, &dir, &text);
+            let (t, b, n) = (q * glam::Vec3::X, q * glam::Vec3::Y, q * glam::Vec3::Z);
+            let view_ts = glam::Vec3::new(t.z, b.z, n.z).normalize();
+            let mut compared = 0;
+            for (i, uv) in uvs.iter().enumerate() {
+                let (px, py) = (i as u32 % 8, i as u32 / 8);
+                let got = pixel(&rgba, 8, px, py);
+                let want = if is_pom {
+                    // Scale 2: world_to_object's rows have length 1/2.
+                    let view = view_ts * glam::Vec3::new(0.5, 0.5, 1.0);
+                    let max_height = pom_amplitude * 0.01;
+                    let view_uv =
+                        glam::Vec3::new(view.x * max_height, -view.y * max_height, view.z)
+                            .normalize();
+                    let (offset, height) = parallax_occlusion_mapping(
+                        &|_| h,
+                        PomInputs {
+                            uv: *uv,
+                            view_uv,
+                            steps: steps as i32,
+                            lod: 0.0,
+                            lod_threshold: 0.0,
+                        },
+                    );
+                    let closed = (1.0 - h) * glam::Vec2::new(view_uv.x, view_uv.y) / -view_uv.z;
+                    assert!((offset - closed).length() < 1e-5, "{offset} vs {closed}");
+                    assert!((height - h).abs() < 1e-6);
+                    let depth = (max_height - height * max_height) / view.z.max(0.0001);
+                    [uv.x + offset.x, uv.y + offset.y, depth]
+                } else {
+                    let Some(texel) = point_repeat(&texels, *uv) else {
+                        continue;
+                    };
+                    let o = parallax_offset(texel.y, amplitude * 0.01, view_ts);
+                    [uv.x + o.x, uv.y + o.y, 0.0]
+                };
+                compared += 1;
+                assert!(
+                    (0..3).all(|c| (got[c] - want[c]).abs() <= 2e-4),
+                    "{graph} rotated {rotation:?} at ({px}, {py}): got {got:?}, want {want:?}"
+                );
+            }
+            assert!(
+                compared >= 32,
+                "{graph}: only {compared} pixels away from texel edges"
+            );
+        }
+    }
+}
+
+/// Parallax Occlusion Mapping over a 4 x 4 heightmap whose red texels lie between the ray
+/// heights (odd sixteenths, Steps 8), with an Amplitude that carries the search across texels:
+/// each pixel against `parallax_occlusion_mapping` over the point-sampled texels (pixels whose
+/// search samples near a texel edge are skipped: the GPU may round to the neighbour there).
+#[test]
+fn parallax_occlusion_mapping_searches_a_point_sampled_heightmap() {
+    use penumbra_graph::nodes::{parallax_occlusion_mapping, PomInputs};
+    let ctx = gpu();
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("pom_search");
+    std::fs::create_dir_all(&dir).unwrap();
+    let levels = [
+        8u8, 24, 40, 56, 72, 88, 104, 120, 136, 152, 168, 184, 200, 215, 231, 247,
+    ];
+    let order = [3usize, 14, 7, 0, 11, 5, 15, 9, 1, 12, 6, 2, 10, 4, 13, 8];
+    let mut raw = [[0u8; 4]; 16];
+    for (t, o) in raw.iter_mut().zip(order) {
+        *t = [levels[o], 0, 0, 255];
+    }
+    let texels = write_texels(&dir.join("height.png"), &raw);
+    let (amplitude, steps) = (100.0f32, 8.0f32);
+    let text = json!({
+        "format": 1, "kind": "unlit", "name": "pom search",
+        "properties": [{"name": "Height", "reference": "_Height", "type": "texture2d", "default": "height.png", "srgb": false}],
+        "nodes": [
+            {"id": "tex", "type": "Property", "property": "_Height"},
+            {"id": "point", "type": "SamplerState", "filter": "Point", "wrap": "Repeat"},
+            {"id": "p", "type": "ParallaxOcclusionMapping", "inputs": {"Amplitude": amplitude, "Steps": steps}},
+            {"id": "uv", "type": "Split"},
+            {"id": "out", "type": "Vector3"}
+        ],
+        "edges": [
+            {"from": "tex.Out", "to": "p.Heightmap"},
+            {"from": "point.Out", "to": "p.HeightmapSampler"},
+            {"from": "p.ParallaxUVs", "to": "uv.In"},
+            {"from": "uv.R", "to": "out.X"},
+            {"from": "uv.G", "to": "out.Y"},
+            {"from": "p.PixelDepthOffset", "to": "out.Z"}
+        ],
+        "outputs": {"Color": "out.Out"}
+    });
+    std::fs::write(dir.join("pom.graph.json"), text.to_string()).unwrap();
+    let mut compared = 0;
+    let mut moved = 0;
+    for rotation in [[0.0, 35.0, 0.0], [-30.0, -20.0, 0.0]] {
+        let (scene, q, uvs) = tilted_quad_scene("pom.graph.json", rotation);
+        let rgba = render_scene_text(&ctx, &dir, &scene);
+        let (t, b, n) = (q * glam::Vec3::X, q * glam::Vec3::Y, q * glam::Vec3::Z);
+        let view = glam::Vec3::new(t.z, b.z, n.z).normalize() * glam::Vec3::new(0.5, 0.5, 1.0);
+        let max_height = amplitude * 0.01;
+        let view_uv =
+            glam::Vec3::new(view.x * max_height, -view.y * max_height, view.z).normalize();
+        for (i, uv) in uvs.iter().enumerate() {
+            let edge = std::cell::Cell::new(false);
+            let height = |at: glam::Vec2| match point_repeat(&texels, at) {
+                Some(t) => t.x,
+                None => {
+                    edge.set(true);
+                    0.0
+                }
+            };
+            let (offset, h) = parallax_occlusion_mapping(
+                &height,
+                PomInputs {
+                    uv: *uv,
+                    view_uv,
+                    steps: steps as i32,
+                    lod: 0.0,
+                    lod_threshold: 0.0,
+                },
+            );
+            if edge.get() {
+                continue;
+            }
+            let want = [
+                uv.x + offset.x,
+                uv.y + offset.y,
+                (max_height - h * max_height) / view.z.max(0.0001),
+            ];
+            let got = pixel(&rgba, 8, i as u32 % 8, i as u32 / 8);
+            assert!(
+                (0..3).all(|c| (got[c] - want[c]).abs() <= 2e-4),
+                "rotated {rotation:?} at pixel {i}: got {got:?}, want {want:?}"
+            );
+            compared += 1;
+            if offset.length() > 0.25 {
+                moved += 1;
+            }
+        }
+    }
+    assert!(
+        compared >= 48 && moved >= 8,
+        "only {compared} pixels compared, {moved} moved by a texel or more"
+    );
+}

@@ -447,7 +447,12 @@ impl Gen {
                 (convert_expr(&e, b.ty(), want).unwrap_or(e), None)
             }
             Source::TextureSampler => {
-                let t = spec.input("Texture").unwrap_or(0);
+                // The node's (first) texture input: `Texture`, or Unity's `Heightmap`.
+                let t = spec
+                    .inputs
+                    .iter()
+                    .position(|p| p.ty == crate::nodes::PortType::Fixed(ValueType::Texture2D))
+                    .unwrap_or(0);
                 let (_, s) = Self::input_expr(g, n, t);
                 (
                     s.unwrap_or_else(|| "/* texture has no sampler */".into()),

@@ -137,6 +137,57 @@ fn sg_unpack_normal_rg(packed: vec4<f32>) -> vec3<f32> {
 ",
     ),
     (
+        "sg_parallax_occlusion_mapping",
+        &[],
+        "// Core RP's ParallaxOcclusionMapping (PerPixelDisplacement.hlsl) with its secant refinement,
+// for the Parallax Occlusion Mapping node: (UV offset, height found). `channel` masks the
+// heightmap channel. The linear search runs at most 256 steps and stops at `steps` or at the
+// first height above the ray: its exit depends on the sampled heights, never on a uniform alone.
+fn sg_parallax_occlusion_mapping(height_map: texture_2d<f32>, height_sampler: sampler, channel: vec4<f32>, uv: vec2<f32>, lod: f32, lod_threshold: f32, steps: i32, view_uv: vec3<f32>) -> vec3<f32> {
+    let step_size = 1.0 / f32(steps);
+    let max_offset = view_uv.xy / -view_uv.z;
+    let per_step = step_size * max_offset;
+    var offset_current = vec2<f32>(0.0);
+    var prev_height = dot(textureSampleLevel(height_map, height_sampler, uv + offset_current, lod), channel);
+    offset_current += per_step;
+    var curr_height = dot(textureSampleLevel(height_map, height_sampler, uv + offset_current, lod), channel);
+    var ray_height = 1.0 - step_size;
+    for (var i = 0; i < 256; i++) {
+        if (i >= steps) | (curr_height > ray_height) {
+            break;
+        }
+        prev_height = curr_height;
+        ray_height -= step_size;
+        offset_current += per_step;
+        curr_height = dot(textureSampleLevel(height_map, height_sampler, uv + offset_current, lod), channel);
+    }
+    var pt0 = ray_height + step_size;
+    var pt1 = ray_height;
+    var delta0 = pt0 - prev_height;
+    var delta1 = pt1 - curr_height;
+    var offset = vec2<f32>(0.0);
+    for (var k = 0; k < 3; k++) {
+        let intersection = (pt0 * delta1 - pt1 * delta0) / (delta1 - delta0);
+        offset = (1.0 - intersection) * per_step * f32(steps);
+        curr_height = dot(textureSampleLevel(height_map, height_sampler, uv + offset, lod), channel);
+        let delta = intersection - curr_height;
+        if abs(delta) <= 0.01 {
+            break;
+        }
+        if delta < 0.0 {
+            delta1 = delta;
+            pt1 = intersection;
+        } else {
+            delta0 = delta;
+            pt0 = intersection;
+        }
+    }
+    offset *= 1.0 - saturate(lod - lod_threshold);
+    return vec3<f32>(offset, curr_height);
+}
+",
+    ),
+    (
         "sg_hash_tchou_2_1",
         &[],
         "// Core RP Hashes.hlsl: Hash_Tchou_2_1_uint and _float (u32 arithmetic wraps, as HLSL's).

@@ -283,8 +283,8 @@ pub fn export(
 /// compare the rendered value with [`ResolvedGraph::evaluate`]`("node", port, ctx)`.
 ///
 /// `settings` are the node's plain fields (`{"mode": "Overlay"}`); `inputs` are constants by
-/// port name. Nodes with a required `Texture` input get a white texture property `_Texture`
-/// connected to it.
+/// port name. Nodes with a required texture input (`Texture`, `Heightmap`) get a white texture
+/// property `_Texture` connected to it.
 pub fn single_node_graph(
     node_type: &str,
     settings: serde_json::Map<String, serde_json::Value>,
@@ -293,12 +293,14 @@ pub fn single_node_graph(
     // A node with a required texture input gets the white texture property.
     let needs_texture = nodes::node_def(node_type)
         .and_then(|d| (d.build)(&nodes::Settings::new(&settings)).ok())
-        .is_some_and(|spec| {
-            spec.inputs.iter().any(|p| {
-                p.name == "Texture"
-                    && p.ty == nodes::PortType::Fixed(ValueType::Texture2D)
-                    && p.default == nodes::PortDefault::Required
-            })
+        .and_then(|spec| {
+            spec.inputs
+                .iter()
+                .find(|p| {
+                    p.ty == nodes::PortType::Fixed(ValueType::Texture2D)
+                        && p.default == nodes::PortDefault::Required
+                })
+                .map(|p| p.name.clone())
         });
     let mut node = settings;
     node.insert("id".into(), "node".into());
@@ -310,10 +312,10 @@ pub fn single_node_graph(
     node.insert("inputs".into(), serde_json::Value::Object(constants));
     let mut nodes = vec![serde_json::Value::Object(node)];
     let mut edges = Vec::new();
-    if needs_texture {
+    if let Some(port) = needs_texture {
         nodes
             .push(serde_json::json!({"id": "texture", "type": "Property", "property": "_Texture"}));
-        edges.push(serde_json::json!({"from": "texture.Out", "to": "node.Texture"}));
+        edges.push(serde_json::json!({"from": "texture.Out", "to": format!("node.{port}")}));
     }
     let doc = serde_json::json!({
         "format": 1,

@@ -298,6 +298,18 @@ pub const GPU_NOT_GENERATED: &[(&str, &str)] = &[
         "NormalFromTexture",
         "samples a texture: checked on a height image with point sampling",
     ),
+    (
+        "Triplanar",
+        "samples a texture: checked on point-sampled images against triplanar_* (graph_nodes.rs)",
+    ),
+    (
+        "ParallaxMapping",
+        "samples a texture and reads the view: checked on tilted quads (graph_nodes.rs)",
+    ),
+    (
+        "ParallaxOcclusionMapping",
+        "samples a texture and reads the view: checked on tilted quads (graph_nodes.rs)",
+    ),
     ("DDX", "derivatives: checked on a constant (0)"),
     ("DDY", "derivatives: checked on a constant (0)"),
     ("DDXY", "derivatives: checked on a constant (0)"),

@@ -300,10 +300,17 @@ fn slot_binding(slot: &Slot) -> Option<SlotBinding> {
 
 /// Texture-sampling UV inputs: the v flip before them cancels the flip after UV nodes.
 fn is_uv_sink(ty: &str, port: &str) -> bool {
-    matches!(
+    (matches!(
         ty,
         "SampleTexture2D" | "SampleTexture2DLOD" | "NormalFromTexture"
-    ) && port == "UV"
+    ) && port == "UV")
+        || (matches!(ty, "ParallaxMapping" | "ParallaxOcclusionMapping") && port == "UVs")
+}
+
+/// Outputs that are UVs in Penumbra's convention (the parallax nodes' ParallaxUVs): readers
+/// other than texture-sample UV inputs get Unity's 1 - v.
+fn is_uv_source(ty: &str, port: &str) -> bool {
+    matches!(ty, "ParallaxMapping" | "ParallaxOcclusionMapping") && port == "ParallaxUVs"
 }
 
 /// `{"k": v, ...}` in the given order, skipping nulls.
@@ -2098,8 +2105,16 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
                     notes.extend(extra);
                 }
             } else if outputs.iter().any(|p| p.name == port) {
-                self.sources
-                    .insert((n.id.clone(), s.id), Src::Plain(format!("{id}.{port}")));
+                let src = if is_uv_source(ty, &port) {
+                    Src::Lazy {
+                        raw: format!("{id}.{port}"),
+                        base: id.clone(),
+                        flip: Flip::OneMinusY,
+                    }
+                } else {
+                    Src::Plain(format!("{id}.{port}"))
+                };
+                self.sources.insert((n.id.clone(), s.id), src);
             } else if self.used(n, s) {
                 notes.push(format!(
                     "Unity output `{}` has no Penumbra port; its edges are dropped",

@@ -236,6 +236,7 @@ pub static NODES: &[Mapping] = &[
     n("PolarCoordinatesNode", "PolarCoordinates"),
     n("FlipbookNode", "Flipbook"),
     n("ParallaxMappingNode", "ParallaxMapping"),
+    n("ParallaxOcclusionMappingNode", "ParallaxOcclusionMapping"),
     n("TriplanarNode", "Triplanar"),
     // ---- utility
     special(
@@ -425,6 +426,49 @@ pub fn node_settings(node: &Node, ty: &str) -> Settings {
             }
         }
         "NormalFromHeight" => pick(&mut s, "space", "m_OutputSpace", &["tangent", "world"], 0),
+        // Unity's TextureType 0 default, 1 normal; spaces in CoordinateSpace numbers (Input
+        // Space takes object, world, absolute world; Normal Output Space tangent, object, world).
+        "Triplanar" => {
+            pick(
+                &mut s,
+                "texture_type",
+                "m_TextureType",
+                &["default", "normal"],
+                0,
+            );
+            pick(
+                &mut s,
+                "input_space",
+                "m_InputSpace",
+                &["object", "", "world", "", "absolute_world"],
+                4,
+            );
+            if int("m_TextureType") == Some(1) {
+                pick(
+                    &mut s,
+                    "normal_output_space",
+                    "m_NormalOutputSpace",
+                    &["object", "", "world", "tangent"],
+                    3,
+                );
+            }
+        }
+        // Unity's Channel enum: Red 0, Green 1, Blue 2, Alpha 3 (Green is Parallax Mapping's
+        // default, Red Parallax Occlusion Mapping's).
+        "ParallaxMapping" => pick(
+            &mut s,
+            "channel",
+            "m_Channel",
+            &["Red", "Green", "Blue", "Alpha"],
+            1,
+        ),
+        "ParallaxOcclusionMapping" => pick(
+            &mut s,
+            "channel",
+            "m_Channel",
+            &["Red", "Green", "Blue", "Alpha"],
+            0,
+        ),
         "NormalUnpack" => pick(
             &mut s,
             "space",

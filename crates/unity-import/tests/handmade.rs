@@ -862,3 +862,205 @@ fn matrix2_gradients_rounded_polygon_and_is_nan_import_with_their_settings() {
     assert_eq!(eval("sample_gradient_2"), [0.0, 0.75, 0.0, 0.75]);
     std::fs::remove_dir_all(&project).ok();
 }
+
+/// Triplanar and the parallax nodes import with their settings; Parallax Mapping's UVs input is
+/// a texture-sample UV input (UV connects to it directly: the flips cancel) and its ParallaxUVs
+/// a Penumbra-convention UV: a Sample Texture 2D reads it directly, an Add gets 1 - v.
+#[test]
+fn triplanar_and_parallax_nodes_import_with_their_settings_and_uv_conventions() {
+    let project = temp("parallax");
+    let mut m = Multi::default();
+    let s = m.slot(0, "Vector4MaterialSlot", "Out", false, zero4());
+    let uv = m.node("UVNode", "UV", vec![s], json!({"m_OutputChannel": 0}));
+    let slots = vec![
+        m.slot(
+            0,
+            "Vector2MaterialSlot",
+            "ParallaxUVs",
+            false,
+            json!({"x": 0.0, "y": 0.0}),
+        ),
+        m.slot(
+            1,
+            "Texture2DInputMaterialSlot",
+            "Heightmap",
+            true,
+            Value::Null,
+        ),
+        m.slot(
+            2,
+            "SamplerStateMaterialSlot",
+            "HeightmapSampler",
+            true,
+            Value::Null,
+        ),
+        m.slot(3, "Vector1MaterialSlot", "Amplitude", true, json!(2.5)),
+        m.slot(
+            4,
+            "UVMaterialSlot",
+            "UVs",
+            true,
+            json!({"x": 0.0, "y": 0.0}),
+        ),
+    ];
+    let parallax = m.node(
+        "ParallaxMappingNode",
+        "Parallax Mapping",
+        slots,
+        json!({"m_Channel": 3}),
+    );
+    m.edge(&uv, 0, &parallax, 4);
+    let slots = vec![
+        m.slot(0, "Vector4MaterialSlot", "RGBA", false, zero4()),
+        m.slot(
+            1,
+            "Texture2DInputMaterialSlot",
+            "Texture",
+            true,
+            Value::Null,
+        ),
+        m.slot(2, "UVMaterialSlot", "UV", true, json!({"x": 0.0, "y": 0.0})),
+        m.slot(3, "SamplerStateMaterialSlot", "Sampler", true, Value::Null),
+    ];
+    let sample = m.node(
+        "SampleTexture2DNode",
+        "Sample Texture 2D",
+        slots,
+        json!({"m_TextureType": 0}),
+    );
+    m.edge(&parallax, 0, &sample, 2);
+    let a = m.slot(0, "DynamicVectorMaterialSlot", "A", true, zero4());
+    let b = m.slot(1, "DynamicVectorMaterialSlot", "B", true, zero4());
+    let o = m.slot(2, "DynamicVectorMaterialSlot", "Out", false, zero4());
+    let add = m.node("AddNode", "Add", vec![a, b, o], json!({}));
+    m.edge(&parallax, 0, &add, 0);
+    let slots = vec![
+        m.slot(0, "Vector4MaterialSlot", "Out", false, zero4()),
+        m.slot(
+            1,
+            "Texture2DInputMaterialSlot",
+            "Texture",
+            true,
+            Value::Null,
+        ),
+        m.slot(2, "SamplerStateMaterialSlot", "Sampler", true, Value::Null),
+        m.slot(
+            3,
+            "PositionMaterialSlot",
+            "Position",
+            true,
+            json!({"x": 0.0, "y": 0.0, "z": 0.0}),
+        ),
+        m.slot(
+            4,
+            "NormalMaterialSlot",
+            "Normal",
+            true,
+            json!({"x": 0.0, "y": 0.0, "z": 0.0}),
+        ),
+        m.slot(5, "Vector1MaterialSlot", "Tile", true, json!(2.0)),
+        m.slot(6, "Vector1MaterialSlot", "Blend", true, json!(4.0)),
+    ];
+    let triplanar = m.node(
+        "TriplanarNode",
+        "Triplanar",
+        slots,
+        json!({"m_TextureType": 1, "m_InputSpace": 0, "m_NormalOutputSpace": 2}),
+    );
+    let slots = vec![
+        m.slot(
+            0,
+            "Vector1MaterialSlot",
+            "PixelDepthOffset",
+            false,
+            json!(0.0),
+        ),
+        m.slot(
+            1,
+            "Vector2MaterialSlot",
+            "ParallaxUVs",
+            false,
+            json!({"x": 0.0, "y": 0.0}),
+        ),
+        m.slot(
+            2,
+            "Texture2DInputMaterialSlot",
+            "Heightmap",
+            true,
+            Value::Null,
+        ),
+        m.slot(
+            3,
+            "SamplerStateMaterialSlot",
+            "HeightmapSampler",
+            true,
+            Value::Null,
+        ),
+        m.slot(5, "Vector1MaterialSlot", "Steps", true, json!(12.0)),
+        m.slot(
+            6,
+            "UVMaterialSlot",
+            "UVs",
+            true,
+            json!({"x": 0.0, "y": 0.0}),
+        ),
+    ];
+    let pom = m.node(
+        "ParallaxOcclusionMappingNode",
+        "Parallax Occlusion Mapping",
+        slots,
+        json!({"m_Channel": 2}),
+    );
+    let base = m.block(
+        "SurfaceDescription.BaseColor",
+        "ColorRGBMaterialSlot",
+        json!({"x": 0.5, "y": 0.5, "z": 0.5}),
+    );
+    m.edge(&sample, 0, &base, 0);
+    let _ = (add, triplanar, pom);
+    let source = project.join("Assets/Shaders/Parallax.shadergraph");
+    std::fs::write(&source, m.text(true)).unwrap();
+    let out = project.join("out/parallax.graph.json");
+    let imported = import(
+        &source,
+        &ImportOptions {
+            out: Some(out.clone()),
+            ..ImportOptions::default()
+        },
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    write_files(&imported.files, false).unwrap();
+    let doc: Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let p = node(&doc, "ParallaxMapping");
+    assert_eq!(p["channel"], "Alpha");
+    assert_eq!(p["inputs"]["Amplitude"].as_f64(), Some(2.5));
+    let pid = p["id"].as_str().unwrap();
+    let uv_id = node(&doc, "UV")["id"].as_str().unwrap();
+    assert_eq!(
+        edge_into(&doc, &format!("{pid}.UVs")),
+        format!("{uv_id}.Out")
+    );
+    let sid = node(&doc, "SampleTexture2D")["id"].as_str().unwrap();
+    assert_eq!(
+        edge_into(&doc, &format!("{sid}.UV")),
+        format!("{pid}.ParallaxUVs")
+    );
+    // The Add reads Unity's convention: ParallaxUVs through the 1 - v flip.
+    let add_in = edge_into(&doc, "add.A");
+    assert!(add_in.contains("flip"), "Add.A comes from {add_in}");
+    let t = node(&doc, "Triplanar");
+    assert_eq!(
+        (
+            &t["texture_type"],
+            &t["input_space"],
+            &t["normal_output_space"]
+        ),
+        (&json!("normal"), &json!("object"), &json!("world"))
+    );
+    assert_eq!(t["inputs"]["Tile"].as_f64(), Some(2.0));
+    let pom = node(&doc, "ParallaxOcclusionMapping");
+    assert_eq!(pom["channel"], "Blue");
+    assert_eq!(pom["inputs"]["Steps"].as_f64(), Some(12.0));
+    penumbra_graph::load(&out).unwrap_or_else(|e| panic!("{e}"));
+    std::fs::remove_dir_all(&project).ok();
+}

@@ -31,7 +31,11 @@ use crate::eval::EvalContext;
 use crate::types::{Value, ValueType};
 
 pub use keywords::SWITCH_MAX_CONDITIONS;
-pub use library::{choices, library, node_def, NodeDef, UV_CHANNELS};
+pub use library::{choices, library, node_def, unpack_normal_rg, NodeDef, UV_CHANNELS};
+pub use uv::{
+    parallax_occlusion_mapping, parallax_offset, triplanar_blend, triplanar_normal, triplanar_uvs,
+    triplanar_weights, PomInputs, FLT_EPS, TRIPLANAR_MAX_BLEND,
+};
 
 /// Node categories: the top level of Unity's Node Library (docs/nodes.md has one section each).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
