@@ -2353,3 +2353,82 @@ fn parallax_occlusion_mapping_searches_a_point_sampled_heightmap() {
         "only {compared} pixels compared, {moved} moved by a texel or more"
     );
 }
+
+/// The triplanar example (examples/scenes/triplanar.scene.toml): the cube, tilted 25 degrees
+/// about X and turned 45 about Y, shows its +Z, -X and +Y faces under the orthographic camera;
+/// each face pixel is the three projections of the point-sampled tiles at the point where the
+/// pixel's ray meets the face, weighted by the face normal with Blend 4 (`triplanar_uvs`,
+/// `triplanar_weights`, `triplanar_blend`). Pixels whose projections land near a texel edge
+/// are skipped.
+#[test]
+fn triplanar_example_blends_the_projections_on_the_cube_faces() {
+    use penumbra_graph::nodes::{triplanar_blend, triplanar_uvs, triplanar_weights};
+    let ctx = gpu();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    let img = image::open(root.join("graphs/triplanar/tiles.png"))
+        .unwrap()
+        .to_rgba8();
+    let texels: Vec<glam::Vec4> = img
+        .pixels()
+        .map(|p| glam::Vec4::from_array(p.0.map(|c| c as f32 / 255.0)))
+        .collect();
+    assert_eq!(texels.len(), 16);
+    let path = root.join("scenes/triplanar.scene.toml");
+    let scene = penumbra_scene::Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let prepared = penumbra_assets::prepare(scene).unwrap_or_else(|e| panic!("{e}"));
+    let options = penumbra_render::RenderOptions::from_scene(&prepared.scene, OutputKind::Exr);
+    let (width, height) = (options.width, options.height);
+    assert_eq!((width, height), (128, 64));
+    let mut renderer = penumbra_render::Renderer::new(ctx);
+    let mut res = renderer
+        .prepare(prepared, options)
+        .unwrap_or_else(|e| panic!("{e}"));
+    renderer.render(&mut res);
+    let rgba = match renderer.read_output(&res).unwrap() {
+        OutputImage::Float { rgba, .. } => rgba,
+        OutputImage::Srgb8 { .. } => panic!("EXR output is float"),
+    };
+    let q = penumbra_scene::rotation_from_euler_degrees(glam::Vec3::new(25.0, 45.0, 0.0));
+    let centre = glam::Vec3::new(-1.0, 0.0, 0.0);
+    let half = 0.6;
+    let mut compared = [0; 3];
+    for py in 0..height {
+        for px in 0..width / 2 {
+            let x = -2.0 + (px as f32 + 0.5) / 32.0;
+            let y = 1.0 - (py as f32 + 0.5) / 32.0;
+            let faces = [glam::Vec3::Z, glam::Vec3::NEG_X, glam::Vec3::Y];
+            for (face, local_n) in faces.iter().enumerate() {
+                let n = q * *local_n;
+                assert!(n.z > 0.2, "test design: face {face} faces the camera");
+                let rel = glam::Vec2::new(x - centre.x, y);
+                let z = (half - n.x * rel.x - n.y * rel.y) / n.z;
+                let p = glam::Vec3::new(x, y, z);
+                let local = q.inverse() * (p - centre) / (2.0 * half);
+                let inside = [local.x, local.y, local.z]
+                    .iter()
+                    .zip([local_n.x, local_n.y, local_n.z])
+                    .all(|(c, axis)| axis != 0.0 || c.abs() < 0.45);
+                if !inside {
+                    continue;
+                }
+                let samples = triplanar_uvs(p, 1.0).map(|uv| point_repeat(&texels, uv));
+                let [Some(sx), Some(sy), Some(sz)] = samples else {
+                    continue;
+                };
+                let w = triplanar_weights(n, 4.0);
+                assert!((w.dot(glam::Vec3::ONE) - 1.0).abs() < 1e-6);
+                let want = triplanar_blend([sx, sy, sz], w);
+                let got = pixel(&rgba, width, px, py);
+                assert!(
+                    (0..3).all(|c| (got[c] - want[c]).abs() <= 1e-4),
+                    "face {face} pixel ({px}, {py}): got {got:?}, want {want}"
+                );
+                compared[face] += 1;
+            }
+        }
+    }
+    assert!(
+        compared.iter().all(|&c| c >= 100),
+        "pixels compared per face: {compared:?}"
+    );
+}
