@@ -410,3 +410,109 @@ material = "green"
     let image = render(&mut renderer, &mut res);
     assert!(outline_runs(&image, 256, 64, GREEN, RED).is_empty());
 }
+
+/// A scene of one unlit quad (colour `color`, `scale`, at `position`) over black, with `bloom`
+/// as the `[bloom]` table, rendered to float RGBA (64 x 16, 8 px per unit).
+fn bloom_frame(
+    tag: &str,
+    color: [f32; 3],
+    scale: f32,
+    position: [f32; 2],
+    bloom: &str,
+) -> (Vec<f32>, Vec<FramePass>) {
+    let dir = temp_dir(tag);
+    write_unlit(&dir, "bright", color);
+    let text = format!(
+        r#"{ORTHO_HEADER}
+[bloom]
+{bloom}
+
+[materials.bright]
+graph = "bright.graph.json"
+
+[[objects]]
+name = "quad"
+mesh = "quad"
+position = [{}, {}, 0.0]
+scale = [{scale}, {scale}, 1.0]
+material = "bright"
+"#,
+        position[0], position[1]
+    );
+    let (mut renderer, mut res) = prepare(&dir, &text);
+    let image = render(&mut renderer, &mut res);
+    (image, res.frame_passes().to_vec())
+}
+
+/// URP's prefilter on a uniform frame: every blur and upsample of a uniform image is the same
+/// image, so each pixel gains exactly `colour × multiplier × intensity`. Inside the soft knee
+/// the multiplier is the knee's curve, computed here by hand from URP's FragPrefilter.
+#[test]
+fn bloom_inside_the_knee_adds_urps_prefilter_weight() {
+    let color = [0.9, 0.6, 0.3];
+    let (image, plan) = bloom_frame("bloom-knee", color, 20.0, [0.0, 0.0], "intensity = 2.0");
+    assert_eq!(plan, [FramePass::Forward, FramePass::Bloom]);
+    // Threshold 0.9 (gamma) is 0.787412 linear; the knee is half that. Brightness 0.9:
+    // softness = clamp(0.9 - 0.787412 + 0.393706, 0, 0.787412)^2 / (4 * 0.393706 + 1e-4)
+    //          = 0.506294^2 / 1.574924 = 0.162761; max(0.9 - 0.787412, 0.162761) / 0.9.
+    let multiplier = 0.162761 / 0.9;
+    let settings = penumbra_scene::BloomSettings::default();
+    assert!((settings.prefilter_multiplier(0.9) - multiplier).abs() < 1e-5);
+    for (x, y) in [(0, 0), (31, 8), (63, 15)] {
+        let got = pixel(&image, 64, x, y);
+        for c in 0..3 {
+            let want = color[c] * (1.0 + multiplier * 2.0);
+            // The mips are half floats.
+            assert!(
+                (got[c] - want).abs() <= 2e-3 * want,
+                "pixel ({x}, {y}) channel {c}: got {}, want {want}",
+                got[c]
+            );
+        }
+    }
+    // Below the threshold minus the knee (0.3937) nothing is added, exactly.
+    let dim = [0.39, 0.2, 0.1];
+    let (image, _) = bloom_frame("bloom-dim", dim, 20.0, [0.0, 0.0], "intensity = 2.0");
+    assert_eq!(pixel(&image, 64, 31, 8), dim);
+}
+
+/// One bright pixel spreads into its surroundings, and the light it adds is proportional to
+/// the intensity.
+#[test]
+fn a_bright_pixel_blooms_with_energy_proportional_to_intensity() {
+    // One pixel: (32, 8) has its centre at (0.0625, -0.0625).
+    let bright = [40.0, 40.0, 40.0];
+    let frame = |tag: &str, intensity: f32| {
+        bloom_frame(
+            tag,
+            bright,
+            0.125,
+            [0.0625, -0.0625],
+            &format!("intensity = {intensity}\nthreshold = 1.0"),
+        )
+        .0
+    };
+    let added = |image: &[f32]| -> f64 {
+        (0..16u32)
+            .flat_map(|y| (0..64u32).map(move |x| (x, y)))
+            .map(|(x, y)| {
+                let p = pixel(image, 64, x, y);
+                let source = if (x, y) == (32, 8) { bright[0] } else { 0.0 };
+                (p[0] - source) as f64
+            })
+            .sum()
+    };
+    let (one, two) = (frame("bloom-1", 1.0), frame("bloom-2", 2.0));
+    let (near, far) = (pixel(&one, 64, 35, 8)[0], pixel(&one, 64, 10, 8)[0]);
+    assert!(
+        near > far && far >= 0.0,
+        "3 pixels away {near}, 22 pixels away {far}"
+    );
+    assert!(pixel(&one, 64, 32, 11)[0] > 0.0, "3 pixels below it blooms");
+    let (e1, e2) = (added(&one), added(&two));
+    assert!(e1 > 1.0, "bloom added {e1}");
+    assert!(
+        (e2 / e1 - 2.0).abs() < 0.01,
+        "twice the intensity adds twice the light: {e1} then {e2}"
+    );
+}

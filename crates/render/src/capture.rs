@@ -65,6 +65,7 @@ fn light_mode_of(pass: FramePass) -> &'static str {
         FramePass::CopyColor => "CopyColor",
         FramePass::Tonemap => "Tonemap",
         FramePass::RenderObjects(_) => "RenderObjects",
+        FramePass::Bloom => "Bloom",
     }
 }
 
@@ -75,6 +76,7 @@ fn group_of(pass: FramePass) -> &'static str {
         FramePass::CopyDepth | FramePass::CopyColor => "forward rendering pass",
         FramePass::Tonemap => "tonemap",
         FramePass::RenderObjects(_) => "render features",
+        FramePass::Bloom => "post-processing",
     }
 }
 
@@ -585,6 +587,12 @@ fn record(
                     .into_iter()
                     .collect()
                 }
+                FramePass::Bloom => vec![(
+                    "scene colour".to_string(),
+                    res.targets.scene_color.clone(),
+                    0,
+                    json!({ "color": [0.0, 0.0, 0.0, 1.0] }),
+                )],
                 FramePass::Tonemap => vec![(
                     "tonemapped output".to_string(),
                     res.targets.output.clone(),

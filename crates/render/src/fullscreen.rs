@@ -12,6 +12,30 @@ pub(crate) fn pipeline(
     format: wgpu::TextureFormat,
     constants: &[(&str, f64)],
 ) -> wgpu::RenderPipeline {
+    blended_pipeline(
+        device,
+        label,
+        module,
+        fragment_entry,
+        layout,
+        format,
+        constants,
+        None,
+    )
+}
+
+/// [`pipeline`] with a blend state (a pass added over what the target holds).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn blended_pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    module: &wgpu::ShaderModule,
+    fragment_entry: &str,
+    layout: Option<&wgpu::PipelineLayout>,
+    format: wgpu::TextureFormat,
+    constants: &[(&str, f64)],
+    blend: Option<wgpu::BlendState>,
+) -> wgpu::RenderPipeline {
     let options = wgpu::PipelineCompilationOptions {
         constants,
         ..Default::default()
@@ -34,7 +58,7 @@ pub(crate) fn pipeline(
             compilation_options: options,
             targets: &[Some(wgpu::ColorTargetState {
                 format,
-                blend: None,
+                blend,
                 write_mask: wgpu::ColorWrites::ALL,
             })],
         }),

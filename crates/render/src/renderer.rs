@@ -111,6 +111,7 @@ pub struct Renderer {
     pub(crate) layouts: Layouts,
     pub(crate) tonemap: TonemapPipelines,
     pub(crate) copies: crate::camera_textures::CopyPipelines,
+    pub(crate) bloom: passes::bloom::BloomPipelines,
     counters: RendererCounters,
     pub(crate) previews: crate::preview::PreviewCache,
 }
@@ -186,6 +187,7 @@ impl Renderer {
             layouts: Layouts { frame, objects },
             tonemap,
             copies,
+            bloom: passes::bloom::BloomPipelines::new(device),
             counters: RendererCounters::default(),
             previews: Default::default(),
             ctx,
@@ -628,6 +630,7 @@ impl Renderer {
             staging: Vec::with_capacity(capacity),
         };
 
+        let bloom = self.bloom_resources(scene, &targets, &options)?;
         let tonemap = (options.output == OutputKind::Png && scene.settings.hdr).then(|| {
             self.tonemap
                 .bind_group(device, targets.resolve.as_ref().unwrap_or(&targets.color))
@@ -637,6 +640,7 @@ impl Renderer {
             &draws,
             &features,
             camera_textures.as_ref().map(|c| c.uses).unwrap_or_default(),
+            bloom.is_some(),
             tonemap.is_some(),
         );
         let draw_count = draws.len();
@@ -677,6 +681,7 @@ impl Renderer {
             smooth_delta: 0.0,
             smooth_delta_started: false,
             first_camera_pass: first_camera_pass(&plan),
+            bloom,
             plan,
             features,
             warnings,
@@ -710,6 +715,38 @@ impl Renderer {
             .chain(late_features)
             .map(|&(_, pipeline)| self.pipelines.camera_use[pipeline])
             .fold(Default::default(), |a, b| a.union(b))
+    }
+
+    /// The scene's bloom chain when `[bloom]` is on, over the resolved scene colour.
+    fn bloom_resources(
+        &self,
+        scene: &penumbra_scene::Scene,
+        targets: &crate::resources::Targets,
+        options: &RenderOptions,
+    ) -> Result<Option<passes::bloom::BloomResources>, RenderError> {
+        if !scene.bloom.active() {
+            return Ok(None);
+        }
+        let features = self.ctx.device.features();
+        if targets.scene_format == wgpu::TextureFormat::Rgba32Float
+            && !features
+                .contains(wgpu::Features::FLOAT32_FILTERABLE | wgpu::Features::FLOAT32_BLENDABLE)
+        {
+            return Err(RenderError::Invalid(format!(
+                "the scene has bloom, but the adapter {} cannot filter and blend the 32-bit float \
+                 target an EXR output renders to; write a PNG instead",
+                self.ctx.adapter_description()
+            )));
+        }
+        let scene_view = targets.scene_color.create_view(&Default::default());
+        Ok(Some(passes::bloom::BloomResources::new(
+            &self.ctx.device,
+            &self.bloom,
+            &scene.bloom,
+            &scene_view,
+            targets.scene_format,
+            (options.width, options.height),
+        )))
     }
 
     /// The camera depth format: with a stencil aspect when a render feature uses stencil.
@@ -1109,6 +1146,7 @@ impl Renderer {
             &res.draws,
             &res.features,
             uses,
+            res.bloom.is_some(),
             res.tonemap.is_some(),
         );
         if plan != res.plan {
@@ -1182,6 +1220,7 @@ impl Renderer {
             FramePass::RenderObjects(i) => {
                 passes::render_objects::encode(res, pipelines, encoder, i, recording)
             }
+            FramePass::Bloom => passes::bloom::encode(res, encoder, recording),
         }
     }
 
@@ -1411,6 +1450,7 @@ fn frame_plan(
     draws: &[Draw],
     features: &[FeatureDraws],
     camera: crate::camera_textures::CameraTextureUse,
+    bloom: bool,
     tonemap: bool,
 ) -> Vec<FramePass> {
     use penumbra_scene::RenderPassEvent as E;
@@ -1429,6 +1469,9 @@ fn frame_plan(
         .any(|d| d.forward.is_some() && d.queue.is_transparent())
     {
         own.push((E::BeforeRenderingTransparents, FramePass::Transparent));
+    }
+    if bloom {
+        own.push((E::BeforeRenderingPostProcessing, FramePass::Bloom));
     }
     if tonemap {
         own.push((E::BeforeRenderingPostProcessing, FramePass::Tonemap));

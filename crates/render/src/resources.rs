@@ -191,6 +191,8 @@ pub struct SceneResources {
     /// The Render Objects features, in the order of the scene's `[[render_features]]`.
     pub(crate) features: Vec<crate::passes::render_objects::FeatureDraws>,
     pub(crate) warnings: Vec<String>,
+    /// The bloom chain, when the scene has bloom.
+    pub(crate) bloom: Option<crate::passes::bloom::BloomResources>,
     pub(crate) profiler: Option<Profiler>,
     /// Without unclipped depth (DEPTH_CLIP_CONTROL) casters are clamped onto the near plane per
     /// vertex instead.
@@ -295,6 +297,7 @@ impl SceneResources {
                 .features
                 .get(i as usize)
                 .map_or(&[][..], |f| &f.list.draws),
+            FramePass::Bloom => &[],
         }
     }
 
@@ -305,7 +308,9 @@ impl SceneResources {
             FramePass::ShadowCascade(_) => DrawSource::Caster,
             FramePass::Forward | FramePass::Transparent => DrawSource::Forward,
             FramePass::RenderObjects(i) => DrawSource::Feature(self.features.get(i as usize)?),
-            FramePass::CopyDepth | FramePass::CopyColor | FramePass::Tonemap => return None,
+            FramePass::CopyDepth | FramePass::CopyColor | FramePass::Tonemap | FramePass::Bloom => {
+                return None
+            }
         };
         Some((source.pipeline(self, d)?, source.material(self, d)))
     }

@@ -225,3 +225,66 @@ impl RenderFeature {
         }
     }
 }
+
+/// URP's Bloom post-processing override (`[bloom]`): bright parts of the HDR frame bleed into
+/// their surroundings through a chain of downsampled, blurred mips, added before tonemapping.
+/// Off while `intensity` is 0 (URP's `IsActive`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BloomSettings {
+    /// URP's Threshold, gamma-encoded as URP's inspector shows it: pixels darker than this
+    /// (in linear units, `threshold^2.2`-ish by the sRGB curve) minus the soft knee give no
+    /// bloom.
+    pub threshold: f32,
+    /// How much of the bloom is added (0: off).
+    pub intensity: f32,
+    /// How far the bloom spreads, 0 to 1 (URP maps it to a mip blend of 0.05 to 0.95).
+    pub scatter: f32,
+    /// Linear tint, normalized to luminance 1 by URP (black means white).
+    pub tint: glam::Vec3,
+    /// Brightest value a pixel contributes (URP's Clamp).
+    pub clamp: f32,
+    /// Most mips in the chain (URP's Max Iterations), 1 to 16.
+    pub max_iterations: u32,
+}
+
+impl Default for BloomSettings {
+    /// URP's defaults, off (intensity 0).
+    fn default() -> Self {
+        BloomSettings {
+            threshold: 0.9,
+            intensity: 0.0,
+            scatter: 0.7,
+            tint: glam::Vec3::ONE,
+            clamp: 65472.0,
+            max_iterations: 6,
+        }
+    }
+}
+
+impl BloomSettings {
+    /// Whether bloom draws (URP: intensity above 0).
+    pub fn active(&self) -> bool {
+        self.intensity > 0.0
+    }
+
+    /// The threshold in linear units: URP's `Mathf.GammaToLinearSpace(threshold)` (the sRGB
+    /// curve).
+    pub fn linear_threshold(&self) -> f32 {
+        let t = self.threshold;
+        if t <= 0.04045 {
+            t / 12.92
+        } else {
+            ((t + 0.055) / 1.055).powf(2.4)
+        }
+    }
+
+    /// URP's prefilter weight for a pixel of brightness `brightness` (its largest channel):
+    /// the soft knee is half the linear threshold; the pixel's colour is multiplied by this.
+    pub fn prefilter_multiplier(&self, brightness: f32) -> f32 {
+        let threshold = self.linear_threshold();
+        let knee = threshold * 0.5;
+        let softness = (brightness - threshold + knee).clamp(0.0, 2.0 * knee);
+        let softness = softness * softness / (4.0 * knee + 1e-4);
+        (brightness - threshold).max(softness) / brightness.max(1e-4)
+    }
+}

@@ -38,6 +38,17 @@ pub(crate) struct RawStencil {
     depth_fail: Option<S<String>>,
 }
 
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawBloom {
+    threshold: Option<S<f32>>,
+    intensity: Option<S<f32>>,
+    scatter: Option<S<f32>>,
+    tint: Option<S<toml::Value>>,
+    clamp: Option<S<f32>>,
+    max_iterations: Option<S<u32>>,
+}
+
 /// The feature types, as written in `type`.
 const FEATURE_TYPES: [&str; 1] = ["render_objects"];
 
@@ -244,6 +255,66 @@ impl Parser<'_> {
             }),
             line,
         })
+    }
+
+    /// `[bloom]`, checked; bloom works on the HDR frame only.
+    pub(crate) fn bloom(
+        &self,
+        raw: &RawBloom,
+        settings: &crate::scene::Settings,
+        span: &std::ops::Range<usize>,
+    ) -> Result<BloomSettings, SceneError> {
+        let defaults = BloomSettings::default();
+        let bloom = BloomSettings {
+            threshold: self.number(
+                &raw.threshold,
+                "bloom.threshold",
+                defaults.threshold,
+                |x| x >= 0.0,
+                "0 or more (gamma-encoded, as URP's inspector)",
+            )?,
+            intensity: self.number(
+                &raw.intensity,
+                "bloom.intensity",
+                defaults.intensity,
+                |x| x >= 0.0,
+                "0 (off) or more",
+            )?,
+            scatter: self.number(
+                &raw.scatter,
+                "bloom.scatter",
+                defaults.scatter,
+                |x| (0.0..=1.0).contains(&x),
+                "0 to 1",
+            )?,
+            tint: match &raw.tint {
+                None => defaults.tint,
+                Some(t) => self.color3(t, "bloom.tint")?,
+            },
+            clamp: self.number(
+                &raw.clamp,
+                "bloom.clamp",
+                defaults.clamp,
+                |x| x > 0.0,
+                "above 0",
+            )?,
+            max_iterations: self.integer(
+                &raw.max_iterations,
+                "bloom.max_iterations",
+                defaults.max_iterations,
+                |x| (1..=16).contains(&x),
+                "1 to 16 mips",
+                "change the value",
+            )?,
+        };
+        if bloom.active() && !settings.hdr {
+            return Err(self.error(
+                span,
+                "`[bloom]` is on (intensity above 0), but `settings.hdr = false`: bloom spreads \
+                 light above 1, which an 8-bit frame cannot hold; set `hdr = true` or remove `[bloom]`",
+            ));
+        }
+        Ok(bloom)
     }
 
     /// A list of layer numbers as a mask; every layer when absent.
@@ -485,6 +556,34 @@ mod tests {
         assert!(
             bad.contains("objects.a.layer") && bad.contains("0 to 31"),
             "{bad}"
+        );
+    }
+}
+
+#[cfg(test)]
+mod bloom_tests {
+    use crate::Scene;
+
+    #[test]
+    fn bloom_reads_urps_settings_and_needs_hdr() {
+        let scene = Scene::parse(
+            "[bloom]\nintensity = 0.5\nthreshold = 1.1\nscatter = 0.2\n",
+            None,
+        )
+        .unwrap();
+        assert!(scene.bloom.active());
+        assert_eq!((scene.bloom.threshold, scene.bloom.scatter), (1.1, 0.2));
+        assert!(!Scene::parse("", None).unwrap().bloom.active());
+        let ldr = Scene::parse("[settings]\nhdr = false\n[bloom]\nintensity = 1.0\n", None)
+            .unwrap_err()
+            .to_string();
+        assert!(ldr.contains("hdr = true"), "{ldr}");
+        let scatter = Scene::parse("[bloom]\nscatter = 2.0\n", None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            scatter.contains("bloom.scatter") && scatter.contains("0 to 1"),
+            "{scatter}"
         );
     }
 }

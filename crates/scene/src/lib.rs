@@ -33,8 +33,8 @@ mod tangents;
 pub use camera::{Camera, Projection};
 pub use error::SceneError;
 pub use features::{
-    CompareFunction, QueueFilter, RenderFeature, RenderFeatureKind, RenderObjects, RenderPassEvent,
-    StencilOp, StencilSettings,
+    BloomSettings, CompareFunction, QueueFilter, RenderFeature, RenderFeatureKind, RenderObjects,
+    RenderPassEvent, StencilOp, StencilSettings,
 };
 pub use gltf_import::{
     load_gltf, load_gltf_scene, load_gltf_slice, GltfMaterial, GltfPrimitive, GltfScene,

@@ -29,6 +29,7 @@ struct RawScene {
     ambient: Option<S<RawAmbient>>,
     settings: Option<RawSettings>,
     shadows: Option<RawShadows>,
+    bloom: Option<S<crate::features_parse::RawBloom>>,
     #[serde(default)]
     materials: BTreeMap<String, S<RawMaterial>>,
     #[serde(default)]
@@ -455,6 +456,10 @@ pub(crate) fn parse_scene(text: &str, source: Option<&Path>) -> Result<Scene, Sc
 
     let lights = parser.lights(raw.lights)?;
     let render_features = parser.render_features(raw.render_features, &materials)?;
+    let bloom = match raw.bloom {
+        None => crate::features::BloomSettings::default(),
+        Some(b) => parser.bloom(b.get_ref(), &settings, &b.span())?,
+    };
 
     Ok(Scene {
         source: source.map(Path::to_path_buf),
@@ -467,6 +472,7 @@ pub(crate) fn parse_scene(text: &str, source: Option<&Path>) -> Result<Scene, Sc
         settings,
         shadows,
         render_features,
+        bloom,
     })
 }
 

@@ -36,6 +36,8 @@ pub struct Scene {
     /// Render features (`[[render_features]]`), in file order (the order they run in at equal
     /// events).
     pub render_features: Vec<crate::features::RenderFeature>,
+    /// URP's Bloom post effect (`[bloom]`), off unless its intensity is above 0.
+    pub bloom: crate::features::BloomSettings,
 }
 
 /// The main directional light.
@@ -448,6 +450,7 @@ impl Default for Scene {
             settings: Settings::default(),
             shadows: ShadowSettings::default(),
             render_features: Vec::new(),
+            bloom: crate::features::BloomSettings::default(),
         }
     }
 }

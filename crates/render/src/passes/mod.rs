@@ -2,6 +2,7 @@
 //! own) and its `encode`. The frame plan (`SceneResources::plan`) is the ordered list of
 //! [`FramePass`]es the renderer runs; docs/renderer.md says how to add one.
 
+pub mod bloom;
 pub mod forward;
 pub mod render_objects;
 pub mod shadow_caster;
@@ -32,6 +33,8 @@ pub enum FramePass {
     Tonemap,
     /// A Render Objects feature's draws (index into `SceneResources::features`), at its event.
     RenderObjects(u32),
+    /// URP's Bloom over the HDR scene colour (`[bloom]`), before tonemapping.
+    Bloom,
 }
 
 const SHADOW_PASS_LABELS: [&str; MAX_CASCADES] = [
@@ -52,6 +55,7 @@ impl FramePass {
             FramePass::CopyColor => "copy color",
             FramePass::Tonemap => "tonemap",
             FramePass::RenderObjects(_) => "render objects",
+            FramePass::Bloom => "bloom",
         }
     }
 }
