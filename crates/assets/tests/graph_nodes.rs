@@ -2432,3 +2432,84 @@ fn triplanar_example_blends_the_projections_on_the_cube_faces() {
         "pixels compared per face: {compared:?}"
     );
 }
+
+/// Texture Size and Calculate Level Of Detail Texture 2D on the 8 x 8 preview quad with a
+/// 4 x 2 image (3 mip levels: 4 x 2, 2 x 1, 1 x 1): Width 4, Height 2, texel 1/4 and 1/2; the
+/// white default is 1 x 1. UV0 steps 1/8 per pixel, so UV × k spans 4k/8 texels per pixel
+/// across and 2k/8 down: LOD = log2(k / 2), clamped to [0, 2].
+#[test]
+fn texture_size_and_level_of_detail_follow_the_image_size() {
+    let ctx = gpu();
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("texture_size");
+    std::fs::create_dir_all(&dir).unwrap();
+    image::RgbaImage::from_pixel(4, 2, image::Rgba([10, 20, 30, 255]))
+        .save(dir.join("wide.png"))
+        .unwrap();
+    let mut nodes = vec![
+        json!({"id": "tex", "type": "Property", "property": "_Wide"}),
+        json!({"id": "white", "type": "Property", "property": "_White"}),
+        json!({"id": "size", "type": "TextureSize"}),
+        json!({"id": "white_size", "type": "TextureSize"}),
+    ];
+    let mut edges = vec![
+        json!({"from": "tex.Out", "to": "size.Texture"}),
+        json!({"from": "white.Out", "to": "white_size.Texture"}),
+    ];
+    let scales = [1.0f32, 2.0, 8.0, 16.0, 64.0];
+    for (i, k) in scales.iter().enumerate() {
+        for clamp in [true, false] {
+            let id = format!("lod{i}_{clamp}");
+            nodes.push(json!({"id": format!("uv{i}_{clamp}"), "type": "TilingAndOffset", "inputs": {"Tiling": [k, k]}}));
+            nodes
+                .push(json!({"id": id, "type": "CalculateLevelOfDetailTexture2D", "clamp": clamp}));
+            edges.push(json!({"from": "tex.Out", "to": format!("{id}.Texture")}));
+            edges.push(json!({"from": format!("uv{i}_{clamp}.Out"), "to": format!("{id}.UV")}));
+        }
+    }
+    let text = json!({
+        "format": 1, "kind": "unlit", "name": "texture size",
+        "properties": [
+            {"name": "Wide", "reference": "_Wide", "type": "texture2d", "default": "wide.png"},
+            {"name": "White", "reference": "_White", "type": "texture2d", "default": "white"}
+        ],
+        "nodes": nodes,
+        "edges": edges
+    })
+    .to_string();
+    let path = dir.join("size.graph.json");
+    std::fs::write(&path, &text).unwrap();
+    let graph = penumbra_graph::parse(&text, &path, &penumbra_graph::FsFiles)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let mut cases: Vec<(String, &str, f32)> = vec![
+        ("size".into(), "Width", 4.0),
+        ("size".into(), "Height", 2.0),
+        ("size".into(), "TexelWidth", 0.25),
+        ("size".into(), "TexelHeight", 0.5),
+        ("white_size".into(), "Width", 1.0),
+        ("white_size".into(), "TexelHeight", 1.0),
+    ];
+    for (i, k) in scales.iter().enumerate() {
+        let lod = (k / 2.0).log2();
+        cases.push((format!("lod{i}_true"), "LOD", lod.clamp(0.0, 2.0)));
+        cases.push((format!("lod{i}_false"), "LOD", lod));
+    }
+    for (node, port, want) in cases {
+        let compiled = compile_preview_with(
+            &graph,
+            PreviewOptions {
+                node: &node,
+                port: Some(port),
+                keep_alpha: true,
+            },
+        )
+        .unwrap_or_else(|e| panic!("{node}: {e}"));
+        let rgba = render(&ctx, compiled, PreviewMesh::Quad, SIZE);
+        for (px, py) in [(0, 0), (3, 4), (7, 7)] {
+            let got = pixel(&rgba, SIZE, px, py)[0];
+            assert!(
+                (got - want).abs() <= 1e-4,
+                "{node}.{port} at ({px}, {py}): got {got}, want {want}"
+            );
+        }
+    }
+}

@@ -89,6 +89,7 @@ fn extra_settings(name: &str) -> Vec<Map<String, J>> {
             obj(json!({"invert_x": true, "invert_y": false})),
             obj(json!({"invert_x": true, "invert_y": true})),
         ],
+        "CalculateLevelOfDetailTexture2D" => vec![obj(json!({"clamp": false}))],
         "Integer" => each("value", &[json!(3), json!(-7)]),
         "Switch" => vec![
             obj(json!({"floor_predicate": true})),
@@ -297,6 +298,14 @@ pub const GPU_NOT_GENERATED: &[(&str, &str)] = &[
     (
         "NormalFromTexture",
         "samples a texture: checked on a height image with point sampling",
+    ),
+    (
+        "TextureSize",
+        "reads a texture's size: checked on a 4 x 2 image and the 1 x 1 default",
+    ),
+    (
+        "CalculateLevelOfDetailTexture2D",
+        "derivatives of UV: checked analytically on the preview quad",
     ),
     (
         "Triplanar",

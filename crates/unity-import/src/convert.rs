@@ -302,7 +302,10 @@ fn slot_binding(slot: &Slot) -> Option<SlotBinding> {
 fn is_uv_sink(ty: &str, port: &str) -> bool {
     (matches!(
         ty,
-        "SampleTexture2D" | "SampleTexture2DLOD" | "NormalFromTexture"
+        "SampleTexture2D"
+            | "SampleTexture2DLOD"
+            | "NormalFromTexture"
+            | "CalculateLevelOfDetailTexture2D"
     ) && port == "UV")
         || (matches!(ty, "ParallaxMapping" | "ParallaxOcclusionMapping") && port == "UVs")
 }

@@ -198,7 +198,11 @@ pub static NODES: &[Mapping] = &[
     seen("SampleTexture2DLODNode", "SampleTexture2DLOD"),
     seen("SamplerStateNode", "SamplerState"),
     n("Texture2DAssetNode", "Texture2DAsset"),
-    n("TexelSizeNode", "TexelSize"),
+    n("TexelSizeNode", "TextureSize"),
+    n(
+        "CalculateLevelOfDetailTexture2DNode",
+        "CalculateLevelOfDetailTexture2D",
+    ),
     n("SceneColorNode", "SceneColor"),
     n("SceneDepthNode", "SceneDepth"),
     n("SceneDepthDifferenceNode", "SceneDepthDifference"),
@@ -455,6 +459,11 @@ pub fn node_settings(node: &Node, ty: &str) -> Settings {
         }
         // Unity's Channel enum: Red 0, Green 1, Blue 2, Alpha 3 (Green is Parallax Mapping's
         // default, Red Parallax Occlusion Mapping's).
+        "CalculateLevelOfDetailTexture2D" => {
+            if node.fields.get("m_Clamp").and_then(Value::as_bool) == Some(false) {
+                s.set("clamp", false);
+            }
+        }
         "ParallaxMapping" => pick(
             &mut s,
             "channel",

@@ -863,11 +863,12 @@ fn matrix2_gradients_rounded_polygon_and_is_nan_import_with_their_settings() {
     std::fs::remove_dir_all(&project).ok();
 }
 
-/// Triplanar and the parallax nodes import with their settings; Parallax Mapping's UVs input is
+/// Triplanar, the parallax nodes, Texel Size (Penumbra's Texture Size) and Calculate Level Of
+/// Detail Texture 2D import with their settings; Parallax Mapping's UVs input is
 /// a texture-sample UV input (UV connects to it directly: the flips cancel) and its ParallaxUVs
 /// a Penumbra-convention UV: a Sample Texture 2D reads it directly, an Add gets 1 - v.
 #[test]
-fn triplanar_and_parallax_nodes_import_with_their_settings_and_uv_conventions() {
+fn triplanar_parallax_and_texture_nodes_import_with_their_settings_and_uv_conventions() {
     let project = temp("parallax");
     let mut m = Multi::default();
     let s = m.slot(0, "Vector4MaterialSlot", "Out", false, zero4());
@@ -1017,7 +1018,39 @@ fn triplanar_and_parallax_nodes_import_with_their_settings_and_uv_conventions() 
         json!({"x": 0.5, "y": 0.5, "z": 0.5}),
     );
     m.edge(&sample, 0, &base, 0);
-    let _ = (add, triplanar, pom);
+    let slots = vec![
+        m.slot(0, "Vector1MaterialSlot", "Width", false, json!(0.0)),
+        m.slot(2, "Vector1MaterialSlot", "Height", false, json!(0.0)),
+        m.slot(3, "Vector1MaterialSlot", "TexelWidth", false, json!(0.0)),
+        m.slot(4, "Vector1MaterialSlot", "TexelHeight", false, json!(0.0)),
+        m.slot(
+            1,
+            "Texture2DInputMaterialSlot",
+            "Texture",
+            true,
+            Value::Null,
+        ),
+    ];
+    let size = m.node("TexelSizeNode", "Texel Size", slots, json!({}));
+    let slots = vec![
+        m.slot(3, "Vector1MaterialSlot", "LOD", false, json!(0.0)),
+        m.slot(
+            0,
+            "Texture2DInputMaterialSlot",
+            "Texture",
+            true,
+            Value::Null,
+        ),
+        m.slot(1, "UVMaterialSlot", "UV", true, json!({"x": 0.0, "y": 0.0})),
+        m.slot(2, "SamplerStateMaterialSlot", "Sampler", true, Value::Null),
+    ];
+    let lod = m.node(
+        "CalculateLevelOfDetailTexture2DNode",
+        "Calculate Level Of Detail Texture 2D",
+        slots,
+        json!({"m_Clamp": false}),
+    );
+    let _ = (add, triplanar, pom, size, lod);
     let source = project.join("Assets/Shaders/Parallax.shadergraph");
     std::fs::write(&source, m.text(true)).unwrap();
     let out = project.join("out/parallax.graph.json");
@@ -1061,6 +1094,11 @@ fn triplanar_and_parallax_nodes_import_with_their_settings_and_uv_conventions() 
     let pom = node(&doc, "ParallaxOcclusionMapping");
     assert_eq!(pom["channel"], "Blue");
     assert_eq!(pom["inputs"]["Steps"].as_f64(), Some(12.0));
+    node(&doc, "TextureSize");
+    assert_eq!(
+        node(&doc, "CalculateLevelOfDetailTexture2D")["clamp"],
+        json!(false)
+    );
     penumbra_graph::load(&out).unwrap_or_else(|e| panic!("{e}"));
     std::fs::remove_dir_all(&project).ok();
 }

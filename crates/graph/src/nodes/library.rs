@@ -1081,6 +1081,53 @@ static LIBRARY: &[NodeDef] = &[
             ))
         }
     ),
+    node!("TextureSize", Input, [], |_| Ok(NodeSpec::new(
+        vec![required("Texture", ValueType::Texture2D)],
+        vec![
+            out("Width", F),
+            out("Height", F),
+            out("TexelWidth", F),
+            out("TexelHeight", F)
+        ],
+        // Unity's `_TexelSize` (1/w, 1/h, w, h), read from the texture itself.
+        Code::lines(
+            "let {$}size = vec2<f32>(textureDimensions({Texture}));
+             let {@Width} = {$}size.x;
+             let {@Height} = {$}size.y;
+             let {@TexelWidth} = 1.0 / {$}size.x;
+             let {@TexelHeight} = 1.0 / {$}size.y;"
+        ),
+    ))),
+    node!("CalculateLevelOfDetailTexture2D", Input, ["clamp"], |s| {
+        let clamp = s.boolean("clamp", true)?;
+        let result = if clamp {
+            "clamp({$}lod, 0.0, f32(textureNumLevels({Texture})) - 1.0)"
+        } else {
+            "{$}lod"
+        };
+        Ok(NodeSpec::new(
+            vec![
+                required("Texture", ValueType::Texture2D),
+                bound("UV", Binding::Uv0),
+                PortSpec::new(
+                    "Sampler",
+                    PortType::Fixed(ValueType::Sampler),
+                    PortDefault::TextureSampler,
+                ),
+            ],
+            vec![out("LOD", F)],
+            // WGSL has no LOD query: the Vulkan/D3D formula from the UV derivatives in
+            // texels (isotropic: the longer axis), before any sampler clamp or bias.
+            Code::lines(&format!(
+                "let {{$}}size = vec2<f32>(textureDimensions({{Texture}}));
+                     let {{$}}dx = dpdx({{UV}}) * {{$}}size;
+                     let {{$}}dy = dpdy({{UV}}) * {{$}}size;
+                     let {{$}}lod = 0.5 * log2(max(dot({{$}}dx, {{$}}dx), dot({{$}}dy, {{$}}dy)));
+                     let {{@LOD}} = {result};"
+            )),
+        )
+        .fragment_only("uses screen-space derivatives (dpdx, dpdy), as Unity's node"))
+    }),
     node!("SamplerState", Input, ["filter", "wrap"], |s| {
         let filter = s.choice("filter", FILTERS, "Linear")?;
         let filter = if filter == "Trilinear" {
