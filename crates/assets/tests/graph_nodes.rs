@@ -2513,3 +2513,106 @@ fn texture_size_and_level_of_detail_follow_the_image_size() {
         }
     }
 }
+
+/// Sample Texture 2D's Mip Sampling Modes on the 8 x 8 preview quad with a 2 x 2 linear image
+/// and a Point sampler (nearest mip): level 1 is the texels' average (60, 100, 140, 255) / 255
+/// (integers: the box filter is exact). Standard picks level 0 (λ = log2(2 / 8) = −2); LOD 1
+/// and Bias 3.2 (λ = 1.2) give level 1, LOD 0.2 and Bias 0 level 0; Gradient with DDX = DDY =
+/// 0.5 along the axes gives λ = 0 (level 0) and with 1.2, λ = log2(2.4) (level 1).
+#[test]
+fn sample_texture_2d_mip_sampling_modes_pick_the_expected_level() {
+    let ctx = gpu();
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("mip_modes");
+    std::fs::create_dir_all(&dir).unwrap();
+    let texels = [
+        [0u8, 40, 80, 255],
+        [40, 80, 120, 255],
+        [80, 120, 160, 255],
+        [120, 160, 200, 255],
+    ];
+    let mut img = image::RgbaImage::new(2, 2);
+    for (i, t) in texels.iter().enumerate() {
+        img.put_pixel(i as u32 % 2, i as u32 / 2, image::Rgba(*t));
+    }
+    img.save(dir.join("mips.png")).unwrap();
+    let level1 = [60.0 / 255.0, 100.0 / 255.0, 140.0 / 255.0, 1.0];
+    let cases: Vec<(J, bool)> = vec![
+        (json!({"mip_sampling_mode": "Standard"}), false),
+        (
+            json!({"mip_sampling_mode": "LOD", "inputs": {"LOD": 1.0}}),
+            true,
+        ),
+        (
+            json!({"mip_sampling_mode": "LOD", "inputs": {"LOD": 0.2}}),
+            false,
+        ),
+        (
+            json!({"mip_sampling_mode": "Bias", "inputs": {"Bias": 3.2}}),
+            true,
+        ),
+        (
+            json!({"mip_sampling_mode": "Bias", "inputs": {"Bias": 0.0}}),
+            false,
+        ),
+        (
+            json!({"mip_sampling_mode": "Gradient", "inputs": {"DDX": [0.5, 0.0], "DDY": [0.0, 0.5]}}),
+            false,
+        ),
+        (
+            json!({"mip_sampling_mode": "Gradient", "inputs": {"DDX": [1.2, 0.0], "DDY": [0.0, 1.2]}}),
+            true,
+        ),
+    ];
+    let mut nodes = vec![
+        json!({"id": "tex", "type": "Property", "property": "_Mips"}),
+        json!({"id": "point", "type": "SamplerState", "filter": "Point", "wrap": "Clamp"}),
+    ];
+    let mut edges = Vec::new();
+    for (i, (settings, _)) in cases.iter().enumerate() {
+        let mut n = settings.clone();
+        n["id"] = json!(format!("s{i}"));
+        n["type"] = json!("SampleTexture2D");
+        nodes.push(n);
+        edges.push(json!({"from": "tex.Out", "to": format!("s{i}.Texture")}));
+        edges.push(json!({"from": "point.Out", "to": format!("s{i}.Sampler")}));
+    }
+    let text = json!({
+        "format": 1, "kind": "unlit", "name": "mip modes",
+        "properties": [{"name": "Mips", "reference": "_Mips", "type": "texture2d", "default": "mips.png", "srgb": false}],
+        "nodes": nodes,
+        "edges": edges
+    })
+    .to_string();
+    let path = dir.join("mips.graph.json");
+    std::fs::write(&path, &text).unwrap();
+    let graph = penumbra_graph::parse(&text, &path, &penumbra_graph::FsFiles)
+        .unwrap_or_else(|e| panic!("{e}"));
+    for (i, (settings, is_level1)) in cases.iter().enumerate() {
+        let node = format!("s{i}");
+        let compiled = compile_preview_with(
+            &graph,
+            PreviewOptions {
+                node: &node,
+                port: None,
+                keep_alpha: true,
+            },
+        )
+        .unwrap_or_else(|e| panic!("{settings}: {e}"));
+        let rgba = render(&ctx, compiled, PreviewMesh::Quad, SIZE);
+        for py in 0..SIZE {
+            for px in 0..SIZE {
+                let want = if *is_level1 {
+                    level1
+                } else {
+                    let t = texels[(py / 4 * 2 + px / 4) as usize];
+                    t.map(|c| c as f32 / 255.0)
+                };
+                let got = pixel(&rgba, SIZE, px, py);
+                assert!(
+                    (0..4).all(|c| (got[c] - want[c]).abs() <= 1e-4),
+                    "{settings} at ({px}, {py}): got {got:?}, want {want:?}"
+                );
+            }
+        }
+    }
+}

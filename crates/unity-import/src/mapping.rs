@@ -425,8 +425,18 @@ pub fn node_settings(node: &Node, ty: &str) -> Settings {
                     0,
                 );
             }
-            if int("m_MipSamplingMode").unwrap_or(0) != 0 {
-                s.approx("`m_MipSamplingMode` (LOD bias or gradient sampling) is not supported; standard sampling is used".into());
+            // Unity's TextureMipSamplingMode: Standard 0, LOD 1, Gradient 2, Bias 3 (the LOD
+            // node has no such setting in Penumbra: its LOD port is the mode).
+            if ty == "SampleTexture2D" {
+                pick(
+                    &mut s,
+                    "mip_sampling_mode",
+                    "m_MipSamplingMode",
+                    &["Standard", "LOD", "Gradient", "Bias"],
+                    0,
+                );
+            } else if int("m_MipSamplingMode").unwrap_or(0) != 0 {
+                s.approx("`m_MipSamplingMode` on Sample Texture 2D LOD is not supported; its LOD is used".into());
             }
         }
         "NormalFromHeight" => pick(&mut s, "space", "m_OutputSpace", &["tangent", "world"], 0),

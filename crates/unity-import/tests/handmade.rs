@@ -927,7 +927,7 @@ fn triplanar_parallax_and_texture_nodes_import_with_their_settings_and_uv_conven
         "SampleTexture2DNode",
         "Sample Texture 2D",
         slots,
-        json!({"m_TextureType": 0}),
+        json!({"m_TextureType": 0, "m_MipSamplingMode": 3}),
     );
     m.edge(&parallax, 0, &sample, 2);
     let a = m.slot(0, "DynamicVectorMaterialSlot", "A", true, zero4());
@@ -1074,6 +1074,7 @@ fn triplanar_parallax_and_texture_nodes_import_with_their_settings_and_uv_conven
         format!("{uv_id}.Out")
     );
     let sid = node(&doc, "SampleTexture2D")["id"].as_str().unwrap();
+    assert_eq!(node(&doc, "SampleTexture2D")["mip_sampling_mode"], "Bias");
     assert_eq!(
         edge_into(&doc, &format!("{sid}.UV")),
         format!("{pid}.ParallaxUVs")

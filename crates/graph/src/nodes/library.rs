@@ -159,6 +159,8 @@ const MATRICES: &[&str] = &[
 pub const UV_CHANNELS: &[&str] = &["UV0", "UV1", "UV2", "UV3"];
 const SCREEN_MODES: &[&str] = &["default", "raw", "center", "tiled", "pixel"];
 const TEXTURE_TYPES: &[&str] = &["default", "normal"];
+/// Sample Texture 2D's Mip Sampling Mode (Unity's names).
+const MIP_SAMPLING_MODES: &[&str] = &["Standard", "LOD", "Gradient", "Bias"];
 const NORMAL_SPACES: &[&str] = &["tangent", "object"];
 const FILTERS: &[&str] = &["Point", "Linear", "Trilinear"];
 const WRAPS: &[&str] = &["Repeat", "Clamp", "Mirror"];
@@ -197,6 +199,7 @@ pub(super) static CHOICES: &[(&str, &str, &[&str])] = &[
     ("ScreenPosition", "mode", SCREEN_MODES),
     ("SampleTexture2D", "texture_type", TEXTURE_TYPES),
     ("SampleTexture2D", "space", NORMAL_SPACES),
+    ("SampleTexture2D", "mip_sampling_mode", MIP_SAMPLING_MODES),
     ("SampleTexture2DLOD", "texture_type", TEXTURE_TYPES),
     ("SampleTexture2DLOD", "space", NORMAL_SPACES),
     ("SamplerState", "filter", FILTERS),
@@ -1058,14 +1061,46 @@ static LIBRARY: &[NodeDef] = &[
         Value::Float(a.ctx.main_light_shadow)
     ])))
     }),
-    node!("SampleTexture2D", Input, ["texture_type", "space"], |s| {
-        let normal = s.choice("texture_type", TEXTURE_TYPES, "default")? == "normal";
-        let object = s.choice("space", NORMAL_SPACES, "tangent")? == "object";
-        let sample = "textureSample({Texture}, {Sampler}, {UV})";
-        Ok(texture_node(sample, normal, object, false).fragment_only(
-            "samples with an implicit LOD (screen-space derivatives); use SampleTexture2DLOD in the vertex stage",
-        ))
-    }),
+    node!(
+        "SampleTexture2D",
+        Input,
+        ["texture_type", "space", "mip_sampling_mode"],
+        |s| {
+            let normal = s.choice("texture_type", TEXTURE_TYPES, "default")? == "normal";
+            let object = s.choice("space", NORMAL_SPACES, "tangent")? == "object";
+            // Unity's Mip Sampling Mode and the ports each mode adds.
+            Ok(match s.choice("mip_sampling_mode", MIP_SAMPLING_MODES, "Standard")? {
+                "LOD" => texture_node(
+                    "textureSampleLevel({Texture}, {Sampler}, {UV}, {LOD})",
+                    normal,
+                    object,
+                    vec![float("LOD", 0.0)],
+                ),
+                "Gradient" => texture_node(
+                    "textureSampleGrad({Texture}, {Sampler}, {UV}, {DDX}, {DDY})",
+                    normal,
+                    object,
+                    vec![
+                        fixed("DDX", Value::Vector2([0.0, 0.0])),
+                        fixed("DDY", Value::Vector2([0.0, 0.0])),
+                    ],
+                ),
+                "Bias" => texture_node(
+                    "textureSampleBias({Texture}, {Sampler}, {UV}, {Bias})",
+                    normal,
+                    object,
+                    vec![float("Bias", 0.0)],
+                )
+                .fragment_only(
+                    "samples with an implicit LOD plus a bias (screen-space derivatives); use the LOD or Gradient mode in the vertex stage",
+                ),
+                _ => texture_node("textureSample({Texture}, {Sampler}, {UV})", normal, object, vec![])
+                    .fragment_only(
+                        "samples with an implicit LOD (screen-space derivatives); use SampleTexture2DLOD or the LOD mode in the vertex stage",
+                    ),
+            })
+        }
+    ),
     node!(
         "SampleTexture2DLOD",
         Input,
@@ -1077,7 +1112,7 @@ static LIBRARY: &[NodeDef] = &[
                 "textureSampleLevel({Texture}, {Sampler}, {UV}, {LOD})",
                 normal,
                 object,
-                true,
+                vec![float("LOD", 0.0)],
             ))
         }
     ),
@@ -1703,7 +1738,7 @@ pub fn unpack_normal_rg(r: f32, g: f32) -> Vec3 {
     Vec3::new(x, y, (1.0 - saturate(x * x + y * y)).sqrt().max(1e-16))
 }
 
-fn texture_node(sample: &str, normal: bool, object: bool, lod: bool) -> NodeSpec {
+fn texture_node(sample: &str, normal: bool, object: bool, extra: Vec<PortSpec>) -> NodeSpec {
     let mut inputs = vec![
         required("Texture", ValueType::Texture2D),
         bound("UV", Binding::Uv0),
@@ -1713,9 +1748,7 @@ fn texture_node(sample: &str, normal: bool, object: bool, lod: bool) -> NodeSpec
             PortDefault::TextureSampler,
         ),
     ];
-    if lod {
-        inputs.push(float("LOD", 0.0));
-    }
+    inputs.extend(extra);
     let unpack = if object {
         "{$}s.xyz * 2.0 - 1.0"
     } else {
