@@ -2616,3 +2616,73 @@ fn sample_texture_2d_mip_sampling_modes_pick_the_expected_level() {
         }
     }
 }
+
+/// Gather Texture 2D on the 8 x 8 preview quad with a 4 x 4 image, Clamp wrap: at each pixel
+/// the red channel of the 2 x 2 texels around UV (i0 = floor(u × 4 − 0.5), j0 likewise, the
+/// next texel i1 = i0 + 1, clamped to the image), in Unity's order (i0, j1), (i1, j1), (i1, j0),
+/// (i0, j0): counter-clockwise from the lower left; Offset (1, −1) moves the block one texel
+/// right and up.
+#[test]
+fn gather_texture_2d_returns_the_four_reds_counter_clockwise() {
+    let ctx = gpu();
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("gather");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut raw = [[0u8; 4]; 16];
+    for (i, t) in raw.iter_mut().enumerate() {
+        *t = [(i as u8) * 16 + 3, 0, 0, 255];
+    }
+    let texels = write_texels(&dir.join("reds.png"), &raw);
+    let text = json!({
+        "format": 1, "kind": "unlit", "name": "gather",
+        "properties": [{"name": "Reds", "reference": "_Reds", "type": "texture2d", "default": "reds.png", "srgb": false}],
+        "nodes": [
+            {"id": "tex", "type": "Property", "property": "_Reds"},
+            {"id": "clamp", "type": "SamplerState", "filter": "Point", "wrap": "Clamp"},
+            {"id": "g", "type": "GatherTexture2D"},
+            {"id": "g_offset", "type": "GatherTexture2D", "inputs": {"Offset": [1.0, -1.0]}}
+        ],
+        "edges": [
+            {"from": "tex.Out", "to": "g.Texture"},
+            {"from": "clamp.Out", "to": "g.Sampler"},
+            {"from": "tex.Out", "to": "g_offset.Texture"},
+            {"from": "clamp.Out", "to": "g_offset.Sampler"}
+        ]
+    })
+    .to_string();
+    let path = dir.join("gather.graph.json");
+    std::fs::write(&path, &text).unwrap();
+    let graph = penumbra_graph::parse(&text, &path, &penumbra_graph::FsFiles)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let red = |i: i32, j: i32| texels[(j.clamp(0, 3) * 4 + i.clamp(0, 3)) as usize].x;
+    for (node, (ox, oy)) in [("g", (0, 0)), ("g_offset", (1, -1))] {
+        let compiled = compile_preview_with(
+            &graph,
+            PreviewOptions {
+                node,
+                port: None,
+                keep_alpha: true,
+            },
+        )
+        .unwrap_or_else(|e| panic!("{node}: {e}"));
+        let rgba = render(&ctx, compiled, PreviewMesh::Quad, SIZE);
+        for py in 0..SIZE {
+            for px in 0..SIZE {
+                let u = (px as f32 + 0.5) / SIZE as f32;
+                let v = (py as f32 + 0.5) / SIZE as f32;
+                let i0 = (u * 4.0 - 0.5).floor() as i32 + ox;
+                let j0 = (v * 4.0 - 0.5).floor() as i32 + oy;
+                let want = [
+                    red(i0, j0 + 1),
+                    red(i0 + 1, j0 + 1),
+                    red(i0 + 1, j0),
+                    red(i0, j0),
+                ];
+                let got = pixel(&rgba, SIZE, px, py);
+                assert!(
+                    (0..4).all(|c| (got[c] - want[c]).abs() <= 1e-6),
+                    "{node} at ({px}, {py}): got {got:?}, want {want:?}"
+                );
+            }
+        }
+    }
+}

@@ -300,6 +300,10 @@ pub const GPU_NOT_GENERATED: &[(&str, &str)] = &[
         "samples a texture: checked on a height image with point sampling",
     ),
     (
+        "GatherTexture2D",
+        "gathers texels: checked texel by texel on a point-sampled 4 x 4 image",
+    ),
+    (
         "TextureSize",
         "reads a texture's size: checked on a 4 x 2 image and the 1 x 1 default",
     ),

@@ -306,6 +306,7 @@ fn is_uv_sink(ty: &str, port: &str) -> bool {
             | "SampleTexture2DLOD"
             | "NormalFromTexture"
             | "CalculateLevelOfDetailTexture2D"
+            | "GatherTexture2D"
     ) && port == "UV")
         || (matches!(ty, "ParallaxMapping" | "ParallaxOcclusionMapping") && port == "UVs")
 }

@@ -199,6 +199,7 @@ pub static NODES: &[Mapping] = &[
     seen("SamplerStateNode", "SamplerState"),
     n("Texture2DAssetNode", "Texture2DAsset"),
     n("TexelSizeNode", "TextureSize"),
+    n("GatherTexture2DNode", "GatherTexture2D"),
     n(
         "CalculateLevelOfDetailTexture2DNode",
         "CalculateLevelOfDetailTexture2D",

@@ -1116,6 +1116,36 @@ static LIBRARY: &[NodeDef] = &[
             ))
         }
     ),
+    node!("GatherTexture2D", Input, [], |_| Ok(NodeSpec::new(
+        vec![
+            required("Texture", ValueType::Texture2D),
+            bound("UV", Binding::Uv0),
+            PortSpec::new(
+                "Sampler",
+                PortType::Fixed(ValueType::Sampler),
+                PortDefault::TextureSampler,
+            ),
+            fixed("Offset", Value::Vector2([0.0, 0.0])),
+        ],
+        vec![
+            out("RGBA", V4),
+            out("R", F),
+            out("G", F),
+            out("B", F),
+            out("A", F)
+        ],
+        // HLSL's GatherRed: the red channel of the 2 x 2 texels bilinear filtering would read,
+        // counter-clockwise from the lower left (WGSL's textureGather order is the same). WGSL
+        // offsets must be constants, so Offset (texels) moves the UV by Offset / size instead.
+        Code::lines(
+            "let {$}size = vec2<f32>(textureDimensions({Texture}));
+             let {@RGBA} = textureGather(0, {Texture}, {Sampler}, {UV} + {Offset} / {$}size);
+             let {@R} = {@RGBA}.x;
+             let {@G} = {@RGBA}.y;
+             let {@B} = {@RGBA}.z;
+             let {@A} = {@RGBA}.w;"
+        ),
+    ))),
     node!("TextureSize", Input, [], |_| Ok(NodeSpec::new(
         vec![required("Texture", ValueType::Texture2D)],
         vec![
