@@ -556,3 +556,40 @@ fn bad_surface_settings_name_the_setting_and_the_choices() {
         .message
         .contains("`auto`, `on`, `off`"));
 }
+
+/// Bad settings of the texture and UV nodes are refused naming the node, the setting and the
+/// choices.
+#[test]
+fn bad_texture_node_settings_name_the_node_and_the_choices() {
+    for (node, want) in [
+        (
+            r#"{"id": "n", "type": "Triplanar", "input_space": "tangent"}"#,
+            "`input_space` is `tangent`",
+        ),
+        (
+            r#"{"id": "n", "type": "Triplanar", "texture_type": "normal", "normal_output_space": "view"}"#,
+            "`normal_output_space` is `view`",
+        ),
+        (
+            r#"{"id": "n", "type": "ParallaxMapping", "channel": "Purple"}"#,
+            "`channel` is `Purple`",
+        ),
+        (
+            r#"{"id": "n", "type": "ParallaxOcclusionMapping", "channel": 2}"#,
+            "`channel` must be a string",
+        ),
+        (
+            r#"{"id": "n", "type": "SampleTexture2D", "mip_sampling_mode": "Trilinear"}"#,
+            "`mip_sampling_mode` is `Trilinear`",
+        ),
+        (
+            r#"{"id": "n", "type": "CalculateLevelOfDetailTexture2D", "clamp": "yes"}"#,
+            "`clamp` must be true or false",
+        ),
+    ] {
+        let e = errors(&graph(node, "", ""));
+        let err = one(&e, ErrorKind::Invalid);
+        assert_eq!(err.node.as_deref(), Some("n"), "{err}");
+        assert!(err.message.contains(want), "{node}: {err}");
+    }
+}
