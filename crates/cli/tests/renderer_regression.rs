@@ -10,7 +10,8 @@
 //! after that fix, with the second-generation renderer, and now guards it.
 //!
 //! Each scene is rendered with the first generation's settings where a default changed since:
-//! 32-bit float shadow maps and a 10 % cascade blend band.
+//! 32-bit float shadow maps and a 10 % cascade blend band. The demo's inverted-hull outlines
+//! (a render feature added after both) are disabled for the comparison.
 
 mod common;
 
@@ -23,12 +24,30 @@ fn read_exr(path: &std::path::Path) -> (u32, u32, Vec<f32>) {
     (image.width(), image.height(), image.into_raw())
 }
 
+/// The scene file to render: the example itself, or for the demo a copy with its render
+/// features disabled (its relative paths made absolute, so the copy loads from `dir`).
+fn scene_file(name: &str, dir: &std::path::Path) -> std::path::PathBuf {
+    let path = repo().join(format!("examples/scenes/{name}.scene.toml"));
+    if name != "demo" {
+        return path;
+    }
+    let examples = repo().join("examples");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("\"../", &format!("\"{}/", examples.display()))
+        .replace("[[render_features]]", "[[render_features]]\nenabled = false");
+    assert!(text.contains("enabled = false"), "the demo has a render feature to disable");
+    let copy = dir.join("demo-without-features.scene.toml");
+    std::fs::write(&copy, text).unwrap();
+    copy
+}
+
 fn check_scene(name: &str) {
     let dir = temp_dir("regression", name);
     let out = dir.join(format!("{name}.exr"));
     let output = penumbra()
         .arg("render")
-        .arg(repo().join(format!("examples/scenes/{name}.scene.toml")))
+        .arg(scene_file(name, &dir))
         // The first generation's shadow maps were 32-bit float; 16 bits (the default now) are
         // checked by the shadow tests instead.
         .args(["--shadow-depth", "depth32float"])
