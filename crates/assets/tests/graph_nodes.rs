@@ -2686,3 +2686,82 @@ fn gather_texture_2d_returns_the_four_reds_counter_clockwise() {
         }
     }
 }
+
+/// Sampler State's Anisotropic Filtering on a quad tilted 80 degrees about X under an
+/// orthographic camera (32 x 32): a 4 x 64 image of alternating black and white columns is
+/// magnified across (u: 1/8 texel per pixel) and minified ~11x along v. Trilinear filtering
+/// takes its LOD from the longer axis (λ ≈ 3.5, mips 1 texel wide: flat 0.5 grey); x16
+/// anisotropic filtering takes it from the shorter one (λ < 0: mip 0), so the columns stay:
+/// the row through the quad's middle keeps its contrast only with anisotropy.
+#[test]
+fn anisotropic_sampler_keeps_stripes_that_trilinear_blurs() {
+    let ctx = gpu();
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("anisotropy");
+    std::fs::create_dir_all(&dir).unwrap();
+    let img = image::RgbaImage::from_fn(4, 64, |x, _| {
+        let c = if x % 2 == 0 { 0 } else { 255 };
+        image::Rgba([c, c, c, 255])
+    });
+    img.save(dir.join("stripes.png")).unwrap();
+    let mut contrast = Vec::new();
+    for aniso in ["None", "x16"] {
+        let graph = json!({
+            "format": 1, "kind": "unlit", "name": "anisotropy",
+            "properties": [{"name": "Stripes", "reference": "_Stripes", "type": "texture2d", "default": "stripes.png", "srgb": false}],
+            "nodes": [
+                {"id": "tex", "type": "Property", "property": "_Stripes"},
+                {"id": "sampler", "type": "SamplerState", "filter": "Trilinear", "wrap": "Repeat", "anisotropic_filtering": aniso},
+                {"id": "s", "type": "SampleTexture2D"}
+            ],
+            "edges": [
+                {"from": "tex.Out", "to": "s.Texture"},
+                {"from": "sampler.Out", "to": "s.Sampler"}
+            ],
+            "outputs": {"Color": "s.RGBA"}
+        });
+        let name = format!("aniso_{aniso}.graph.json");
+        std::fs::write(dir.join(&name), graph.to_string()).unwrap();
+        let text = format!(
+            r#"
+[camera]
+projection = "orthographic"
+size = 0.5
+position = [0.0, 0.0, 3.0]
+target = [0.0, 0.0, 0.0]
+
+[settings]
+clear_color = [0.0, 0.0, 1.0, 1.0]
+tonemapping = "none"
+msaa = 1
+width = 32
+height = 32
+
+[materials.m]
+graph = "{name}"
+
+[[objects]]
+name = "quad"
+mesh = "quad"
+rotation = [80.0, 0.0, 0.0]
+material = "m"
+"#
+        );
+        let rgba = render_scene_text(&ctx, &dir, &text);
+        let row: Vec<f32> = (2..30).map(|x| pixel(&rgba, 32, x, 16)[0]).collect();
+        // The row lies on the quad (blue clear colour elsewhere).
+        assert!(
+            (2..30).all(|x| pixel(&rgba, 32, x, 16)[2] == pixel(&rgba, 32, x, 16)[0]),
+            "row 16 is not on the quad: {row:?}"
+        );
+        let (lo, hi) = row
+            .iter()
+            .fold((f32::MAX, f32::MIN), |(lo, hi), v| (lo.min(*v), hi.max(*v)));
+        contrast.push(hi - lo);
+    }
+    assert!(
+        contrast[0] < 0.1 && contrast[1] > 0.6,
+        "row contrast trilinear {}, anisotropic x16 {}",
+        contrast[0],
+        contrast[1]
+    );
+}

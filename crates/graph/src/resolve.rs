@@ -1522,10 +1522,10 @@ pub fn resolve(doc: GraphDocument, loader: &mut Loader<'_>) -> (ResolvedGraph, V
     for (filter, wrap) in states {
         let reference = format!("SamplerState_{filter}_{wrap}");
         let kind = PropertyKind::Sampler {
-            filter: if filter == "Point" {
-                SamplerFilter::Point
-            } else {
-                SamplerFilter::Linear
+            filter: match filter.strip_prefix("Anisotropic") {
+                Some(n) => SamplerFilter::Anisotropic(n.parse().unwrap_or(1)),
+                None if filter == "Point" => SamplerFilter::Point,
+                None => SamplerFilter::Linear,
             },
             wrap: match wrap.as_str() {
                 "Clamp" => SamplerWrap::Clamp,

@@ -38,6 +38,13 @@ pub fn setting_variants(name: &str) -> Vec<Map<String, J>> {
         }
         out = next;
     }
+    // The one refused combination of choices (tested in tests/errors.rs): anisotropy needs a
+    // linear filter.
+    out.retain(|m| {
+        !(name == "SamplerState"
+            && m.get("filter").and_then(J::as_str) == Some("Point")
+            && m.get("anisotropic_filtering").and_then(J::as_str) != Some("None"))
+    });
     out.extend(extra_settings(name));
     out
 }

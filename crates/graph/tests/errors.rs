@@ -586,6 +586,14 @@ fn bad_texture_node_settings_name_the_node_and_the_choices() {
             r#"{"id": "n", "type": "CalculateLevelOfDetailTexture2D", "clamp": "yes"}"#,
             "`clamp` must be true or false",
         ),
+        (
+            r#"{"id": "n", "type": "SamplerState", "filter": "Point", "anisotropic_filtering": "x8"}"#,
+            "needs linear filtering",
+        ),
+        (
+            r#"{"id": "n", "type": "SamplerState", "anisotropic_filtering": "x32"}"#,
+            "`anisotropic_filtering` is `x32`",
+        ),
     ] {
         let e = errors(&graph(node, "", ""));
         let err = one(&e, ErrorKind::Invalid);

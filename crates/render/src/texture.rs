@@ -88,7 +88,7 @@ impl TextureCache {
         view
     }
 
-    /// A sampler with this filter and wrap (anisotropy off; trilinear when linear).
+    /// A sampler with this filter and wrap (trilinear when linear; anisotropic when asked).
     pub fn sampler(
         &mut self,
         device: &wgpu::Device,
@@ -103,13 +103,21 @@ impl TextureCache {
                     SamplerWrap::Clamp => wgpu::AddressMode::ClampToEdge,
                     SamplerWrap::Mirror => wgpu::AddressMode::MirrorRepeat,
                 };
-                let (mag, mip) = match filter {
-                    SamplerFilter::Point => {
-                        (wgpu::FilterMode::Nearest, wgpu::MipmapFilterMode::Nearest)
-                    }
+                let (mag, mip, anisotropy) = match filter {
+                    SamplerFilter::Point => (
+                        wgpu::FilterMode::Nearest,
+                        wgpu::MipmapFilterMode::Nearest,
+                        1,
+                    ),
                     SamplerFilter::Linear => {
-                        (wgpu::FilterMode::Linear, wgpu::MipmapFilterMode::Linear)
+                        (wgpu::FilterMode::Linear, wgpu::MipmapFilterMode::Linear, 1)
                     }
+                    // wgpu accepts 1..=16 and only with every filter linear.
+                    SamplerFilter::Anisotropic(n) => (
+                        wgpu::FilterMode::Linear,
+                        wgpu::MipmapFilterMode::Linear,
+                        n.clamp(1, 16),
+                    ),
                 };
                 device.create_sampler(&wgpu::SamplerDescriptor {
                     label: Some("material sampler"),
@@ -119,6 +127,7 @@ impl TextureCache {
                     mag_filter: mag,
                     min_filter: mag,
                     mipmap_filter: mip,
+                    anisotropy_clamp: anisotropy,
                     ..Default::default()
                 })
             })

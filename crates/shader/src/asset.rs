@@ -194,6 +194,9 @@ pub enum SamplerFilter {
     Point,
     /// Bilinear with linear mip blending (trilinear).
     Linear,
+    /// Trilinear with anisotropic filtering of up to this many taps (2, 4, 8 or 16: wgpu's
+    /// `anisotropy_clamp`, which needs linear filters): Unity's Anisotropic Filtering.
+    Anisotropic(u16),
 }
 
 /// Sampler address mode.

@@ -164,6 +164,8 @@ const MIP_SAMPLING_MODES: &[&str] = &["Standard", "LOD", "Gradient", "Bias"];
 const NORMAL_SPACES: &[&str] = &["tangent", "object"];
 const FILTERS: &[&str] = &["Point", "Linear", "Trilinear"];
 const WRAPS: &[&str] = &["Repeat", "Clamp", "Mirror"];
+/// Sampler State's Anisotropic Filtering (Unity's options).
+const ANISOTROPY: &[&str] = &["None", "x2", "x4", "x8", "x16"];
 const RECIPROCAL_METHODS: &[&str] = &["default", "fast"];
 const EXP_BASES: &[&str] = &["BaseE", "Base2"];
 const LOG_BASES: &[&str] = &["BaseE", "Base2", "Base10"];
@@ -204,6 +206,7 @@ pub(super) static CHOICES: &[(&str, &str, &[&str])] = &[
     ("SampleTexture2DLOD", "space", NORMAL_SPACES),
     ("SamplerState", "filter", FILTERS),
     ("SamplerState", "wrap", WRAPS),
+    ("SamplerState", "anisotropic_filtering", ANISOTROPY),
     ("Reciprocal", "method", RECIPROCAL_METHODS),
     ("Exponential", "base", EXP_BASES),
     ("Log", "base", LOG_BASES),
@@ -1193,25 +1196,36 @@ static LIBRARY: &[NodeDef] = &[
         )
         .fragment_only("uses screen-space derivatives (dpdx, dpdy), as Unity's node"))
     }),
-    node!("SamplerState", Input, ["filter", "wrap"], |s| {
-        let filter = s.choice("filter", FILTERS, "Linear")?;
-        let filter = if filter == "Trilinear" {
-            "Linear"
-        } else {
-            filter
-        };
-        let wrap = s.choice("wrap", WRAPS, "Repeat")?;
-        let mut spec = NodeSpec::new(
-            vec![],
-            vec![out("Out", ValueType::Sampler)],
-            Code::Handle {
-                expr: format!("SamplerState_{filter}_{wrap}"),
-                sampler: None,
-            },
-        );
-        spec.sampler_state = Some((filter.to_string(), wrap.to_string()));
-        Ok(spec)
-    }),
+    node!(
+        "SamplerState",
+        Input,
+        ["filter", "wrap", "anisotropic_filtering"],
+        |s| {
+            let filter = s.choice("filter", FILTERS, "Linear")?;
+            let anisotropy = s.choice("anisotropic_filtering", ANISOTROPY, "None")?;
+            if anisotropy != "None" && filter == "Point" {
+                return Err(format!(
+                "setting `anisotropic_filtering` is `{anisotropy}` with the Point filter; anisotropic filtering needs linear filtering (wgpu's rule): set `filter` to `Linear` or `Trilinear`, or `anisotropic_filtering` to `None`"
+            ));
+            }
+            let filter = match (filter, anisotropy.strip_prefix('x')) {
+                (_, Some(n)) => format!("Anisotropic{n}"),
+                ("Trilinear", None) => "Linear".to_string(),
+                (f, None) => f.to_string(),
+            };
+            let wrap = s.choice("wrap", WRAPS, "Repeat")?;
+            let mut spec = NodeSpec::new(
+                vec![],
+                vec![out("Out", ValueType::Sampler)],
+                Code::Handle {
+                    expr: format!("SamplerState_{filter}_{wrap}"),
+                    sampler: None,
+                },
+            );
+            spec.sampler_state = Some((filter, wrap.to_string()));
+            Ok(spec)
+        }
+    ),
     // ---- Math
     node!("Add", Math, [], |_| Ok(binary(
         ("A", 0.0),
