@@ -35,8 +35,14 @@ fn scene_file(name: &str, dir: &std::path::Path) -> std::path::PathBuf {
     let text = std::fs::read_to_string(&path)
         .unwrap()
         .replace("\"../", &format!("\"{}/", examples.display()))
-        .replace("[[render_features]]", "[[render_features]]\nenabled = false");
-    assert!(text.contains("enabled = false"), "the demo has a render feature to disable");
+        .replace(
+            "[[render_features]]",
+            "[[render_features]]\nenabled = false",
+        );
+    assert!(
+        text.contains("enabled = false"),
+        "the demo has a render feature to disable"
+    );
     let copy = dir.join("demo-without-features.scene.toml");
     std::fs::write(&copy, text).unwrap();
     copy
