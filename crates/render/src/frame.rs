@@ -235,19 +235,12 @@ impl SceneResources {
                 && !draw.queue.is_transparent()
                 && on_layer(d, settings.opaque_layer_mask)
         }));
-        // Opaque draws front to back, so each pixel is shaded about once; equal distances keep
-        // draws that can share an instanced draw together.
-        let distance = |d: &Draw| (d.center.distance(eye) - d.radius).max(0.0);
         forward.sort_unstable_by(|&a, &b| {
-            let (da, db) = (&draws[a as usize], &draws[b as usize]);
-            da.queue
-                .cmp(&db.queue)
-                .then(distance(da).total_cmp(&distance(db)))
-                .then((da.forward, da.material, da.mesh).cmp(&(db.forward, db.material, db.mesh)))
-                .then(a.cmp(&b))
+            front_to_back(draws, eye, a, b, |d| {
+                let draw = &draws[d as usize];
+                (draw.forward, draw.material, draw.mesh)
+            })
         });
-        // Transparent draws blend over what is behind them: farthest centre first (Unity's
-        // back-to-front criterion), within ascending queues.
         let transparent = &mut self.transparent_list.draws;
         transparent.clear();
         transparent.extend((0..draws.len() as u32).filter(|&d| {
@@ -256,17 +249,7 @@ impl SceneResources {
                 && draw.queue.is_transparent()
                 && on_layer(d, settings.transparent_layer_mask)
         }));
-        transparent.sort_unstable_by(|&a, &b| {
-            let (da, db) = (&draws[a as usize], &draws[b as usize]);
-            da.queue
-                .cmp(&db.queue)
-                .then(
-                    db.center
-                        .distance_squared(eye)
-                        .total_cmp(&da.center.distance_squared(eye)),
-                )
-                .then(a.cmp(&b))
-        });
+        transparent.sort_unstable_by(|&a, &b| back_to_front(draws, eye, a, b));
         // Front-to-back order matters little for depth-only casters: group them to instance.
         for (i, list) in self.cascade_lists.iter_mut().enumerate() {
             list.draws.clear();
@@ -294,26 +277,13 @@ impl SceneResources {
             let pipelines = &feature.pipelines;
             match feature.queue {
                 penumbra_scene::QueueFilter::Opaque => list.sort_unstable_by(|&a, &b| {
-                    let (da, db) = (&draws[a as usize], &draws[b as usize]);
-                    da.queue
-                        .cmp(&db.queue)
-                        .then(distance(da).total_cmp(&distance(db)))
-                        .then(
-                            (pipelines[a as usize], da.mesh).cmp(&(pipelines[b as usize], db.mesh)),
-                        )
-                        .then(a.cmp(&b))
+                    front_to_back(draws, eye, a, b, |d| {
+                        (pipelines[d as usize], draws[d as usize].mesh)
+                    })
                 }),
-                penumbra_scene::QueueFilter::Transparent => list.sort_unstable_by(|&a, &b| {
-                    let (da, db) = (&draws[a as usize], &draws[b as usize]);
-                    da.queue
-                        .cmp(&db.queue)
-                        .then(
-                            db.center
-                                .distance_squared(eye)
-                                .total_cmp(&da.center.distance_squared(eye)),
-                        )
-                        .then(a.cmp(&b))
-                }),
+                penumbra_scene::QueueFilter::Transparent => {
+                    list.sort_unstable_by(|&a, &b| back_to_front(draws, eye, a, b))
+                }
             }
         }
 
@@ -363,6 +333,39 @@ impl SceneResources {
             place(&mut feature.list, &feature_key);
         }
     }
+}
+
+/// The opaque order: ascending queue, then the nearest bounding sphere first (so each pixel is
+/// shaded about once), then by `batch` (equal distances keep draws that can share an instanced
+/// draw together), then by index.
+fn front_to_back<K: Ord>(
+    draws: &[Draw],
+    eye: Vec3,
+    a: u32,
+    b: u32,
+    batch: impl Fn(u32) -> K,
+) -> std::cmp::Ordering {
+    let (da, db) = (&draws[a as usize], &draws[b as usize]);
+    let distance = |d: &Draw| (d.center.distance(eye) - d.radius).max(0.0);
+    da.queue
+        .cmp(&db.queue)
+        .then(distance(da).total_cmp(&distance(db)))
+        .then_with(|| batch(a).cmp(&batch(b)))
+        .then(a.cmp(&b))
+}
+
+/// The transparent order: ascending queue, then the farthest centre first (Unity's
+/// back-to-front criterion: what blends over a pixel is drawn after what is behind it).
+fn back_to_front(draws: &[Draw], eye: Vec3, a: u32, b: u32) -> std::cmp::Ordering {
+    let (da, db) = (&draws[a as usize], &draws[b as usize]);
+    da.queue
+        .cmp(&db.queue)
+        .then(
+            db.center
+                .distance_squared(eye)
+                .total_cmp(&da.center.distance_squared(eye)),
+        )
+        .then(a.cmp(&b))
 }
 
 /// `FrameUniforms::camera_params`: (near, far, orthographic flag, z-buffer sign). The sign is
