@@ -113,9 +113,9 @@ struct Attributes {
 }
 
 // The renderer's second vertex stream, buffer slot 1: vertex colour, UV1-UV3 and the smoothed
-// normal. Every mesh
-// has it (white and copies of UV0 where the model has none), so a shader may take it as a
-// second vertex-stage parameter whatever it draws; shaders that do not read it leave it out.
+// normal. Every mesh has it (white and copies of UV0 where the model has none), so a shader may
+// take it as a second vertex-stage parameter whatever it draws; shaders that do not read it
+// leave it out.
 struct ExtraAttributes {
     // glTF COLOR_0, linear RGBA; white where the mesh has no colours.
     @location(4) color: vec4<f32>,

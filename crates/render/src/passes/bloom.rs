@@ -28,16 +28,12 @@ struct Params {
     return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
 }
 
-// The target pixel's centre as a uv over the whole target.
-fn target_uv(p: vec4<f32>, size: vec2<f32>) -> vec2<f32> {
-    return p.xy / size;
-}
-
 override target_width: f32 = 1.0;
 override target_height: f32 = 1.0;
 
+// The target pixel's centre as a uv over the whole target.
 fn uv_of(p: vec4<f32>) -> vec2<f32> {
-    return target_uv(p, vec2<f32>(target_width, target_height));
+    return p.xy / vec2<f32>(target_width, target_height);
 }
 
 fn tap(uv: vec2<f32>) -> vec3<f32> {
