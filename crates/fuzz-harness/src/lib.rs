@@ -200,7 +200,10 @@ pub fn gltf(data: &[u8]) {
         let images = material
             .base_color_texture
             .iter()
-            .chain(material.normal_texture.as_ref().map(|(image, _)| image));
+            .chain(material.normal_texture.as_ref().map(|(image, _)| image))
+            .chain(&material.metallic_roughness_texture)
+            .chain(material.occlusion_texture.as_ref().map(|(image, _)| image))
+            .chain(&material.emissive_texture);
         for image in images {
             let expected = image.width as usize * image.height as usize * 4;
             assert_eq!(

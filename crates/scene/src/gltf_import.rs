@@ -35,6 +35,18 @@ pub struct GltfMaterial {
     pub base_color_texture: Option<ImageData>,
     /// Normal texture (linear) and its scale.
     pub normal_texture: Option<(ImageData, f32)>,
+    /// Metalness factor 0..1 (glTF default 1).
+    pub metallic_factor: f32,
+    /// Perceptual roughness factor 0..1 (glTF default 1).
+    pub roughness_factor: f32,
+    /// Metallic-roughness texture (linear): roughness in G, metallic in B.
+    pub metallic_roughness_texture: Option<ImageData>,
+    /// Occlusion texture (linear, R) and its strength.
+    pub occlusion_texture: Option<(ImageData, f32)>,
+    /// Linear RGB emissive factor (glTF default black).
+    pub emissive_factor: Vec3,
+    /// Emissive texture (sRGB-encoded).
+    pub emissive_texture: Option<ImageData>,
 }
 
 /// One drawable primitive of a glTF file, with its node's world transform in `transform`.
@@ -764,6 +776,18 @@ fn read_material(material: &gltf::Material, images: &[gltf::image::Data]) -> Glt
         normal_texture: material
             .normal_texture()
             .and_then(|normal| image(normal.texture()).map(|data| (data, normal.scale()))),
+        metallic_factor: pbr.metallic_factor(),
+        roughness_factor: pbr.roughness_factor(),
+        metallic_roughness_texture: pbr
+            .metallic_roughness_texture()
+            .and_then(|info| image(info.texture())),
+        occlusion_texture: material.occlusion_texture().and_then(|occlusion| {
+            image(occlusion.texture()).map(|data| (data, occlusion.strength()))
+        }),
+        emissive_factor: Vec3::from(material.emissive_factor()),
+        emissive_texture: material
+            .emissive_texture()
+            .and_then(|info| image(info.texture())),
     }
 }
 

@@ -440,16 +440,58 @@ impl ShaderFiles for std::collections::HashMap<PathBuf, String> {
     }
 }
 
-/// The built-in `lit` shader: `examples/shaders/my_lit`, embedded so it works without the files.
-const BUILTIN_LIT_TOML: &str = include_str!("../../../examples/shaders/my_lit/my_lit.shader.toml");
-/// ForwardLit source of the built-in `lit` shader.
-const BUILTIN_LIT_FORWARD: &str =
-    include_str!("../../../examples/shaders/my_lit/my_lit_forward.wgsl");
-/// ShadowCaster source of the built-in `lit` shader.
-const BUILTIN_LIT_SHADOW_CASTER: &str =
-    include_str!("../../../examples/shaders/my_lit/my_lit_shadow_caster.wgsl");
-/// Where the built-in `lit` shader's files live in the repository; errors name these paths.
-const BUILTIN_LIT_DIR: &str = "examples/shaders/my_lit";
+/// A shader embedded in the program, so it works without the example files.
+struct BuiltinShader {
+    /// The name scenes use (`shader = "lit"`).
+    name: &'static str,
+    /// Where its files live in the repository; errors name these paths.
+    dir: &'static str,
+    /// The `.shader.toml` file name and text.
+    toml: (&'static str, &'static str),
+    /// (file name, text) of every WGSL file its passes name.
+    sources: &'static [(&'static str, &'static str)],
+}
+
+/// The built-in shaders: `lit` (examples/shaders/my_lit, Blinn-Phong) and `pbr`
+/// (examples/shaders/pbr, URP's Lit in the metallic workflow).
+const BUILTIN_SHADERS: &[BuiltinShader] = &[
+    BuiltinShader {
+        name: "lit",
+        dir: "examples/shaders/my_lit",
+        toml: (
+            "my_lit.shader.toml",
+            include_str!("../../../examples/shaders/my_lit/my_lit.shader.toml"),
+        ),
+        sources: &[
+            (
+                "my_lit_forward.wgsl",
+                include_str!("../../../examples/shaders/my_lit/my_lit_forward.wgsl"),
+            ),
+            (
+                "my_lit_shadow_caster.wgsl",
+                include_str!("../../../examples/shaders/my_lit/my_lit_shadow_caster.wgsl"),
+            ),
+        ],
+    },
+    BuiltinShader {
+        name: "pbr",
+        dir: "examples/shaders/pbr",
+        toml: (
+            "pbr.shader.toml",
+            include_str!("../../../examples/shaders/pbr/pbr.shader.toml"),
+        ),
+        sources: &[
+            (
+                "pbr_forward.wgsl",
+                include_str!("../../../examples/shaders/pbr/pbr_forward.wgsl"),
+            ),
+            (
+                "pbr_shadow_caster.wgsl",
+                include_str!("../../../examples/shaders/pbr/pbr_shadow_caster.wgsl"),
+            ),
+        ],
+    },
+];
 
 impl ShaderAsset {
     /// Reads a `.shader.toml` and the WGSL files it names (relative to it).
@@ -494,51 +536,50 @@ impl ShaderAsset {
         Ok(asset)
     }
 
-    /// A built-in shader by name (`lit` is `examples/shaders/my_lit`).
+    /// A built-in shader by name (`lit` is `examples/shaders/my_lit`, `pbr` is
+    /// `examples/shaders/pbr`).
     ///
     /// Built-in shaders are embedded in the library, so they need no files at run time; their
     /// `source` is `None`, but each pass's `source_path` names the repository file it was
     /// embedded from, so error messages point at something a user can open.
     pub fn builtin(name: &str) -> Result<ShaderAsset, ShaderError> {
-        match name {
-            "lit" => {
-                let dir = PathBuf::from(BUILTIN_LIT_DIR);
-                let toml_path = dir.join("my_lit.shader.toml");
-                crate::parse::parse_shader(
-                    BUILTIN_LIT_TOML,
-                    &toml_path,
-                    &dir,
-                    &mut |wgsl: &Path| match wgsl.file_name().and_then(|f| f.to_str()) {
-                        Some("my_lit_forward.wgsl") => Ok(BUILTIN_LIT_FORWARD.to_string()),
-                        Some("my_lit_shadow_caster.wgsl") => {
-                            Ok(BUILTIN_LIT_SHADOW_CASTER.to_string())
-                        }
-                        _ => Err(ShaderError::Io {
-                            path: wgsl.to_path_buf(),
-                            source: std::io::Error::new(
-                                std::io::ErrorKind::NotFound,
-                                "not embedded in the built-in `lit` shader",
-                            ),
-                        }),
-                    },
-                    &|image: &Path| image.is_file(),
-                )
-            }
-            other => Err(ShaderError::Invalid {
-                path: PathBuf::from(format!("builtin:{other}")),
+        let Some(builtin) = BUILTIN_SHADERS.iter().find(|b| b.name == name) else {
+            return Err(ShaderError::Invalid {
+                path: PathBuf::from(format!("builtin:{name}")),
                 location: None,
                 message: format!(
-                    "there is no built-in shader `{other}`; the built-in shaders are: {}. \
+                    "there is no built-in shader `{name}`; the built-in shaders are: {}. \
                      Use one of these names, or the path of a `.shader.toml` file.",
                     ShaderAsset::builtin_names().join(", ")
                 ),
-            }),
-        }
+            });
+        };
+        let dir = PathBuf::from(builtin.dir);
+        let toml_path = dir.join(builtin.toml.0);
+        crate::parse::parse_shader(
+            builtin.toml.1,
+            &toml_path,
+            &dir,
+            &mut |wgsl: &Path| {
+                let file = wgsl.file_name().and_then(|f| f.to_str());
+                match builtin.sources.iter().find(|(n, _)| Some(*n) == file) {
+                    Some((_, text)) => Ok(text.to_string()),
+                    None => Err(ShaderError::Io {
+                        path: wgsl.to_path_buf(),
+                        source: std::io::Error::new(
+                            std::io::ErrorKind::NotFound,
+                            format!("not embedded in the built-in `{name}` shader"),
+                        ),
+                    }),
+                }
+            },
+            &|image: &Path| image.is_file(),
+        )
     }
 
     /// Names `builtin` accepts.
     pub fn builtin_names() -> &'static [&'static str] {
-        &["lit"]
+        &["lit", "pbr"]
     }
 
     /// The first pass with this light mode.
@@ -555,6 +596,30 @@ impl ShaderAsset {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_builtin_matches_its_example_files() {
+        for builtin in BUILTIN_SHADERS {
+            let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../..")
+                .join(builtin.dir);
+            let loaded = ShaderAsset::load(&dir.join(builtin.toml.0)).unwrap();
+            let embedded = ShaderAsset::builtin(builtin.name).unwrap();
+            assert_eq!(loaded.properties, embedded.properties, "{}", builtin.name);
+            assert_eq!(
+                loaded.passes.len(),
+                embedded.passes.len(),
+                "{}",
+                builtin.name
+            );
+            for (a, b) in loaded.passes.iter().zip(&embedded.passes) {
+                assert_eq!(
+                    (&a.source, &a.state, &a.keywords),
+                    (&b.source, &b.state, &b.keywords)
+                );
+            }
+        }
+    }
 
     #[test]
     fn builtin_lit_matches_the_example_files() {

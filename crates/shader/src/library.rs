@@ -8,6 +8,7 @@
 //! | `penumbra::shadows` | main-light cascades, shadow sampling and filtering, caster bias |
 //! | `penumbra::lights` | additional lights' buffers, URP's distance and angle attenuation, the cluster lookup |
 //! | `penumbra::lighting` | `InputData`, `SurfaceData`, `Light`, Lambert, Blinn-Phong, ambient |
+//! | `penumbra::pbr` | URP's physically based Lit: `BrdfData`, GGX specular, environment BRDF, `fragment_pbr` |
 
 /// (file name, source) of every library module, in dependency order: a module only imports
 /// modules listed before it (naga_oil requires imports to be registered first).
@@ -17,6 +18,7 @@ pub const MODULES: &[(&str, &str)] = &[
     ("shadows.wgsl", include_str!("../wgsl/shadows.wgsl")),
     ("lights.wgsl", include_str!("../wgsl/lights.wgsl")),
     ("lighting.wgsl", include_str!("../wgsl/lighting.wgsl")),
+    ("pbr.wgsl", include_str!("../wgsl/pbr.wgsl")),
 ];
 
 /// (file name, source) of the tonemapping post pass: a whole shader, not an importable module.

@@ -430,12 +430,13 @@ impl Builder<'_> {
     }
 
     /// A material of the built-in `lit` shader, added to the scene's materials.
-    fn lit_material(
+    fn builtin_material(
         &mut self,
+        shader_name: &str,
         name: &str,
         values: &[(&str, MaterialValue)],
     ) -> Result<usize, ShaderError> {
-        let shader = self.shader(&ShaderRef::Builtin("lit".into()))?;
+        let shader = self.shader(&ShaderRef::Builtin(shader_name.into()))?;
         let mut material = Material::new(name, self.prepared.shaders[shader].asset.clone());
         for (reference, value) in values {
             material
@@ -457,27 +458,54 @@ impl Builder<'_> {
             .position(|m| m.material.name == DEFAULT_MATERIAL)
         {
             Some(i) => Ok(i),
-            None => self.lit_material(DEFAULT_MATERIAL, &[]),
+            None => self.builtin_material("lit", DEFAULT_MATERIAL, &[]),
         }
     }
 
-    /// A `lit` material from a glTF primitive's material (base colour factor and texture).
+    /// A `pbr` material from a glTF primitive's metallic-roughness material: base colour,
+    /// metallic and roughness (smoothness = 1 - roughness), their texture, the normal map,
+    /// occlusion and emission, each onto the `pbr` property of the same meaning.
     fn gltf_material(
         &mut self,
         primitive: &str,
         gltf: &penumbra_scene::GltfMaterial,
     ) -> Result<usize, ShaderError> {
-        let mut values = vec![(
-            "_ColorTint",
-            MaterialValue::Vector(gltf.base_color_factor.to_array()),
-        )];
-        if let Some(image) = &gltf.base_color_texture {
-            values.push((
-                "_ColorMap",
-                MaterialValue::Texture(TextureSource::Image(Arc::new(image.clone()))),
-            ));
+        let image = |data: &penumbra_scene::ImageData| {
+            MaterialValue::Texture(TextureSource::Image(Arc::new(data.clone())))
+        };
+        let mut values = vec![
+            (
+                "_BaseColor",
+                MaterialValue::Vector(gltf.base_color_factor.to_array()),
+            ),
+            ("_Metallic", MaterialValue::Float(gltf.metallic_factor)),
+            (
+                "_Smoothness",
+                MaterialValue::Float(1.0 - gltf.roughness_factor),
+            ),
+            (
+                "_EmissionColor",
+                MaterialValue::Vector(gltf.emissive_factor.extend(1.0).to_array()),
+            ),
+        ];
+        if let Some(data) = &gltf.base_color_texture {
+            values.push(("_BaseMap", image(data)));
         }
-        self.lit_material(&format!("{primitive} (glTF)"), &values)
+        if let Some(data) = &gltf.metallic_roughness_texture {
+            values.push(("_MetallicRoughnessMap", image(data)));
+        }
+        if let Some((data, scale)) = &gltf.normal_texture {
+            values.push(("_BumpMap", image(data)));
+            values.push(("_BumpScale", MaterialValue::Float(*scale)));
+        }
+        if let Some((data, strength)) = &gltf.occlusion_texture {
+            values.push(("_OcclusionMap", image(data)));
+            values.push(("_OcclusionStrength", MaterialValue::Float(*strength)));
+        }
+        if let Some(data) = &gltf.emissive_texture {
+            values.push(("_EmissionMap", image(data)));
+        }
+        self.builtin_material("pbr", &format!("{primitive} (glTF)"), &values)
     }
 }
 
@@ -522,5 +550,80 @@ mod texture_budget_tests {
         );
         assert!(e.contains("over the limit of 2 MiB"), "{e}");
         assert_eq!(MAX_SCENE_TEXTURE_BYTES, 1 << 30);
+    }
+}
+
+#[cfg(test)]
+mod gltf_material_tests {
+    use super::*;
+    use glam::{Vec3, Vec4};
+
+    fn image(value: u8) -> ImageData {
+        ImageData {
+            width: 1,
+            height: 1,
+            rgba8: vec![value; 4],
+        }
+    }
+
+    #[test]
+    fn gltf_metallic_roughness_maps_onto_the_pbr_shader() {
+        let mut prepared = PreparedScene {
+            scene: Scene::default(),
+            shaders: Vec::new(),
+            materials: Vec::new(),
+            meshes: Vec::new(),
+            images: BTreeMap::new(),
+            draws: Vec::new(),
+            pipeline_keywords: BTreeSet::new(),
+            lights: Vec::new(),
+        };
+        let mut builder = Builder {
+            source: &mut StandardShaders,
+            shader_index: HashMap::new(),
+            prepared: &mut prepared,
+        };
+        let gltf = penumbra_scene::GltfMaterial {
+            base_color_factor: Vec4::new(0.5, 0.25, 1.0, 0.8),
+            base_color_texture: Some(image(10)),
+            normal_texture: Some((image(20), 0.7)),
+            metallic_factor: 0.9,
+            roughness_factor: 0.3,
+            metallic_roughness_texture: Some(image(30)),
+            occlusion_texture: Some((image(40), 0.6)),
+            emissive_factor: Vec3::new(0.1, 0.2, 0.3),
+            emissive_texture: Some(image(50)),
+        };
+        let index = builder.gltf_material("Mesh/0", &gltf).unwrap();
+        let material = &prepared.materials[index].material;
+        assert_eq!(material.shader.name, "PBR");
+        assert_eq!(material.name, "Mesh/0 (glTF)");
+        let float = |r: &str| match material.value(r) {
+            Some(MaterialValue::Float(v)) => v,
+            other => panic!("{r}: {other:?}"),
+        };
+        let vector = |r: &str| match material.value(r) {
+            Some(MaterialValue::Vector(v)) => v,
+            other => panic!("{r}: {other:?}"),
+        };
+        let texture = |r: &str| match material.value(r) {
+            Some(MaterialValue::Texture(TextureSource::Image(data))) => data.rgba8[0],
+            other => panic!("{r}: {other:?}"),
+        };
+        assert_eq!(vector("_BaseColor"), [0.5, 0.25, 1.0, 0.8]);
+        assert_eq!(float("_Metallic"), 0.9);
+        assert!((float("_Smoothness") - 0.7).abs() < 1e-6);
+        assert_eq!(vector("_EmissionColor"), [0.1, 0.2, 0.3, 1.0]);
+        assert_eq!(float("_BumpScale"), 0.7);
+        assert_eq!(float("_OcclusionStrength"), 0.6);
+        for (reference, value) in [
+            ("_BaseMap", 10),
+            ("_BumpMap", 20),
+            ("_MetallicRoughnessMap", 30),
+            ("_OcclusionMap", 40),
+            ("_EmissionMap", 50),
+        ] {
+            assert_eq!(texture(reference), value, "{reference}");
+        }
     }
 }

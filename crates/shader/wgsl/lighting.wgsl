@@ -192,6 +192,30 @@ fn get_additional_light(index: u32, position_ws: vec3<f32>, position_cs: vec4<f3
     return get_additional_per_object_light(lights::light_cluster_light_index(cluster, index), position_ws);
 }
 
+/// Whether additional light `light_index` reaches position_ws. A cluster lists every light that
+/// reaches some of it; the loops skip the shading of one out of this pixel's range (its term is
+/// exactly 0 there: the smooth window is 0 at d² >= range²). Directional lights always reach.
+fn additional_light_reaches(light_index: u32, position_ws: vec3<f32>) -> bool {
+    let data = lights::additional_lights[light_index];
+    let to_light = data.position.xyz - position_ws * data.position.w;
+    return dot(to_light, to_light) * data.attenuation.x < 1.0;
+}
+
+/// The pipeline's debug views, applied to a lit colour last: with DEBUG_VIEW_CASCADES it is
+/// multiplied by cascade_debug_color; with DEBUG_VIEW_LIGHT_CLUSTERS it is replaced by
+/// light_cluster_debug_color of the pixel's cluster light count. Else unchanged.
+fn apply_debug_views(color_in: vec3<f32>, position_ws: vec3<f32>) -> vec3<f32> {
+    var color = color_in;
+#ifdef DEBUG_VIEW_CASCADES
+    color *= cascade_debug_color(position_ws);
+#endif
+#ifdef DEBUG_VIEW_LIGHT_CLUSTERS
+    let debug_cluster = lights::light_cluster_index(position_ws, lights::light_cluster_screen_position(position_ws));
+    color = lights::light_cluster_debug_color(lights::light_cluster_light_count(debug_cluster));
+#endif
+    return color;
+}
+
 /// URP CalculateBlinnPhong: one light's diffuse and (with _SPECULAR_COLOR) specular term,
 ///   c = light.color * light.distance_attenuation * light.shadow_attenuation
 ///   lighting_lambert(c, L, N) * albedo + lighting_specular(c, L, N, V, vec4(specular, 1), smoothness)
@@ -221,9 +245,7 @@ fn calculate_blinn_phong(light: Light, input: InputData, surface: SurfaceData) -
 /// blending) lerps it to white by alpha, _ALPHAPREMULTIPLY_ON (premultiply blending, or
 /// Preserve Specular Lighting) multiplies it by alpha, so specular and emission keep full
 /// strength.
-/// With DEBUG_VIEW_CASCADES defined (the pipeline's cascade debug view) rgb is multiplied by
-/// cascade_debug_color; with DEBUG_VIEW_LIGHT_CLUSTERS it is replaced by
-/// light_cluster_debug_color of the pixel's cluster light count.
+/// The pipeline's debug views apply last (apply_debug_views).
 fn fragment_blinn_phong(input: InputData, surface_in: SurfaceData) -> vec4<f32> {
     var surface = surface_in;
 #ifdef _ALPHAMODULATE_ON
@@ -241,22 +263,11 @@ fn fragment_blinn_phong(input: InputData, surface_in: SurfaceData) -> vec4<f32> 
     let count = lights::light_cluster_light_count(cluster);
     for (var i = 0u; i < count; i++) {
         let index = lights::light_cluster_light_index(cluster, i);
-        // A cluster lists every light that reaches some of it; skip the shading of one out of
-        // this pixel's range (exactly 0 there: the smooth window is 0 at d² >= range²).
-        let data = lights::additional_lights[index];
-        let to_light = data.position.xyz - input.position_ws * data.position.w;
-        if (dot(to_light, to_light) * data.attenuation.x < 1.0) {
+        if (additional_light_reaches(index, input.position_ws)) {
             let additional = get_additional_per_object_light(index, input.position_ws);
             color += calculate_blinn_phong(additional, input, surface);
         }
     }
 #endif
-#ifdef DEBUG_VIEW_CASCADES
-    color *= cascade_debug_color(input.position_ws);
-#endif
-#ifdef DEBUG_VIEW_LIGHT_CLUSTERS
-    let debug_cluster = lights::light_cluster_index(input.position_ws, lights::light_cluster_screen_position(input.position_ws));
-    color = lights::light_cluster_debug_color(lights::light_cluster_light_count(debug_cluster));
-#endif
-    return vec4<f32>(color, surface.alpha);
+    return vec4<f32>(apply_debug_views(color, input.position_ws), surface.alpha);
 }
