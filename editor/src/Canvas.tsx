@@ -48,15 +48,23 @@ function OutputNodeView() {
   // Only what the master stack shows (its slots' sources): not re-rendered by every edit.
   const doc = useEditor(
     useShallow((s) =>
-      s.doc ? { kind: s.doc.kind, outputs: s.doc.outputs, normalSpace: s.doc.settings?.fragment_normal_space } : null,
+      s.doc ? { kind: s.doc.kind, outputs: s.doc.outputs, normalSpace: s.doc.settings?.fragment_normal_space, workflow: s.doc.settings?.workflow } : null,
     ),
   );
   if (!doc) return null;
   // As Unity's stack, only the normal block of the graph's Fragment Normal Space shows (one of
   // another space stays while it is connected, so its error has a place to point at).
   const normalBlock = { tangent: "NormalTS", object: "NormalOS", world: "NormalWS" }[String(doc.normalSpace ?? "tangent")] ?? "NormalTS";
+  // Likewise the workflow's blocks: Metallic in the metallic workflow, Specular in the others.
+  const workflowBlock = doc.workflow === "metallic" ? "Metallic" : "Specular";
   const slots = (check?.slots ?? []).filter(
-    (s) => !["NormalTS", "NormalOS", "NormalWS"].includes(s.name) || s.name === normalBlock || outputSource(doc, s.name) !== null,
+    (s) =>
+      outputSource(doc, s.name) !== null ||
+      (["NormalTS", "NormalOS", "NormalWS"].includes(s.name)
+        ? s.name === normalBlock
+        : ["Metallic", "Specular"].includes(s.name)
+          ? s.name === workflowBlock
+          : true),
   );
   const stages = ["vertex", "fragment"];
   return (

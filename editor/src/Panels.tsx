@@ -478,6 +478,9 @@ function GraphSettings() {
             </>
           ) : null}
           {doc.kind === "lit" ? (
+            <Row label="workflow"><Select value={s.workflow ?? "simple"} options={["simple", "metallic", "specular"]} onChange={(v) => set("workflow", v === "simple" ? undefined : v)} /></Row>
+          ) : null}
+          {doc.kind === "lit" ? (
             <Row label="fragment normal space"><Select value={s.fragment_normal_space ?? "tangent"} options={["tangent", "object", "world"]} onChange={(v) => set("fragment_normal_space", v === "tangent" ? undefined : v)} /></Row>
           ) : null}
           <Row label="depth write"><Select value={s.depth_write ?? "auto"} options={["auto", "on", "off"]} onChange={(v) => set("depth_write", v)} /></Row>

@@ -30,6 +30,8 @@ export interface GraphSettings {
   preserve_specular?: boolean;
   depth_write?: "auto" | "on" | "off";
   fragment_normal_space?: "tangent" | "object" | "world";
+  /** The Lit stack's lighting: Blinn-Phong (default) or URP's PBR Lit. */
+  workflow?: "simple" | "metallic" | "specular";
   depth_test?: "less_equal" | "less" | "equal" | "always" | "greater_equal" | "greater";
   [key: string]: Json | undefined;
 }

@@ -61,12 +61,14 @@ fn the_seed_graph_imports_with_a_report_and_passes_graph_check() {
         .output()
         .unwrap();
     let t = text(&run);
-    // Written, but the Lit stack is approximated (Blinn-Phong): exit code 3.
+    // Written, but the albedo texture needs attention (.tif): exit code 3. The Lit stack is
+    // URP's PBR Lit in the metallic workflow, as the Unity graph's.
     assert_eq!(run.status.code(), Some(3), "{t}");
     assert!(
-        t.contains("needs attention:") && t.contains("Blinn-Phong"),
+        t.contains("needs attention:") && t.contains("Jigsaw_Albedo.tif` is .tif"),
         "{t}"
     );
+    assert!(t.contains("URP's PBR Lit, metallic workflow"), "{t}");
     assert!(t.contains(&format!("wrote {}", out.display())), "{t}");
     assert!(dir.join("out/MainLighting.subgraph.json").is_file());
     let json: serde_json::Value =
@@ -229,11 +231,16 @@ fn the_imported_seed_renders_like_the_hand_made_cel_graph() {
         );
         image::open(&exr).unwrap().to_rgba32f().into_raw()
     };
-    let hand = render(
-        &repo().join("examples/graphs/cel/cel.graph.json"),
-        "_BaseMap",
-        "hand",
-    );
+    // The shipped cel graph lights with the simple (Blinn-Phong) stack; the Unity graph is URP's
+    // PBR Lit, so the comparison takes a copy of the shipped graph in the metallic workflow.
+    let hand_dir = dir.join("hand");
+    copy_tree(&repo().join("examples/graphs/cel"), &hand_dir);
+    let hand_graph = hand_dir.join("cel.graph.json");
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&hand_graph).unwrap()).unwrap();
+    doc["settings"]["workflow"] = serde_json::json!("metallic");
+    std::fs::write(&hand_graph, doc.to_string()).unwrap();
+    let hand = render(&hand_graph, "_BaseMap", "hand");
     let imported = render(&out, "_AlbedoTex", "imported");
     assert_eq!(hand.len(), imported.len());
     let (mut worst, mut at) = (0.0f32, 0);

@@ -13,7 +13,7 @@ use std::sync::Arc;
 
 use crate::custom::CustomFunction;
 use crate::error::{ErrorKind, GraphError};
-use crate::master::Stage;
+use crate::master::{Stage, Workflow};
 use crate::nodes::{substitute, Binding, Code, Field, SubCall};
 use crate::preview::{uniform_expr, unique_reference, FoundConstant};
 use crate::resolve::{ResolvedGraph, Source};
@@ -307,6 +307,8 @@ pub(crate) struct GeneratedPass {
     pub has_fragment: bool,
     pub keywords_used: BTreeSet<String>,
     pub specular: bool,
+    /// The specular workflow's `_SPECULAR_SETUP` define.
+    pub specular_setup: bool,
     /// The constants read from the material block (uniform-constant previews), in the order
     /// the code reads them.
     pub constants: Vec<FoundConstant>,
@@ -879,6 +881,56 @@ fn fragment_normal_space(
     Some(space)
 }
 
+/// The graph's `workflow`, refusing an unknown value and a block the workflow's stack does not
+/// show (Metallic outside the metallic workflow, Specular in it).
+fn lit_workflow(
+    g: &ResolvedGraph,
+    is_set: &dyn Fn(&str) -> bool,
+    errors: &mut Vec<GraphError>,
+) -> Option<Workflow> {
+    let written = g.doc.settings.workflow.as_deref();
+    let Some(workflow) = Workflow::parse(written) else {
+        let names: Vec<&str> = Workflow::ALL.iter().map(|(_, n)| *n).collect();
+        errors.push(
+            GraphError::new(
+                ErrorKind::Invalid,
+                &g.doc.path,
+                format!(
+                    "setting `workflow` is `{}`; expected one of `{}`",
+                    written.unwrap_or_default(),
+                    names.join("`, `")
+                ),
+            )
+            .at_port("workflow")
+            .at(g.doc.locate("workflow", written.unwrap_or_default())),
+        );
+        return None;
+    };
+    for (block, fix) in [
+        ("Metallic", "set \"workflow\": \"metallic\""),
+        (
+            "Specular",
+            "set \"workflow\": \"specular\" (F0 as a colour) or \"simple\"",
+        ),
+    ] {
+        if !workflow.has_block(block) && is_set(block) {
+            errors.push(
+                GraphError::new(
+                    ErrorKind::Invalid,
+                    &g.doc.path,
+                    format!(
+                        "output `{block}` is set, but the `{}` workflow has no {block} block; {fix}, or remove `{block}`",
+                        written.unwrap_or("simple")
+                    ),
+                )
+                .at_port(block),
+            );
+            return None;
+        }
+    }
+    Some(workflow)
+}
+
 /// Generates one pass. Errors (fragment-only nodes in the vertex stage, code errors) are
 /// appended to `errors`; `None` when the pass could not be generated. With `uniforms`, the
 /// graph's node constants are read from the material block; the list holds the constants
@@ -897,10 +949,13 @@ pub(crate) fn generate_pass(
     let slot_index = |name: &str| g.slots.iter().position(|s| s.slot.name == name);
     let is_set = |name: &str| slot_index(name).is_some_and(|i| g.slots[i].source.is_some());
     // Checked once, with the lit forward pass (the other passes have no fragment normal).
-    let normal_space = if kind == PassKind::ForwardLit {
-        fragment_normal_space(g, &is_set, errors)?
+    let (normal_space, workflow) = if kind == PassKind::ForwardLit {
+        (
+            fragment_normal_space(g, &is_set, errors)?,
+            lit_workflow(g, &is_set, errors)?,
+        )
     } else {
-        NormalSpace::Tangent
+        (NormalSpace::Tangent, Workflow::Simple)
     };
 
     // Slots this pass computes.
@@ -922,7 +977,13 @@ pub(crate) fn generate_pass(
                 NormalSpace::World if is_set("NormalWS") => v.push("NormalWS"),
                 _ => {}
             }
-            v.extend(["Emission", "Specular", "Smoothness", "Occlusion", "Alpha"]);
+            v.push("Emission");
+            v.push(if workflow == Workflow::Metallic {
+                "Metallic"
+            } else {
+                "Specular"
+            });
+            v.extend(["Smoothness", "Occlusion", "Alpha"]);
             if alpha_clip {
                 v.push("AlphaClipThreshold");
             }
@@ -1152,6 +1213,9 @@ pub(crate) fn generate_pass(
         }
     }
     src.push_str("#import penumbra::globals\n#import penumbra::transforms\n#import penumbra::shadows\n#import penumbra::lighting\n");
+    if workflow != Workflow::Simple {
+        src.push_str("#import penumbra::pbr\n");
+    }
     let mut imports: Vec<String> = Vec::new();
     for c in &gen.customs {
         for i in c.imports() {
@@ -1335,7 +1399,18 @@ pub(crate) fn generate_pass(
                 if normal_ts {
                     entries.push_str("    surface_data.normal_ts = surface.normal_ts;\n");
                 }
-                entries.push_str("    surface_data.emission = surface.emission;\n    surface_data.specular = surface.specular;\n    surface_data.smoothness = surface.smoothness;\n    surface_data.occlusion = surface.occlusion;\n    surface_data.alpha = surface.alpha;\n    return lighting::fragment_blinn_phong(input_data, surface_data);\n");
+                entries.push_str("    surface_data.emission = surface.emission;\n");
+                entries.push_str(if workflow == Workflow::Metallic {
+                    "    surface_data.metallic = surface.metallic;\n"
+                } else {
+                    "    surface_data.specular = surface.specular;\n"
+                });
+                entries.push_str("    surface_data.smoothness = surface.smoothness;\n    surface_data.occlusion = surface.occlusion;\n    surface_data.alpha = surface.alpha;\n");
+                entries.push_str(if workflow == Workflow::Simple {
+                    "    return lighting::fragment_blinn_phong(input_data, surface_data);\n"
+                } else {
+                    "    return pbr::fragment_pbr(input_data, surface_data);\n"
+                });
             }
             PassKind::Unlit => {
                 // URP's UniversalFragmentUnlit with its surface keywords (AlphaModulate for
@@ -1383,6 +1458,7 @@ pub(crate) fn generate_pass(
     src.push_str(&body);
 
     let specular = kind == PassKind::ForwardLit
+        && workflow == Workflow::Simple
         && !is_constant(
             &slot_index("Specular").and_then(|i| g.slots[i].source.clone()),
             &Value::Vector3([0.0; 3]),
@@ -1396,6 +1472,7 @@ pub(crate) fn generate_pass(
         has_fragment,
         keywords_used,
         specular,
+        specular_setup: workflow == Workflow::Specular,
         constants: gen.uniforms.map(|(_, found)| found).unwrap_or_default(),
     })
 }

@@ -463,6 +463,9 @@ fn compile_passes(
         if p.specular {
             defines.push("_SPECULAR_COLOR".into());
         }
+        if p.specular_setup {
+            defines.push("_SPECULAR_SETUP".into());
+        }
         defines.extend(surface.defines());
         let mut decls = keyword_decls(g, receive, &p.keywords_used, defines);
         if lit {

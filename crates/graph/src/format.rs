@@ -14,7 +14,8 @@ pub const FORMAT: u32 = 1;
 /// What a graph compiles to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum GraphKind {
-    /// The Lit master stack (Blinn-Phong `fragment_blinn_phong`; ForwardLit + ShadowCaster).
+    /// The Lit master stack (Blinn-Phong `fragment_blinn_phong`, or URP's PBR `fragment_pbr`
+    /// with the `workflow` setting; ForwardLit + ShadowCaster).
     Lit,
     /// The Unlit master stack (Unlit + optional ShadowCaster).
     Unlit,
@@ -61,6 +62,10 @@ pub struct GraphSettings {
     /// Unity's Fragment Normal Space (lit graphs): `tangent` (default: the `NormalTS` block),
     /// `object` (`NormalOS`) or `world` (`NormalWS`).
     pub fragment_normal_space: Option<String>,
+    /// The Lit stack's lighting model: `simple` (default: Blinn-Phong, URP's Simple Lit,
+    /// `fragment_blinn_phong`), `metallic` or `specular` (URP's PBR Lit, `fragment_pbr`, with
+    /// Unity's Workflow Mode of the same name).
+    pub workflow: Option<String>,
     /// Unity's Depth Test, in the `.shader.toml` spelling (`less_equal` default, `less`,
     /// `equal`, `always`, `greater_equal`, `greater`).
     pub depth_test: Option<String>,

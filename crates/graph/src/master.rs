@@ -112,7 +112,10 @@ pub fn slots_for(kind: GraphKind) -> Vec<Slot> {
                 Some(Binding::NormalWS),
             ),
             slot("Emission", "emission", f, Value::Vector3([0.0; 3]), None),
+            // Simple and specular workflows: the specular colour; the metallic workflow has
+            // Metallic in its place, as Unity's stacks do.
             slot("Specular", "specular", f, Value::Vector3([0.0; 3]), None),
+            slot("Metallic", "metallic", f, Value::Float(0.0), None),
             slot("Smoothness", "smoothness", f, Value::Float(0.5), None),
             slot("Occlusion", "occlusion", f, Value::Float(1.0), None),
             slot("Alpha", "alpha", f, Value::Float(1.0), None),
@@ -138,6 +141,53 @@ pub fn slots_for(kind: GraphKind) -> Vec<Slot> {
         GraphKind::SubGraph => return Vec::new(),
     }
     slots
+}
+
+/// The Lit stack's lighting model (the `workflow` setting).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Workflow {
+    /// Blinn-Phong (URP's Simple Lit): `fragment_blinn_phong`, Specular is the highlight colour.
+    Simple,
+    /// URP's PBR Lit, metallic workflow: `fragment_pbr`, Metallic sets F0 and the diffuse share.
+    Metallic,
+    /// URP's PBR Lit, specular workflow (`_SPECULAR_SETUP`): `fragment_pbr`, Specular is F0.
+    Specular,
+}
+
+impl Workflow {
+    /// Every workflow with its name in files.
+    pub const ALL: [(Workflow, &'static str); 3] = [
+        (Workflow::Simple, "simple"),
+        (Workflow::Metallic, "metallic"),
+        (Workflow::Specular, "specular"),
+    ];
+
+    /// The workflow a `workflow` setting names (`None` when absent: simple).
+    pub fn parse(setting: Option<&str>) -> Option<Workflow> {
+        match setting {
+            None => Some(Workflow::Simple),
+            Some(name) => Self::ALL.iter().find(|(_, n)| *n == name).map(|(w, _)| *w),
+        }
+    }
+
+    /// Whether the stack shows this fragment block (Unity hides Specular in the metallic
+    /// workflow and Metallic in the others).
+    pub fn has_block(self, block: &str) -> bool {
+        match block {
+            "Metallic" => self == Workflow::Metallic,
+            "Specular" => self != Workflow::Metallic,
+            _ => true,
+        }
+    }
+
+    /// The Specular block's value when unset: black for Blinn-Phong (no highlight, as the
+    /// `_SPECULAR_COLOR` rule expects), Unity's grey 0.5 for the specular workflow.
+    pub fn specular_default(self) -> Value {
+        match self {
+            Workflow::Specular => Value::Vector3([0.5; 3]),
+            _ => Value::Vector3([0.0; 3]),
+        }
+    }
 }
 
 /// Accepted alternative slot names (Unity's display names without spaces).

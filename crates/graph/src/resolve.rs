@@ -1470,27 +1470,26 @@ pub fn resolve(doc: GraphDocument, loader: &mut Loader<'_>) -> (ResolvedGraph, V
         }
     } else {
         let all = slots_for(doc.kind);
+        // An unknown workflow is reported by the code generator; its default here is simple's.
+        let workflow = crate::master::Workflow::parse(doc.settings.workflow.as_deref())
+            .unwrap_or(crate::master::Workflow::Simple);
         for slot in &all {
-            slots.push(ResolvedSlot {
-                slot: slot.clone(),
-                source: None,
-            });
+            let mut slot = slot.clone();
+            if doc.kind == GraphKind::Lit && slot.name == "Specular" {
+                slot.default = workflow.specular_default();
+            }
+            slots.push(ResolvedSlot { slot, source: None });
         }
         for (name, value) in &doc.outputs {
             let canonical = crate::master::slot_alias(doc.kind, name);
             let Some(i) = slots.iter().position(|s| s.slot.name == canonical) else {
                 let names: Vec<&str> = all.iter().map(|s| s.name.as_str()).collect();
-                let extra = if name == "Metallic" {
-                    " (Penumbra's Lit is Blinn-Phong, so there is no Metallic; use Specular and Smoothness)"
-                } else {
-                    ""
-                };
                 b.errors.push(
                     GraphError::new(
                         ErrorKind::UnknownSlot,
                         &doc.path,
                         format!(
-                            "the {} master stack has no slot `{name}`{extra}; its slots are {}.{}",
+                            "the {} master stack has no slot `{name}`; its slots are {}.{}",
                             doc.kind.name(),
                             names.join(", "),
                             suggest(name, names.iter().copied())

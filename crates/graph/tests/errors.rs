@@ -267,7 +267,7 @@ fn unknown_slots_and_settings() {
     let e = errors(&graph(
         r#"{"id": "a", "type": "Add"}"#,
         "",
-        r#""Metallic": 0, "BaseColour": [1, 0, 0]"#,
+        r#""BaseColour": [1, 0, 0]"#,
     ));
     let slots: Vec<String> = e
         .errors()
@@ -275,7 +275,6 @@ fn unknown_slots_and_settings() {
         .filter(|x| x.kind == ErrorKind::UnknownSlot)
         .map(|x| x.to_string())
         .collect();
-    assert!(slots.iter().any(|s| s.contains("no Metallic")), "{e}");
     assert!(
         slots.iter().any(|s| s.contains("Did you mean `BaseColor`")),
         "{e}"

@@ -429,15 +429,21 @@ impl Builder<'_> {
         Ok(index)
     }
 
-    /// A material of the built-in `lit` shader, added to the scene's materials.
+    /// A material of a built-in shader with these values and keywords, added to the scene's materials.
     fn builtin_material(
         &mut self,
         shader_name: &str,
         name: &str,
         values: &[(&str, MaterialValue)],
+        keywords: &[&str],
     ) -> Result<usize, ShaderError> {
         let shader = self.shader(&ShaderRef::Builtin(shader_name.into()))?;
         let mut material = Material::new(name, self.prepared.shaders[shader].asset.clone());
+        for keyword in keywords {
+            material
+                .enable_keyword(keyword)
+                .map_err(ShaderError::Scene)?;
+        }
         for (reference, value) in values {
             material
                 .set(reference, value.clone())
@@ -458,7 +464,7 @@ impl Builder<'_> {
             .position(|m| m.material.name == DEFAULT_MATERIAL)
         {
             Some(i) => Ok(i),
-            None => self.builtin_material("lit", DEFAULT_MATERIAL, &[]),
+            None => self.builtin_material("lit", DEFAULT_MATERIAL, &[], &[]),
         }
     }
 
@@ -505,7 +511,13 @@ impl Builder<'_> {
         if let Some(data) = &gltf.emissive_texture {
             values.push(("_EmissionMap", image(data)));
         }
-        self.builtin_material("pbr", &format!("{primitive} (glTF)"), &values)
+        // URP's Lit inspector enables _NORMALMAP when a normal map is assigned.
+        let keywords: &[&str] = if gltf.normal_texture.is_some() {
+            &["_NORMALMAP"]
+        } else {
+            &[]
+        };
+        self.builtin_material("pbr", &format!("{primitive} (glTF)"), &values, keywords)
     }
 }
 
@@ -598,6 +610,7 @@ mod gltf_material_tests {
         let material = &prepared.materials[index].material;
         assert_eq!(material.shader.name, "PBR");
         assert_eq!(material.name, "Mesh/0 (glTF)");
+        assert!(material.keywords().contains("_NORMALMAP"));
         let float = |r: &str| match material.value(r) {
             Some(MaterialValue::Float(v)) => v,
             other => panic!("{r}: {other:?}"),

@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 use std::rc::Rc;
 
 use penumbra_graph::format::GraphKind;
+use penumbra_graph::master::Workflow;
 use penumbra_graph::nodes::{node_def, Binding, PortDefault, PortSpec, PortType};
 use penumbra_graph::{Value as PValue, ValueType};
 use serde_json::{json, Map, Value};
@@ -596,6 +597,8 @@ struct Conv<'i, 'a, 'g> {
     g: &'g UnityGraph,
     out: PathBuf,
     kind: GraphKind,
+    /// The Lit stack's workflow (Unity's Workflow Mode; simple until a Lit target says).
+    workflow: Workflow,
     nodes_by_id: HashMap<String, usize>,
     incoming: HashMap<(String, i64), (String, i64)>,
     outgoing: HashMap<(String, i64), Vec<(String, i64)>>,
@@ -810,6 +813,7 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
             } else {
                 GraphKind::Unlit
             },
+            workflow: Workflow::Simple,
             nodes_by_id: g
                 .nodes
                 .iter()
@@ -1008,11 +1012,9 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
             match active.map(|n| (n, n.class.as_str())) {
                 Some((n, "PBRMasterNode")) => {
                     self.kind = GraphKind::Lit;
-                    let mut notes = vec!["Penumbra's Lit is Blinn-Phong (Unity's Simple Lit), not URP's PBR Lit: lighting differs unless, like the cel shader, the graph lights itself through Emission".to_string()];
-                    if n.int("m_Model") == Some(0) {
-                        notes.push("the Specular workflow maps its Specular slot".into());
-                    }
-                    master.push(entry("PBR master", "lit", Outcome::Approximated, notes));
+                    // m_Model: 0 Specular, 1 Metallic (the default).
+                    let notes = self.set_workflow(&mut settings, n.int("m_Model") == Some(0));
+                    master.push(entry("PBR master", "lit", Outcome::Imported, notes));
                     map_surface(
                         &mut settings,
                         &mut master,
@@ -1103,10 +1105,16 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
                     match sub.rsplit('.').next().unwrap_or("") {
                         "UniversalLitSubTarget" => {
                             self.kind = GraphKind::Lit;
-                            let mut notes = vec!["Penumbra's Lit is Blinn-Phong (Unity's Simple Lit), not URP's PBR Lit: lighting differs unless, like the cel shader, the graph lights itself through Emission".to_string()];
                             let s = t.get("(subtarget)").unwrap_or(&Value::Null);
+                            // m_WorkflowMode: 0 Specular, 1 Metallic (the default).
+                            let mut notes = self.set_workflow(
+                                &mut settings,
+                                s.get("m_WorkflowMode").and_then(Value::as_i64) == Some(0),
+                            );
+                            let mut outcome = Outcome::Imported;
                             if s.get("m_ClearCoat").and_then(Value::as_bool) == Some(true) {
                                 notes.push("Clear Coat is not supported".into());
+                                outcome = Outcome::Approximated;
                             }
                             // Fragment Normal Space: Tangent 0, Object 1, World 2.
                             match s.get("m_NormalDropOffSpace").and_then(Value::as_i64) {
@@ -1122,7 +1130,7 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
                                 ),
                                 _ => {}
                             }
-                            master.push(entry("Lit", "lit", Outcome::Approximated, notes));
+                            master.push(entry("Lit", "lit", outcome, notes));
                         }
                         "UniversalUnlitSubTarget" => {
                             self.kind = GraphKind::Unlit;
@@ -1222,6 +1230,21 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
     }
 
     /// The Penumbra slot for a Unity block or master slot name, or why it has none.
+    /// Sets the Lit stack's workflow from Unity's Workflow Mode (URP's PBR Lit, metallic or
+    /// specular) and returns the report note.
+    fn set_workflow(&mut self, settings: &mut Map<String, Value>, specular: bool) -> Vec<String> {
+        let (workflow, name) = if specular {
+            (Workflow::Specular, "specular")
+        } else {
+            (Workflow::Metallic, "metallic")
+        };
+        self.workflow = workflow;
+        settings.insert("workflow".into(), Value::from(name));
+        vec![format!(
+            "URP's PBR Lit, {name} workflow (`\"workflow\": \"{name}\"`, penumbra::pbr::fragment_pbr)"
+        )]
+    }
+
     fn master_slot(&self, unity: &str) -> Result<String, String> {
         let name = match unity {
             "Albedo" | "BaseColor" | "Color" => "BaseColor",
@@ -1240,9 +1263,13 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
             .iter()
             .any(|s| s.name == name)
         {
+            if self.kind == GraphKind::Lit && !self.workflow.has_block(name) {
+                return Err(format!(
+                    "the {} workflow has no {name} block (Unity shows it only in the other workflow); the slot is dropped",
+                    if self.workflow == Workflow::Specular { "specular" } else { "metallic" }
+                ));
+            }
             Ok(name.to_string())
-        } else if name == "Metallic" {
-            Err("Penumbra's Lit has no Metallic (it is Blinn-Phong); the slot is dropped".into())
         } else {
             Err(format!(
                 "the {} master stack has no slot `{name}`; the slot is dropped",
@@ -1343,7 +1370,7 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
                     let neutral = value.iter().all(|x| *x == 0.0);
                     let (outcome, note) = if connected {
                         (Outcome::Approximated, why)
-                    } else if unity == "Metallic" && !neutral {
+                    } else if matches!(unity.as_str(), "Metallic" | "Specular") && !neutral {
                         (
                             Outcome::Approximated,
                             format!("{why} (its value {} is lost)", value[0]),

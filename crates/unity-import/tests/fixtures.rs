@@ -280,14 +280,16 @@ fn the_seed_cel_graph_imports_and_passes_graph_check_with_the_lighting_wgsl() {
         "9492b54b-33a7-4477-b9ae-552b5fef29fb"
     );
     // The report: the sub graph's custom function is converted (WGSL given), the Lit stack
-    // approximated (Blinn-Phong), conventions named.
+    // imported as URP's PBR Lit, conventions named.
     let text = imported.report.text();
     assert_eq!(imported.report.status, "approximated", "{text}");
     assert!(
         text.contains("1 - v before 2 texture-sample UV input(s)"),
         "{text}"
     );
-    assert!(imported
+    // The Lit stack is URP's PBR Lit in the graph's metallic workflow.
+    assert!(text.contains("URP's PBR Lit, metallic workflow"), "{text}");
+    assert!(!imported
         .report
         .attention
         .iter()

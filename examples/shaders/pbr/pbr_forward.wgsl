@@ -38,9 +38,6 @@ fn fragment(input: Interpolators) -> @location(0) vec4<f32> {
     setup_instance_id(input.instance_id);
     let base = textureSample(_BaseMap, sampler_BaseMap, input.uv) * material._BaseColor;
     let metallic_roughness = textureSample(_MetallicRoughnessMap, sampler_MetallicRoughnessMap, input.uv);
-    // URP's UnpackNormalScale for an RGB normal map: xyz * 2 - 1, xy scaled.
-    var normal_ts = textureSample(_BumpMap, sampler_BumpMap, input.uv).xyz * 2.0 - 1.0;
-    normal_ts = vec3<f32>(normal_ts.xy * material._BumpScale, normal_ts.z);
     let occlusion_sample = textureSample(_OcclusionMap, sampler_OcclusionMap, input.uv).r;
     let emission = textureSample(_EmissionMap, sampler_EmissionMap, input.uv).rgb * material._EmissionColor.rgb;
 
@@ -49,14 +46,21 @@ fn fragment(input: Interpolators) -> @location(0) vec4<f32> {
     surface.alpha = base.a;
     surface.metallic = material._Metallic * metallic_roughness.b;
     surface.smoothness = 1.0 - (1.0 - material._Smoothness) * metallic_roughness.g;
-    surface.normal_ts = normal_ts;
     surface.occlusion = mix(1.0, occlusion_sample, material._OcclusionStrength);
     surface.emission = emission;
 
     var input_data: InputData;
     input_data.position_ws = input.position_ws;
-    // The tangent frame, renormalised per fragment (URP's TransformTangentToWorld + NormalizeNormalPerPixel).
+#ifdef _NORMALMAP
+    // URP's UnpackNormalScale for an RGB normal map (xyz * 2 - 1, xy scaled), then the tangent
+    // frame, renormalised per fragment (TransformTangentToWorld + NormalizeNormalPerPixel).
+    var normal_ts = textureSample(_BumpMap, sampler_BumpMap, input.uv).xyz * 2.0 - 1.0;
+    normal_ts = vec3<f32>(normal_ts.xy * material._BumpScale, normal_ts.z);
+    surface.normal_ts = normal_ts;
     input_data.normal_ws = normalize(normal_ts.x * input.tangent_ws + normal_ts.y * input.bitangent_ws + normal_ts.z * input.normal_ws);
+#else
+    input_data.normal_ws = normalize(input.normal_ws);
+#endif
     input_data.view_direction_ws = world_space_view_direction(input.position_ws);
     input_data.shadow_coord = transform_world_to_shadow_coord(input.position_ws);
     return fragment_pbr(input_data, surface);
