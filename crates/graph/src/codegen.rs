@@ -1068,6 +1068,10 @@ pub(crate) fn generate_pass(
     let normal_ts = lit_lighting && normal_space == NormalSpace::Tangent && is_set("NormalTS");
     let normal_os = lit_lighting && normal_space == NormalSpace::Object && is_set("NormalOS");
     let normal_ws = lit_lighting && normal_space == NormalSpace::World && is_set("NormalWS");
+    if kind == PassKind::Unlit {
+        // URP's Unlit forward pass fogs too (MixFog at the fragment's world position).
+        fragment_fields.insert(Field::PositionWS);
+    }
     if lit_lighting {
         fragment_fields.extend([Field::PositionWS, Field::NormalWS, Field::ViewDirWS]);
         if normal_ts {
@@ -1212,7 +1216,7 @@ pub(crate) fn generate_pass(
             );
         }
     }
-    src.push_str("#import penumbra::globals\n#import penumbra::transforms\n#import penumbra::shadows\n#import penumbra::lighting\n");
+    src.push_str("#import penumbra::globals\n#import penumbra::transforms\n#import penumbra::shadows\n#import penumbra::lighting\n#import penumbra::fog\n");
     if workflow != Workflow::Simple {
         src.push_str("#import penumbra::pbr\n");
     }
@@ -1407,18 +1411,19 @@ pub(crate) fn generate_pass(
                 });
                 entries.push_str("    surface_data.smoothness = surface.smoothness;\n    surface_data.occlusion = surface.occlusion;\n    surface_data.alpha = surface.alpha;\n");
                 entries.push_str(if workflow == Workflow::Simple {
-                    "    return lighting::fragment_blinn_phong(input_data, surface_data);\n"
+                    "    let lit = lighting::fragment_blinn_phong(input_data, surface_data);\n"
                 } else {
-                    "    return pbr::fragment_pbr(input_data, surface_data);\n"
+                    "    let lit = pbr::fragment_pbr(input_data, surface_data);\n"
                 });
+                entries.push_str("    // URP's MixFog, after lighting.\n    return vec4<f32>(fog::mix_fog(lit.rgb, IN.position_ws), lit.a);\n");
             }
             PassKind::Unlit => {
                 // URP's UniversalFragmentUnlit with its surface keywords (AlphaModulate for
                 // multiply blending, then the premultiply of Premultiply blending).
                 if crate::compile::surface(g, &mut Vec::new()).blend.is_some() {
-                    entries.push_str("    var color = surface.color;\n#ifdef _ALPHAMODULATE_ON\n    color = mix(vec3<f32>(1.0), color, surface.alpha);\n#endif\n#ifdef _ALPHAPREMULTIPLY_ON\n    color *= surface.alpha;\n#endif\n    return vec4<f32>(color, surface.alpha);\n");
+                    entries.push_str("    var color = surface.color;\n#ifdef _ALPHAMODULATE_ON\n    color = mix(vec3<f32>(1.0), color, surface.alpha);\n#endif\n#ifdef _ALPHAPREMULTIPLY_ON\n    color *= surface.alpha;\n#endif\n    return vec4<f32>(fog::mix_fog(color, IN.position_ws), surface.alpha);\n");
                 } else {
-                    entries.push_str("    return vec4<f32>(surface.color, surface.alpha);\n");
+                    entries.push_str("    return vec4<f32>(fog::mix_fog(surface.color, IN.position_ws), surface.alpha);\n");
                 }
             }
             PassKind::Preview => entries.push_str("    return surface.preview;\n"),

@@ -61,6 +61,12 @@ pub struct EvalContext {
     pub ambient_equator: Vec3,
     /// Ambient ground colour.
     pub ambient_ground: Vec3,
+    /// The frame's fog, as its uniforms hold it: rgb colour, w mode (0 none, 1 linear,
+    /// 2 exponential, 3 exponential squared).
+    pub fog_color: Vec4,
+    /// Unity's unity_FogParams (density / sqrt(ln 2), density / ln 2, -1 / (end - start),
+    /// end / (end - start)).
+    pub fog_params: Vec4,
     /// Material values by property reference (else the property default is used).
     pub properties: HashMap<String, Value>,
     /// Enabled keywords (else each keyword's default).
@@ -98,6 +104,9 @@ impl Default for EvalContext {
             ambient_sky: Vec3::new(0.5, 0.6, 0.8),
             ambient_equator: Vec3::new(0.4, 0.4, 0.4),
             ambient_ground: Vec3::new(0.2, 0.15, 0.1),
+            // Previews have no fog.
+            fog_color: Vec4::ZERO,
+            fog_params: Vec4::ZERO,
             properties: HashMap::new(),
             keywords: None,
             sub_call: None,

@@ -144,6 +144,11 @@ impl SceneResources {
             ambient_ground: v4(scene.ambient.ground),
             time: [self.time, self.time.sin(), self.time.cos(), self.delta_time],
             smooth_delta: [self.smooth_delta, 0.0, 0.0, 0.0],
+            fog_color: match &scene.fog {
+                Some(fog) => [fog.color.x, fog.color.y, fog.color.z, fog.mode_index()],
+                None => [0.0; 4],
+            },
+            fog_params: scene.fog.as_ref().map(|f| f.params()).unwrap_or([0.0; 4]),
             screen_size: [
                 self.options.width as f32,
                 self.options.height as f32,

@@ -55,6 +55,10 @@ pub struct FrameUniforms {
     pub camera_ortho_size: [f32; 4],
     /// x: Smooth Delta (an exponential moving average of the frame deltas).
     pub smooth_delta: [f32; 4],
+    /// rgb fog colour; w fog mode (0 none, 1 linear, 2 exponential, 3 exponential squared).
+    pub fog_color: [f32; 4],
+    /// Unity's unity_FogParams (`penumbra_scene::Fog::params`).
+    pub fog_params: [f32; 4],
 }
 
 /// `ObjectUniforms` in globals.wgsl.

@@ -30,6 +30,7 @@ struct RawScene {
     settings: Option<RawSettings>,
     shadows: Option<RawShadows>,
     bloom: Option<S<crate::features_parse::RawBloom>>,
+    fog: Option<S<RawFog>>,
     #[serde(default)]
     materials: BTreeMap<String, S<RawMaterial>>,
     #[serde(default)]
@@ -145,6 +146,24 @@ struct RawShadows {
     blend: Option<S<f32>>,
     filter: Option<RawFilter>,
     depth_format: Option<RawDepthFormat>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFog {
+    mode: Option<RawFogMode>,
+    color: Option<S<Value>>,
+    start: Option<S<f32>>,
+    end: Option<S<f32>>,
+    density: Option<S<f32>>,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "snake_case")]
+enum RawFogMode {
+    Linear,
+    Exponential,
+    ExponentialSquared,
 }
 
 #[derive(Deserialize, Clone, Copy)]
@@ -461,6 +480,11 @@ pub(crate) fn parse_scene(text: &str, source: Option<&Path>) -> Result<Scene, Sc
         Some(b) => parser.bloom(b.get_ref(), &settings, &b.span())?,
     };
 
+    let fog = match raw.fog {
+        None => None,
+        Some(f) => Some(parser.fog(f.get_ref(), &f.span())?),
+    };
+
     Ok(Scene {
         source: source.map(Path::to_path_buf),
         camera,
@@ -473,10 +497,53 @@ pub(crate) fn parse_scene(text: &str, source: Option<&Path>) -> Result<Scene, Sc
         shadows,
         render_features,
         bloom,
+        fog,
     })
 }
 
 impl Parser<'_> {
+    /// `[fog]`: URP's fog settings. Unity's defaults: linear from 0 to 300 m, density 0.01,
+    /// grey (0.5).
+    fn fog(&self, raw: &RawFog, span: &Span) -> Result<Fog, SceneError> {
+        let mode = match raw.mode {
+            None | Some(RawFogMode::Linear) => FogMode::Linear,
+            Some(RawFogMode::Exponential) => FogMode::Exponential,
+            Some(RawFogMode::ExponentialSquared) => FogMode::ExponentialSquared,
+        };
+        let fog = Fog {
+            mode,
+            color: match &raw.color {
+                None => Vec3::splat(0.5),
+                Some(c) => self.color3(c, "fog.color")?,
+            },
+            start: self.number(
+                &raw.start,
+                "fog.start",
+                0.0,
+                |x| x >= 0.0,
+                "0 or more metres",
+            )?,
+            end: self.number(&raw.end, "fog.end", 300.0, |x| x > 0.0, "above 0 metres")?,
+            density: self.number(
+                &raw.density,
+                "fog.density",
+                0.01,
+                |x| x >= 0.0,
+                "0 or more per metre",
+            )?,
+        };
+        if mode == FogMode::Linear && fog.end <= fog.start {
+            return Err(self.error(
+                span,
+                format!(
+                    "`fog.end` ({}) must be beyond `fog.start` ({}): linear fog fades from start to end; raise `end` or lower `start`",
+                    fog.end, fog.start
+                ),
+            ));
+        }
+        Ok(fog)
+    }
+
     fn camera(&self, raw: RawCamera) -> Result<Camera, SceneError> {
         let near = self.number(
             &raw.near,

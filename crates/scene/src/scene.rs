@@ -38,6 +38,8 @@ pub struct Scene {
     pub render_features: Vec<crate::features::RenderFeature>,
     /// URP's Bloom post effect (`[bloom]`), off unless its intensity is above 0.
     pub bloom: crate::features::BloomSettings,
+    /// Fog (`[fog]`); `None` when the scene has none.
+    pub fog: Option<Fog>,
 }
 
 /// The main directional light.
@@ -72,6 +74,59 @@ pub struct Ambient {
     pub equator: Vec3,
     /// Colour from below (normal -Y).
     pub ground: Vec3,
+}
+
+/// URP's fog mode (Unity's Lighting window: Linear, Exponential, Exponential Squared).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FogMode {
+    /// (end - z) / (end - start), clamped to 0..1.
+    Linear,
+    /// exp(-density · z).
+    Exponential,
+    /// exp(-(density · z)²).
+    ExponentialSquared,
+}
+
+/// Scene fog as URP's (`[fog]`): the surface colour is mixed towards `color` with the
+/// distance z along the camera's view axis, `rgb = mix(color, rgb, intensity(z))`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fog {
+    /// How the intensity falls with distance.
+    pub mode: FogMode,
+    /// Fog colour, linear.
+    pub color: Vec3,
+    /// Linear mode: where fog starts (intensity 1 before it), metres.
+    pub start: f32,
+    /// Linear mode: where the fog is complete (intensity 0 beyond it), metres.
+    pub end: f32,
+    /// Exponential modes: density per metre.
+    pub density: f32,
+}
+
+impl Fog {
+    /// Unity's unity_FogParams: x = density / sqrt(ln 2) (exponential squared), y = density /
+    /// ln 2 (exponential), z = -1 / (end - start), w = end / (end - start) (linear), so the
+    /// shader's intensities are exp2(-(x z)²), exp2(-y z) and saturate(z · z + w).
+    pub fn params(&self) -> [f32; 4] {
+        let ln2 = std::f32::consts::LN_2;
+        let range = self.end - self.start;
+        [
+            self.density / ln2.sqrt(),
+            self.density / ln2,
+            -1.0 / range,
+            self.end / range,
+        ]
+    }
+
+    /// The mode's number in the frame uniforms (0 is no fog): 1 linear, 2 exponential,
+    /// 3 exponential squared.
+    pub fn mode_index(&self) -> f32 {
+        match self.mode {
+            FogMode::Linear => 1.0,
+            FogMode::Exponential => 2.0,
+            FogMode::ExponentialSquared => 3.0,
+        }
+    }
 }
 
 /// Which shader a material uses.
@@ -451,6 +506,7 @@ impl Default for Scene {
             shadows: ShadowSettings::default(),
             render_features: Vec::new(),
             bloom: crate::features::BloomSettings::default(),
+            fog: None,
         }
     }
 }

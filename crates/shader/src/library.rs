@@ -4,6 +4,7 @@
 //! | module | concern |
 //! |---|---|
 //! | `penumbra::globals` | frame (group 0) and object (group 1) uniforms, shadow map bindings |
+//! | `penumbra::fog` | URP's fog: `fog_intensity`, `mix_fog` |
 //! | `penumbra::transforms` | object / world / view / clip transforms, view direction |
 //! | `penumbra::shadows` | main-light cascades, shadow sampling and filtering, caster bias |
 //! | `penumbra::lights` | additional lights' buffers, URP's distance and angle attenuation, the cluster lookup |
@@ -14,6 +15,7 @@
 /// modules listed before it (naga_oil requires imports to be registered first).
 pub const MODULES: &[(&str, &str)] = &[
     ("globals.wgsl", include_str!("../wgsl/globals.wgsl")),
+    ("fog.wgsl", include_str!("../wgsl/fog.wgsl")),
     ("transforms.wgsl", include_str!("../wgsl/transforms.wgsl")),
     ("shadows.wgsl", include_str!("../wgsl/shadows.wgsl")),
     ("lights.wgsl", include_str!("../wgsl/lights.wgsl")),

@@ -56,6 +56,12 @@ struct FrameUniforms {
     camera_ortho_size: vec4<f32>,
     // x: Smooth Delta, an exponential moving average (factor 0.2) of the frame deltas. yzw unused.
     smooth_delta: vec4<f32>,
+    // rgb: fog colour, linear (unity_FogColor); w: fog mode, 0 none, 1 linear, 2 exponential,
+    // 3 exponential squared (penumbra::fog).
+    fog_color: vec4<f32>,
+    // Unity's unity_FogParams: x density / sqrt(ln 2), y density / ln 2, z -1 / (end - start),
+    // w end / (end - start).
+    fog_params: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;

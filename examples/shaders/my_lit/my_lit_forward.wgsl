@@ -6,6 +6,7 @@
 #import penumbra::transforms::{object_to_world_position, object_to_world_normal, world_to_clip, world_space_view_direction}
 #import penumbra::shadows::transform_world_to_shadow_coord
 #import penumbra::lighting::{InputData, default_surface_data, fragment_blinn_phong}
+#import penumbra::fog::mix_fog
 
 struct Interpolators {
     @builtin(position) position_cs: vec4<f32>,
@@ -51,5 +52,7 @@ fn fragment(input: Interpolators) -> @location(0) vec4<f32> {
     surface.specular = vec3<f32>(1.0);
     surface.smoothness = material._Smoothness;
 
-    return fragment_blinn_phong(input_data, surface);
+    let color = fragment_blinn_phong(input_data, surface);
+    // URP's MixFog, after lighting (the scene's [fog]; unchanged without it).
+    return vec4<f32>(mix_fog(color.rgb, input.position_ws), color.a);
 }

@@ -6,6 +6,7 @@
 #import penumbra::shadows::transform_world_to_shadow_coord
 #import penumbra::lighting::{InputData, default_surface_data}
 #import penumbra::pbr::fragment_pbr
+#import penumbra::fog::mix_fog
 
 struct Interpolators {
     @builtin(position) position_cs: vec4<f32>,
@@ -63,5 +64,7 @@ fn fragment(input: Interpolators) -> @location(0) vec4<f32> {
 #endif
     input_data.view_direction_ws = world_space_view_direction(input.position_ws);
     input_data.shadow_coord = transform_world_to_shadow_coord(input.position_ws);
-    return fragment_pbr(input_data, surface);
+    let color = fragment_pbr(input_data, surface);
+    // URP's MixFog, after lighting (the scene's [fog]; unchanged without it).
+    return vec4<f32>(mix_fog(color.rgb, input.position_ws), color.a);
 }

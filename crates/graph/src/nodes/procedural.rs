@@ -285,17 +285,20 @@ pub(super) static NODES: &[NodeDef] = &[
     }))),
     node!("Rectangle", Procedural, ["mode"], |s| {
         let nicest = s.choice("mode", CLAMP_TYPES, "Fastest")? == "Nicest";
+        // Unity divides by fwidth; a zero derivative (a constant UV, as in node previews of
+        // constants) is floored at 1e-30 so the edge itself (d = 0) is inside (1) instead of
+        // 0 / 0, whose value after saturate differs between GPUs.
         let code = if nicest {
             "let {$}uv = {UV} * 2.0 - 1.0;\n\
              let {$}w = vec2<f32>({Width}, {Height});\n\
-             let {$}f = min(fwidth({$}uv), vec2<f32>(0.5));\n\
+             let {$}f = clamp(fwidth({$}uv), vec2<f32>(1e-30), vec2<f32>(0.5));\n\
              let {$}k = 1.0 / {$}f;\n\
              var {$}o = saturate(0.5 + {$}k * ({$}w - abs({$}uv)));\n\
              {$}o = min({$}o, {$}k * {$}w * 2.0);\n\
              let {@Out} = {$}o.x * {$}o.y;"
         } else {
             "var {$}d = abs({UV} * 2.0 - 1.0) - vec2<f32>({Width}, {Height});\n\
-             {$}d = saturate(1.0 - {$}d / fwidth({$}d));\n\
+             {$}d = saturate(1.0 - {$}d / max(fwidth({$}d), vec2<f32>(1e-30)));\n\
              let {@Out} = min({$}d.x, {$}d.y);"
         };
         Ok(NodeSpec::new(
@@ -308,14 +311,13 @@ pub(super) static NODES: &[NodeDef] = &[
             let p = vec2(&a.inputs[0]) * 2.0 - Vec2::ONE;
             let w = Vec2::new(a.inputs[1].x(), a.inputs[2].x());
             Ok(vec![Value::Float(if nicest {
-                // k = 1 / 0 = inf.
-                let o = |x: f32, wi: f32| {
-                    saturate(0.5 + f32::INFINITY * (wi - x.abs())).min(f32::INFINITY * wi * 2.0)
-                };
+                // k = 1 / 1e-30 (the floored zero derivative).
+                let k = 1e30_f32;
+                let o = |x: f32, wi: f32| saturate(0.5 + k * (wi - x.abs())).min(k * wi * 2.0);
                 o(p.x, w.x) * o(p.y, w.y)
             } else {
                 let d = p.abs() - w;
-                let e = |x: f32| saturate(1.0 - x / 0.0);
+                let e = |x: f32| saturate(1.0 - x / 1e-30);
                 e(d.x).min(e(d.y))
             })])
         }))

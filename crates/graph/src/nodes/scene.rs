@@ -4,7 +4,7 @@
 //! transparent graphs; an opaque draw and a node preview see no scene: raw depth 0 (the far
 //! plane) and black.
 
-use super::library::{bound, out, F, V3};
+use super::library::{bound, out, F, V3, V4};
 use super::{Binding, Category, Code, NodeDef, NodeSpec};
 use crate::types::Value;
 
@@ -48,7 +48,46 @@ fn depth_value(mode: &str, raw: f32, near_far: (f32, f32), orthographic: bool) -
     }
 }
 
+/// penumbra::fog::fog_intensity on the CPU: the share of the surface colour fog leaves at view
+/// depth `distance` (0 without fog, as URP's ComputeFogIntensity with no fog keyword).
+fn fog_intensity(fog_color: glam::Vec4, params: glam::Vec4, distance: f32) -> f32 {
+    let mode = fog_color.w;
+    if mode < 0.5 {
+        0.0
+    } else if mode < 1.5 {
+        (distance * params.z + params.w).clamp(0.0, 1.0)
+    } else if mode < 2.5 {
+        (-params.y * distance).exp2().clamp(0.0, 1.0)
+    } else {
+        let factor = params.x * distance;
+        (-factor * factor).exp2().clamp(0.0, 1.0)
+    }
+}
+
 pub(super) static NODES: &[NodeDef] = &[
+    // Unity's Fog node (Input/Scene): the scene's fog colour, and as Density URP's
+    // ComputeFogIntensity at Position's view depth (the share of colour fog leaves: what
+    // MixFog lerps by, 1 at the camera; 0 when the scene has no fog, as in Unity).
+    node!("Fog", Input, [], |_| {
+        Ok(NodeSpec::new(
+        vec![bound("Position", Binding::PositionOS)],
+        vec![out("Color", V4), out("Density", F)],
+        Code::exprs(&[
+            "vec4<f32>(globals::frame.fog_color.rgb, 1.0)",
+            "fog::fog_intensity(fog::fog_distance(transforms::object_to_world_position({Position})))"
+        ])
+    )
+    .eval(|a| {
+        let c = a.ctx;
+        let p = a.inputs[0].channels();
+        let world = c.object_to_world.transform_point3(glam::Vec3::new(p[0], p[1], p[2]));
+        let distance = (-(c.view.transform_point3(world)).z).max(0.0);
+        Ok(vec![
+            Value::Vector4([c.fog_color.x, c.fog_color.y, c.fog_color.z, 1.0]),
+            Value::Float(fog_intensity(c.fog_color, c.fog_params, distance)),
+        ])
+    }))
+    }),
     node!("SceneDepth", Input, ["mode"], |s| {
         let mode = s.choice("mode", DEPTH_MODES, "linear01")?;
         let code = depth_expr(mode, "globals::sample_scene_depth({UV}.xy)");
