@@ -59,7 +59,9 @@ enum Event {
 
 fn light_mode_of(pass: FramePass) -> &'static str {
     match pass {
-        FramePass::ShadowCascade(_) => LightMode::ShadowCaster.as_str(),
+        FramePass::ShadowCascade(_) | FramePass::AdditionalShadow(_) => {
+            LightMode::ShadowCaster.as_str()
+        }
         FramePass::Forward | FramePass::Transparent => LightMode::ForwardLit.as_str(),
         FramePass::CopyDepth => "CopyDepth",
         FramePass::CopyColor => "CopyColor",
@@ -72,6 +74,7 @@ fn light_mode_of(pass: FramePass) -> &'static str {
 fn group_of(pass: FramePass) -> &'static str {
     match pass {
         FramePass::ShadowCascade(_) => "shadow passes",
+        FramePass::AdditionalShadow(_) => "additional light shadows",
         FramePass::Forward | FramePass::Transparent => "forward rendering pass",
         FramePass::CopyDepth | FramePass::CopyColor => "forward rendering pass",
         FramePass::Tonemap => "tonemap",
@@ -539,6 +542,16 @@ fn record(
                     i,
                     json!({ "depth": 0.0 }),
                 )],
+                FramePass::AdditionalShadow(_) => vec![(
+                    "additional light shadow atlas".to_string(),
+                    res.shadow_atlas()
+                        .ok_or_else(|| {
+                            RenderError::Invalid("a light shadow pass without an atlas".into())
+                        })?
+                        .clone(),
+                    0,
+                    json!({ "depth": 0.0 }),
+                )],
                 FramePass::Forward | FramePass::Transparent | FramePass::RenderObjects(_) => {
                     let c = scene.settings.clear_color;
                     let depth = if res.options.msaa > 1 {
@@ -665,7 +678,14 @@ fn record(
                 "render_state": render_state_json(&shader_pass.state),
                 "queue": { "value": draw.queue.0, "name": draw.queue.label() },
                 "textures": gpu.texture_names.iter().map(|(p, t)| json!({ "property": p, "texture": t })).collect::<Vec<_>>(),
-                "target": match pass { FramePass::ShadowCascade(i) => format!("shadow map, cascade {i}"), _ => "scene colour + camera depth".into() },
+                "target": match pass {
+                    FramePass::ShadowCascade(i) => format!("shadow map, cascade {i}"),
+                    FramePass::AdditionalShadow(i) => format!(
+                        "additional light shadow atlas, tile {:?}",
+                        res.shadow_atlas_layout().slices.get(i as usize).map(|s| s.rect)
+                    ),
+                    _ => "scene colour + camera depth".into(),
+                },
             }));
         }
         pass_values.push(json!({
@@ -719,6 +739,11 @@ fn record(
         "msaa": res.options.msaa,
         "keywords_from_pipeline": res.pipeline_keywords().iter().collect::<Vec<_>>(),
         "lights": crate::lights::capture_lights(&res.prepared.lights),
+        "shadow_atlas": {
+            "size": res.light_shadows.layout.size,
+            "scale_down": res.light_shadows.layout.scale_down,
+            "tiles": res.light_shadows.capture_tiles(&res.prepared.lights),
+        },
         "light_clusters": crate::lights::capture_clusters(res.cluster_light_counts()),
         "until": if last_event + 1 < events.len() { json!(last_event) } else { Value::Null },
         "summary": {

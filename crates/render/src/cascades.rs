@@ -250,6 +250,7 @@ mod tests {
             fade: 0.1,
             filter: penumbra_scene::ShadowFilter::Medium,
             depth_format: penumbra_scene::ShadowDepthFormat::Depth16,
+            additional_atlas: 2048,
         }
     }
 

@@ -7,19 +7,10 @@ use glam::Vec3;
 use penumbra_scene::{Camera, Projection, ShadowFilter};
 
 use crate::cascades::{caster_reaches_cascade, fit_cascades_into, light_rotation};
+use crate::light_shadows::{caster_reaches_slice, filter_radius_texels};
 use crate::passes::DrawList;
 use crate::resources::{Draw, SceneResources};
-use crate::uniforms::FrameUniforms;
-
-/// The soft filter's reach in texels, by which URP widens the caster bias.
-fn filter_radius_texels(filter: ShadowFilter) -> f32 {
-    match filter {
-        ShadowFilter::Hard => 1.0,
-        ShadowFilter::Low => 2.0,
-        ShadowFilter::Medium => 2.5,
-        ShadowFilter::High => 3.5,
-    }
-}
+use crate::uniforms::{FrameUniforms, MAX_CASCADES};
 
 impl SceneResources {
     /// Recomputes the frame's uniforms, cascades, caster lists, draw order and object buffer,
@@ -64,13 +55,21 @@ impl SceneResources {
         let inputs = &mut reuse.inputs;
         inputs.clear();
         inputs.extend_from_slice(&reuse.material_epoch.to_le_bytes());
-        for (i, list) in self
+        // The cascades' slots and lists, then the atlas slices' (slots after MAX_CASCADES).
+        let cascades = self
             .cascade_lists
             .iter()
             .enumerate()
             .take(self.cascades.len())
-        {
-            let mut slot = self.frame_uniforms[1 + i];
+            .map(|(i, list)| (1 + i, list));
+        let slices = self
+            .light_shadows
+            .lists
+            .iter()
+            .enumerate()
+            .map(|(i, list)| (1 + MAX_CASCADES + i, list));
+        for (slot_index, list) in cascades.chain(slices) {
+            let mut slot = self.frame_uniforms[slot_index];
             if !reuse.casters_read_time {
                 // Both time fields change every frame of a moving clock.
                 slot.time = [0.0; 4];
@@ -94,7 +93,7 @@ impl SceneResources {
     pub(crate) fn shadow_map_current(&self) -> bool {
         let reuse = &self.shadow_reuse;
         self.options.reuse_shadow_maps
-            && self.shadow_map.is_some()
+            && self.has_shadow_maps()
             && reuse.map_complete.get()
             && reuse.inputs == reuse.drawn_from
     }
@@ -219,6 +218,28 @@ impl SceneResources {
             ];
             self.frame_uniforms[1 + i] = slot;
         }
+
+        // Additional-light shadow slices: the slice's perspective view-projection, the light's
+        // position with w = 1 (the caster bias then points each vertex towards it, URP's
+        // _CASTING_PUNCTUAL_LIGHT_SHADOW), and its biases in world units.
+        for (i, s) in self.light_shadows.layout.slices.iter().enumerate() {
+            let mut slot = forward;
+            slot.view = s.view.to_cols_array_2d();
+            slot.projection = s.projection.to_cols_array_2d();
+            slot.view_projection = s.view_projection.to_cols_array_2d();
+            slot.shadow_light_direction = [s.position.x, s.position.y, s.position.z, 1.0];
+            slot.shadow_bias = [
+                s.bias[0],
+                s.bias[1],
+                if self.clamp_casters_in_vertex {
+                    1.0
+                } else {
+                    0.0
+                },
+                0.0,
+            ];
+            self.frame_uniforms[1 + MAX_CASCADES + i] = slot;
+        }
     }
 
     /// The forward lists (opaque by queue and front to back, transparent by queue and back to
@@ -269,6 +290,23 @@ impl SceneResources {
                     (draw.caster, draw.material, draw.mesh, d)
                 });
             }
+        }
+
+        for (list, slice) in self
+            .light_shadows
+            .lists
+            .iter_mut()
+            .zip(&self.light_shadows.layout.slices)
+        {
+            list.draws.clear();
+            list.draws.extend((0..draws.len() as u32).filter(|&d| {
+                let draw = &draws[d as usize];
+                draw.caster.is_some() && caster_reaches_slice(slice, draw.center, draw.radius)
+            }));
+            list.draws.sort_unstable_by_key(|&d| {
+                let draw = &draws[d as usize];
+                (draw.caster, draw.material, draw.mesh, d)
+            });
         }
 
         // Render features: their filtered draws, opaque front to back, transparent back to
@@ -323,6 +361,9 @@ impl SceneResources {
         place(&mut self.forward_list, &forward_key);
         place(&mut self.transparent_list, &forward_key);
         for list in &mut self.cascade_lists {
+            place(list, &caster_key);
+        }
+        for list in &mut self.light_shadows.lists {
             place(list, &caster_key);
         }
         for feature in &mut self.features {

@@ -25,6 +25,7 @@ pub mod device;
 pub mod error;
 mod frame;
 mod fullscreen;
+pub mod light_shadows;
 pub mod lights;
 pub mod material;
 pub mod mesh;

@@ -122,6 +122,7 @@ impl Renderer {
         let device = &ctx.device;
         let light_entries = crate::lights::frame_layout_entries();
         let camera_entries = crate::camera_textures::frame_layout_entries();
+        let light_shadow_entries = crate::light_shadows::frame_layout_entries();
         let frame = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("frame layout"),
             entries: &[
@@ -159,6 +160,8 @@ impl Renderer {
                 camera_entries[0],
                 camera_entries[1],
                 camera_entries[2],
+                light_shadow_entries[0],
+                light_shadow_entries[1],
             ],
         });
         let objects = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -484,7 +487,13 @@ impl Renderer {
             forward_targets,
             defines,
         )?;
-        let caster = if d.cast_shadows && res_prepared.scene.main_light.shadows {
+        // Casters draw into the main light's cascades and the additional lights' atlas.
+        let shadowed = res_prepared.scene.main_light.shadows
+            || res_prepared
+                .lights
+                .iter()
+                .any(|l| l.shadows.enabled && l.kind != penumbra_scene::LightKind::Directional);
+        let caster = if d.cast_shadows && shadowed {
             self.draw_pipeline(
                 res_prepared,
                 d.material,
@@ -601,6 +610,19 @@ impl Renderer {
             options.width,
             options.height,
         );
+        let light_shadows = crate::light_shadows::LightShadowResources::new(
+            device,
+            &self.ctx.queue,
+            &prepared.lights,
+            &scene.shadows,
+            scene.camera.near_far().1,
+            shadow_depth_format(scene),
+            min_shadow_layers(&self.ctx),
+            draws.len(),
+            &prepared.scene_file(),
+        );
+        let mut warnings = warnings;
+        warnings.extend(light_shadows.layout.warnings.iter().cloned());
         let camera_textures = self.camera_textures(
             &draws,
             &features,
@@ -608,9 +630,15 @@ impl Renderer {
             &options,
             scene.settings.opaque_downsampling,
         )?;
-        let frame = self.frame_resources(shadow_map.as_ref(), &lights, camera_textures.as_ref());
+        let frame = self.frame_resources(
+            shadow_map.as_ref(),
+            &lights,
+            &light_shadows,
+            camera_textures.as_ref(),
+        );
 
-        let capacity = object_capacity(draws.len(), features.len());
+        let slice_count = light_shadows.layout.slices.len();
+        let capacity = object_capacity(draws.len(), features.len() + slice_count);
         let object_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("objects"),
             size: (capacity * std::mem::size_of::<ObjectUniforms>()) as u64,
@@ -637,6 +665,7 @@ impl Renderer {
         });
         let plan = frame_plan(
             shadow_map.as_ref().map_or(0, |map| map.layer_views.len()),
+            slice_count,
             &draws,
             &features,
             camera_textures.as_ref().map(|c| c.uses).unwrap_or_default(),
@@ -652,8 +681,9 @@ impl Renderer {
         // Epoch, then per cascade its frame slot, a count, and per caster four ids and its
         // object values (see SceneResources::pack_shadow_inputs).
         let per_caster = 16 + std::mem::size_of::<crate::uniforms::ObjectUniforms>();
-        let inputs_capacity = 8 + MAX_CASCADES
-            * (std::mem::size_of::<FrameUniforms>() + 4 + draws.len() * per_caster);
+        let inputs_capacity = 8
+            + (MAX_CASCADES + slice_count)
+                * (std::mem::size_of::<FrameUniforms>() + 4 + draws.len() * per_caster);
         // A target or buffer the GPU had no memory for (or a lost device) fails here, before
         // a frame is drawn into it.
         self.ctx.check()?;
@@ -672,9 +702,10 @@ impl Renderer {
             targets,
             shadow_map,
             lights,
+            light_shadows,
             tonemap,
             camera_textures,
-            frame_uniforms: vec![FrameUniforms::zeroed(); 1 + MAX_CASCADES],
+            frame_uniforms: vec![FrameUniforms::zeroed(); 1 + MAX_CASCADES + slice_count],
             time: 0.0,
             delta_time: 0.0,
             time_set: false,
@@ -821,6 +852,7 @@ impl Renderer {
         &self,
         shadow_map: Option<&ShadowMap>,
         lights: &crate::lights::LightResources,
+        light_shadows: &crate::light_shadows::LightShadowResources,
         camera: Option<&crate::camera_textures::CameraTextures>,
     ) -> FrameResources {
         let device = &self.ctx.device;
@@ -866,7 +898,8 @@ impl Renderer {
         let slot = align_to(std::mem::size_of::<FrameUniforms>() as u64, alignment);
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame uniforms"),
-            size: slot * (1 + MAX_CASCADES as u64),
+            // Forward, one per cascade, one per additional-light shadow slice.
+            size: slot * (1 + MAX_CASCADES + light_shadows.layout.slices.len()) as u64,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -906,7 +939,15 @@ impl Renderer {
                 .map_or(&no_depth, |d| &d.1);
             (opaque, depth)
         };
-        let group = |view: &wgpu::TextureView, label: &str, real_camera: bool| {
+        let atlas_view = light_shadows
+            .atlas
+            .as_ref()
+            .map(|t| array_view(t))
+            .unwrap_or_else(|| dummy_view.clone());
+        let group = |view: &wgpu::TextureView,
+                     atlas: &wgpu::TextureView,
+                     label: &str,
+                     real_camera: bool| {
             let (opaque, depth) = camera_views(real_camera);
             device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some(label),
@@ -943,13 +984,21 @@ impl Renderer {
                         binding: crate::camera_textures::DEPTH_BINDING,
                         resource: wgpu::BindingResource::TextureView(depth),
                     },
+                    wgpu::BindGroupEntry {
+                        binding: crate::light_shadows::ATLAS_BINDING,
+                        resource: wgpu::BindingResource::TextureView(atlas),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: crate::light_shadows::SLICES_BINDING,
+                        resource: light_shadows.buffer.as_entire_binding(),
+                    },
                 ],
             })
         };
         FrameResources {
-            forward_bind_group: group(&shadow_view, "frame (forward)", false),
-            caster_bind_group: group(&dummy_view, "frame (shadow caster)", false),
-            transparent_bind_group: group(&shadow_view, "frame (transparent)", true),
+            forward_bind_group: group(&shadow_view, &atlas_view, "frame (forward)", false),
+            caster_bind_group: group(&dummy_view, &dummy_view, "frame (shadow caster)", false),
+            transparent_bind_group: group(&shadow_view, &atlas_view, "frame (transparent)", true),
             buffer,
             slot,
         }
@@ -1116,6 +1165,8 @@ impl Renderer {
         )?;
         res.features = features;
         res.warnings = warnings;
+        res.warnings
+            .extend(res.light_shadows.layout.warnings.iter().cloned());
         // A material may have moved into or out of the transparent queues, or started or
         // stopped reading the camera textures.
         let uses = self.camera_texture_use(&res.draws, &res.features);
@@ -1136,6 +1187,7 @@ impl Renderer {
             res.frame = self.frame_resources(
                 res.shadow_map.as_ref(),
                 &res.lights,
+                &res.light_shadows,
                 res.camera_textures.as_ref(),
             );
         }
@@ -1143,6 +1195,7 @@ impl Renderer {
             res.shadow_map
                 .as_ref()
                 .map_or(0, |map| map.layer_views.len()),
+            res.light_shadows.layout.slices.len(),
             &res.draws,
             &res.features,
             uses,
@@ -1172,14 +1225,19 @@ impl Renderer {
         let reuse_shadows = res.shadow_map_current();
         for i in 0..res.plan.len() {
             let pass = res.plan[i];
-            if reuse_shadows && matches!(pass, FramePass::ShadowCascade(_)) {
+            if reuse_shadows
+                && matches!(
+                    pass,
+                    FramePass::ShadowCascade(_) | FramePass::AdditionalShadow(_)
+                )
+            {
                 continue;
             }
             self.encode_pass(res, &mut encoder, pass, &PassRecording::default());
         }
         if reuse_shadows {
             res.shadow_reuse.frames_reused += 1;
-        } else if res.shadow_map.is_some() {
+        } else if res.has_shadow_maps() {
             res.shadow_map_drawn();
         }
         self.ctx.queue.submit([encoder.finish()]);
@@ -1198,6 +1256,9 @@ impl Renderer {
         match pass {
             FramePass::ShadowCascade(i) => {
                 passes::shadow_caster::encode(res, pipelines, encoder, i, recording)
+            }
+            FramePass::AdditionalShadow(i) => {
+                passes::shadow_caster::encode_additional(res, pipelines, encoder, i, recording)
             }
             FramePass::Forward => passes::forward::encode(res, pipelines, encoder, recording),
             FramePass::Transparent => {
@@ -1258,7 +1319,7 @@ impl Renderer {
         profiler.resolve(&mut encoder);
         self.ctx.queue.submit([encoder.finish()]);
         let (ticks, samples) = profiler.read(&self.ctx)?;
-        if res.shadow_map.is_some() {
+        if res.has_shadow_maps() {
             res.shadow_map_drawn();
         }
         let period_ms = self.ctx.queue.get_timestamp_period() as f64 / 1e6;
@@ -1439,14 +1500,15 @@ fn create_targets(
     }
 }
 
-/// The passes of a frame, each at its URP event: a caster pass per cascade
-/// (`BeforeRenderingShadows`), the opaque forward pass (`BeforeRenderingOpaques`), the camera
+/// The passes of a frame, each at its URP event: a caster pass per cascade and one per
+/// additional-light shadow slice (`BeforeRenderingShadows`), the opaque forward pass (`BeforeRenderingOpaques`), the camera
 /// texture copies the later draws read (`AfterRenderingSkybox`), the transparent pass when a
 /// draw is in a transparent queue (`BeforeRenderingTransparents`), tonemapping for an HDR PNG
 /// (`BeforeRenderingPostProcessing`); each render feature runs after the passes of lower
 /// events and before those of its own, features at one event in file order.
 fn frame_plan(
     cascades: usize,
+    shadow_slices: usize,
     draws: &[Draw],
     features: &[FeatureDraws],
     camera: crate::camera_textures::CameraTextureUse,
@@ -1456,6 +1518,10 @@ fn frame_plan(
     use penumbra_scene::RenderPassEvent as E;
     let mut own: Vec<(E, FramePass)> = (0..cascades as u32)
         .map(|i| (E::BeforeRenderingShadows, FramePass::ShadowCascade(i)))
+        .chain(
+            (0..shadow_slices as u32)
+                .map(|i| (E::BeforeRenderingShadows, FramePass::AdditionalShadow(i))),
+        )
         .collect();
     own.push((E::BeforeRenderingOpaques, FramePass::Forward));
     if camera.depth {

@@ -176,6 +176,8 @@ pub struct SceneResources {
     pub(crate) shadow_map: Option<ShadowMap>,
     /// Additional lights and their cluster lists.
     pub(crate) lights: crate::lights::LightResources,
+    /// The additional lights' shadow atlas, its slices and their caster lists.
+    pub(crate) light_shadows: crate::light_shadows::LightShadowResources,
     pub(crate) tonemap: Option<wgpu::BindGroup>,
     /// The depth and opaque textures, when a transparent draw reads them.
     pub(crate) camera_textures: Option<crate::camera_textures::CameraTextures>,
@@ -252,6 +254,21 @@ impl SceneResources {
         self.shadow_map.as_ref().map(|s| &s.texture)
     }
 
+    /// The additional lights' shadow atlas (layer 0), when a point or spot light casts shadows.
+    pub fn shadow_atlas(&self) -> Option<&wgpu::Texture> {
+        self.light_shadows.atlas.as_ref()
+    }
+
+    /// The atlas layout: every shadowed light's slices and tiles.
+    pub fn shadow_atlas_layout(&self) -> &crate::light_shadows::AtlasLayout {
+        &self.light_shadows.layout
+    }
+
+    /// Whether the frame draws any shadow map (main-light cascades or the atlas).
+    pub(crate) fn has_shadow_maps(&self) -> bool {
+        self.shadow_map.is_some() || self.light_shadows.atlas.is_some()
+    }
+
     /// Sets the time the frame's `time` uniform reports, in seconds; the frame delta
     /// (`time.w`) becomes the difference to the previous time set (0 for the first).
     pub fn set_time(&mut self, seconds: f32) {
@@ -289,6 +306,11 @@ impl SceneResources {
     pub fn pass_list(&self, pass: FramePass) -> &[u32] {
         match pass {
             FramePass::ShadowCascade(i) => &self.cascade_lists[i as usize].draws,
+            FramePass::AdditionalShadow(i) => self
+                .light_shadows
+                .lists
+                .get(i as usize)
+                .map_or(&[][..], |l| &l.draws),
             FramePass::Forward => &self.forward_list.draws,
             FramePass::Transparent => &self.transparent_list.draws,
             FramePass::CopyDepth | FramePass::CopyColor => &[],
@@ -305,7 +327,7 @@ impl SceneResources {
     pub(crate) fn draw_in_pass(&self, pass: FramePass, d: u32) -> Option<((usize, usize), usize)> {
         use crate::passes::DrawSource;
         let source = match pass {
-            FramePass::ShadowCascade(_) => DrawSource::Caster,
+            FramePass::ShadowCascade(_) | FramePass::AdditionalShadow(_) => DrawSource::Caster,
             FramePass::Forward | FramePass::Transparent => DrawSource::Forward,
             FramePass::RenderObjects(i) => DrawSource::Feature(self.features.get(i as usize)?),
             FramePass::CopyDepth | FramePass::CopyColor | FramePass::Tonemap | FramePass::Bloom => {
@@ -322,6 +344,11 @@ impl SceneResources {
                 .features
                 .get(i as usize)
                 .map_or(pass.label(), |f| f.name.as_str()),
+            FramePass::AdditionalShadow(i) => self
+                .light_shadows
+                .labels
+                .get(i as usize)
+                .map_or(pass.label(), |l| l.as_str()),
             other => other.label(),
         }
     }

@@ -24,11 +24,16 @@ impl FrameStats {
         self.samples_shaded as f64 / self.pixels.max(1) as f64
     }
 
-    /// Total GPU time of the shadow passes.
+    /// Total GPU time of the shadow passes (main-light cascades and additional-light slices).
     pub fn shadow_ms(&self) -> f64 {
         self.pass_ms
             .iter()
-            .filter(|(p, _)| matches!(p, FramePass::ShadowCascade(_)))
+            .filter(|(p, _)| {
+                matches!(
+                    p,
+                    FramePass::ShadowCascade(_) | FramePass::AdditionalShadow(_)
+                )
+            })
             .map(|(_, ms)| ms)
             .sum()
     }

@@ -43,20 +43,22 @@ impl LightKind {
     }
 }
 
-/// An additional light's shadow settings. Accepted and validated; additional-light shadows
-/// are not rendered yet (issue 11, item 4), so `enabled` only turns on the
-/// `_ADDITIONAL_LIGHT_SHADOWS` keyword.
+/// An additional light's shadow settings (point and spot lights: URP shadows no additional
+/// directional light). A shadowed spot light renders into one tile of the additional-light
+/// shadow atlas, a point light into six (docs/scene-format.md).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LightShadows {
     /// Whether the light casts shadows.
     pub enabled: bool,
     /// 0 (no darkening) to 1 (full), as URP's light Shadow Strength.
     pub strength: f32,
-    /// The light's shadow-map tile size in texels (per face for point lights).
+    /// The light's shadow-map tile size in texels (per face for point lights), a power of two
+    /// from 64 to 4096; the atlas scales tiles down when they do not all fit.
     pub resolution: u32,
-    /// Depth bias in shadow-map texels.
+    /// Depth bias in shadow-map texels (URP's per-light Depth Bias): texels of the light's
+    /// frustum at its range, as URP's `GetShadowBias` measures them.
     pub depth_bias: f32,
-    /// Normal bias in shadow-map texels.
+    /// Normal bias in shadow-map texels (URP's per-light Normal Bias), measured as `depth_bias`.
     pub normal_bias: f32,
 }
 

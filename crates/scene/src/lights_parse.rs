@@ -224,6 +224,19 @@ impl Parser<'_> {
             }
         };
         let defaults = LightShadows::default();
+        if raw.kind == RawLightType::Directional && raw.shadows == Some(true) {
+            // URP shadows only the main directional light; an additional directional light
+            // has no shadow map there either.
+            return Err(SceneError::invalid(
+                &self.path,
+                Some((line, 1)),
+                format!(
+                    "light `{name}` is an additional directional light with `shadows = true`, but \
+                     only the main light (`[light]`) casts directional shadows, as in URP; make it \
+                     the scene's `[light]`, or remove `shadows` (see {DOCS})"
+                ),
+            ));
+        }
         let shadows = LightShadows {
             enabled: raw.shadows.unwrap_or(defaults.enabled),
             strength: self.number(
@@ -237,8 +250,9 @@ impl Parser<'_> {
                 &raw.shadow_resolution,
                 &field("shadow_resolution"),
                 defaults.resolution,
-                |x| (64..=4096).contains(&x),
-                "a shadow tile size from 64 to 4096 texels",
+                |x| (64..=4096).contains(&x) && x.is_power_of_two(),
+                "a shadow tile size that is a power of two from 64 to 4096 texels (tiles pack \
+                 into the shadow atlas without gaps only as powers of two)",
                 "use e.g. 256, 512 or 1024",
             )?,
             depth_bias: self.number(

@@ -146,6 +146,7 @@ struct RawShadows {
     blend: Option<S<f32>>,
     filter: Option<RawFilter>,
     depth_format: Option<RawDepthFormat>,
+    additional_light_atlas: Option<S<u32>>,
 }
 
 #[derive(Deserialize)]
@@ -878,9 +879,18 @@ impl Parser<'_> {
             }
             (None, None) => ShadowSettings::default_splits(cascade_count),
         };
+        let additional_atlas = self.integer(
+            &raw.additional_light_atlas,
+            "shadows.additional_light_atlas",
+            defaults.additional_atlas,
+            |x| (256..=8192).contains(&x) && x.is_power_of_two(),
+            "the additional lights' shadow atlas size: a power of two from 256 to 8192 texels",
+            "use e.g. 1024, 2048 or 4096",
+        )?;
         Ok(ShadowSettings {
             resolution,
             cascade_count,
+            additional_atlas,
             splits,
             blend,
             distance,

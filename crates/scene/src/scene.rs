@@ -340,6 +340,10 @@ pub struct ShadowSettings {
     pub filter: ShadowFilter,
     /// The shadow map's depth format.
     pub depth_format: ShadowDepthFormat,
+    /// The additional lights' shadow atlas size in texels, a power of two from 256 to 8192
+    /// (URP's Additional Lights Shadow Atlas Resolution; default 2048). Every shadowed spot
+    /// light takes one tile and every shadowed point light six.
+    pub additional_atlas: u32,
 }
 
 impl Default for DirectionalLight {
@@ -397,7 +401,8 @@ impl Default for Settings {
 
 impl Default for ShadowSettings {
     /// URP's defaults: 2048 texels, 4 cascades at URP's splits, 50 m, a 10 % fade, no blend band
-    /// between cascades (URP has none), medium soft filtering, a 16-bit shadow map.
+    /// between cascades (URP has none), medium soft filtering, a 16-bit shadow map, a 2048-texel
+    /// additional-light shadow atlas.
     fn default() -> Self {
         ShadowSettings {
             resolution: 2048,
@@ -408,6 +413,7 @@ impl Default for ShadowSettings {
             fade: 0.1,
             filter: ShadowFilter::Medium,
             depth_format: ShadowDepthFormat::Depth16,
+            additional_atlas: 2048,
         }
     }
 }

@@ -15,8 +15,8 @@ pub const SHADOWS_SOFT: &str = "_SHADOWS_SOFT";
 /// The scene has additional lights, shaded through the clustered light list (URP 17.1's
 /// `_CLUSTER_LIGHT_LOOP`; URP 14-16 called its clustered loop `_FORWARD_PLUS`).
 pub const CLUSTER_LIGHT_LOOP: &str = "_CLUSTER_LIGHT_LOOP";
-/// An additional light casts shadows (URP's `_ADDITIONAL_LIGHT_SHADOWS`). Declared and set
-/// from the scene; additional-light shadow maps are not rendered yet, so no library code reads it.
+/// A point or spot light casts shadows (URP's `_ADDITIONAL_LIGHT_SHADOWS`): the library's
+/// additional-light loop samples the shadow atlas.
 pub const ADDITIONAL_LIGHT_SHADOWS: &str = "_ADDITIONAL_LIGHT_SHADOWS";
 
 /// The reference of Unity's built-in Material Quality enum keyword (Shader Graph's Material
@@ -61,7 +61,8 @@ pub fn material_quality_keyword(quality: MaterialQuality) -> &'static str {
 /// glTF files'), as URP sets them: `_MAIN_LIGHT_SHADOWS` with one cascade or
 /// `_MAIN_LIGHT_SHADOWS_CASCADE` with more (one exclusive set) and `_SHADOWS_SOFT` when the
 /// filter is soft, when the main light casts shadows; `_CLUSTER_LIGHT_LOOP` when there are
-/// additional lights, `_ADDITIONAL_LIGHT_SHADOWS` when one of them has `shadows = true`; and
+/// additional lights, `_ADDITIONAL_LIGHT_SHADOWS` when one of them has `shadows = true` (with
+/// `_SHADOWS_SOFT` when the filter is soft, the main light shadowed or not); and
 /// the `MATERIAL_QUALITY_*` keyword of the scene's `material_quality`.
 pub fn pipeline_keywords(scene: &Scene, lights: &[LightDesc]) -> BTreeSet<String> {
     let mut keywords = BTreeSet::new();
@@ -69,8 +70,13 @@ pub fn pipeline_keywords(scene: &Scene, lights: &[LightDesc]) -> BTreeSet<String
     if !lights.is_empty() {
         keywords.insert(CLUSTER_LIGHT_LOOP.to_string());
     }
-    if lights.iter().any(|l| l.shadows.enabled) {
+    let additional_shadows = lights.iter().any(|l| l.shadows.enabled);
+    if additional_shadows {
         keywords.insert(ADDITIONAL_LIGHT_SHADOWS.to_string());
+        // URP's soft-shadow keyword covers the additional lights' shadows too.
+        if scene.shadows.filter != ShadowFilter::Hard {
+            keywords.insert(SHADOWS_SOFT.to_string());
+        }
     }
     if scene.main_light.shadows {
         keywords.insert(

@@ -10,10 +10,11 @@
 // Defines: _SPECULAR_COLOR (add Blinn-Phong specular), MAIN_LIGHT_SHADOWS_ANY (defined by the
 // compiler when _MAIN_LIGHT_SHADOWS or _MAIN_LIGHT_SHADOWS_CASCADE is on: the main light is
 // shadowed), _CLUSTER_LIGHT_LOOP (the pipeline's keyword when the scene has additional lights:
-// fragment_blinn_phong adds them), DEBUG_VIEW_LIGHT_CLUSTERS (--debug-view light-clusters).
+// fragment_blinn_phong adds them), _ADDITIONAL_LIGHT_SHADOWS (a point or spot light casts
+// shadows: get_additional_light and fragment_blinn_phong sample them), DEBUG_VIEW_LIGHT_CLUSTERS (--debug-view light-clusters).
 
 #import penumbra::globals::frame
-#import penumbra::shadows::{main_light_realtime_shadow, main_light_shadow, cascade_debug_color}
+#import penumbra::shadows::{main_light_realtime_shadow, main_light_shadow, cascade_debug_color, additional_light_shadow}
 // Imported as a module: `distance_attenuation` is also a field of `Light`, and imported names
 // are substituted as words.
 #import penumbra::lights as lights
@@ -186,10 +187,23 @@ fn get_additional_lights_count(position_ws: vec3<f32>, position_cs: vec4<f32>) -
 /// URP GetAdditionalLight(i, positionWS): the index-th light of the pixel's cluster (index <
 /// get_additional_lights_count(position_ws, position_cs)) as the same `Light` get_main_light
 /// returns: direction towards the light, colour x intensity, URP's distance and spot
-/// attenuation, shadow_attenuation 1 (additional-light shadows are not rendered yet).
+/// attenuation, and with _ADDITIONAL_LIGHT_SHADOWS the light's shadow
+/// (additional_light_shadow, as URP's GetAdditionalLight), else shadow_attenuation 1.
 fn get_additional_light(index: u32, position_ws: vec3<f32>, position_cs: vec4<f32>) -> Light {
     let cluster = lights::light_cluster_index(position_ws, position_cs);
-    return get_additional_per_object_light(lights::light_cluster_light_index(cluster, index), position_ws);
+    return get_additional_light_by_index(lights::light_cluster_light_index(cluster, index), position_ws);
+}
+
+/// Additional light `light_index` (an index into the scene's light buffer, as a cluster lists
+/// it) at a world position with its shadow: get_additional_per_object_light, and with
+/// _ADDITIONAL_LIGHT_SHADOWS shadow_attenuation = additional_light_shadow (URP's GetAdditionalLight
+/// after its cluster lookup). The lighting loops of fragment_blinn_phong and fragment_pbr use it.
+fn get_additional_light_by_index(light_index: u32, position_ws: vec3<f32>) -> Light {
+    var light = get_additional_per_object_light(light_index, position_ws);
+#ifdef _ADDITIONAL_LIGHT_SHADOWS
+    light.shadow_attenuation = additional_light_shadow(light_index, position_ws, light.direction);
+#endif
+    return light;
 }
 
 /// Whether additional light `light_index` reaches position_ws. A cluster lists every light that
@@ -238,7 +252,8 @@ fn calculate_blinn_phong(light: Light, input: InputData, surface: SurfaceData) -
 /// URP UniversalFragmentBlinnPhong:
 ///   rgb = ambient_gradient(N) * albedo * occlusion
 ///       + calculate_blinn_phong(get_main_light_at(shadow_coord, position_ws))
-///       + sum over the pixel's cluster of calculate_blinn_phong(additional light)  (with _CLUSTER_LIGHT_LOOP)
+///       + sum over the pixel's cluster of calculate_blinn_phong(additional light)  (with _CLUSTER_LIGHT_LOOP;
+///         its shadow_attenuation from additional_light_shadow with _ADDITIONAL_LIGHT_SHADOWS)
 ///       + emission
 ///   alpha = surface.alpha
 /// A transparent surface's keywords change albedo first, as URP: _ALPHAMODULATE_ON (multiply
@@ -264,7 +279,7 @@ fn fragment_blinn_phong(input: InputData, surface_in: SurfaceData) -> vec4<f32> 
     for (var i = 0u; i < count; i++) {
         let index = lights::light_cluster_light_index(cluster, i);
         if (additional_light_reaches(index, input.position_ws)) {
-            let additional = get_additional_per_object_light(index, input.position_ws);
+            let additional = get_additional_light_by_index(index, input.position_ws);
             color += calculate_blinn_phong(additional, input, surface);
         }
     }

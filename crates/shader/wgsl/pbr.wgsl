@@ -195,7 +195,7 @@ fn fragment_pbr(input: lighting::InputData, surface_in: lighting::SurfaceData) -
     for (var i = 0u; i < count; i++) {
         let index = lights::light_cluster_light_index(cluster, i);
         if (lighting::additional_light_reaches(index, input.position_ws)) {
-            let light = lighting::get_additional_per_object_light(index, input.position_ws);
+            let light = lighting::get_additional_light_by_index(index, input.position_ws);
             color += lighting_physically_based(brdf, light, input.normal_ws, input.view_direction_ws);
         }
     }

@@ -1,7 +1,8 @@
 #define_import_path penumbra::shadows
 
-// Main-light (directional) cascaded shadows, after URP's Shadows.hlsl and Core RP's
-// ShadowSamplingTent.hlsl. The renderer fills the shadow fields of `frame` (see globals.wgsl).
+// Main-light (directional) cascaded shadows and additional-light (point and spot) shadows from
+// the shadow atlas, after URP's Shadows.hlsl and Core RP's ShadowSamplingTent.hlsl. The renderer
+// fills the shadow fields of `frame` (see globals.wgsl) and the atlas data (below).
 //
 // Conventions:
 // - Shadow coordinates: xy = shadow-map uv (v down, as wgpu), z = receiver depth in the shadow
@@ -142,17 +143,27 @@ fn sample_shadowmap_hard(shadow_coord: vec4<f32>) -> f32 {
     return sample_shadow_compare(shadow_coord.xy, u32(shadow_coord.w), shadow_coord.z);
 }
 
-/// URP SampleShadowmapFilteredLowQuality: four hardware taps at (+-0.5, +-0.5) texels, averaged.
-fn sample_shadowmap_filtered_low(shadow_coord: vec4<f32>) -> f32 {
-    let h = 0.5 * main_light_shadowmap_size().xy;
-    let cascade = u32(shadow_coord.w);
+// The filters below take the shadow map, its comparison sampler and its size
+// ((1 / width, 1 / height, width, height), URP's ShadowSamplingData.shadowmapSize), so the main
+// light's cascades and the additional lights' atlas share them, as URP's SampleShadowmap
+// serves both. shadow_coord: xy uv, z receiver depth, w array layer.
+
+/// URP SampleShadowmapFilteredLowQuality on any shadow map.
+fn sample_shadow_filtered_low_in(shadow_texture: texture_depth_2d_array, shadow_sampler: sampler_comparison, shadow_coord: vec4<f32>, size: vec4<f32>) -> f32 {
+    let h = 0.5 * size.xy;
+    let layer = u32(shadow_coord.w);
     let uv = shadow_coord.xy;
     let z = shadow_coord.z;
-    let sum = sample_shadow_compare(uv + vec2<f32>(-h.x, -h.y), cascade, z)
-        + sample_shadow_compare(uv + vec2<f32>(h.x, -h.y), cascade, z)
-        + sample_shadow_compare(uv + vec2<f32>(-h.x, h.y), cascade, z)
-        + sample_shadow_compare(uv + vec2<f32>(h.x, h.y), cascade, z);
+    let sum = textureSampleCompareLevel(shadow_texture, shadow_sampler, uv + vec2<f32>(-h.x, -h.y), layer, z)
+        + textureSampleCompareLevel(shadow_texture, shadow_sampler, uv + vec2<f32>(h.x, -h.y), layer, z)
+        + textureSampleCompareLevel(shadow_texture, shadow_sampler, uv + vec2<f32>(-h.x, h.y), layer, z)
+        + textureSampleCompareLevel(shadow_texture, shadow_sampler, uv + vec2<f32>(h.x, h.y), layer, z);
     return sum * 0.25;
+}
+
+/// URP SampleShadowmapFilteredLowQuality: four hardware taps at (+-0.5, +-0.5) texels, averaged.
+fn sample_shadowmap_filtered_low(shadow_coord: vec4<f32>) -> f32 {
+    return sample_shadow_filtered_low_in(main_light_shadow_map, main_light_shadow_sampler, shadow_coord, main_light_shadowmap_size());
 }
 
 /// Area of a 45-degree isosceles right triangle of the given height above its first texel
@@ -223,7 +234,11 @@ fn shadow_tent_texel_weights_7x7(offset: f32) -> ShadowTentWeights7x7 {
 /// inside them so bilinear filtering reproduces the two texels' tent weights, and weighted by
 /// their sum.
 fn sample_shadowmap_filtered_medium(shadow_coord: vec4<f32>) -> f32 {
-    let size = main_light_shadowmap_size();
+    return sample_shadow_filtered_medium_in(main_light_shadow_map, main_light_shadow_sampler, shadow_coord, main_light_shadowmap_size());
+}
+
+/// sample_shadowmap_filtered_medium on any shadow map.
+fn sample_shadow_filtered_medium_in(shadow_texture: texture_depth_2d_array, shadow_sampler: sampler_comparison, shadow_coord: vec4<f32>, size: vec4<f32>) -> f32 {
     let tent_center = shadow_coord.xy * size.zw;
     let fetch_center = floor(tent_center + 0.5);
     let offset = tent_center - fetch_center;
@@ -239,7 +254,7 @@ fn sample_shadowmap_filtered_medium(shadow_coord: vec4<f32>) -> f32 {
     for (var j = 0u; j < 3u; j++) {
         for (var i = 0u; i < 3u; i++) {
             let uv = origin + vec2<f32>(offsets_u[i], offsets_v[j]);
-            sum += weights_u[i] * weights_v[j] * sample_shadow_compare(uv, cascade, shadow_coord.z);
+            sum += weights_u[i] * weights_v[j] * textureSampleCompareLevel(shadow_texture, shadow_sampler, uv, cascade, shadow_coord.z);
         }
     }
     return sum;
@@ -248,7 +263,11 @@ fn sample_shadowmap_filtered_medium(shadow_coord: vec4<f32>) -> f32 {
 /// URP high soft shadows: a 7x7 texel tent filter from 16 bilinear comparison taps
 /// (Core RP SampleShadow_ComputeSamples_Tent_7x7).
 fn sample_shadowmap_filtered_high(shadow_coord: vec4<f32>) -> f32 {
-    let size = main_light_shadowmap_size();
+    return sample_shadow_filtered_high_in(main_light_shadow_map, main_light_shadow_sampler, shadow_coord, main_light_shadowmap_size());
+}
+
+/// sample_shadowmap_filtered_high on any shadow map.
+fn sample_shadow_filtered_high_in(shadow_texture: texture_depth_2d_array, shadow_sampler: sampler_comparison, shadow_coord: vec4<f32>, size: vec4<f32>) -> f32 {
     let tent_center = shadow_coord.xy * size.zw;
     let fetch_center = floor(tent_center + 0.5);
     let offset = tent_center - fetch_center;
@@ -264,7 +283,7 @@ fn sample_shadowmap_filtered_high(shadow_coord: vec4<f32>) -> f32 {
     for (var j = 0u; j < 4u; j++) {
         for (var i = 0u; i < 4u; i++) {
             let uv = origin + vec2<f32>(offsets_u[i], offsets_v[j]);
-            sum += weights_u[i] * weights_v[j] * sample_shadow_compare(uv, cascade, shadow_coord.z);
+            sum += weights_u[i] * weights_v[j] * textureSampleCompareLevel(shadow_texture, shadow_sampler, uv, cascade, shadow_coord.z);
         }
     }
     return sum;
@@ -276,18 +295,24 @@ fn sample_shadowmap_filtered_high(shadow_coord: vec4<f32>) -> f32 {
 /// The level is a pipeline define rather than a branch on the uniform because lavapipe
 /// recompiles shaders whose control flow depends on a uniform alone on every draw.
 fn sample_shadowmap(shadow_coord: vec4<f32>) -> f32 {
+    return sample_shadowmap_in(main_light_shadow_map, main_light_shadow_sampler, shadow_coord, main_light_shadowmap_size());
+}
+
+/// sample_shadowmap on any shadow map of the given size (URP's SampleShadowmapFiltered /
+/// SAMPLE_TEXTURE2D_SHADOW choice, shared by the main and additional lights).
+fn sample_shadowmap_in(shadow_texture: texture_depth_2d_array, shadow_sampler: sampler_comparison, shadow_coord: vec4<f32>, size: vec4<f32>) -> f32 {
 #ifdef _SHADOWS_SOFT
 #ifdef SOFT_SHADOW_QUALITY_HIGH
-    return sample_shadowmap_filtered_high(shadow_coord);
+    return sample_shadow_filtered_high_in(shadow_texture, shadow_sampler, shadow_coord, size);
 #else
 #ifdef SOFT_SHADOW_QUALITY_LOW
-    return sample_shadowmap_filtered_low(shadow_coord);
+    return sample_shadow_filtered_low_in(shadow_texture, shadow_sampler, shadow_coord, size);
 #else
-    return sample_shadowmap_filtered_medium(shadow_coord);
+    return sample_shadow_filtered_medium_in(shadow_texture, shadow_sampler, shadow_coord, size);
 #endif
 #endif
 #else
-    return sample_shadowmap_hard(shadow_coord);
+    return textureSampleCompareLevel(shadow_texture, shadow_sampler, shadow_coord.xy, u32(shadow_coord.w), shadow_coord.z);
 #endif
 }
 
@@ -351,12 +376,18 @@ fn apply_shadow_bias(position_ws: vec3<f32>, normal_ws: vec3<f32>, light_directi
 }
 
 /// A shadow caster's clip position (URP ShadowPassVertex's GetShadowPositionHClip): the biased
-/// position (apply_shadow_bias with frame.shadow_light_direction) through the cascade's
-/// frame.view_projection. When frame.shadow_bias.z == 1 casters in front of the light's near
+/// position (apply_shadow_bias towards the light) through the cascade's or atlas slice's
+/// frame.view_projection. The direction towards the light is frame.shadow_light_direction.xyz
+/// for the main light (w = 0) and normalize(light position - position_ws) for a point or spot
+/// light, whose position the renderer puts in xyz with w = 1 (URP's
+/// _CASTING_PUNCTUAL_LIGHT_SHADOW). When frame.shadow_bias.z == 1 casters in front of the light's near
 /// plane are clamped onto it ("pancaking", URP's UNITY_REVERSED_Z branch: z = min(z, w), since
 /// reversed Z puts the near plane at z / w = 1), so they still cast shadows.
 fn shadow_caster_clip_position(position_ws: vec3<f32>, normal_ws: vec3<f32>) -> vec4<f32> {
-    let biased = apply_shadow_bias(position_ws, normal_ws, frame.shadow_light_direction.xyz);
+    let light = frame.shadow_light_direction;
+    // Arithmetic rather than a branch on the uniform's w (see sample_shadowmap).
+    let light_direction = normalize(light.xyz - position_ws * light.w);
+    let biased = apply_shadow_bias(position_ws, normal_ws, light_direction);
     var clip = frame.view_projection * vec4<f32>(biased, 1.0);
     // mix, not a branch on the uniform (see sample_shadowmap).
     clip.z = mix(clip.z, min(clip.z, clip.w), frame.shadow_bias.z);
@@ -375,4 +406,87 @@ fn cascade_debug_color(position_ws: vec3<f32>) -> vec3<f32> {
         vec3<f32>(1.0, 1.0, 0.25),
     );
     return select(vec3<f32>(1.0), colors[min(cascade, 3u)], cascade < main_light_cascade_count());
+}
+
+// ---------------------------------------------------------------------------------------------
+// Additional-light shadows, after URP's AdditionalLightRealtimeShadow: spot lights have one
+// slice (tile) of the additional-light shadow atlas, point lights six (cube faces, +X, -X, +Y,
+// -Y, +Z, -Z). The renderer fills `additional_light_shadows` (crates/render/src/light_shadows.rs).
+
+/// One atlas slice. Must match `GpuShadowSlice` in crates/render/src/light_shadows.rs.
+struct AdditionalShadowSlice {
+    /// World to atlas texture space, projective (divide by w): uv in xy (v down), reversed-Z
+    /// depth in z (URP's _AdditionalLightsWorldToShadow).
+    world_to_shadow: mat4x4<f32>,
+    /// The slice's tile in atlas uv, half a texel inside its edges: (min u, min v, max u, max v).
+    tile: vec4<f32>,
+}
+
+/// The atlas's data. Must match `GpuShadowHeader` and the slices that follow it.
+struct AdditionalLightShadows {
+    /// (1 / width, 1 / height, width, height) of the atlas.
+    atlas_size: vec4<f32>,
+    /// x, y: the shadow distance fade, fade = saturate(d² * x + y) (as the main light's).
+    fade: vec4<f32>,
+    /// Per additional light (URP's _AdditionalShadowParams): x shadow strength, y soft filter
+    /// quality (0 hard, 1 low, 2 medium, 3 high), z 1 for a point light, w its first slice
+    /// (-1: the light casts no shadow).
+    params: array<vec4<f32>, 256>,
+    /// The slices, a light's consecutive.
+    slices: array<AdditionalShadowSlice>,
+}
+
+// The atlas (one layer; reversed-Z depth) and its data; a 1x1 stand-in while the atlas itself
+// is rendered and when no additional light casts shadows. Sampled with main_light_shadow_sampler.
+@group(0) @binding(12) var additional_light_shadow_atlas: texture_depth_2d_array;
+@group(0) @binding(13) var<storage, read> additional_light_shadows: AdditionalLightShadows;
+
+/// URP CubeMapFaceID: the cube face a direction points through, by its major axis: 0 +X,
+/// 1 -X, 2 +Y, 3 -Y, 4 +Z, 5 -Z (ties go to x, then y).
+fn cube_map_face_id(direction: vec3<f32>) -> u32 {
+    let a = abs(direction);
+    let x_face = select(1u, 0u, direction.x > 0.0);
+    let y_face = select(3u, 2u, direction.y > 0.0);
+    let z_face = select(5u, 4u, direction.z > 0.0);
+    let yz = select(z_face, y_face, a.y >= a.z);
+    return select(yz, x_face, a.x >= a.y & a.x >= a.z);
+}
+
+/// URP AdditionalLightRealtimeShadow: additional light `light_index`'s shadow attenuation (1 lit,
+/// 0 shadowed) at a world position. light_direction points from the surface towards the light
+/// (Light.direction). A point light's slice is its first plus cube_map_face_id(-light_direction);
+/// the position goes through the slice's matrix, divided by w (a perspective projection), then
+/// sample_shadowmap_in with the main light's filter quality on the atlas, then the light's
+/// shadow strength: mix(1, attenuation, strength). 1 when the light casts no shadow, when the
+/// object does not receive shadows, and beyond the slice's depth range (URP's BEYOND_SHADOW_FAR).
+fn additional_light_realtime_shadow(light_index: u32, position_ws: vec3<f32>, light_direction: vec3<f32>) -> f32 {
+    let params = additional_light_shadows.params[min(light_index, 255u)];
+    let is_point = params.z > 0.5;
+    let face = select(0u, cube_map_face_id(-light_direction), is_point);
+    let count = arrayLength(&additional_light_shadows.slices);
+    let slice_index = min(u32(max(params.w, 0.0)) + face, count - 1u);
+    let shadow_slice = additional_light_shadows.slices[slice_index];
+    let clip = shadow_slice.world_to_shadow * vec4<f32>(position_ws, 1.0);
+    let coord = clip.xyz / clip.w;
+    // Clamped into the tile, so a receiver at a spot's square corners never reads a neighbour.
+    let uv = clamp(coord.xy, shadow_slice.tile.xy, shadow_slice.tile.zw);
+    let sampled = sample_shadowmap_in(additional_light_shadow_atlas, main_light_shadow_sampler, vec4<f32>(uv, coord.z, 0.0), additional_light_shadows.atlas_size);
+    let attenuation = mix(1.0, sampled, params.x);
+    let inside = params.w >= 0.0 & clip.w > 0.0 & coord.z > 0.0 & coord.z < 1.0;
+    return select(1.0, attenuation, inside & object.params.x != 0.0);
+}
+
+/// URP GetAdditionalLightShadowFade: saturate(d² * fade.x + fade.y) with d the distance from the
+/// camera; 0 = full shadow, 1 = faded out at the shadow distance.
+fn additional_light_shadow_fade(position_ws: vec3<f32>) -> f32 {
+    let camera_to_pixel = position_ws - frame.camera_position_ws.xyz;
+    let fade = additional_light_shadows.fade;
+    return saturate(dot(camera_to_pixel, camera_to_pixel) * fade.x + fade.y);
+}
+
+/// URP AdditionalLightShadow: the realtime shadow faded out with distance as the main light's,
+/// mix(additional_light_realtime_shadow(...), 1, additional_light_shadow_fade(position_ws)).
+fn additional_light_shadow(light_index: u32, position_ws: vec3<f32>, light_direction: vec3<f32>) -> f32 {
+    let realtime = additional_light_realtime_shadow(light_index, position_ws, light_direction);
+    return mix(realtime, 1.0, additional_light_shadow_fade(position_ws));
 }

@@ -17,6 +17,9 @@ use crate::uniforms::MAX_CASCADES;
 pub enum FramePass {
     /// The ShadowCaster pass into one cascade's layer of the shadow map.
     ShadowCascade(u32),
+    /// The ShadowCaster pass into one slice (a spot light's tile, or one cube face of a point
+    /// light) of the additional lights' shadow atlas (index into the atlas's slices).
+    AdditionalShadow(u32),
     /// The ForwardLit (and Unlit) pass of the opaque queues (up to 2500) into the camera
     /// targets, front to back.
     Forward,
@@ -49,6 +52,7 @@ impl FramePass {
     pub fn label(self) -> &'static str {
         match self {
             FramePass::ShadowCascade(i) => SHADOW_PASS_LABELS[i as usize],
+            FramePass::AdditionalShadow(_) => "additional light shadow",
             FramePass::Forward => "forward opaque",
             FramePass::Transparent => "forward transparent",
             FramePass::CopyDepth => "copy depth",
