@@ -942,7 +942,7 @@ impl Renderer {
         let atlas_view = light_shadows
             .atlas
             .as_ref()
-            .map(|t| array_view(t))
+            .map(array_view)
             .unwrap_or_else(|| dummy_view.clone());
         let group = |view: &wgpu::TextureView,
                      atlas: &wgpu::TextureView,

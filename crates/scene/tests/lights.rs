@@ -183,6 +183,28 @@ fn fields_that_do_not_apply_and_missing_ones_are_errors() {
         "[[lights]]\ntype = \"point\"\nposition = [0, 1, 0]\nshadow_resolution = 10\n",
         4,
     );
+    // Shadow settings: a negative or non-power-of-two tile, shadows on an additional
+    // directional light, an atlas that is not a power of two.
+    error_at(
+        "[[lights]]\ntype = \"point\"\nposition = [0, 1, 0]\nshadow_resolution = -512\n",
+        4,
+    );
+    let message = error_at(
+        "[[lights]]\ntype = \"spot\"\nposition = [0, 1, 0]\nshadow_resolution = 768\n",
+        4,
+    );
+    assert!(message.contains("power of two"), "{message}");
+    let message = error_at(
+        "[[lights]]\ntype = \"directional\"\ndirection = [0, -1, 0]\nshadows = true\n",
+        1,
+    );
+    assert!(message.contains("only the main light"), "{message}");
+    let message = error_at("[shadows]\nadditional_light_atlas = 3000\n", 2);
+    assert!(message.contains("power of two"), "{message}");
+    error_at(
+        "[[lights]]\ntype = \"spot\"\nposition = [0, 1, 0]\nshadow_strength = 1.5\n",
+        4,
+    );
     let message = error_at(
         "[[lights]]\ntype = \"point\"\nname = \"a\"\nposition = [0, 1, 0]\n\n[[lights]]\ntype = \"point\"\nname = \"a\"\nposition = [0, 1, 0]\n",
         6,

@@ -377,17 +377,25 @@ fn apply_shadow_bias(position_ws: vec3<f32>, normal_ws: vec3<f32>, light_directi
 
 /// A shadow caster's clip position (URP ShadowPassVertex's GetShadowPositionHClip): the biased
 /// position (apply_shadow_bias towards the light) through the cascade's or atlas slice's
-/// frame.view_projection. The direction towards the light is frame.shadow_light_direction.xyz
+/// frame.view_projection. The direction towards the light L is frame.shadow_light_direction.xyz
 /// for the main light (w = 0) and normalize(light position - position_ws) for a point or spot
 /// light, whose position the renderer puts in xyz with w = 1 (URP's
-/// _CASTING_PUNCTUAL_LIGHT_SHADOW). When frame.shadow_bias.z == 1 casters in front of the light's near
+/// _CASTING_PUNCTUAL_LIGHT_SHADOW): p = p - A * depth_bias - N * (1 - saturate(dot(L, N))) *
+/// normal_bias, with A the shadow view's axis towards the light (equal to L for the main light). When frame.shadow_bias.z == 1 casters in front of the light's near
 /// plane are clamped onto it ("pancaking", URP's UNITY_REVERSED_Z branch: z = min(z, w), since
 /// reversed Z puts the near plane at z / w = 1), so they still cast shadows.
 fn shadow_caster_clip_position(position_ws: vec3<f32>, normal_ws: vec3<f32>) -> vec4<f32> {
     let light = frame.shadow_light_direction;
     // Arithmetic rather than a branch on the uniform's w (see sample_shadowmap).
     let light_direction = normalize(light.xyz - position_ws * light.w);
-    let biased = apply_shadow_bias(position_ws, normal_ws, light_direction);
+    // The depth bias moves along the shadow view's axis towards the light (its view +Z in
+    // world space): for the main light that is light_direction itself; for a point or spot
+    // slice it translates the whole caster, so a triangle much larger than its distance to the
+    // light keeps the full bias (URP moves each vertex along its own direction to the light,
+    // which a large floor's interpolation loses near the light: acne).
+    let axis = vec3<f32>(frame.view[0].z, frame.view[1].z, frame.view[2].z);
+    let inv_n_dot_l = 1.0 - saturate(dot(light_direction, normal_ws));
+    let biased = position_ws - axis * frame.shadow_bias.x - normal_ws * (inv_n_dot_l * frame.shadow_bias.y);
     var clip = frame.view_projection * vec4<f32>(biased, 1.0);
     // mix, not a branch on the uniform (see sample_shadowmap).
     clip.z = mix(clip.z, min(clip.z, clip.w), frame.shadow_bias.z);
