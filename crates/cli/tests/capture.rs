@@ -440,3 +440,49 @@ fn a_capture_lists_the_lights_and_their_cluster_counts() {
         .iter()
         .any(|k| k == "_CLUSTER_LIGHT_LOOP"));
 }
+
+#[test]
+fn a_capture_shows_the_shadow_atlas_and_each_lights_tiles() {
+    // examples/scenes/light_shadows: a shadowed spot (one 1024 tile) and point light (six 512s).
+    let dir = temp_dir("capture", "light-shadows");
+    let scene = repo().join("examples/scenes/light_shadows.scene.toml");
+    let events = capture(&dir, Some(&scene), &[]);
+    let atlas = &events["shadow_atlas"];
+    assert_eq!(atlas["size"], 2048);
+    assert_eq!(atlas["scale_down"], 1);
+    let tiles = atlas["tiles"].as_array().unwrap();
+    assert_eq!(tiles.len(), 7);
+    assert_eq!(tiles[0]["light"], "spot");
+    assert_eq!(tiles[0]["tile"], serde_json::json!([0, 0, 1024]));
+    let faces: Vec<&str> = tiles[1..].iter().map(|t| t["face"].as_str().unwrap()).collect();
+    assert_eq!(faces, ["+X", "-X", "+Y", "-Y", "+Z", "-Z"]);
+    assert!(tiles[1..].iter().all(|t| t["light"] == "lamp" && t["tile"][2] == 512));
+    let slice_passes: Vec<&Value> = passes(&events)
+        .iter()
+        .filter(|p| p["group"] == "additional light shadows")
+        .collect();
+    assert_eq!(slice_passes.len(), 7);
+    assert_eq!(slice_passes[0]["name"], "shadow: spot");
+    assert_eq!(slice_passes[1]["name"], "shadow: lamp +X");
+    assert_eq!(slice_passes[0]["light_mode"], "ShadowCaster");
+    // The last slice's atlas image: the spot's tile holds casters (nearer than the cleared far
+    // plane, depth 0 = black) and the lamp's upward face (+Y, at [1024, 512]) sees nothing.
+    let last = slice_passes[6]["targets"][0]["images"]["png"].as_str().unwrap();
+    let image = load_rgba(&dir.join("capture").join(last));
+    assert_eq!(image.dimensions(), (2048, 2048));
+    let spot_lit = (0..1024)
+        .step_by(16)
+        .flat_map(|y| (0..1024).step_by(16).map(move |x| (x, y)))
+        .filter(|&(x, y)| image.get_pixel(x, y)[0] > 0)
+        .count();
+    assert!(spot_lit > 1000, "the spot's tile has depth ({spot_lit})");
+    assert!(
+        (1024..1536).all(|x| (512..1024).all(|y| image.get_pixel(x, y)[0] == 0)),
+        "nothing is above the lamp"
+    );
+    assert!(events["keywords_from_pipeline"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|k| k == "_ADDITIONAL_LIGHT_SHADOWS"));
+}
