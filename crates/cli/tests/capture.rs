@@ -454,9 +454,14 @@ fn a_capture_shows_the_shadow_atlas_and_each_lights_tiles() {
     assert_eq!(tiles.len(), 7);
     assert_eq!(tiles[0]["light"], "spot");
     assert_eq!(tiles[0]["tile"], serde_json::json!([0, 0, 1024]));
-    let faces: Vec<&str> = tiles[1..].iter().map(|t| t["face"].as_str().unwrap()).collect();
+    let faces: Vec<&str> = tiles[1..]
+        .iter()
+        .map(|t| t["face"].as_str().unwrap())
+        .collect();
     assert_eq!(faces, ["+X", "-X", "+Y", "-Y", "+Z", "-Z"]);
-    assert!(tiles[1..].iter().all(|t| t["light"] == "lamp" && t["tile"][2] == 512));
+    assert!(tiles[1..]
+        .iter()
+        .all(|t| t["light"] == "lamp" && t["tile"][2] == 512));
     let slice_passes: Vec<&Value> = passes(&events)
         .iter()
         .filter(|p| p["group"] == "additional light shadows")
@@ -467,7 +472,9 @@ fn a_capture_shows_the_shadow_atlas_and_each_lights_tiles() {
     assert_eq!(slice_passes[0]["light_mode"], "ShadowCaster");
     // The last slice's atlas image: the spot's tile holds casters (nearer than the cleared far
     // plane, depth 0 = black) and the lamp's upward face (+Y, at [1024, 512]) sees nothing.
-    let last = slice_passes[6]["targets"][0]["images"]["png"].as_str().unwrap();
+    let last = slice_passes[6]["targets"][0]["images"]["png"]
+        .as_str()
+        .unwrap();
     let image = load_rgba(&dir.join("capture").join(last));
     assert_eq!(image.dimensions(), (2048, 2048));
     let spot_lit = (0..1024)
