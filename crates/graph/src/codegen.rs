@@ -601,6 +601,16 @@ impl Gen {
                 let name = self.sub_name(s, call);
                 let mut args: Vec<String> = Vec::new();
                 for (i, _) in spec.inputs.iter().enumerate() {
+                    let light = s
+                        .graph
+                        .sub_inputs
+                        .get(i)
+                        .filter(|_| spec.per_light)
+                        .and_then(|input| crate::subgraph::light_input_expr(&input.name));
+                    if let Some(field) = light {
+                        args.push(field.to_string());
+                        continue;
+                    }
                     let (e, sampler) = Self::input_expr(g, n, i);
                     args.push(e);
                     if node.input_types[i] == ValueType::Texture2D {
@@ -608,6 +618,10 @@ impl Gen {
                     }
                 }
                 args.push("IN".into());
+                if spec.per_light {
+                    self.emit_per_light_call(g, n, s, &name, &args, &prefix, out);
+                    return;
+                }
                 let result = format!("{prefix}out");
                 let _ = writeln!(out, "    let {result} = {name}({});", args.join(", "));
                 for (p, slot) in s.graph.slots.iter().enumerate() {
@@ -620,6 +634,57 @@ impl Gen {
                 }
             }
         }
+    }
+
+    /// A per-light SubGraph node (the Custom Lighting stage): the sub graph called once for
+    /// the main light and, with `_CLUSTER_LIGHT_LOOP`, once for each additional light of the
+    /// pixel's cluster that reaches it (as fragment_blinn_phong loops), each output summed.
+    /// `args` already hold `light.*` for the light inputs.
+    #[allow(clippy::too_many_arguments)]
+    fn emit_per_light_call(
+        &self,
+        g: &ResolvedGraph,
+        n: usize,
+        s: &Arc<SubGraphFunction>,
+        name: &str,
+        args: &[String],
+        prefix: &str,
+        out: &mut String,
+    ) {
+        let spec_outputs = match g.nodes[n].spec.as_ref() {
+            Some(spec) => &spec.outputs,
+            None => return,
+        };
+        let vars: Vec<(String, &str)> = s
+            .graph
+            .slots
+            .iter()
+            .enumerate()
+            .filter_map(|(p, slot)| {
+                spec_outputs.get(p).map(|port| {
+                    (
+                        Self::port_var(g, n, &port.name, false),
+                        slot.slot.member.as_str(),
+                    )
+                })
+            })
+            .collect();
+        for ((var, _), slot) in vars.iter().zip(&s.graph.slots) {
+            let ty = slot.slot.ty.wgsl();
+            let _ = writeln!(out, "    var {var}: {ty} = {ty}();");
+        }
+        let call = args.join(", ");
+        let add = |out: &mut String, indent: &str| {
+            let _ = writeln!(out, "{indent}let {prefix}lit = {name}({call});");
+            for (var, member) in &vars {
+                let _ = writeln!(out, "{indent}{var} += {prefix}lit.{member};");
+            }
+        };
+        out.push_str("    // Custom Lighting: the sub graph per light, summed (main light first).\n    {\n        let light = lighting::get_main_light_at(shadows::transform_world_to_shadow_coord(IN.position_ws), IN.position_ws);\n");
+        add(out, "        ");
+        out.push_str("    }\n#ifdef _CLUSTER_LIGHT_LOOP\n    {\n        let cluster = lights::light_cluster_index(IN.position_ws, lights::light_cluster_screen_position(IN.position_ws));\n        let count = lights::light_cluster_light_count(cluster);\n        for (var i = 0u; i < count; i++) {\n            let index = lights::light_cluster_light_index(cluster, i);\n            if (lighting::additional_light_reaches(index, IN.position_ws)) {\n                let light = lighting::get_additional_per_object_light(index, IN.position_ws);\n");
+        add(out, "                ");
+        out.push_str("            }\n        }\n    }\n#endif\n");
     }
 
     /// Emits nodes `set` of `g` (reachable from `roots`) in dependency order. Nodes that only
@@ -1216,7 +1281,7 @@ pub(crate) fn generate_pass(
             );
         }
     }
-    src.push_str("#import penumbra::globals\n#import penumbra::transforms\n#import penumbra::shadows\n#import penumbra::lighting\n#import penumbra::fog\n");
+    src.push_str("#import penumbra::globals\n#import penumbra::transforms\n#import penumbra::shadows\n#import penumbra::lights\n#import penumbra::lighting\n#import penumbra::fog\n");
     if workflow != Workflow::Simple {
         src.push_str("#import penumbra::pbr\n");
     }

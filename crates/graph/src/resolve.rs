@@ -2244,8 +2244,33 @@ fn build_node(
             if !subgraphs.iter().any(|s| Arc::ptr_eq(s, &function)) {
                 subgraphs.push(function.clone());
             }
+            let per_light = match settings.boolean("per_light", false) {
+                Ok(b) => b,
+                Err(m) => {
+                    errors.push(err(ErrorKind::Invalid, Some("per_light"), m));
+                    return None;
+                }
+            };
+            if per_light {
+                if doc.kind == GraphKind::SubGraph {
+                    errors.push(err(
+                        ErrorKind::SubGraph,
+                        Some("per_light"),
+                        "a per-light SubGraph node (the Custom Lighting stage) works in lit and unlit graphs, not inside a sub graph; move it to the graph that uses this one".into(),
+                    ));
+                    return None;
+                }
+                if let Err(m) = crate::subgraph::check_light_inputs(&function) {
+                    errors.push(err(ErrorKind::SubGraph, Some("per_light"), m));
+                    return None;
+                }
+            }
             match dropdown_choices(&function.graph.dropdowns, settings.get("dropdowns")) {
-                Ok(choices) => Some(function.node_spec(choices)),
+                Ok(choices) => Some(if per_light {
+                    function.per_light_node_spec(choices)
+                } else {
+                    function.node_spec(choices)
+                }),
                 Err(m) => {
                     errors.push(err(ErrorKind::Invalid, Some("dropdowns"), m));
                     None

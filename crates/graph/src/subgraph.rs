@@ -7,7 +7,7 @@ use std::sync::Arc;
 use crate::codegen::{reachable, requirements};
 use crate::nodes::{Code, Field, NodeSpec, PortDefault, PortSpec, PortType};
 use crate::resolve::{ResolvedGraph, Source};
-use crate::types::Value;
+use crate::types::{Value, ValueType};
 
 /// A sub graph as a function.
 #[derive(Debug)]
@@ -142,5 +142,124 @@ impl SubGraphFunction {
             }
             Ok(out)
         })
+    }
+}
+
+/// The inputs a per-light sub graph (the Custom Lighting stage) receives from each light, by
+/// name and type: the `Light` struct's fields (direction towards the light, colour x
+/// intensity, distance attenuation, shadow attenuation).
+pub const LIGHT_INPUTS: [(&str, ValueType, &str); 4] = [
+    ("LightDirection", ValueType::Vector3, "light.direction"),
+    ("LightColor", ValueType::Vector3, "light.color"),
+    (
+        "DistanceAttenuation",
+        ValueType::Float,
+        "light.distance_attenuation",
+    ),
+    (
+        "ShadowAttenuation",
+        ValueType::Float,
+        "light.shadow_attenuation",
+    ),
+];
+
+/// The light field a per-light sub graph's input takes, if it is one of LIGHT_INPUTS.
+pub fn light_input_expr(name: &str) -> Option<&'static str> {
+    LIGHT_INPUTS
+        .iter()
+        .find(|(n, _, _)| *n == name)
+        .map(|(_, _, e)| *e)
+}
+
+/// Refuses a sub graph used per light that lacks one of LIGHT_INPUTS or has it with another
+/// type, naming the input and the fix.
+pub fn check_light_inputs(function: &SubGraphFunction) -> Result<(), String> {
+    let inputs = &function.graph.sub_inputs;
+    for (name, ty, _) in LIGHT_INPUTS {
+        match inputs.iter().find(|i| i.name == name) {
+            Some(i) if i.ty == ty => {}
+            Some(i) => {
+                return Err(format!(
+                    "`per_light`: the sub graph `{}` has input `{name}` of type {}, but the light gives it as {}; change the input's type",
+                    function.graph.doc.path.display(),
+                    i.ty.name(),
+                    ty.name()
+                ))
+            }
+            None => {
+                return Err(format!(
+                    "`per_light`: the sub graph `{}` has no input `{name}` ({}); a Custom Lighting sub graph takes the light as inputs {}",
+                    function.graph.doc.path.display(),
+                    ty.name(),
+                    LIGHT_INPUTS
+                        .iter()
+                        .map(|(n, t, _)| format!("`{n}` ({})", t.name()))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))
+            }
+        }
+    }
+    if function.graph.slots.is_empty() {
+        return Err(format!(
+            "`per_light`: the sub graph `{}` has no outputs to sum over the lights; add an output (the light's colour contribution)",
+            function.graph.doc.path.display()
+        ));
+    }
+    Ok(())
+}
+
+impl SubGraphFunction {
+    /// The spec of a per-light SubGraph node: the sub graph's spec with its light inputs
+    /// (LIGHT_INPUTS) bound by the compiler, run once per light in the fragment stage. Its CPU
+    /// reference sees the main light only (previews have no additional lights).
+    pub fn per_light_node_spec(self: &Arc<Self>, dropdowns: Vec<usize>) -> NodeSpec {
+        let mut spec = self.node_spec(dropdowns);
+        spec.per_light = true;
+        spec.fragment_only = Some("sums the lights that reach each pixel".into());
+        if !spec.requires.contains(&crate::nodes::Field::PositionWS) {
+            spec.requires.push(crate::nodes::Field::PositionWS);
+        }
+        let light_ports: Vec<(usize, usize)> = self
+            .graph
+            .sub_inputs
+            .iter()
+            .enumerate()
+            .filter_map(|(port, input)| {
+                LIGHT_INPUTS
+                    .iter()
+                    .position(|(n, _, _)| *n == input.name)
+                    .map(|which| (port, which))
+            })
+            .collect();
+        // The light inputs take the light, not an edge: never required.
+        for &(port, _) in &light_ports {
+            let ty = self.graph.sub_inputs.get(port).map(|i| i.ty);
+            if let (Some(input), Some(ty)) = (spec.inputs.get_mut(port), ty) {
+                input.default = PortDefault::Value(Value::splat(ty, 0.0));
+            }
+        }
+        if let Some(inner) = spec.eval.take() {
+            spec.eval = Some(Arc::new(move |a: &crate::nodes::EvalArgs<'_>| {
+                let c = a.ctx;
+                let mut inputs = a.inputs.to_vec();
+                for &(port, which) in &light_ports {
+                    if let Some(slot) = inputs.get_mut(port) {
+                        *slot = match which {
+                            0 => Value::Vector3(c.main_light_direction.to_array()),
+                            1 => Value::Vector3(c.main_light_color.to_array()),
+                            2 => Value::Float(1.0),
+                            _ => Value::Float(c.main_light_shadow),
+                        };
+                    }
+                }
+                let args = crate::nodes::EvalArgs {
+                    inputs: &inputs,
+                    ..*a
+                };
+                inner(&args)
+            }));
+        }
+        spec
     }
 }

@@ -1744,7 +1744,12 @@ static LIBRARY: &[NodeDef] = &[
         ],
         special
     ),
-    node!("SubGraph", Utility, ["graph", "dropdowns"], special),
+    node!(
+        "SubGraph",
+        Utility,
+        ["graph", "dropdowns", "per_light"],
+        special
+    ),
     node!("Redirect", Utility, [], |_| Ok(NodeSpec::new(
         vec![PortSpec::new(
             "In",

@@ -465,6 +465,10 @@ pub struct NodeSpec {
     pub value_setting: Option<Value>,
     /// A SubGraph node's choice of option for each of its sub graph's dropdowns.
     pub dropdowns: Vec<usize>,
+    /// A SubGraph node with `per_light`: the Custom Lighting stage. The sub graph runs once per
+    /// light that reaches the pixel (the main light, then the cluster's additional lights),
+    /// its light inputs bound to that light, and each output is the sum over the lights.
+    pub per_light: bool,
 }
 
 impl std::fmt::Debug for NodeSpec {
@@ -491,6 +495,7 @@ impl NodeSpec {
             sampler_state: None,
             value_setting: None,
             dropdowns: Vec::new(),
+            per_light: false,
         }
     }
 
