@@ -2052,6 +2052,27 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
                 ),
             ));
         }
+        // Likewise a texture input whose slot is of another kind (a Texture3D slot on Sample
+        // Texture 2D): no edge Unity makes reaches it and its value is no 2D texture.
+        let texture_inputs = spec.inputs.iter().filter(|p| {
+            p.default == PortDefault::Required && p.ty == PortType::Fixed(ValueType::Texture2D)
+        });
+        if let Some((port, slot)) = texture_inputs.into_iter().find_map(|p| {
+            n.slots
+                .iter()
+                .find(|s| s.input && mapping::port_name(ty, &s.name) == p.name)
+                .filter(|s| !matches!(slot_kind(&s.class), SlotKind::Object("texture 2D")))
+                .map(|s| (p.name.clone(), s.class.clone()))
+        }) {
+            return Err(ImportError::new(
+                &self.g.path,
+                self.place(n),
+                format!(
+                    "this {}'s `{port}` input slot is a {slot}, where Unity writes a Texture2DInputMaterialSlot; the file is damaged: save it again in Unity",
+                    n.class
+                ),
+            ));
+        }
         notes.extend(settings.notes);
         let mut outcome = if settings.approximated {
             Outcome::Approximated

@@ -273,3 +273,23 @@ fn a_second_edge_into_one_input_is_dropped_with_a_warning() {
     assert_resolves(&imported, &out);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_texture_slot_of_another_kind_is_refused_naming_it() {
+    // Finding 10 (unity run 6): AlphaClipExample with the Sample Texture 2D's Texture slot
+    // turned into a Texture3DInputMaterialSlot. The property's edge into it was dropped (Unity
+    // connects no 2D texture to a 3D slot), the slot's value is no 2D texture, and the graph
+    // failed `graph check` with "`SampleTexture2D` needs this input connected", which the
+    // report did not explain.
+    let (dir, graph, options) = fuzz_input("texture-slot-kind", "texture_slot_of_another_kind");
+    let e = import(&graph, &options).unwrap_err().to_string();
+    assert!(
+        e.contains("fuzz.shadergraph:node `Sample Texture 2D` (")
+            && e.contains(
+                "SampleTexture2DNode's `Texture` input slot is a Texture3DInputMaterialSlot, where Unity writes a Texture2DInputMaterialSlot"
+            )
+            && e.contains("save it again in Unity"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
