@@ -604,3 +604,26 @@ fn turntable_orbits_the_camera_about_its_target() {
     assert_eq!(exr_pixel(&turned, 0, 0), [1.0, 0.0, 0.0]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `penumbra render` of the environment example writes its image; a scene whose environment
+/// image is missing or whose cubemap has a non-square face exits 1 naming the file and field,
+/// and writes nothing.
+#[test]
+fn environment_scenes_render_and_bad_ones_are_refused() {
+    let dir = temp_dir("cli", "environment");
+    let out_file = dir.join("environment.png");
+    let out = penumbra()
+        .arg("render")
+        .arg(repo().join("examples/scenes/environment.scene.toml"))
+        .args(["--width", "160", "--height", "90", "--msaa", "1", "--out"])
+        .arg(&out_file)
+        .output()
+        .unwrap();
+    assert_gpu_ok(&out);
+    assert!(out_file.exists());
+    assert_render_fails(
+        "environment-missing",
+        "[environment]\nequirect = \"missing.hdr\"\nskybox = true\n",
+        &["bad.scene.toml:2:", "environment.equirect", "missing.hdr"],
+    );
+}

@@ -68,6 +68,7 @@ fn light_mode_of(pass: FramePass) -> &'static str {
         FramePass::Tonemap => "Tonemap",
         FramePass::RenderObjects(_) => "RenderObjects",
         FramePass::Bloom => "Bloom",
+        FramePass::Skybox => "Skybox",
     }
 }
 
@@ -80,6 +81,7 @@ fn group_of(pass: FramePass) -> &'static str {
         FramePass::Tonemap => "tonemap",
         FramePass::RenderObjects(_) => "render features",
         FramePass::Bloom => "post-processing",
+        FramePass::Skybox => "forward rendering pass",
     }
 }
 
@@ -552,7 +554,10 @@ fn record(
                     0,
                     json!({ "depth": 0.0 }),
                 )],
-                FramePass::Forward | FramePass::Transparent | FramePass::RenderObjects(_) => {
+                FramePass::Forward
+                | FramePass::Transparent
+                | FramePass::RenderObjects(_)
+                | FramePass::Skybox => {
                     let c = scene.settings.clear_color;
                     let depth = if res.options.msaa > 1 {
                         resolve_depth_sample0(ctx, &res.targets.depth_texture)

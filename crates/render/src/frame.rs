@@ -31,6 +31,19 @@ impl SceneResources {
         if !self.prepared.lights.is_empty() {
             self.lights.write(queue);
         }
+        if let (Some(sky), Some(forward)) = (&self.environment.skybox, self.frame_uniforms.first())
+        {
+            let matrix = crate::environment::clip_to_direction(
+                &glam::Mat4::from_cols_array_2d(&forward.view),
+                &glam::Mat4::from_cols_array_2d(&forward.projection),
+                forward.camera_params[2] > 0.5,
+            );
+            queue.write_buffer(
+                &sky.buffer,
+                0,
+                bytemuck::cast_slice(&matrix.to_cols_array()),
+            );
+        }
     }
 
     /// Penumbra's own per-frame work, on the CPU only: frame uniforms, cascades, culling, draw

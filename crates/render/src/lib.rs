@@ -22,6 +22,7 @@ pub mod capture;
 mod capture_page;
 pub mod cascades;
 pub mod device;
+pub mod environment;
 pub mod error;
 mod frame;
 mod fullscreen;

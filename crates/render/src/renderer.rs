@@ -123,6 +123,7 @@ impl Renderer {
         let light_entries = crate::lights::frame_layout_entries();
         let camera_entries = crate::camera_textures::frame_layout_entries();
         let light_shadow_entries = crate::light_shadows::frame_layout_entries();
+        let environment_entries = crate::environment::frame_layout_entries();
         let frame = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("frame layout"),
             entries: &[
@@ -162,6 +163,9 @@ impl Renderer {
                 camera_entries[2],
                 light_shadow_entries[0],
                 light_shadow_entries[1],
+                environment_entries[0],
+                environment_entries[1],
+                environment_entries[2],
             ],
         });
         let objects = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -630,10 +634,26 @@ impl Renderer {
             &options,
             scene.settings.opaque_downsampling,
         )?;
+        let mut environment = crate::environment::EnvironmentResources::new(
+            device,
+            &self.ctx.queue,
+            prepared.environment.as_deref(),
+            &scene.ambient,
+        );
+        if prepared.environment.as_ref().is_some_and(|e| e.skybox) {
+            environment.skybox = Some(crate::environment::Skybox::new(
+                device,
+                &environment,
+                targets.scene_format,
+                targets.depth_format,
+                options.msaa,
+            ));
+        }
         let frame = self.frame_resources(
             shadow_map.as_ref(),
             &lights,
             &light_shadows,
+            &environment,
             camera_textures.as_ref(),
         );
 
@@ -669,6 +689,7 @@ impl Renderer {
             &draws,
             &features,
             camera_textures.as_ref().map(|c| c.uses).unwrap_or_default(),
+            environment.skybox.is_some(),
             bloom.is_some(),
             tonemap.is_some(),
         );
@@ -703,6 +724,7 @@ impl Renderer {
             shadow_map,
             lights,
             light_shadows,
+            environment,
             tonemap,
             camera_textures,
             frame_uniforms: vec![FrameUniforms::zeroed(); 1 + MAX_CASCADES + slice_count],
@@ -853,6 +875,7 @@ impl Renderer {
         shadow_map: Option<&ShadowMap>,
         lights: &crate::lights::LightResources,
         light_shadows: &crate::light_shadows::LightShadowResources,
+        environment: &crate::environment::EnvironmentResources,
         camera: Option<&crate::camera_textures::CameraTextures>,
     ) -> FrameResources {
         let device = &self.ctx.device;
@@ -904,6 +927,7 @@ impl Renderer {
             mapped_at_creation: false,
         });
         let light_entries = lights.bind_group_entries();
+        let environment_entries = environment.bind_group_entries();
         // 1x1 stand-ins for the camera textures wherever they are not (yet) copied.
         let stand_in = |label: &str, format| {
             device
@@ -992,6 +1016,9 @@ impl Renderer {
                         binding: crate::light_shadows::SLICES_BINDING,
                         resource: light_shadows.buffer.as_entire_binding(),
                     },
+                    environment_entries[0].clone(),
+                    environment_entries[1].clone(),
+                    environment_entries[2].clone(),
                 ],
             })
         };
@@ -1188,6 +1215,7 @@ impl Renderer {
                 res.shadow_map.as_ref(),
                 &res.lights,
                 &res.light_shadows,
+                &res.environment,
                 res.camera_textures.as_ref(),
             );
         }
@@ -1199,6 +1227,7 @@ impl Renderer {
             &res.draws,
             &res.features,
             uses,
+            res.environment.skybox.is_some(),
             res.bloom.is_some(),
             res.tonemap.is_some(),
         );
@@ -1282,6 +1311,7 @@ impl Renderer {
                 passes::render_objects::encode(res, pipelines, encoder, i, recording)
             }
             FramePass::Bloom => passes::bloom::encode(res, encoder, recording),
+            FramePass::Skybox => passes::skybox::encode(res, encoder, recording),
         }
     }
 
@@ -1501,7 +1531,9 @@ fn create_targets(
 }
 
 /// The passes of a frame, each at its URP event: a caster pass per cascade and one per
-/// additional-light shadow slice (`BeforeRenderingShadows`), the opaque forward pass (`BeforeRenderingOpaques`), the camera
+/// additional-light shadow slice (`BeforeRenderingShadows`), the opaque forward pass
+/// (`BeforeRenderingOpaques`), the skybox when the environment is drawn
+/// (`BeforeRenderingSkybox`), the camera
 /// texture copies the later draws read (`AfterRenderingSkybox`), the transparent pass when a
 /// draw is in a transparent queue (`BeforeRenderingTransparents`), tonemapping for an HDR PNG
 /// (`BeforeRenderingPostProcessing`); each render feature runs after the passes of lower
@@ -1512,6 +1544,7 @@ fn frame_plan(
     draws: &[Draw],
     features: &[FeatureDraws],
     camera: crate::camera_textures::CameraTextureUse,
+    skybox: bool,
     bloom: bool,
     tonemap: bool,
 ) -> Vec<FramePass> {
@@ -1524,6 +1557,10 @@ fn frame_plan(
         )
         .collect();
     own.push((E::BeforeRenderingOpaques, FramePass::Forward));
+    if skybox {
+        // URP's DrawSkyboxPass runs at BeforeRenderingSkybox, after the features there.
+        own.push((E::BeforeRenderingSkybox, FramePass::Skybox));
+    }
     if camera.depth {
         own.push((E::AfterRenderingSkybox, FramePass::CopyDepth));
     }

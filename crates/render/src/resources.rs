@@ -178,6 +178,8 @@ pub struct SceneResources {
     pub(crate) lights: crate::lights::LightResources,
     /// The additional lights' shadow atlas, its slices and their caster lists.
     pub(crate) light_shadows: crate::light_shadows::LightShadowResources,
+    /// The environment's SH, reflection cube and skybox (a black stand-in without one).
+    pub(crate) environment: crate::environment::EnvironmentResources,
     pub(crate) tonemap: Option<wgpu::BindGroup>,
     /// The depth and opaque textures, when a transparent draw reads them.
     pub(crate) camera_textures: Option<crate::camera_textures::CameraTextures>,
@@ -242,6 +244,12 @@ impl SceneResources {
     /// cluster order; all 0 without additional lights).
     pub fn cluster_light_counts(&self) -> impl Iterator<Item = u32> + '_ {
         self.lights.cluster_counts()
+    }
+
+    /// The environment's reflection cube (six layers, mip 0 the environment, mips 1 to 6
+    /// prefiltered); a black 1x1 cube when the scene has no `[environment]`.
+    pub fn environment_cube(&self) -> &wgpu::Texture {
+        &self.environment.cube
     }
 
     /// The frame plan: the passes of a frame, in order.
@@ -319,7 +327,7 @@ impl SceneResources {
                 .features
                 .get(i as usize)
                 .map_or(&[][..], |f| &f.list.draws),
-            FramePass::Bloom => &[],
+            FramePass::Bloom | FramePass::Skybox => &[],
         }
     }
 
@@ -330,9 +338,11 @@ impl SceneResources {
             FramePass::ShadowCascade(_) | FramePass::AdditionalShadow(_) => DrawSource::Caster,
             FramePass::Forward | FramePass::Transparent => DrawSource::Forward,
             FramePass::RenderObjects(i) => DrawSource::Feature(self.features.get(i as usize)?),
-            FramePass::CopyDepth | FramePass::CopyColor | FramePass::Tonemap | FramePass::Bloom => {
-                return None
-            }
+            FramePass::CopyDepth
+            | FramePass::CopyColor
+            | FramePass::Tonemap
+            | FramePass::Bloom
+            | FramePass::Skybox => return None,
         };
         Some((source.pipeline(self, d)?, source.material(self, d)))
     }

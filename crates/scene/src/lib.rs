@@ -19,6 +19,7 @@
 )]
 
 pub mod camera;
+pub mod environment;
 pub mod error;
 pub mod features;
 mod features_parse;
@@ -31,6 +32,7 @@ pub mod scene;
 mod tangents;
 
 pub use camera::{Camera, Projection};
+pub use environment::{EnvironmentDesc, EnvironmentMap, EnvironmentSource};
 pub use error::SceneError;
 pub use features::{
     BloomSettings, CompareFunction, QueueFilter, RenderFeature, RenderFeatureKind, RenderObjects,

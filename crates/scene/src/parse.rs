@@ -31,6 +31,7 @@ struct RawScene {
     shadows: Option<RawShadows>,
     bloom: Option<S<crate::features_parse::RawBloom>>,
     fog: Option<S<RawFog>>,
+    environment: Option<S<RawEnvironment>>,
     #[serde(default)]
     materials: BTreeMap<String, S<RawMaterial>>,
     #[serde(default)]
@@ -81,6 +82,17 @@ struct RawAmbient {
     sky: Option<S<Value>>,
     equator: Option<S<Value>>,
     ground: Option<S<Value>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawEnvironment {
+    equirect: Option<S<String>>,
+    cubemap: Option<S<Vec<S<String>>>>,
+    skybox: Option<bool>,
+    intensity: Option<S<f32>>,
+    rotation: Option<S<f32>>,
+    resolution: Option<S<u32>>,
 }
 
 #[derive(Deserialize)]
@@ -476,6 +488,7 @@ pub(crate) fn parse_scene(text: &str, source: Option<&Path>) -> Result<Scene, Sc
 
     let lights = parser.lights(raw.lights)?;
     let render_features = parser.render_features(raw.render_features, &materials)?;
+    let environment = raw.environment.map(|e| parser.environment(e)).transpose()?;
     let bloom = match raw.bloom {
         None => crate::features::BloomSettings::default(),
         Some(b) => parser.bloom(b.get_ref(), &settings, &b.span())?,
@@ -499,6 +512,7 @@ pub(crate) fn parse_scene(text: &str, source: Option<&Path>) -> Result<Scene, Sc
         render_features,
         bloom,
         fog,
+        environment,
     })
 }
 
@@ -745,6 +759,86 @@ impl Parser<'_> {
                 })
             }
         }
+    }
+
+    fn environment(
+        &self,
+        raw: S<RawEnvironment>,
+    ) -> Result<crate::environment::EnvironmentDesc, SceneError> {
+        use crate::environment::{
+            EnvironmentDesc, EnvironmentSource, MAX_RESOLUTION, MIN_RESOLUTION,
+        };
+        let span = raw.span();
+        let raw = raw.into_inner();
+        let (source, field, source_span) = match (&raw.equirect, &raw.cubemap) {
+            (Some(_), Some(cube)) => {
+                return Err(self.error(
+                    &cube.span(),
+                    "`[environment]` names both an `equirect` image and a `cubemap`; keep one of the two",
+                ))
+            }
+            (None, None) => {
+                return Err(self.error(
+                    &span,
+                    format!(
+                        "`[environment]` needs its radiance: `equirect = \"sky.hdr\"` (a .hdr, .exr or .png \
+                         panorama) or `cubemap = [six face images, +X -X +Y -Y +Z -Z]` ({DOCS}, \"Environment\")"
+                    ),
+                ))
+            }
+            (Some(path), None) => (
+                EnvironmentSource::Equirect(self.resolve(path.get_ref())),
+                "environment.equirect",
+                path.span(),
+            ),
+            (None, Some(faces)) => {
+                let paths: Vec<PathBuf> = faces.get_ref().iter().map(|f| self.resolve(f.get_ref())).collect();
+                let count = paths.len();
+                let Ok(paths) = <[PathBuf; 6]>::try_from(paths) else {
+                    return Err(self.error(
+                        &faces.span(),
+                        format!(
+                            "`environment.cubemap` lists {count} image(s); a cubemap needs exactly six, in the \
+                             order +X, -X, +Y, -Y, +Z, -Z"
+                        ),
+                    ));
+                };
+                (
+                    EnvironmentSource::Cubemap(Box::new(paths)),
+                    "environment.cubemap",
+                    faces.span(),
+                )
+            }
+        };
+        let resolution = self.integer(
+            &raw.resolution,
+            "environment.resolution",
+            256,
+            |r| r.is_power_of_two() && (MIN_RESOLUTION..=MAX_RESOLUTION).contains(&r),
+            &format!("a power of two from {MIN_RESOLUTION} to {MAX_RESOLUTION}"),
+            "use 64, 128, 256, 512 or 1024",
+        )?;
+        Ok(EnvironmentDesc {
+            source,
+            skybox: raw.skybox.unwrap_or(false),
+            intensity: self.number(
+                &raw.intensity,
+                "environment.intensity",
+                1.0,
+                |v| v >= 0.0,
+                "0 or more",
+            )?,
+            rotation: self.number(
+                &raw.rotation,
+                "environment.rotation",
+                0.0,
+                |_| true,
+                "degrees",
+            )?,
+            resolution,
+            origin: (self.path.clone(), Some(self.location(source_span.start))),
+            field,
+        })
     }
 
     fn settings(&self, raw: RawSettings) -> Result<Settings, SceneError> {

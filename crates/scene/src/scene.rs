@@ -40,6 +40,9 @@ pub struct Scene {
     pub bloom: crate::features::BloomSettings,
     /// Fog (`[fog]`); `None` when the scene has none.
     pub fog: Option<Fog>,
+    /// The environment (`[environment]`): skybox, SH ambient and reflections. None: the
+    /// gradient ambient and URP's flat reflection fallback.
+    pub environment: Option<crate::environment::EnvironmentDesc>,
 }
 
 /// The main directional light.
@@ -513,6 +516,7 @@ impl Default for Scene {
             render_features: Vec::new(),
             bloom: crate::features::BloomSettings::default(),
             fog: None,
+            environment: None,
         }
     }
 }

@@ -19,12 +19,16 @@ pub const MODULES: &[(&str, &str)] = &[
     ("transforms.wgsl", include_str!("../wgsl/transforms.wgsl")),
     ("shadows.wgsl", include_str!("../wgsl/shadows.wgsl")),
     ("lights.wgsl", include_str!("../wgsl/lights.wgsl")),
+    ("environment.wgsl", include_str!("../wgsl/environment.wgsl")),
     ("lighting.wgsl", include_str!("../wgsl/lighting.wgsl")),
     ("pbr.wgsl", include_str!("../wgsl/pbr.wgsl")),
 ];
 
 /// (file name, source) of the tonemapping post pass: a whole shader, not an importable module.
 pub const TONEMAP: (&str, &str) = ("tonemap.wgsl", include_str!("../wgsl/tonemap.wgsl"));
+
+/// (file name, source) of the skybox pass: a whole shader, not an importable module.
+pub const SKYBOX: (&str, &str) = ("skybox.wgsl", include_str!("../wgsl/skybox.wgsl"));
 
 /// The repository path of a library file, as error messages name it.
 pub fn module_path(file_name: &str) -> String {

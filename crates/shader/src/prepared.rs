@@ -124,6 +124,8 @@ pub struct PreparedScene {
     /// Every additional light: the scene file's `[[lights]]`, then each glTF object's
     /// `KHR_lights_punctual` lights placed by the object's transform (named `object/node/light`).
     pub lights: Vec<LightDesc>,
+    /// The scene's `[environment]` baked (reflection cube mips and SH), when it has one.
+    pub environment: Option<Arc<penumbra_scene::EnvironmentMap>>,
 }
 
 /// The name of the material objects without one get (Unity's default material is Lit too).
@@ -217,7 +219,15 @@ pub fn prepare_scene(
     shaders: &mut dyn ShaderSource,
 ) -> Result<PreparedScene, ShaderError> {
     let file = scene_file(&scene);
+    // First: a missing or unreadable environment image fails before any other work.
+    let environment = scene
+        .environment
+        .as_ref()
+        .map(|e| e.load())
+        .transpose()?
+        .map(Arc::new);
     let mut prepared = PreparedScene {
+        environment,
         shaders: Vec::new(),
         materials: Vec::new(),
         meshes: Vec::new(),

@@ -18,6 +18,7 @@
 // Imported as a module: `distance_attenuation` is also a field of `Light`, and imported names
 // are substituted as words.
 #import penumbra::lights as lights
+#import penumbra::environment as environment
 
 /// What the lighting functions need to know about the shaded point (URP InputData).
 struct InputData {
@@ -150,11 +151,9 @@ fn lighting_specular(
 
 /// Unity's gradient ambient (unity_AmbientSky / Equator / Ground): with t = N.y,
 /// mix(equator, sky, t) for t >= 0, else mix(equator, ground, -t).
+/// (penumbra::environment::ambient_gradient; kept here for shaders that import it from lighting.)
 fn ambient_gradient(normal_ws: vec3<f32>) -> vec3<f32> {
-    let t = clamp(normal_ws.y, -1.0, 1.0);
-    let upper = mix(frame.ambient_equator.rgb, frame.ambient_sky.rgb, t);
-    let lower = mix(frame.ambient_equator.rgb, frame.ambient_ground.rgb, -t);
-    return select(lower, upper, t >= 0.0);
+    return environment::ambient_gradient(normal_ws);
 }
 
 /// URP GetAdditionalPerObjectLight: additional light `light_index` (an index into the scene's
@@ -250,7 +249,7 @@ fn calculate_blinn_phong(light: Light, input: InputData, surface: SurfaceData) -
 }
 
 /// URP UniversalFragmentBlinnPhong:
-///   rgb = ambient_gradient(N) * albedo * occlusion
+///   rgb = sample_sh(N) * albedo * occlusion   (the environment's SH, else the gradient)
 ///       + calculate_blinn_phong(get_main_light_at(shadow_coord, position_ws))
 ///       + sum over the pixel's cluster of calculate_blinn_phong(additional light)  (with _CLUSTER_LIGHT_LOOP;
 ///         its shadow_attenuation from additional_light_shadow with _ADDITIONAL_LIGHT_SHADOWS)
@@ -270,7 +269,7 @@ fn fragment_blinn_phong(input: InputData, surface_in: SurfaceData) -> vec4<f32> 
     surface.albedo *= surface.alpha;
 #endif
     let light = get_main_light_at(input.shadow_coord, input.position_ws);
-    let ambient = ambient_gradient(input.normal_ws) * surface.albedo * surface.occlusion;
+    let ambient = environment::sample_sh(input.normal_ws) * surface.albedo * surface.occlusion;
     var color = ambient + calculate_blinn_phong(light, input, surface) + surface.emission;
 #ifdef _CLUSTER_LIGHT_LOOP
     // The cluster once per pixel, then URP's loop over the lights that reach it.

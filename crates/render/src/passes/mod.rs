@@ -6,6 +6,7 @@ pub mod bloom;
 pub mod forward;
 pub mod render_objects;
 pub mod shadow_caster;
+pub mod skybox;
 pub mod tonemap;
 pub mod transparent;
 
@@ -38,6 +39,9 @@ pub enum FramePass {
     RenderObjects(u32),
     /// URP's Bloom over the HDR scene colour (`[bloom]`), before tonemapping.
     Bloom,
+    /// URP's DrawSkyboxPass: the environment behind the opaques (`skybox = true` in
+    /// `[environment]`), before the copies and the transparents.
+    Skybox,
 }
 
 const SHADOW_PASS_LABELS: [&str; MAX_CASCADES] = [
@@ -60,6 +64,7 @@ impl FramePass {
             FramePass::Tonemap => "tonemap",
             FramePass::RenderObjects(_) => "render objects",
             FramePass::Bloom => "bloom",
+            FramePass::Skybox => "skybox",
         }
     }
 }
