@@ -138,16 +138,17 @@ fn direct(b: &Brdf, n: Vec3, l: Vec3, v: Vec3, color: Vec3) -> Vec3 {
 }
 
 /// URP's UniversalFragmentPBR at ground point p (normal +Y), without an environment image:
-/// SampleSH is the gradient at the normal, the reflection the gradient along R.
+/// SampleSH is the gradient at the normal, the reflection URP's fallback
+/// _GlossyEnvironmentColor, the gradient's mean over the sphere (sky + 2 equator + ground) / 4.
 fn expected(metallic: f32, smoothness: f32, point: Option<&Point>, p: Vec3) -> Vec3 {
     let b = brdf(metallic, smoothness);
     let n = Vec3::Y;
     let v = (CAMERA - p).normalize();
-    let r = -v - 2.0 * (-v).dot(n) * n;
     let fresnel = (1.0 - n.dot(v).clamp(0.0, 1.0)).powi(4);
     let surface_reduction = 1.0 / (b.roughness2 + 1.0);
     let environment_specular = surface_reduction * b.specular.lerp(Vec3::splat(b.grazing), fresnel);
-    let gi = gradient(n) * b.diffuse + gradient(r) * environment_specular;
+    let glossy_environment_color = (SKY + 2.0 * EQUATOR + GROUND) * 0.25;
+    let gi = gradient(n) * b.diffuse + glossy_environment_color * environment_specular;
     let mut color = gi + direct(&b, n, -LIGHT_TRAVEL.normalize(), v, LIGHT_COLOR);
     if let Some(point) = point {
         let to_light = point.position - p;

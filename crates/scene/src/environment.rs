@@ -617,13 +617,15 @@ impl EnvironmentDesc {
                     }
                     match size {
                         None => size = Some(image.width),
-                        Some(s) if s != image.width => return Err(what(format!(
+                        Some(s) if s != image.width => {
+                            return Err(what(format!(
                             "face {face} ({name}), `{}`, is {}x{} pixels but face 0 is {s}x{s}; \
                                  all six faces must be the same size",
                             path.display(),
                             image.width,
                             image.height
-                        ))),
+                        )))
+                        }
                         Some(_) => {}
                     }
                     texels.extend(image.pixels);

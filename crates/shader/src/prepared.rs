@@ -599,6 +599,7 @@ mod gltf_material_tests {
             draws: Vec::new(),
             pipeline_keywords: BTreeSet::new(),
             lights: Vec::new(),
+            environment: None,
         };
         let mut builder = Builder {
             source: &mut StandardShaders,

@@ -14,6 +14,7 @@
 
 #import penumbra::lighting as lighting
 #import penumbra::lights as lights
+#import penumbra::environment as environment
 
 /// URP's kDielectricSpec: F0 of a dielectric (4%) in rgb, 1 - 0.04 in a.
 const DIELECTRIC_SPEC: vec4<f32> = vec4<f32>(0.04, 0.04, 0.04, 0.96);
@@ -131,24 +132,23 @@ fn environment_brdf(brdf: BrdfData, indirect_diffuse: vec3<f32>, indirect_specul
     return indirect_diffuse * brdf.diffuse + indirect_specular * environment_brdf_specular(brdf, fresnel_term);
 }
 
-// The two environment lookups. Without an environment image in the scene, the scene's
-// gradient ambient is its sky: indirect diffuse is the gradient at the normal (as
-// fragment_blinn_phong's ambient), and the reflection sees the gradient in the mirror
-// direction. (Environment lighting, issue 11 item 7, samples the environment's spherical
-// harmonics and prefiltered cubemap here instead when the scene has one.)
+// The two environment lookups, penumbra::environment's: the scene's `[environment]` SH and
+// prefiltered reflection cube when it has one; else the gradient ambient and URP's flat
+// reflection fallback, _GlossyEnvironmentColor (the gradient's mean over the sphere).
 
 /// The indirect diffuse light arriving at a normal (URP's bakedGI: SampleSH without
-/// lightmaps). Without an environment: ambient_gradient(normal_ws).
+/// lightmaps): environment::sample_sh(normal_ws), the environment's SH, else the gradient.
 fn sample_indirect_diffuse(normal_ws: vec3<f32>) -> vec3<f32> {
-    return lighting::ambient_gradient(normal_ws);
+    return environment::sample_sh(normal_ws);
 }
 
 /// URP GlossyEnvironmentReflection(reflectVector, positionWS, perceptualRoughness, occlusion):
-/// the prefiltered environment seen along reflect_vector_ws, times occlusion. Without an
-/// environment: ambient_gradient(reflect_vector_ws) * occlusion (the gradient at every
-/// roughness: it is already as smooth as a fully rough reflection).
+/// environment::glossy_environment_reflection, the prefiltered cube at mip
+/// r (1.7 - 0.7 r) * 6 along reflect_vector_ws times occlusion; without an environment URP's
+/// fallback _GlossyEnvironmentColor * occlusion, with _GlossyEnvironmentColor the gradient's
+/// mean (sky + 2 equator + ground) / 4 (the L0 term of the probe Unity bakes from it).
 fn glossy_environment_reflection(reflect_vector_ws: vec3<f32>, position_ws: vec3<f32>, perceptual_roughness: f32, occlusion: f32) -> vec3<f32> {
-    return lighting::ambient_gradient(reflect_vector_ws) * occlusion;
+    return environment::glossy_environment_reflection(reflect_vector_ws, position_ws, perceptual_roughness, occlusion);
 }
 
 /// URP GlobalIllumination (no lightmaps, no clear coat):
