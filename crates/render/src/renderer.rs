@@ -1538,6 +1538,8 @@ fn create_targets(
 /// draw is in a transparent queue (`BeforeRenderingTransparents`), tonemapping for an HDR PNG
 /// (`BeforeRenderingPostProcessing`); each render feature runs after the passes of lower
 /// events and before those of its own, features at one event in file order.
+// One flag or count per optional pass: a struct would only rename them.
+#[allow(clippy::too_many_arguments)]
 fn frame_plan(
     cascades: usize,
     shadow_slices: usize,
