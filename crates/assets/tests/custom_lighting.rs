@@ -246,3 +246,141 @@ fn per_light_sub_graph_without_the_light_inputs_is_refused() {
         "{message}"
     );
 }
+
+/// The shipped cel_all_lights graph with a step ramp (black below u = 0.5, white above), no
+/// main light, no ambient and one point light: every pixel away from the step equals the ramp
+/// formula for that light, (Tint x ramp(diffuse) + ramp(specular)) x light colour, with
+/// diffuse = saturate(N.L) x attenuation and specular = N.H^max(100 s, 0.01) x diffuse x
+/// attenuation (Use Fresnel off), URP's point-light attenuation.
+#[test]
+fn cel_all_lights_ramps_a_point_light_by_the_cel_formula() {
+    let ctx = gpu();
+    let dir = scratch("cel");
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    for file in [
+        "cel_all_lights.graph.json",
+        "cel_light.subgraph.json",
+        "lighting_ramp.png",
+    ] {
+        std::fs::copy(repo.join("examples/graphs/cel").join(file), dir.join(file)).unwrap();
+    }
+    let mut ramp = image::RgbaImage::new(128, 2);
+    for (x, _, pixel) in ramp.enumerate_pixels_mut() {
+        let v = if x < 64 { 0 } else { 255 };
+        *pixel = image::Rgba([v, v, v, 255]);
+    }
+    ramp.save(dir.join("step_ramp.png")).unwrap();
+    let tint = Vec3::new(0.8, 0.5, 0.3);
+    let light = Vec3::new(0.1, 0.7, -0.3);
+    let color = Vec3::new(1.2, 0.9, 0.6);
+    let range = 3.0;
+    let text = format!(
+        r#"
+[camera]
+projection = "perspective"
+fov = 80.0
+near = 0.05
+far = 500.0
+position = [0.0, 2.0, 1.5]
+target = [0.0, 0.0, -0.5]
+
+[light]
+intensity = 0.0
+shadows = false
+
+[ambient]
+color = 0.0
+
+[settings]
+hdr = true
+tonemapping = "none"
+msaa = 1
+width = {SIZE}
+height = {SIZE}
+
+[[lights]]
+type = "point"
+position = [{}, {}, {}]
+color = [{}, {}, {}]
+intensity = 1.0
+range = {range}
+
+[materials.m]
+graph = "cel_all_lights.graph.json"
+properties = {{ _Tint = [{}, {}, {}, 1.0], _Smoothness = 0.3, _LightRamp = "step_ramp.png" }}
+disabled_keywords = ["FRESNEL_ON"]
+
+[[objects]]
+name = "plane"
+mesh = "plane"
+scale = [400.0, 1.0, 400.0]
+material = "m"
+"#,
+        light.x, light.y, light.z, color.x, color.y, color.z, tint.x, tint.y, tint.z
+    );
+    let path = dir.join("cel.scene.toml");
+    let scene = penumbra_scene::Scene::parse(&text, Some(&path)).unwrap_or_else(|e| panic!("{e}"));
+    let camera = scene.camera;
+    let prepared = penumbra_assets::prepare(scene).unwrap_or_else(|e| panic!("{e}"));
+    let options = penumbra_render::RenderOptions::from_scene(&prepared.scene, OutputKind::Exr);
+    let mut renderer = penumbra_render::Renderer::new(ctx.clone());
+    let mut res = renderer
+        .prepare(prepared, options)
+        .unwrap_or_else(|e| panic!("{e}"));
+    renderer.render(&mut res);
+    let rgba = match renderer.read_output(&res).unwrap() {
+        OutputImage::Float { rgba, .. } => rgba,
+        OutputImage::Srgb8 { .. } => panic!("EXR output is float"),
+    };
+    let inverse: Mat4 = (camera.projection_matrix(1.0) * camera.view_matrix()).inverse();
+    let ramp_of = |u: f32| -> Option<f32> {
+        // Away from the step (and the bump default's slight tilt of the normal): 0 or 1.
+        if u < 0.47 {
+            Some(0.0)
+        } else if u > 0.53 {
+            Some(1.0)
+        } else {
+            None
+        }
+    };
+    let (mut checked, mut both_on) = (0, 0);
+    for i in 0..SIZE * SIZE {
+        let ndc_x = ((i % SIZE) as f32 + 0.5) / SIZE as f32 * 2.0 - 1.0;
+        let ndc_y = 1.0 - ((i / SIZE) as f32 + 0.5) / SIZE as f32 * 2.0;
+        let unproject = |z: f32| {
+            let p = inverse * Vec4::new(ndc_x, ndc_y, z, 1.0);
+            p.xyz() / p.w
+        };
+        let (near, far) = (unproject(1.0), unproject(0.1));
+        let ray = far - near;
+        let p = near + ray * (-near.y / ray.y);
+        let to_light = light - p;
+        let d2 = to_light.length_squared();
+        let factor = d2 / (range * range);
+        let window = (1.0 - factor * factor).clamp(0.0, 1.0);
+        let attenuation = window * window / d2;
+        let l = to_light.normalize();
+        let v = (camera.position - p).normalize();
+        let h = (l + v).normalize();
+        let diffuse = l.y.clamp(0.0, 1.0) * attenuation;
+        let specular = h.y.clamp(0.0, 1.0).powf((0.3f32 * 100.0).max(0.01)) * diffuse * attenuation;
+        let (Some(rd), Some(rs)) = (ramp_of(diffuse), ramp_of(specular)) else {
+            continue;
+        };
+        let want = (tint * rd + Vec3::splat(rs)) * color;
+        let at = i as usize * 4;
+        let got = Vec3::from_slice(&rgba[at..at + 3]);
+        assert!(
+            (got - want).abs().max_element() <= 1e-3,
+            "pixel {i} at {p}: got {got}, want {want} (diffuse {diffuse}, specular {specular})"
+        );
+        checked += 1;
+        if rd == 1.0 && rs == 1.0 {
+            both_on += 1;
+        }
+    }
+    assert!(
+        checked > 500 && both_on > 5,
+        "{checked} pixels checked, {both_on} with both ramps lit"
+    );
+}
