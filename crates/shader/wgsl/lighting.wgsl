@@ -200,7 +200,11 @@ fn get_additional_light(index: u32, position_ws: vec3<f32>, position_cs: vec4<f3
 fn get_additional_light_by_index(light_index: u32, position_ws: vec3<f32>) -> Light {
     var light = get_additional_per_object_light(light_index, position_ws);
 #ifdef _ADDITIONAL_LIGHT_SHADOWS
-    light.shadow_attenuation = additional_light_shadow(light_index, position_ws, light.direction);
+    // Only where the light reaches (outside a spot's cone or the range the term is 0 anyway):
+    // the filtered lookup is the loop's most expensive part.
+    if (light.distance_attenuation > 0.0) {
+        light.shadow_attenuation = additional_light_shadow(light_index, position_ws, light.direction);
+    }
 #endif
     return light;
 }
