@@ -666,7 +666,7 @@ fn bench(args: BenchArgs) -> Result<()> {
             for (i, (pass, _)) in runs[0].pass_ms.iter().enumerate() {
                 println!(
                     "gpu {}: {:.2} ms",
-                    pass.label(),
+                    res.pass_label(*pass),
                     median(&|s| s.pass_ms[i].1)
                 );
             }
