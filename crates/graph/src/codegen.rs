@@ -682,7 +682,7 @@ impl Gen {
         };
         out.push_str("    // Custom Lighting: the sub graph per light, summed (main light first).\n    {\n        let light = lighting::get_main_light_at(shadows::transform_world_to_shadow_coord(IN.position_ws), IN.position_ws);\n");
         add(out, "        ");
-        out.push_str("    }\n#ifdef _CLUSTER_LIGHT_LOOP\n    {\n        let cluster = lights::light_cluster_index(IN.position_ws, lights::light_cluster_screen_position(IN.position_ws));\n        let count = lights::light_cluster_light_count(cluster);\n        for (var i = 0u; i < count; i++) {\n            let index = lights::light_cluster_light_index(cluster, i);\n            if (lighting::additional_light_reaches(index, IN.position_ws)) {\n                let light = lighting::get_additional_per_object_light(index, IN.position_ws);\n");
+        out.push_str("    }\n#ifdef _CLUSTER_LIGHT_LOOP\n    {\n        let cluster = lights::light_cluster_index(IN.position_ws, lights::light_cluster_screen_position(IN.position_ws));\n        let count = lights::light_cluster_light_count(cluster);\n        for (var i = 0u; i < count; i++) {\n            let index = lights::light_cluster_light_index(cluster, i);\n            if (lighting::additional_light_reaches(index, IN.position_ws)) {\n                let light = lighting::get_additional_light_by_index(index, IN.position_ws);\n");
         add(out, "                ");
         out.push_str("            }\n        }\n    }\n#endif\n");
     }
