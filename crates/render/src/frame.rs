@@ -305,6 +305,13 @@ impl SceneResources {
             }
         }
 
+        // A light whose range lies wholly outside the camera's view lights no visible pixel, so
+        // its slices draw nothing this frame (URP shadows only visible lights).
+        let camera = &self.prepared.scene.camera;
+        let aspect = self.options.width as f32 / self.options.height as f32;
+        let view_frustum = crate::light_shadows::frustum_planes(
+            &(camera.projection_matrix(aspect) * camera.view_matrix()),
+        );
         for (list, slice) in self
             .light_shadows
             .lists
@@ -312,6 +319,10 @@ impl SceneResources {
             .zip(&self.light_shadows.layout.slices)
         {
             list.draws.clear();
+            if !crate::light_shadows::sphere_in_frustum(&view_frustum, slice.position, slice.range)
+            {
+                continue;
+            }
             list.draws.extend((0..draws.len() as u32).filter(|&d| {
                 let draw = &draws[d as usize];
                 draw.caster.is_some() && caster_reaches_slice(slice, draw.center, draw.radius)

@@ -13,7 +13,7 @@
 //! curve, so the area test alone decides whether they fit. Scene lights do not move, so the
 //! layout and the lights' matrices are computed when the scene is prepared; what changes per
 //! frame is each slice's caster list (casters culled against the slice's frustum and the
-//! light's range).
+//! light's range; empty when the light's range is outside the camera's view).
 
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3, Vec4};
@@ -341,16 +341,43 @@ fn slice(
     }
 }
 
+/// The six planes of a reversed-Z view-projection's frustum (xyz inward unit normal, w offset):
+/// left, right, bottom, top, far (clip z = 0) and near (clip z = w).
+pub fn frustum_planes(view_projection: &Mat4) -> [Vec4; 6] {
+    let row = |i: usize| {
+        Vec4::new(
+            view_projection.x_axis[i],
+            view_projection.y_axis[i],
+            view_projection.z_axis[i],
+            view_projection.w_axis[i],
+        )
+    };
+    let normalized = |p: Vec4| p / p.truncate().length().max(1e-12);
+    [
+        normalized(row(3) + row(0)),
+        normalized(row(3) - row(0)),
+        normalized(row(3) + row(1)),
+        normalized(row(3) - row(1)),
+        normalized(row(2)),
+        normalized(row(3) - row(2)),
+    ]
+}
+
+/// Whether a sphere is not wholly outside any of `planes` (conservative: a sphere near a
+/// frustum corner may pass).
+pub fn sphere_in_frustum(planes: &[Vec4], center: Vec3, radius: f32) -> bool {
+    planes
+        .iter()
+        .all(|p| p.truncate().dot(center) + p.w >= -radius)
+}
+
 /// Whether a caster's bounding sphere can cast into a slice: it meets the light's range sphere
 /// (nothing beyond the range is lit, and a caster outside it cannot stand between the light and
 /// a lit point) and is not wholly outside one of the frustum's side planes. Casters between
 /// the light and the near plane still count: they are clamped onto it.
 pub fn caster_reaches_slice(slice: &ShadowSlice, center: Vec3, radius: f32) -> bool {
     center.distance(slice.position) <= slice.range + radius
-        && slice
-            .planes
-            .iter()
-            .all(|p| p.truncate().dot(center) + p.w >= -radius)
+        && sphere_in_frustum(&slice.planes, center, radius)
 }
 
 /// Per-light values the shader reads (`AdditionalLightShadows` in shadows.wgsl): the atlas

@@ -338,3 +338,40 @@ fn more_shadowed_lights_than_the_atlas_holds_scale_down_then_drop_with_warnings(
         60
     );
 }
+
+#[test]
+fn a_light_out_of_view_draws_no_casters() {
+    // The view spans x and z in [-3, 3]; a point light of range 2 at x = 10 with a box beside
+    // it lights nothing visible, so its six slices draw nothing; one in view draws its box.
+    let ctx = gpu();
+    let objects = format!(
+        "{}{}",
+        cube("far", Vec3::new(9.5, 0.0, -0.5), Vec3::new(10.5, 1.0, 0.5)),
+        cube("near", Vec3::new(-0.5, 0.0, -0.5), Vec3::new(0.5, 1.0, 0.5)),
+    );
+    let lights = format!(
+        "{}\n[[lights]]\ntype = \"point\"\nname = \"away\"\nposition = [10.0, 2.0, 0.0]\nintensity = 20\nrange = 2\nshadows = true\nshadow_resolution = 256\n",
+        point_light(Vec3::new(0.0, 2.0, 0.0), 3.0, true)
+    );
+    let frame = render(&ctx, &scene(&lights, &objects, "hard", 3.0), 64, 64);
+    let res = &frame.resources;
+    let layout = res.shadow_atlas_layout();
+    assert_eq!(layout.slices.len(), 12);
+    for (i, pass) in res.frame_passes().iter().enumerate() {
+        if let FramePass::AdditionalShadow(s) = pass {
+            let slice = &layout.slices[*s as usize];
+            let light = &res.scene().lights[slice.light];
+            let drawn = res.pass_list(*pass).len();
+            if light.name == "away" {
+                assert_eq!(drawn, 0, "pass {i}: the light out of view draws nothing");
+            }
+        }
+    }
+    let lamp_draws: usize = res
+        .frame_passes()
+        .iter()
+        .filter(|p| matches!(p, FramePass::AdditionalShadow(s) if layout.slices[*s as usize].light == 0))
+        .map(|p| res.pass_list(*p).len())
+        .sum();
+    assert!(lamp_draws > 0, "the lamp in view draws its casters");
+}
