@@ -356,3 +356,71 @@ fn bad_environments_are_refused_naming_the_file_and_field() {
         "{size}"
     );
 }
+
+/// Writes an unlit graph whose colour is one node's `Out` (its inputs left at their defaults).
+fn write_node_graph(dir: &Path, name: &str, node: &str, inputs: serde_json::Value) {
+    let graph = serde_json::json!({
+        "format": 1, "kind": "unlit", "name": name,
+        "nodes": [{"id": "n", "type": node, "inputs": inputs}],
+        "outputs": {"Color": "n.Out"}
+    });
+    std::fs::write(dir.join(format!("{name}.graph.json")), graph.to_string()).unwrap();
+}
+
+#[test]
+fn baked_gi_and_reflection_probe_nodes_read_the_environment() {
+    let dir = temp_dir("nodes");
+    let a = Vec3::new(1.0, 0.7, 0.2);
+    let b = Vec3::new(0.1, 0.2, 0.4);
+    write_exr(
+        &dir.join("sky.exr"),
+        64,
+        32,
+        |_, y| if y < 16 { a } else { b },
+    );
+    write_node_graph(&dir, "baked_gi", "BakedGI", serde_json::json!({}));
+    write_node_graph(&dir, "probe", "ReflectionProbe", serde_json::json!({}));
+    write_node_graph(
+        &dir,
+        "probe_rough",
+        "ReflectionProbe",
+        serde_json::json!({"LOD": 6.0}),
+    );
+    let environment = "[environment]\nequirect = \"sky.exr\"\nresolution = 64\n";
+    let scene = |graph: &str| {
+        plane_scene(environment, "[0.0, 0.0, 0.0]").replace(
+            "shader = \"lit\"\nproperties = { _ColorTint = [0.5, 0.25, 1.0], _Smoothness = 0.0 }",
+            &format!("graph = \"{graph}.graph.json\""),
+        )
+    };
+    // Baked GI: SampleSH at the plane's normal (+Y), the upper colour.
+    let (rgba, _, map) = render(&dir, &scene("baked_gi"));
+    let map = map.unwrap();
+    let sh = penumbra_scene::environment::evaluate_sh(&map.sh, Vec3::Y);
+    assert_close(pixel(&rgba, 16, 16), sh, 2e-4, "BakedGI = SampleSH(+Y)");
+    // Reflection Probe: the camera looks straight down at the unrotated plane, so
+    // reflect(-V, N) is +Y: the cube's mip 0 there, the upper colour.
+    let (rgba, _, _) = render(&dir, &scene("probe"));
+    assert_close(
+        pixel(&rgba, 16, 16),
+        map.sample(Vec3::Y, 0.0),
+        4e-3,
+        "ReflectionProbe, LOD 0",
+    );
+    assert_close(
+        pixel(&rgba, 16, 16),
+        a,
+        4e-3,
+        "ReflectionProbe, LOD 0: the upper colour",
+    );
+    // LOD 6 (perceptual roughness 1): the prefiltered mip, a blend of both halves.
+    let (rgba, _, _) = render(&dir, &scene("probe_rough"));
+    let want = map.sample(Vec3::Y, 6.0);
+    assert!((want - a).length() > 0.05, "mip 6 is blurred: {want}");
+    assert_close(
+        pixel(&rgba, 16, 16),
+        want,
+        4e-3 * want.max_element().max(1.0),
+        "ReflectionProbe, LOD 6",
+    );
+}

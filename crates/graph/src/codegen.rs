@@ -33,6 +33,7 @@ pub(crate) fn binding_field(b: Binding) -> Field {
         Binding::PositionWS => Field::PositionWS,
         Binding::NormalWS => Field::NormalWS,
         Binding::ViewDirWS => Field::ViewDirWS,
+        Binding::ViewDirOS => Field::ViewDirOS,
         Binding::ScreenPosition => Field::ScreenPosition,
     }
 }
@@ -1281,7 +1282,7 @@ pub(crate) fn generate_pass(
             );
         }
     }
-    src.push_str("#import penumbra::globals\n#import penumbra::transforms\n#import penumbra::shadows\n#import penumbra::lights\n#import penumbra::lighting\n#import penumbra::fog\n");
+    src.push_str("#import penumbra::globals\n#import penumbra::transforms\n#import penumbra::shadows\n#import penumbra::lights\n#import penumbra::lighting\n#import penumbra::fog\n#import penumbra::environment\n");
     if workflow != Workflow::Simple {
         src.push_str("#import penumbra::pbr\n");
     }

@@ -249,6 +249,14 @@ pub const GPU_NOT_GENERATED: &[(&str, &str)] = &[
         "camera: checked against the preview scene",
     ),
     ("Ambient", "frame value: checked against the preview scene"),
+    (
+        "BakedGI",
+        "reads the environment's SH: checked in a real scene with one (crates/assets/tests/environment.rs)",
+    ),
+    (
+        "ReflectionProbe",
+        "reads the environment cube: checked in a real scene with one (crates/assets/tests/environment.rs)",
+    ),
     ("MainLight", "light: checked against the preview scene"),
     (
         "TransformationMatrix",

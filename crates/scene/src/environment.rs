@@ -19,7 +19,8 @@ use crate::error::SceneError;
 pub const SPECCUBE_LOD_STEPS: u32 = 6;
 
 /// The cube face sizes `resolution` may take (powers of two). 64 is the least that still has
-/// a 1x1 mip at `SPECCUBE_LOD_STEPS`; 1024 bakes in a few seconds on one core.
+/// a 1x1 mip at `SPECCUBE_LOD_STEPS`; the bake grows with the square of the size
+/// (docs/benchmarks.md, "Environment bake").
 pub const MIN_RESOLUTION: u32 = 64;
 /// See [`MIN_RESOLUTION`].
 pub const MAX_RESOLUTION: u32 = 1024;

@@ -42,6 +42,7 @@ pub fn library() -> &'static [NodeDef] {
             super::utility::NODES,
             super::keywords::NODES,
             super::scene::NODES,
+            super::environment::NODES,
         ] {
             all.extend(table.iter().copied());
         }

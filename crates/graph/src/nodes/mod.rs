@@ -17,6 +17,7 @@ macro_rules! node {
 }
 
 mod artistic;
+mod environment;
 mod keywords;
 mod library;
 mod math;
@@ -126,6 +127,8 @@ pub enum Binding {
     NormalWS,
     /// World-space view direction (normalized, towards the camera).
     ViewDirWS,
+    /// Object-space view direction (normalized; Unity's Reflection Probe default).
+    ViewDirOS,
     /// Screen Position in its default mode: (x / w, y / w, 0, 0), (0, 0) at the top-left.
     ScreenPosition,
 }
@@ -153,6 +156,7 @@ impl Binding {
             Binding::PositionWS => "World Space Position",
             Binding::NormalWS => "World Space Normal",
             Binding::ViewDirWS => "World Space View Direction",
+            Binding::ViewDirOS => "Object Space View Direction",
             Binding::ScreenPosition => "Screen Position",
         }
     }
