@@ -117,8 +117,17 @@ async fn list_load_metadata() {
     let r = send(&state, get("/api/project")).await;
     assert_eq!(r.status, StatusCode::OK);
     let p = r.json();
-    assert_eq!(p["graphs"], json!(["cel/cel.graph.json"]));
-    assert_eq!(p["subgraphs"], json!(["cel/main_lighting.subgraph.json"]));
+    assert_eq!(
+        p["graphs"],
+        json!(["cel/cel.graph.json", "cel/cel_all_lights.graph.json"])
+    );
+    assert_eq!(
+        p["subgraphs"],
+        json!([
+            "cel/cel_light.subgraph.json",
+            "cel/main_lighting.subgraph.json"
+        ])
+    );
     assert_eq!(
         p["textures"],
         json!(["cel/lighting_ramp.png", "cel/lighting_ramp_dark.png"])

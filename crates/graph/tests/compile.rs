@@ -52,7 +52,7 @@ fn varyings(source: &str) -> Vec<String> {
 }
 
 #[test]
-fn unlit_uv_graph_passes_only_uv() {
+fn unlit_uv_graph_passes_uv_and_the_fog_position() {
     let (_, c) = build(
         r#"{"format": 1, "kind": "unlit",
             "nodes": [{"id": "uv", "type": "UV"}],
@@ -64,7 +64,13 @@ fn unlit_uv_graph_passes_only_uv() {
     let names: Vec<&str> = c.asset.passes.iter().map(|p| p.name.as_str()).collect();
     assert_eq!(names, ["Unlit", "ShadowCaster"]);
     let unlit = c.asset.pass(LightMode::Unlit).unwrap();
-    assert_eq!(varyings(&unlit.source), ["uv"], "{}", unlit.source);
+    // uv for the node, the world position for URP's MixFog (the fog every forward pass applies).
+    assert_eq!(
+        varyings(&unlit.source),
+        ["position_ws", "uv"],
+        "{}",
+        unlit.source
+    );
     // No shadow keywords without receive_shadows.
     assert_eq!(unlit.declared_variants(), vec![VariantKey::default()]);
     // The vertex4 UV is truncated into the vector3 Color.
@@ -255,7 +261,7 @@ fn sub_graphs_become_functions_and_preview() {
         unlit.source
     );
     // The sub graph's UV node needs the uv interpolator in this pass.
-    assert_eq!(varyings(&unlit.source), ["uv"]);
+    assert_eq!(varyings(&unlit.source), ["position_ws", "uv"]);
     // CPU reference through the sub graph: (1, 2, 3) * 0.5.
     let v = g.evaluate("a", "Out", &Default::default()).unwrap();
     assert_eq!(v, penumbra_graph::Value::Vector3([0.5, 1.0, 1.5]));
