@@ -56,10 +56,13 @@ fn a_warm_renderer_rewrites_values_and_builds_only_the_changed_pipeline() {
     // The demo with its cel materials reading a copy of the graph that the test edits later.
     let cel = cel_copy();
     let scene_path = repo().join("examples/scenes/demo.scene.toml");
+    // The demo's cel materials use cel_all_lights; this test edits the main-light cel graph's
+    // gloss node, so they read a copy of that one.
     let text = std::fs::read_to_string(&scene_path).unwrap().replace(
-        "\"../graphs/cel/cel.graph.json\"",
+        "\"../graphs/cel/cel_all_lights.graph.json\"",
         &format!("{:?}", cel.display().to_string()),
     );
+    assert!(text.contains(&format!("{:?}", cel.display().to_string())));
     let scene =
         penumbra_scene::Scene::parse(&text, Some(&scene_path)).unwrap_or_else(|e| panic!("{e}"));
     let prepared = penumbra_assets::prepare(scene).unwrap_or_else(|e| panic!("{e}"));

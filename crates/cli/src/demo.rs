@@ -8,10 +8,18 @@ const MODEL: &str = include_str!("../../../assets/models/demo_model.gltf");
 const MODEL_ALBEDO: &[u8] = include_bytes!("../../../assets/models/demo_model_albedo.png");
 const MODEL_NORMAL: &[u8] = include_bytes!("../../../assets/models/demo_model_normal.png");
 /// The cel shader graph and the files it refers to, by name in examples/graphs/cel/.
-const CEL_FILES: [(&str, &[u8]); 5] = [
+const CEL_FILES: [(&str, &[u8]); 7] = [
     (
         "cel.graph.json",
         include_bytes!("../../../examples/graphs/cel/cel.graph.json"),
+    ),
+    (
+        "cel_all_lights.graph.json",
+        include_bytes!("../../../examples/graphs/cel/cel_all_lights.graph.json"),
+    ),
+    (
+        "cel_light.subgraph.json",
+        include_bytes!("../../../examples/graphs/cel/cel_light.subgraph.json"),
     ),
     (
         "main_lighting.subgraph.json",

@@ -60,9 +60,10 @@ fn demo_capture_orders_shadow_passes_first_with_pipeline_keywords() {
     let dir = temp_dir("capture", "demo");
     let events = capture(&dir, None, &[]);
     let passes = passes(&events);
+    // The main light's cascades (the shadowed spot's atlas tile is a caster pass of its own group).
     let shadow: Vec<&Value> = passes
         .iter()
-        .filter(|p| p["light_mode"] == "ShadowCaster")
+        .filter(|p| p["light_mode"] == "ShadowCaster" && p["group"] != "additional light shadows")
         .collect();
     assert_eq!(shadow.len(), 4, "one shadow pass per cascade");
     let first_forward_draw = passes
@@ -138,7 +139,8 @@ fn demo_capture_orders_shadow_passes_first_with_pipeline_keywords() {
         "{outlined:?}"
     );
     let s = &events["summary"];
-    assert_eq!(s["passes"], 7);
+    // 4 cascades, the spot's atlas tile, forward opaque, Outlines, tonemap.
+    assert_eq!(s["passes"], 8);
     assert!(s["draws"].as_u64().unwrap() > 8 && s["triangles"].as_u64().unwrap() > 1000);
     assert!(
         s["variants_used"].as_u64().unwrap() >= 2 && s["variants_declared"].as_u64().unwrap() >= 7

@@ -138,7 +138,7 @@ fn graph_variants_used_by_the_demo_scene_with_no_adapter() {
         .args([
             "shader",
             "variants",
-            "examples/graphs/cel/cel.graph.json",
+            "examples/graphs/cel/cel_all_lights.graph.json",
             "--pass",
             "ForwardLit",
             "--scene",

@@ -25,23 +25,33 @@ fn read_exr(path: &std::path::Path) -> (u32, u32, Vec<f32>) {
 }
 
 /// The scene file to render: the example itself, or for the demo a copy with its render
-/// features disabled (its relative paths made absolute, so the copy loads from `dir`).
+/// features disabled and without its additional lights (its relative paths made absolute, so
+/// the copy loads from `dir`).
 fn scene_file(name: &str, dir: &std::path::Path) -> std::path::PathBuf {
     let path = repo().join(format!("examples/scenes/{name}.scene.toml"));
     if name != "demo" {
         return path;
     }
     let examples = repo().join("examples");
-    let text = std::fs::read_to_string(&path)
-        .unwrap()
+    let full = std::fs::read_to_string(&path).unwrap();
+    // The additional lights and the every-light cel graph came after both generations' golden:
+    // the copy is the demo as it was, lit by the main light through cel.graph.json.
+    let (before_lights, rest) = full
+        .split_once("# ---- additional lights")
+        .expect("the demo marks its additional lights");
+    let (_, after_lights) = rest
+        .split_once("# ---- end of additional lights")
+        .expect("the demo marks the end of its additional lights");
+    let text = format!("{before_lights}{after_lights}")
+        .replace("cel_all_lights.graph.json", "cel.graph.json")
         .replace("\"../", &format!("\"{}/", examples.display()))
         .replace(
             "[[render_features]]",
             "[[render_features]]\nenabled = false",
         );
     assert!(
-        text.contains("enabled = false"),
-        "the demo has a render feature to disable"
+        text.contains("enabled = false") && !text.contains("[[lights]]"),
+        "the demo has a render feature to disable and lights to leave out"
     );
     let copy = dir.join("demo-without-features.scene.toml");
     std::fs::write(&copy, text).unwrap();
