@@ -57,8 +57,16 @@ fn a_warm_renderer_rewrites_values_and_builds_only_the_changed_pipeline() {
     let cel = cel_copy();
     let scene_path = repo().join("examples/scenes/demo.scene.toml");
     // The demo's cel materials use cel_all_lights; this test edits the main-light cel graph's
-    // gloss node, so they read a copy of that one.
-    let text = std::fs::read_to_string(&scene_path).unwrap().replace(
+    // gloss node, so they read a copy of that one. The additional lights are left out: their
+    // white specular on the cube would keep a trace of green and blue in the tint check below.
+    let full = std::fs::read_to_string(&scene_path).unwrap();
+    let (before_lights, rest) = full
+        .split_once("# ---- additional lights")
+        .expect("the demo marks its additional lights");
+    let (_, after_lights) = rest
+        .split_once("# ---- end of additional lights")
+        .expect("the demo marks the end of its additional lights");
+    let text = format!("{before_lights}{after_lights}").replace(
         "\"../graphs/cel/cel_all_lights.graph.json\"",
         &format!("{:?}", cel.display().to_string()),
     );

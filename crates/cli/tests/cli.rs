@@ -130,7 +130,8 @@ fn variants_used_by_a_scene() {
 #[test]
 fn graph_variants_used_by_the_demo_scene_with_no_adapter() {
     // The graph is named by another path than the scene's `../graphs/cel/...`; the demo's cel
-    // materials use Use Fresnel on (red, model) and off (gold), with 4 soft cascades. No GPU
+    // materials use Use Fresnel on (red, model) and off (gold), with 4 soft cascades and the
+    // additional lights (one of them shadowed). No GPU
     // adapter exists for this command: the CPU answers alone.
     let out = penumbra()
         .current_dir(repo())
@@ -149,7 +150,7 @@ fn graph_variants_used_by_the_demo_scene_with_no_adapter() {
     assert!(out.status.success(), "{}", text(&out));
     assert_eq!(
         String::from_utf8_lossy(&out.stdout),
-        "ForwardLit FRESNEL_ON _MAIN_LIGHT_SHADOWS_CASCADE _SHADOWS_SOFT\nForwardLit _MAIN_LIGHT_SHADOWS_CASCADE _SHADOWS_SOFT\n2 variants\n"
+        "ForwardLit FRESNEL_ON _ADDITIONAL_LIGHT_SHADOWS _CLUSTER_LIGHT_LOOP _MAIN_LIGHT_SHADOWS_CASCADE _SHADOWS_SOFT\nForwardLit _ADDITIONAL_LIGHT_SHADOWS _CLUSTER_LIGHT_LOOP _MAIN_LIGHT_SHADOWS_CASCADE _SHADOWS_SOFT\n2 variants\n"
     );
 }
 
