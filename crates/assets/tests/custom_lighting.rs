@@ -9,9 +9,9 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::gpu;
-use glam::{Mat4, Vec3, Vec4, Vec4Swizzles};
-use penumbra_render::{GpuContext, OutputImage, OutputKind};
+use common::{gpu, ground_points, render_scene_text, urp_distance_attenuation};
+use glam::Vec3;
+use penumbra_render::GpuContext;
 use serde_json::json;
 
 const SIZE: u32 = 32;
@@ -122,33 +122,10 @@ scale = [400.0, 1.0, 400.0]
 material = "m"
 "#
     );
-    let path = dir.join("lights.scene.toml");
-    let scene = penumbra_scene::Scene::parse(&text, Some(&path)).unwrap_or_else(|e| panic!("{e}"));
-    let camera = scene.camera;
-    let prepared = penumbra_assets::prepare(scene).unwrap_or_else(|e| panic!("{e}"));
-    let options = penumbra_render::RenderOptions::from_scene(&prepared.scene, OutputKind::Exr);
-    let mut renderer = penumbra_render::Renderer::new(ctx.clone());
-    let mut res = renderer
-        .prepare(prepared, options)
-        .unwrap_or_else(|e| panic!("{e}"));
-    renderer.render(&mut res);
-    let rgba = match renderer.read_output(&res).unwrap() {
-        OutputImage::Float { rgba, .. } => rgba,
-        OutputImage::Srgb8 { .. } => panic!("EXR output is float"),
-    };
-    let inverse: Mat4 = (camera.projection_matrix(1.0) * camera.view_matrix()).inverse();
-    let points = (0..SIZE * SIZE)
-        .map(|i| {
-            let ndc_x = ((i % SIZE) as f32 + 0.5) / SIZE as f32 * 2.0 - 1.0;
-            let ndc_y = 1.0 - ((i / SIZE) as f32 + 0.5) / SIZE as f32 * 2.0;
-            let unproject = |z: f32| {
-                let p = inverse * Vec4::new(ndc_x, ndc_y, z, 1.0);
-                p.xyz() / p.w
-            };
-            let (near, far) = (unproject(1.0), unproject(0.1));
-            let dir = far - near;
-            near + dir * (-near.y / dir.y)
-        })
+    let (rgba, camera) = render_scene_text(ctx, &text, &dir.join("lights.scene.toml"));
+    let points = ground_points(&camera, SIZE)
+        .into_iter()
+        .map(|p| p.expect("every pixel sees the plane"))
         .collect();
     (rgba, points)
 }
@@ -160,10 +137,7 @@ fn expected(sun: f32, points: &[Point], p: Vec3) -> Vec3 {
     let mut sum = ALBEDO * Vec3::new(1.0, 0.9, 0.8) * sun * n.dot(l).clamp(0.0, 1.0);
     for point in points {
         let to_light = point.position - p;
-        let d2 = to_light.length_squared();
-        let factor = d2 / (point.range * point.range);
-        let window = (1.0 - factor * factor).clamp(0.0, 1.0);
-        let attenuation = window * window / d2;
+        let attenuation = urp_distance_attenuation(to_light.length_squared(), point.range);
         sum += ALBEDO * point.color * attenuation * n.dot(to_light.normalize()).clamp(0.0, 1.0);
     }
     sum
@@ -318,21 +292,7 @@ material = "m"
 "#,
         light.x, light.y, light.z, color.x, color.y, color.z, tint.x, tint.y, tint.z
     );
-    let path = dir.join("cel.scene.toml");
-    let scene = penumbra_scene::Scene::parse(&text, Some(&path)).unwrap_or_else(|e| panic!("{e}"));
-    let camera = scene.camera;
-    let prepared = penumbra_assets::prepare(scene).unwrap_or_else(|e| panic!("{e}"));
-    let options = penumbra_render::RenderOptions::from_scene(&prepared.scene, OutputKind::Exr);
-    let mut renderer = penumbra_render::Renderer::new(ctx.clone());
-    let mut res = renderer
-        .prepare(prepared, options)
-        .unwrap_or_else(|e| panic!("{e}"));
-    renderer.render(&mut res);
-    let rgba = match renderer.read_output(&res).unwrap() {
-        OutputImage::Float { rgba, .. } => rgba,
-        OutputImage::Srgb8 { .. } => panic!("EXR output is float"),
-    };
-    let inverse: Mat4 = (camera.projection_matrix(1.0) * camera.view_matrix()).inverse();
+    let (rgba, camera) = render_scene_text(&ctx, &text, &dir.join("cel.scene.toml"));
     let ramp_of = |u: f32| -> Option<f32> {
         // Away from the step (and the bump default's slight tilt of the normal): 0 or 1.
         if u < 0.47 {
@@ -344,21 +304,10 @@ material = "m"
         }
     };
     let (mut checked, mut both_on) = (0, 0);
-    for i in 0..SIZE * SIZE {
-        let ndc_x = ((i % SIZE) as f32 + 0.5) / SIZE as f32 * 2.0 - 1.0;
-        let ndc_y = 1.0 - ((i / SIZE) as f32 + 0.5) / SIZE as f32 * 2.0;
-        let unproject = |z: f32| {
-            let p = inverse * Vec4::new(ndc_x, ndc_y, z, 1.0);
-            p.xyz() / p.w
-        };
-        let (near, far) = (unproject(1.0), unproject(0.1));
-        let ray = far - near;
-        let p = near + ray * (-near.y / ray.y);
+    for (i, p) in ground_points(&camera, SIZE).into_iter().enumerate() {
+        let p = p.expect("every pixel sees the plane");
         let to_light = light - p;
-        let d2 = to_light.length_squared();
-        let factor = d2 / (range * range);
-        let window = (1.0 - factor * factor).clamp(0.0, 1.0);
-        let attenuation = window * window / d2;
+        let attenuation = urp_distance_attenuation(to_light.length_squared(), range);
         let l = to_light.normalize();
         let v = (camera.position - p).normalize();
         let h = (l + v).normalize();
@@ -368,7 +317,7 @@ material = "m"
             continue;
         };
         let want = (tint * rd + Vec3::splat(rs)) * color;
-        let at = i as usize * 4;
+        let at = i * 4;
         let got = Vec3::from_slice(&rgba[at..at + 3]);
         assert!(
             (got - want).abs().max_element() <= 1e-3,

@@ -8,9 +8,9 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::gpu;
-use glam::{Mat4, Vec3, Vec4, Vec4Swizzles};
-use penumbra_render::{GpuContext, OutputImage, OutputKind};
+use common::{gpu, ground_points, render_scene_text};
+use glam::Vec3;
+use penumbra_render::GpuContext;
 use serde_json::json;
 
 const SIZE: u32 = 32;
@@ -66,39 +66,12 @@ scale = [600.0, 1.0, 600.0]
 material = "m"
 "#
     );
-    let path = dir.join("fog.scene.toml");
-    let scene = penumbra_scene::Scene::parse(&text, Some(&path)).unwrap_or_else(|e| panic!("{e}"));
-    let camera = scene.camera;
-    let prepared = penumbra_assets::prepare(scene).unwrap_or_else(|e| panic!("{e}"));
-    let options = penumbra_render::RenderOptions::from_scene(&prepared.scene, OutputKind::Exr);
-    let mut renderer = penumbra_render::Renderer::new(ctx.clone());
-    let mut res = renderer
-        .prepare(prepared, options)
-        .unwrap_or_else(|e| panic!("{e}"));
-    renderer.render(&mut res);
-    let rgba = match renderer.read_output(&res).unwrap() {
-        OutputImage::Float { rgba, .. } => rgba,
-        OutputImage::Srgb8 { .. } => panic!("EXR output is float"),
-    };
+    let (rgba, camera) = render_scene_text(ctx, &text, &dir.join("fog.scene.toml"));
     let view = camera.view_matrix();
-    let inverse: Mat4 = (camera.projection_matrix(1.0) * view).inverse();
-    let depths = (0..SIZE * SIZE)
-        .map(|i| {
-            let ndc_x = ((i % SIZE) as f32 + 0.5) / SIZE as f32 * 2.0 - 1.0;
-            let ndc_y = 1.0 - ((i / SIZE) as f32 + 0.5) / SIZE as f32 * 2.0;
-            let unproject = |z: f32| {
-                let p = inverse * Vec4::new(ndc_x, ndc_y, z, 1.0);
-                p.xyz() / p.w
-            };
-            let (near, far) = (unproject(1.0), unproject(0.1));
-            let dir = far - near;
-            let t = -near.y / dir.y;
-            if dir.y >= 0.0 || t <= 0.0 {
-                return -1.0; // sky: no plane under this pixel
-            }
-            let p = near + dir * t;
-            -(view * p.extend(1.0)).z
-        })
+    let depths = ground_points(&camera, SIZE)
+        .into_iter()
+        // -1 for the sky: no plane under this pixel.
+        .map(|p| p.map_or(-1.0, |p| -(view * p.extend(1.0)).z))
         .collect();
     (rgba, depths)
 }

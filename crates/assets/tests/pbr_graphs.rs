@@ -9,8 +9,8 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::gpu;
-use penumbra_render::{GpuContext, OutputImage, OutputKind};
+use common::{gpu, render_scene_text};
+use penumbra_render::GpuContext;
 use serde_json::json;
 
 const SIZE: u32 = 32;
@@ -80,19 +80,7 @@ scale = [8.0, 1.0, 8.0]
 material = "m"
 "#
     );
-    let path = dir.join("pbr.scene.toml");
-    let scene = penumbra_scene::Scene::parse(&text, Some(&path)).unwrap_or_else(|e| panic!("{e}"));
-    let prepared = penumbra_assets::prepare(scene).unwrap_or_else(|e| panic!("{e}"));
-    let options = penumbra_render::RenderOptions::from_scene(&prepared.scene, OutputKind::Exr);
-    let mut renderer = penumbra_render::Renderer::new(ctx.clone());
-    let mut res = renderer
-        .prepare(prepared, options)
-        .unwrap_or_else(|e| panic!("{e}"));
-    renderer.render(&mut res);
-    match renderer.read_output(&res).unwrap() {
-        OutputImage::Float { rgba, .. } => rgba,
-        OutputImage::Srgb8 { .. } => panic!("EXR output is float"),
-    }
+    render_scene_text(ctx, &text, &dir.join("pbr.scene.toml")).0
 }
 
 fn write_graph(dir: &Path, name: &str, workflow: &str, outputs: serde_json::Value) {
