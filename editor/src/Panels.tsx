@@ -3,7 +3,7 @@
 
 import { useEffect, useMemo, useRef, useState } from "react";
 import { useShallow } from "zustand/react/shallow";
-import { api, CompileResult, Json, Keyword, Property, previewUrl } from "./api";
+import { api, CompileResult, GraphDoc, Json, Keyword, Property, previewUrl } from "./api";
 import { ColorField, NumberField, ValueFields } from "./GraphNode";
 import { DEFAULT_VIEW, edit, findNode, joinPath, MainView, relativePath, toast, useEditor } from "./store";
 import { mainPreviewNow, previewsNow } from "./sync";
@@ -447,8 +447,27 @@ function GraphSettings() {
       {doc.kind !== "subgraph" ? (
         <>
           <Row label="kind">
-            <Select value={doc.kind} options={["lit", "unlit"]} onChange={(v) => edit((d) => void (d.kind = v as "lit" | "unlit"))} />
+            <Select
+              value={doc.kind}
+              options={["lit", "unlit", "fullscreen"]}
+              onChange={(v) =>
+                edit((d) => {
+                  const was = d.kind;
+                  d.kind = v as GraphDoc["kind"];
+                  if (v === "fullscreen" || was === "fullscreen") switchFullScreen(d, v === "fullscreen");
+                })
+              }
+            />
           </Row>
+          {doc.kind === "fullscreen" ? (
+            <>
+              <Row label="blend mode"><Select value={s.blend ?? "off"} options={["off", "alpha", "premultiply", "additive", "multiply"]} onChange={(v) => set("blend", v === "off" ? undefined : v)} /></Row>
+              <Row label="depth test"><Select value={s.depth_test ?? "always"} options={["always", "less_equal", "less", "equal", "greater_equal", "greater"]} onChange={(v) => set("depth_test", v === "always" ? undefined : v)} /></Row>
+              <Row label="depth write"><Select value={s.depth_write ?? "off"} options={["off", "on"]} onChange={(v) => set("depth_write", v === "off" ? undefined : v)} /></Row>
+              <div className="muted small">a full-screen graph: drawn over the frame by a full_screen_pass render feature</div>
+            </>
+          ) : (
+          <>
           <Row label="cull"><Select value={s.cull ?? "back"} options={["back", "front", "off"]} onChange={(v) => set("cull", v)} /></Row>
           <Row label="two sided"><input type="checkbox" checked={s.two_sided ?? false} onChange={(e) => set("two_sided", e.target.checked)} /></Row>
           <Row label="alpha clip"><input type="checkbox" checked={s.alpha_clip ?? false} onChange={(e) => set("alpha_clip", e.target.checked)} /></Row>
@@ -487,6 +506,8 @@ function GraphSettings() {
           <Row label="depth test"><Select value={s.depth_test ?? "less_equal"} options={["less_equal", "less", "equal", "always", "greater_equal", "greater"]} onChange={(v) => set("depth_test", v)} /></Row>
           <Row label="cast shadows"><input type="checkbox" checked={s.cast_shadows ?? s.surface !== "transparent"} onChange={(e) => set("cast_shadows", e.target.checked)} /></Row>
           <Row label="receive shadows"><input type="checkbox" checked={s.receive_shadows ?? doc.kind === "lit"} onChange={(e) => set("receive_shadows", e.target.checked)} /></Row>
+          </>
+          )}
         </>
       ) : (
         <div className="muted small">a sub graph: its inputs are on the blackboard, its outputs on the Output node</div>
@@ -754,4 +775,20 @@ function nodeLines(lines: string[]): (string | null)[] {
     out.push(current);
   }
   return out;
+}
+
+/** Switching to or from a full-screen graph: only the settings and blocks the new kind has
+ * stay (the compiler refuses the others), as Unity drops blocks a target does not have. */
+function switchFullScreen(d: GraphDoc, toFullScreen: boolean): void {
+  const keep = toFullScreen ? ["blend", "depth_test", "depth_write"] : [];
+  if (d.settings) {
+    for (const key of Object.keys(d.settings)) if (!keep.includes(key)) delete d.settings[key];
+  }
+  if (d.outputs && !Array.isArray(d.outputs)) {
+    const outputs: Record<string, unknown> = {};
+    const base = d.outputs["BaseColor"] ?? d.outputs["Color"];
+    if (base !== undefined) outputs[toFullScreen || d.kind === "lit" ? "BaseColor" : "Color"] = base;
+    if (d.outputs["Alpha"] !== undefined) outputs["Alpha"] = d.outputs["Alpha"];
+    d.outputs = outputs as typeof d.outputs;
+  }
 }

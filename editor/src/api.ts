@@ -7,7 +7,7 @@ export type Json = null | boolean | number | string | Json[] | { [key: string]: 
 /** A graph document as written in .graph.json (docs/graph-format.md). */
 export interface GraphDoc {
   format: number;
-  kind: "lit" | "unlit" | "subgraph";
+  kind: "lit" | "unlit" | "fullscreen" | "subgraph";
   name?: string;
   settings?: GraphSettings;
   properties?: Property[];
@@ -26,7 +26,8 @@ export interface GraphSettings {
   cast_shadows?: boolean;
   receive_shadows?: boolean;
   surface?: "opaque" | "transparent";
-  blend?: "alpha" | "premultiply" | "additive" | "multiply";
+  /** A transparent surface's Blending Mode; a full-screen graph's Blend Mode (also `off`). */
+  blend?: "off" | "alpha" | "premultiply" | "additive" | "multiply";
   preserve_specular?: boolean;
   depth_write?: "auto" | "on" | "off";
   fragment_normal_space?: "tangent" | "object" | "world";

@@ -1200,7 +1200,7 @@ async fn save(state: Shared, Body(req): Body<SaveRequest>) -> ApiResult<Saved> {
 #[derive(Deserialize)]
 struct NewRequest {
     path: String,
-    /// `lit`, `unlit` or `subgraph`.
+    /// `lit`, `unlit`, `fullscreen` or `subgraph`.
     kind: String,
 }
 
@@ -1215,6 +1215,16 @@ pub fn template(kind: &str, name: &str) -> Option<Value> {
             "edges": [],
             "outputs": {"BaseColor": "base_color.Out"},
             "editor": {"positions": {"base_color": [-300, 0]}, "groups": [], "notes": []}
+        }),
+        // A full-screen graph starts as the identity: the frame before the pass.
+        "fullscreen" => serde_json::json!({
+            "format": 1, "kind": "fullscreen", "name": name,
+            "properties": [],
+            "keywords": [],
+            "nodes": [{"id": "frame", "type": "URPSampleBuffer", "source_buffer": "blit_source"}],
+            "edges": [],
+            "outputs": {"BaseColor": "frame.Output"},
+            "editor": {"positions": {"frame": [-300, 0]}, "groups": [], "notes": []}
         }),
         "subgraph" => serde_json::json!({
             "format": 1, "kind": "subgraph", "name": name,
@@ -1233,7 +1243,7 @@ fn new_doc(state: &State, req: &NewRequest) -> Result<Loaded, ApiError> {
     let name = penumbra_graph::format::default_name(&path);
     let doc = template(&req.kind, &name).ok_or_else(|| {
         ApiError::bad_request(format!(
-            "`kind` is `{}`; expected `lit`, `unlit` or `subgraph`",
+            "`kind` is `{}`; expected `lit`, `unlit`, `fullscreen` or `subgraph`",
             req.kind
         ))
     })?;

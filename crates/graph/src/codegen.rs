@@ -285,7 +285,33 @@ pub enum PassKind {
     Unlit,
     /// A node preview (Unlit, the node's value as colour).
     Preview,
+    /// A full-screen graph's pass: the screen triangle, BaseColor and Alpha.
+    FullScreen,
 }
+
+/// The fields a full-screen pass has, and how its fragment stage computes them: the screen
+/// position from the triangle's uv, the world position from the camera depth texture (URP's
+/// Fullscreen target does the same), the rest from those. A full-screen pass draws no mesh,
+/// so mesh attributes (object space, normals, tangents, UV1-3, vertex colour and ID) and the
+/// facing are refused.
+fn full_screen_field_expr(f: Field) -> Option<&'static str> {
+    use Field::*;
+    Some(match f {
+        Uv0 => "vec4<f32>(input.uv, 0.0, 0.0)",
+        ScreenPosition => "vec4<f32>(input.uv, 0.0, 1.0)",
+        PositionWS => {
+            "fullscreen::reconstruct_position_ws(input.uv, globals::sample_scene_depth(input.uv))"
+        }
+        PositionVS => "transforms::world_to_view(IN.position_ws)",
+        ViewDirWS => "transforms::world_space_view_direction(IN.position_ws)",
+        ViewDirVS => "normalize(sg_mat3(globals::frame.view) * IN.view_dir_ws)",
+        _ => return None,
+    })
+}
+
+/// Nodes only a full-screen graph may use (Unity's URP Sample Buffer reads buffers only a
+/// Full Screen Pass has).
+const FULL_SCREEN_ONLY_NODES: &[&str] = &["URPSampleBuffer"];
 
 /// What to preview.
 #[derive(Debug, Clone)]
@@ -1063,6 +1089,7 @@ pub(crate) fn generate_pass(
             v
         }
         (PassKind::ShadowCaster, _) if alpha_clip => vec!["Alpha", "AlphaClipThreshold"],
+        (PassKind::FullScreen, _) => vec!["BaseColor", "Alpha"],
         _ => Vec::new(),
     };
     let fragment_slots: Vec<usize> = fragment_names
@@ -1123,6 +1150,39 @@ pub(crate) fn generate_pass(
             ok = false;
         }
     }
+    // Full-screen nodes only in full-screen graphs, and full-screen graphs only with the
+    // fields a screen triangle has.
+    for &n in fragment_nodes.iter().chain(&vertex_nodes) {
+        let node = &g.nodes[n];
+        let full_screen_only = FULL_SCREEN_ONLY_NODES.contains(&node.type_name.as_str());
+        let refusal = if kind == PassKind::FullScreen {
+            requirements(g, &BTreeSet::from([n]))
+                .into_iter()
+                .find(|f| full_screen_field_expr(*f).is_none())
+                .map(|f| {
+                    format!(
+                        "`{}` reads the mesh's `{}`, but a full-screen graph draws one screen-covering triangle, not a mesh; full-screen graphs have the screen position, UV0 (= the screen position), and the world position and view direction rebuilt from the camera depth",
+                        node.type_name,
+                        f.member()
+                    )
+                })
+        } else if full_screen_only && !matches!(kind, PassKind::Preview) {
+            Some(format!(
+                "`{}` reads the buffers of a Full Screen Pass; use it in a graph of kind `fullscreen` (drawn by a `full_screen_pass` render feature)",
+                node.type_name
+            ))
+        } else {
+            None
+        };
+        if let Some(message) = refusal {
+            errors.push(
+                GraphError::new(ErrorKind::Invalid, &g.doc.path, message)
+                    .at_node(&node.id)
+                    .at(g.doc.node_location(&node.id)),
+            );
+            ok = false;
+        }
+    }
     if !ok {
         return None;
     }
@@ -1161,10 +1221,11 @@ pub(crate) fn generate_pass(
     } else {
         Vec::new()
     };
+    let full_screen = kind == PassKind::FullScreen;
     vertex_fields.extend(vertex_order.iter().copied());
     fragment_fields.extend(fragment_order.iter().copied());
     let mut interps: BTreeSet<Interp> = BTreeSet::new();
-    for f in &fragment_order {
+    for f in fragment_order.iter().filter(|_| !full_screen) {
         interps.extend(field_interps(*f).iter().copied());
     }
     let all_fields: BTreeSet<Field> = vertex_fields.union(&fragment_fields).copied().collect();
@@ -1265,6 +1326,7 @@ pub(crate) fn generate_pass(
         PassKind::ShadowCaster => "ShadowCaster",
         PassKind::Unlit => "Unlit",
         PassKind::Preview => "Preview",
+        PassKind::FullScreen => "FullScreen",
     };
     let _ = writeln!(
         src,
@@ -1286,6 +1348,9 @@ pub(crate) fn generate_pass(
     if workflow != Workflow::Simple {
         src.push_str("#import penumbra::pbr\n");
     }
+    if matches!(kind, PassKind::FullScreen | PassKind::Preview) {
+        src.push_str("#import penumbra::fullscreen\n");
+    }
     let mut imports: Vec<String> = Vec::new();
     for c in &gen.customs {
         for i in c.imports() {
@@ -1294,32 +1359,38 @@ pub(crate) fn generate_pass(
             }
         }
     }
+    // A custom function importing a module the pass imports already would be an ambiguous
+    // import for naga_oil: write each once.
     for i in &imports {
-        let _ = writeln!(src, "{i}");
+        if !src.lines().any(|line| line.trim() == i.trim()) {
+            let _ = writeln!(src, "{i}");
+        }
     }
     src.push('\n');
-    src.push_str("// Vertex to fragment: only what the fragment stage's nodes need.\nstruct Varyings {\n    @builtin(position) position_cs: vec4<f32>,\n");
-    for (loc, i) in interps.iter().enumerate() {
-        let flat = if *i == Interp::VertexId {
-            "@interpolate(flat) "
-        } else {
-            ""
-        };
+    if !full_screen {
+        src.push_str("// Vertex to fragment: only what the fragment stage's nodes need.\nstruct Varyings {\n    @builtin(position) position_cs: vec4<f32>,\n");
+        for (loc, i) in interps.iter().enumerate() {
+            let flat = if *i == Interp::VertexId {
+                "@interpolate(flat) "
+            } else {
+                ""
+            };
+            let _ = writeln!(
+                src,
+                "    @location({loc}) {flat}{}: {},",
+                i.member(),
+                i.ty()
+            );
+        }
+        // The instance, so the fragment stage reads the same object values (URP's
+        // UNITY_TRANSFER_INSTANCE_ID).
         let _ = writeln!(
             src,
-            "    @location({loc}) {flat}{}: {},",
-            i.member(),
-            i.ty()
+            "    @location({}) @interpolate(flat) instance_id: u32,",
+            interps.len()
         );
+        src.push_str("}\n\n");
     }
-    // The instance, so the fragment stage reads the same object values (URP's
-    // UNITY_TRANSFER_INSTANCE_ID).
-    let _ = writeln!(
-        src,
-        "    @location({}) @interpolate(flat) instance_id: u32,",
-        interps.len()
-    );
-    src.push_str("}\n\n");
     src.push_str("// Mesh and camera values the nodes read (Unity's SurfaceDescriptionInputs).\nstruct GraphInputs {\n");
     if all_fields.is_empty() {
         src.push_str("    unused: f32,\n");
@@ -1361,141 +1432,158 @@ pub(crate) fn generate_pass(
 
     // Entry points.
     let mut entries = String::new();
-    // The second vertex stream (colour, UV1-UV3) is a parameter only where a field reads it.
-    let extra = if vertex_order
-        .iter()
-        .chain(&fragment_order)
-        .any(|f| f.extra_stream())
-    {
-        ", extra: globals::ExtraAttributes"
-    } else {
-        ""
-    };
-    let _ = writeln!(
-        entries,
-        "@vertex\nfn vertex(input: globals::Attributes{extra}) -> Varyings {{\n    globals::setup_instance_id(input.instance_id);"
-    );
-    if !vertex_slots.is_empty() {
-        entries.push_str("    var IN: GraphInputs;\n");
-        for f in &vertex_order {
-            let _ = writeln!(
-                entries,
-                "    IN.{} = {};",
-                f.member(),
-                field_expr(*f, Stage::Vertex, two_sided)
-            );
+    if full_screen {
+        entries.push_str("// URP's full-screen triangle.\n@vertex\nfn vertex(@builtin(vertex_index) vertex_index: u32) -> fullscreen::FullScreenVaryings {\n    return fullscreen::full_screen_triangle(vertex_index);\n}\n\n@fragment\nfn fragment(input: fullscreen::FullScreenVaryings) -> @location(0) vec4<f32> {\n    var IN: GraphInputs;\n");
+        for f in &fragment_order {
+            let expr = full_screen_field_expr(*f).unwrap_or("0.0");
+            let _ = writeln!(entries, "    IN.{} = {expr};", f.member());
         }
-        entries.push_str("    let description = vertex_description(IN);\n");
-    }
-    let vertex_member = |name: &str, fallback: &str| {
-        if vertex_slots.iter().any(|i| g.slots[*i].slot.name == name) {
-            match name {
-                "Tangent" => "vec4<f32>(description.tangent, input.tangent_os.w)".to_string(),
-                other => format!("description.{}", other.to_lowercase()),
-            }
-        } else {
-            fallback.to_string()
+        entries.push_str("    let surface = surface_description(IN);\n    return vec4<f32>(surface.base_color, surface.alpha);\n}\n");
+        if functions.contains("globals::object.") {
+            errors.push(GraphError::new(
+                ErrorKind::Invalid,
+                &g.doc.path,
+                "a node of this full-screen graph reads the drawn object's values (the Object node or an object-space transform), but a full-screen pass draws no object; remove it",
+            ));
+            return None;
         }
-    };
-    let _ = writeln!(
-        entries,
-        "    let position_os = {};",
-        vertex_member("Position", "input.position_os")
-    );
-    let _ = writeln!(
-        entries,
-        "    let normal_os = {};",
-        vertex_member("Normal", "input.normal_os")
-    );
-    let _ = writeln!(
-        entries,
-        "    let tangent_os = {};",
-        vertex_member("Tangent", "input.tangent_os")
-    );
-    entries.push_str("    let position_ws = transforms::object_to_world_position(position_os);\n    var output: Varyings;\n    output.instance_id = input.instance_id;\n");
-    if kind == PassKind::ShadowCaster {
-        entries.push_str("    // ApplyShadowBias and the near-plane clamp, as URP's ShadowCaster pass.\n    output.position_cs = shadows::shadow_caster_clip_position(position_ws, transforms::object_to_world_normal(normal_os));\n");
     } else {
-        entries.push_str("    output.position_cs = transforms::world_to_clip(position_ws);\n");
-    }
-    for i in &interps {
-        let _ = writeln!(entries, "    {}", i.write());
-    }
-    entries.push_str("    return output;\n}\n\n");
-
-    if has_fragment {
-        let front = if two_sided || fragment_order.contains(&Field::FrontFace) {
-            ", @builtin(front_facing) front_facing: bool"
+        // The second vertex stream (colour, UV1-UV3) is a parameter only where a field reads it.
+        let extra = if vertex_order
+            .iter()
+            .chain(&fragment_order)
+            .any(|f| f.extra_stream())
+        {
+            ", extra: globals::ExtraAttributes"
         } else {
             ""
         };
-        let ret = match kind {
-            PassKind::ShadowCaster => "",
-            _ => " -> @location(0) vec4<f32>",
+        let _ = writeln!(
+        entries,
+        "@vertex\nfn vertex(input: globals::Attributes{extra}) -> Varyings {{\n    globals::setup_instance_id(input.instance_id);"
+    );
+        if !vertex_slots.is_empty() {
+            entries.push_str("    var IN: GraphInputs;\n");
+            for f in &vertex_order {
+                let _ = writeln!(
+                    entries,
+                    "    IN.{} = {};",
+                    f.member(),
+                    field_expr(*f, Stage::Vertex, two_sided)
+                );
+            }
+            entries.push_str("    let description = vertex_description(IN);\n");
+        }
+        let vertex_member = |name: &str, fallback: &str| {
+            if vertex_slots.iter().any(|i| g.slots[*i].slot.name == name) {
+                match name {
+                    "Tangent" => "vec4<f32>(description.tangent, input.tangent_os.w)".to_string(),
+                    other => format!("description.{}", other.to_lowercase()),
+                }
+            } else {
+                fallback.to_string()
+            }
         };
         let _ = writeln!(
             entries,
+            "    let position_os = {};",
+            vertex_member("Position", "input.position_os")
+        );
+        let _ = writeln!(
+            entries,
+            "    let normal_os = {};",
+            vertex_member("Normal", "input.normal_os")
+        );
+        let _ = writeln!(
+            entries,
+            "    let tangent_os = {};",
+            vertex_member("Tangent", "input.tangent_os")
+        );
+        entries.push_str("    let position_ws = transforms::object_to_world_position(position_os);\n    var output: Varyings;\n    output.instance_id = input.instance_id;\n");
+        if kind == PassKind::ShadowCaster {
+            entries.push_str("    // ApplyShadowBias and the near-plane clamp, as URP's ShadowCaster pass.\n    output.position_cs = shadows::shadow_caster_clip_position(position_ws, transforms::object_to_world_normal(normal_os));\n");
+        } else {
+            entries.push_str("    output.position_cs = transforms::world_to_clip(position_ws);\n");
+        }
+        for i in &interps {
+            let _ = writeln!(entries, "    {}", i.write());
+        }
+        entries.push_str("    return output;\n}\n\n");
+
+        if has_fragment {
+            let front = if two_sided || fragment_order.contains(&Field::FrontFace) {
+                ", @builtin(front_facing) front_facing: bool"
+            } else {
+                ""
+            };
+            let ret = match kind {
+                PassKind::ShadowCaster => "",
+                _ => " -> @location(0) vec4<f32>",
+            };
+            let _ = writeln!(
+            entries,
             "@fragment\nfn fragment(input: Varyings{front}){ret} {{\n    globals::setup_instance_id(input.instance_id);"
         );
-        entries.push_str("    var IN: GraphInputs;\n");
-        for f in &fragment_order {
-            let _ = writeln!(
-                entries,
-                "    IN.{} = {};",
-                f.member(),
-                field_expr(*f, Stage::Fragment, two_sided)
-            );
-        }
-        entries.push_str("    let surface = surface_description(IN);\n");
-        if alpha_clip && kind != PassKind::Preview {
-            entries.push_str("    // Alpha clipping (Unity's clip(Alpha - AlphaClipThreshold)).\n    if surface.alpha < surface.alpha_clip_threshold {\n        discard;\n    }\n");
-        }
-        match kind {
-            PassKind::ForwardLit => {
-                entries.push_str("    var input_data: lighting::InputData;\n    input_data.position_ws = IN.position_ws;\n");
-                if normal_ts {
-                    entries.push_str("    // Normal (tangent space) to world space with the interpolated tangent frame.\n    input_data.normal_ws = normalize(surface.normal_ts.x * IN.tangent_ws + surface.normal_ts.y * IN.bitangent_ws + surface.normal_ts.z * IN.normal_ws);\n");
-                } else if normal_os {
-                    entries.push_str("    // Normal (object space) to world space, as URP's TransformObjectToWorldNormal.\n    input_data.normal_ws = normalize(transforms::object_to_world_normal(surface.normal_os_block));\n");
-                } else if normal_ws {
-                    entries.push_str(
-                        "    input_data.normal_ws = normalize(surface.normal_ws_block);\n",
-                    );
-                } else {
-                    entries.push_str("    input_data.normal_ws = IN.normal_ws;\n");
-                }
-                entries.push_str("    input_data.view_direction_ws = IN.view_dir_ws;\n    input_data.shadow_coord = shadows::transform_world_to_shadow_coord(IN.position_ws);\n");
-                entries.push_str("    var surface_data = lighting::default_surface_data();\n    surface_data.albedo = surface.base_color;\n");
-                if normal_ts {
-                    entries.push_str("    surface_data.normal_ts = surface.normal_ts;\n");
-                }
-                entries.push_str("    surface_data.emission = surface.emission;\n");
-                entries.push_str(if workflow == Workflow::Metallic {
-                    "    surface_data.metallic = surface.metallic;\n"
-                } else {
-                    "    surface_data.specular = surface.specular;\n"
-                });
-                entries.push_str("    surface_data.smoothness = surface.smoothness;\n    surface_data.occlusion = surface.occlusion;\n    surface_data.alpha = surface.alpha;\n");
-                entries.push_str(if workflow == Workflow::Simple {
-                    "    let lit = lighting::fragment_blinn_phong(input_data, surface_data);\n"
-                } else {
-                    "    let lit = pbr::fragment_pbr(input_data, surface_data);\n"
-                });
-                entries.push_str("    // URP's MixFog, after lighting.\n    return vec4<f32>(fog::mix_fog(lit.rgb, IN.position_ws), lit.a);\n");
+            entries.push_str("    var IN: GraphInputs;\n");
+            for f in &fragment_order {
+                let _ = writeln!(
+                    entries,
+                    "    IN.{} = {};",
+                    f.member(),
+                    field_expr(*f, Stage::Fragment, two_sided)
+                );
             }
-            PassKind::Unlit => {
-                // URP's UniversalFragmentUnlit with its surface keywords (AlphaModulate for
-                // multiply blending, then the premultiply of Premultiply blending).
-                if crate::compile::surface(g, &mut Vec::new()).blend.is_some() {
-                    entries.push_str("    var color = surface.color;\n#ifdef _ALPHAMODULATE_ON\n    color = mix(vec3<f32>(1.0), color, surface.alpha);\n#endif\n#ifdef _ALPHAPREMULTIPLY_ON\n    color *= surface.alpha;\n#endif\n    return vec4<f32>(fog::mix_fog(color, IN.position_ws), surface.alpha);\n");
-                } else {
-                    entries.push_str("    return vec4<f32>(fog::mix_fog(surface.color, IN.position_ws), surface.alpha);\n");
-                }
+            entries.push_str("    let surface = surface_description(IN);\n");
+            if alpha_clip && kind != PassKind::Preview {
+                entries.push_str("    // Alpha clipping (Unity's clip(Alpha - AlphaClipThreshold)).\n    if surface.alpha < surface.alpha_clip_threshold {\n        discard;\n    }\n");
             }
-            PassKind::Preview => entries.push_str("    return surface.preview;\n"),
-            PassKind::ShadowCaster => {}
+            match kind {
+                PassKind::ForwardLit => {
+                    entries.push_str("    var input_data: lighting::InputData;\n    input_data.position_ws = IN.position_ws;\n");
+                    if normal_ts {
+                        entries.push_str("    // Normal (tangent space) to world space with the interpolated tangent frame.\n    input_data.normal_ws = normalize(surface.normal_ts.x * IN.tangent_ws + surface.normal_ts.y * IN.bitangent_ws + surface.normal_ts.z * IN.normal_ws);\n");
+                    } else if normal_os {
+                        entries.push_str("    // Normal (object space) to world space, as URP's TransformObjectToWorldNormal.\n    input_data.normal_ws = normalize(transforms::object_to_world_normal(surface.normal_os_block));\n");
+                    } else if normal_ws {
+                        entries.push_str(
+                            "    input_data.normal_ws = normalize(surface.normal_ws_block);\n",
+                        );
+                    } else {
+                        entries.push_str("    input_data.normal_ws = IN.normal_ws;\n");
+                    }
+                    entries.push_str("    input_data.view_direction_ws = IN.view_dir_ws;\n    input_data.shadow_coord = shadows::transform_world_to_shadow_coord(IN.position_ws);\n");
+                    entries.push_str("    var surface_data = lighting::default_surface_data();\n    surface_data.albedo = surface.base_color;\n");
+                    if normal_ts {
+                        entries.push_str("    surface_data.normal_ts = surface.normal_ts;\n");
+                    }
+                    entries.push_str("    surface_data.emission = surface.emission;\n");
+                    entries.push_str(if workflow == Workflow::Metallic {
+                        "    surface_data.metallic = surface.metallic;\n"
+                    } else {
+                        "    surface_data.specular = surface.specular;\n"
+                    });
+                    entries.push_str("    surface_data.smoothness = surface.smoothness;\n    surface_data.occlusion = surface.occlusion;\n    surface_data.alpha = surface.alpha;\n");
+                    entries.push_str(if workflow == Workflow::Simple {
+                        "    let lit = lighting::fragment_blinn_phong(input_data, surface_data);\n"
+                    } else {
+                        "    let lit = pbr::fragment_pbr(input_data, surface_data);\n"
+                    });
+                    entries.push_str("    // URP's MixFog, after lighting.\n    return vec4<f32>(fog::mix_fog(lit.rgb, IN.position_ws), lit.a);\n");
+                }
+                PassKind::Unlit => {
+                    // URP's UniversalFragmentUnlit with its surface keywords (AlphaModulate for
+                    // multiply blending, then the premultiply of Premultiply blending).
+                    if crate::compile::surface(g, &mut Vec::new()).blend.is_some() {
+                        entries.push_str("    var color = surface.color;\n#ifdef _ALPHAMODULATE_ON\n    color = mix(vec3<f32>(1.0), color, surface.alpha);\n#endif\n#ifdef _ALPHAPREMULTIPLY_ON\n    color *= surface.alpha;\n#endif\n    return vec4<f32>(fog::mix_fog(color, IN.position_ws), surface.alpha);\n");
+                    } else {
+                        entries.push_str("    return vec4<f32>(fog::mix_fog(surface.color, IN.position_ws), surface.alpha);\n");
+                    }
+                }
+                PassKind::Preview => entries.push_str("    return surface.preview;\n"),
+                PassKind::ShadowCaster | PassKind::FullScreen => {}
+            }
+            entries.push_str("}\n");
         }
-        entries.push_str("}\n");
     }
 
     // Helpers used anywhere in the code (with their dependencies).

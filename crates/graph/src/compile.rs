@@ -433,6 +433,9 @@ fn compile_passes(
         )
         .into());
     }
+    if g.doc.kind == GraphKind::FullScreen {
+        return compile_full_screen(graph, options);
+    }
     let settings = &g.doc.settings;
     let surface = surface(g, &mut errors);
     let state = render_state(g, surface, &mut errors);
@@ -510,18 +513,7 @@ fn compile_passes(
     if !errors.is_empty() {
         return Err(GraphErrors(errors));
     }
-    let warnings = g
-        .keywords
-        .iter()
-        .filter(|k| !k.predefined && !used_anywhere.contains(&k.reference))
-        .map(|k| {
-            format!(
-                "{}: keyword `{}` is declared but no Keyword node reaches an output, so no pass declares it",
-                g.doc.path.display(),
-                k.reference
-            )
-        })
-        .collect();
+    let warnings = unused_keyword_warnings(g, &used_anywhere);
     let compiled = CompiledGraph {
         asset: ShaderAsset {
             name: g.doc.name.clone(),
@@ -536,6 +528,141 @@ fn compile_passes(
         graph: graph.clone(),
     };
     Ok((compiled, found.unwrap_or_default()))
+}
+
+/// A warning for each declared keyword that no pass uses.
+fn unused_keyword_warnings(g: &ResolvedGraph, used: &BTreeSet<String>) -> Vec<String> {
+    g.keywords
+        .iter()
+        .filter(|k| !k.predefined && !used.contains(&k.reference))
+        .map(|k| {
+            format!(
+                "{}: keyword `{}` is declared but no Keyword node reaches an output, so no pass declares it",
+                g.doc.path.display(),
+                k.reference
+            )
+        })
+        .collect()
+}
+
+/// A full-screen graph (Unity's Fullscreen target): one `FullScreen` pass, the screen
+/// triangle with the graph's Blend Mode (`blend`: `off` default, `alpha`, `premultiply`,
+/// `additive`, `multiply`), Depth Test (`depth_test`, default `always`) and Depth Write
+/// (`depth_write`, default off). The surface settings of lit and unlit graphs are refused.
+fn compile_full_screen(
+    graph: &Arc<ResolvedGraph>,
+    options: CompileOptions,
+) -> Result<(CompiledGraph, Vec<FoundConstant>), GraphErrors> {
+    let g = graph.as_ref();
+    let s = &g.doc.settings;
+    let mut errors = Vec::new();
+    let surface_settings = [
+        ("cull", s.cull.is_some()),
+        ("two_sided", s.two_sided.is_some()),
+        ("alpha_clip", s.alpha_clip.is_some()),
+        ("cast_shadows", s.cast_shadows.is_some()),
+        ("receive_shadows", s.receive_shadows.is_some()),
+        ("surface", s.surface.is_some()),
+        ("preserve_specular", s.preserve_specular.is_some()),
+        ("fragment_normal_space", s.fragment_normal_space.is_some()),
+        ("workflow", s.workflow.is_some()),
+    ];
+    for (key, _) in surface_settings.iter().filter(|(_, set)| *set) {
+        errors.push(
+            GraphError::new(
+                ErrorKind::Invalid,
+                &g.doc.path,
+                format!(
+                    "setting `{key}` does not apply to a full-screen graph (it draws one screen-covering triangle, not a surface); remove it (full-screen settings: blend, depth_test, depth_write)"
+                ),
+            )
+            .at_port(*key),
+        );
+    }
+    let blend = setting_choice(
+        g,
+        &mut errors,
+        "blend",
+        s.blend.as_deref(),
+        &[
+            ("off", BlendMode::Off),
+            ("alpha", BlendMode::Alpha),
+            ("premultiply", BlendMode::Premultiplied),
+            ("additive", BlendMode::Additive),
+            ("multiply", BlendMode::Multiply),
+        ],
+        BlendMode::Off,
+    );
+    let depth_write = setting_choice(
+        g,
+        &mut errors,
+        "depth_write",
+        s.depth_write.as_deref(),
+        &[("auto", false), ("on", true), ("off", false)],
+        false,
+    );
+    let depth_test = setting_choice(
+        g,
+        &mut errors,
+        "depth_test",
+        s.depth_test.as_deref(),
+        &[
+            ("always", DepthTest::Always),
+            ("less_equal", DepthTest::LessEqual),
+            ("less", DepthTest::Less),
+            ("equal", DepthTest::Equal),
+            ("greater_equal", DepthTest::GreaterEqual),
+            ("greater", DepthTest::Greater),
+        ],
+        DepthTest::Always,
+    );
+    let state = RenderState {
+        blend,
+        depth_write,
+        depth_test,
+        ..RenderState::full_screen()
+    };
+    let mut passes = Vec::new();
+    let mut used = BTreeSet::new();
+    let mut found = Vec::new();
+    let seed = options.uniform_constants.then(Vec::new);
+    if let Some(mut p) = generate_pass(g, PassKind::FullScreen, None, seed, &mut errors) {
+        found = std::mem::take(&mut p.constants);
+        used.extend(p.keywords_used.iter().cloned());
+        let defines = if options.preview {
+            vec!["SHADERGRAPH_PREVIEW".to_string()]
+        } else {
+            Vec::new()
+        };
+        let decls = keyword_decls(g, false, &p.keywords_used, defines);
+        passes.push(pass_desc(
+            "FullScreen",
+            LightMode::FullScreen,
+            p,
+            state,
+            decls,
+        ));
+    }
+    for pass in &passes {
+        check_variant_count(g, pass, &mut errors);
+    }
+    if !errors.is_empty() {
+        return Err(GraphErrors(errors));
+    }
+    let compiled = CompiledGraph {
+        asset: ShaderAsset {
+            name: g.doc.name.clone(),
+            source: Some(g.doc.path.clone()),
+            properties: g.properties.clone(),
+            passes,
+            queue: RenderQueue::GEOMETRY,
+        },
+        default_keywords: default_keywords(&g.keywords),
+        warnings: unused_keyword_warnings(g, &used),
+        preview_3d: false,
+        graph: graph.clone(),
+    };
+    Ok((compiled, found))
 }
 
 /// Compiles a node preview: one `Unlit` pass named `Preview` whose fragment outputs the node's

@@ -21,6 +21,9 @@ pub enum GraphKind {
     Unlit,
     /// A sub graph: typed inputs and outputs, used by SubGraph nodes.
     SubGraph,
+    /// Unity's Fullscreen target: a BaseColor and Alpha stack drawn over the whole screen by a
+    /// Full Screen Pass render feature (one `FullScreen` pass), never on an object.
+    FullScreen,
 }
 
 impl GraphKind {
@@ -30,6 +33,7 @@ impl GraphKind {
             GraphKind::Lit => "lit",
             GraphKind::Unlit => "unlit",
             GraphKind::SubGraph => "subgraph",
+            GraphKind::FullScreen => "fullscreen",
         }
     }
 }
@@ -402,14 +406,15 @@ impl GraphDocument {
             "lit" => GraphKind::Lit,
             "unlit" => GraphKind::Unlit,
             "subgraph" => GraphKind::SubGraph,
+            "fullscreen" => GraphKind::FullScreen,
             other => {
                 return Err(GraphError::new(
                     ErrorKind::Invalid,
                     path,
                     format!(
-                        "`kind` is `{other}`; expected `lit`, `unlit` or `subgraph`.{}",
-                        crate::error::suggest(other, ["lit", "unlit", "subgraph"])
-                    ),
+                    "`kind` is `{other}`; expected `lit`, `unlit`, `fullscreen` or `subgraph`.{}",
+                    crate::error::suggest(other, ["lit", "unlit", "fullscreen", "subgraph"])
+                ),
                 )
                 .at(at("kind", other)))
             }

@@ -84,6 +84,13 @@ fn vertex_slots() -> Vec<Slot> {
 /// Every slot of a master stack, vertex block first.
 pub fn slots_for(kind: GraphKind) -> Vec<Slot> {
     let f = Stage::Fragment;
+    if kind == GraphKind::FullScreen {
+        // Unity's Fullscreen stack: no vertex block (the pass draws one screen triangle).
+        return vec![
+            slot("BaseColor", "base_color", f, Value::Vector3([0.5; 3]), None),
+            slot("Alpha", "alpha", f, Value::Float(1.0), None),
+        ];
+    }
     let mut slots = vertex_slots();
     match kind {
         GraphKind::Lit => slots.extend([
@@ -138,7 +145,7 @@ pub fn slots_for(kind: GraphKind) -> Vec<Slot> {
                 None,
             ),
         ]),
-        GraphKind::SubGraph => return Vec::new(),
+        GraphKind::SubGraph | GraphKind::FullScreen => return Vec::new(),
     }
     slots
 }

@@ -979,6 +979,10 @@ fn more_skips(
             }),
             _ => false,
         },
+        // Fewer than 3 sides is no polygon: half a side's angle reaches π (or π/2) and the
+        // chamfer ratio divides by tan(π) ≈ ±1e-7, whose sign and size differ between
+        // implementations (docs/nodes.md: undefined).
+        "RoundedPolygon" => any("Sides", &|n| n.abs().floor() < 3.0),
         // atan2(0, 0) is undefined.
         "Arctangent2" => match (get("A"), get("B")) {
             (Some(a), Some(b)) => (0..a.len().max(b.len())).any(|i| {
@@ -1134,6 +1138,8 @@ pub fn numeric_nodes() -> Vec<PoolNode> {
                 // Its settings are the point (the default passes one input through): its own
                 // cases (EXPRESSION_CASES) cover it, and the seeds' pools stay as they were.
                 | "Expression"
+                // Full-screen graphs only (random graphs are unlit); tests/full_screen.rs.
+                | "URPSampleBuffer"
             )
         })
         .filter_map(|d| {

@@ -21,6 +21,9 @@ pub struct CameraTextureUse {
     pub opaque: bool,
     /// The depth texture (Scene Depth).
     pub depth: bool,
+    /// The blit texture (URP Sample Buffer's BlitSource): not a camera texture but a Full
+    /// Screen Pass's own copy of the colour, made before the pass that reads it.
+    pub blit: bool,
 }
 
 impl CameraTextureUse {
@@ -34,6 +37,7 @@ impl CameraTextureUse {
         CameraTextureUse {
             opaque: self.opaque || other.opaque,
             depth: self.depth || other.depth,
+            blit: self.blit || other.blit,
         }
     }
 }
@@ -43,28 +47,32 @@ pub(crate) const OPAQUE_BINDING: u32 = 6;
 pub(crate) const SAMPLER_BINDING: u32 = 7;
 pub(crate) const DEPTH_BINDING: u32 = 8;
 
-/// What a composed module reads of the camera textures (group 0, bindings 6 and 8).
-pub fn module_camera_texture_use(module: &naga::Module) -> CameraTextureUse {
-    let reads = |binding: u32| {
-        let Some((handle, _)) = module.global_variables.iter().find(|(_, v)| {
-            v.binding
-                .as_ref()
-                .is_some_and(|b| b.group == 0 && b.binding == binding)
-        }) else {
-            return false;
-        };
-        let uses = |function: &naga::Function| {
-            function
-                .expressions
-                .iter()
-                .any(|(_, e)| matches!(e, naga::Expression::GlobalVariable(g) if *g == handle))
-        };
-        module.functions.iter().any(|(_, f)| uses(f))
-            || module.entry_points.iter().any(|e| uses(&e.function))
+/// Whether any function of a composed module reads the group 0 global at `binding`.
+pub(crate) fn module_reads_frame_binding(module: &naga::Module, binding: u32) -> bool {
+    let Some((handle, _)) = module.global_variables.iter().find(|(_, v)| {
+        v.binding
+            .as_ref()
+            .is_some_and(|b| b.group == 0 && b.binding == binding)
+    }) else {
+        return false;
     };
+    let uses = |function: &naga::Function| {
+        function
+            .expressions
+            .iter()
+            .any(|(_, e)| matches!(e, naga::Expression::GlobalVariable(g) if *g == handle))
+    };
+    module.functions.iter().any(|(_, f)| uses(f))
+        || module.entry_points.iter().any(|e| uses(&e.function))
+}
+
+/// What a composed module reads of the camera textures (group 0, bindings 6 and 8) and the
+/// blit texture (15).
+pub fn module_camera_texture_use(module: &naga::Module) -> CameraTextureUse {
     CameraTextureUse {
-        opaque: reads(OPAQUE_BINDING),
-        depth: reads(DEPTH_BINDING),
+        opaque: module_reads_frame_binding(module, OPAQUE_BINDING),
+        depth: module_reads_frame_binding(module, DEPTH_BINDING),
+        blit: crate::passes::full_screen::module_reads_blit(module),
     }
 }
 

@@ -54,7 +54,14 @@ pub struct CaptureSummary {
 #[derive(Debug, Clone, Copy)]
 enum Event {
     Pass(usize),
-    Draw { pass: usize, draw: u32 },
+    Draw {
+        pass: usize,
+        draw: u32,
+    },
+    /// A Full Screen Pass's triangle (no scene draw).
+    ScreenDraw {
+        pass: usize,
+    },
 }
 
 fn light_mode_of(pass: FramePass) -> &'static str {
@@ -69,6 +76,7 @@ fn light_mode_of(pass: FramePass) -> &'static str {
         FramePass::RenderObjects(_) => "RenderObjects",
         FramePass::Bloom => "Bloom",
         FramePass::Skybox => "Skybox",
+        FramePass::FullScreen(_) => LightMode::FullScreen.as_str(),
     }
 }
 
@@ -79,7 +87,7 @@ fn group_of(pass: FramePass) -> &'static str {
         FramePass::Forward | FramePass::Transparent => "forward rendering pass",
         FramePass::CopyDepth | FramePass::CopyColor => "forward rendering pass",
         FramePass::Tonemap => "tonemap",
-        FramePass::RenderObjects(_) => "render features",
+        FramePass::RenderObjects(_) | FramePass::FullScreen(_) => "render features",
         FramePass::Bloom => "post-processing",
         FramePass::Skybox => "forward rendering pass",
     }
@@ -385,6 +393,9 @@ pub fn capture_frame(
         for &d in res.pass_list(pass) {
             events.push(Event::Draw { pass: p, draw: d });
         }
+        if let FramePass::FullScreen(_) = pass {
+            events.push(Event::ScreenDraw { pass: p });
+        }
     }
     if let Some(until) = options.until {
         if until >= events.len() {
@@ -479,10 +490,14 @@ fn record(
                 _ => None,
             })
             .collect();
+        let screen_draw = events
+            .iter()
+            .position(|e| matches!(e, Event::ScreenDraw { pass: q } if *q == p));
         let draws_to_record = pass_draws
             .iter()
             .filter(|(id, _)| *id <= last_event)
-            .count();
+            .count()
+            + screen_draw.filter(|id| *id <= last_event).map_or(0, |_| 1);
 
         let mut time_ms = Value::Null;
         let mut timing = "not recorded";
@@ -533,7 +548,7 @@ fn record(
             }
 
             // The pass's targets as they stand now.
-            let targets: Vec<(String, wgpu::Texture, u32, Value)> = match pass {
+            let mut targets: Vec<(String, wgpu::Texture, u32, Value)> = match pass {
                 FramePass::ShadowCascade(i) => vec![(
                     format!("shadow map, cascade {i}"),
                     res.shadow_map()
@@ -557,6 +572,7 @@ fn record(
                 FramePass::Forward
                 | FramePass::Transparent
                 | FramePass::RenderObjects(_)
+                | FramePass::FullScreen(_)
                 | FramePass::Skybox => {
                     let c = scene.settings.clear_color;
                     let depth = if res.options.msaa > 1 {
@@ -618,6 +634,20 @@ fn record(
                     json!({ "color": [0.0, 0.0, 0.0, 1.0] }),
                 )],
             };
+            if let FramePass::FullScreen(i) = pass {
+                let reads_blit = res
+                    .full_screen
+                    .get(i as usize)
+                    .is_some_and(|f| f.reads_blit);
+                if let (true, Some(blit)) = (reads_blit, res.blit.as_ref()) {
+                    targets.push((
+                        "blit texture".to_string(),
+                        blit.texture.clone(),
+                        0,
+                        json!({ "color": [0.0, 0.0, 0.0, 1.0] }),
+                    ));
+                }
+            }
             for (name, texture, layer, clear) in targets {
                 let image = read_target(ctx, &texture, layer)?;
                 let stem = format!(
@@ -691,6 +721,46 @@ fn record(
                     ),
                     _ => "scene colour + camera depth".into(),
                 },
+            }));
+        }
+        if let (FramePass::FullScreen(i), Some(id)) = (pass, screen_draw) {
+            let feature = res.full_screen.get(i as usize).ok_or_else(|| {
+                RenderError::Invalid(format!("full-screen pass {i} is not in the scene"))
+            })?;
+            let (pass_index, pipeline) = feature.pipeline;
+            let gpu = &res.materials[feature.material];
+            let material = &res.prepared.materials[feature.material].material;
+            let shader = &renderer.shaders[gpu.shader].asset;
+            let shader_pass = &shader.passes[pass_index];
+            let key = &renderer.pipelines.keys[pipeline];
+            let draw_executed = id <= last_event;
+            if draw_executed {
+                draws_recorded += 1;
+                triangles += 1;
+                pipelines_used.insert(pipeline);
+                variants_used.insert((gpu.shader, pass_index, key.variant.clone()));
+                shaders_used.insert(gpu.shader);
+            }
+            draw_values.push(json!({
+                "id": id,
+                "kind": "draw",
+                "executed": draw_executed,
+                "object": "full-screen triangle",
+                "mesh": { "name": "full-screen triangle", "vertices": 3, "indices": 0, "triangles": 1 },
+                "material": material.name,
+                "shader": shader.name,
+                "pass": shader_pass.name,
+                "light_mode": shader_pass.light_mode.as_str(),
+                "keywords": key.variant.keywords(),
+                "defines": shader_pass.keywords.defines,
+                "render_state": render_state_json(&shader_pass.state),
+                "textures": gpu.texture_names.iter().map(|(p, t)| json!({ "property": p, "texture": t })).collect::<Vec<_>>(),
+                "reads": {
+                    "blit_source": feature.reads_blit,
+                    "scene_color": renderer.pipelines.camera_use[pipeline].opaque,
+                    "scene_depth": renderer.pipelines.camera_use[pipeline].depth,
+                },
+                "target": "scene colour + camera depth",
             }));
         }
         pass_values.push(json!({

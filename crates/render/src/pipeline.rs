@@ -528,7 +528,14 @@ fn create_pipeline(
             compilation_options: Default::default(),
             targets: &color_targets,
         });
-    let vertex_buffers = [Some(vertex_layout()), Some(extra_vertex_layout())];
+    // A full-screen pass builds its triangle from the vertex index: no vertex buffers.
+    let mesh_buffers = [Some(vertex_layout()), Some(extra_vertex_layout())];
+    let vertex_buffers: &[Option<wgpu::VertexBufferLayout>] =
+        if pass.light_mode == penumbra_shader::LightMode::FullScreen {
+            &[]
+        } else {
+            &mesh_buffers
+        };
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some(&format!("{} / {} [{}]", asset.name, pass.name, key.variant)),
         layout: Some(layout),
@@ -536,7 +543,7 @@ fn create_pipeline(
             module,
             entry_point: Some(&pass.vertex_entry),
             compilation_options: Default::default(),
-            buffers: &vertex_buffers,
+            buffers: vertex_buffers,
         },
         primitive: wgpu::PrimitiveState {
             topology: wgpu::PrimitiveTopology::TriangleList,

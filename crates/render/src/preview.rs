@@ -191,14 +191,19 @@ pub fn preview_scene(mesh: PreviewMesh) -> Scene {
     scene
 }
 
+/// A kept preview scene's key: model, its file's modification time, size, output, and whether
+/// the shader is full-screen.
+type PreviewKey = (PreviewModel, Option<SystemTime>, u32, OutputKind, bool);
+
 /// Preview scenes kept at most (each holds its targets and mesh buffers).
 const MAX_PREVIEW_SCENES: usize = 12;
 
 /// A kept preview scene.
 struct PreviewScene {
     /// Model (with a glTF file's modification time, so an edited file is loaded again), size
-    /// and output.
-    key: (PreviewModel, Option<SystemTime>, u32, OutputKind),
+    /// and output, and whether the previewed shader is full-screen (drawn as a feature over
+    /// the mesh, not on it).
+    key: PreviewKey,
     res: SceneResources,
     /// The default view's camera, and the point it looks at.
     camera: Camera,
@@ -213,13 +218,59 @@ pub(crate) struct PreviewCache {
     scenes: Vec<PreviewScene>,
 }
 
-/// Resolves every shader reference of the preview scene to the previewed shader.
+/// Resolves the preview scene's shader references: the previewed shader, except for the
+/// surface a full-screen shader is previewed over (the built-in `lit`).
 struct PreviewShader(LoadedShader);
 
 impl ShaderSource for PreviewShader {
-    fn load(&mut self, _: &ShaderRef) -> Result<LoadedShader, ShaderError> {
+    fn load(&mut self, reference: &ShaderRef) -> Result<LoadedShader, ShaderError> {
+        if *reference == ShaderRef::Builtin(FULL_SCREEN_SURFACE.into()) {
+            return penumbra_shader::StandardShaders.load(&ShaderRef::Builtin("lit".into()));
+        }
         Ok(self.0.clone())
     }
+}
+
+/// The preview scene's name for the built-in `lit`, which the preview mesh has under a
+/// full-screen shader's preview (every other reference means the previewed shader).
+const FULL_SCREEN_SURFACE: &str = "preview surface: lit";
+
+/// Whether a shader draws only full-screen passes (a `fullscreen` graph): it is previewed as
+/// a Full Screen Pass over the lit preview mesh, not on it.
+fn full_screen_only(shader: &LoadedShader) -> bool {
+    let passes = &shader.asset.passes;
+    !passes.is_empty()
+        && passes
+            .iter()
+            .all(|p| p.light_mode == penumbra_shader::LightMode::FullScreen)
+}
+
+/// Puts the preview scene's material (the previewed shader) in a Full Screen Pass drawn over
+/// the preview mesh, which gets a grey lit material: Unity previews a Fullscreen graph over
+/// the frame too.
+fn preview_over_frame(scene: &mut Scene) {
+    scene.materials.push(MaterialDesc {
+        name: "preview surface".into(),
+        shader: ShaderRef::Builtin(FULL_SCREEN_SURFACE.into()),
+        properties: Default::default(),
+        keywords: Vec::new(),
+        disabled_keywords: Vec::new(),
+        render_queue: None,
+        line: 0,
+    });
+    for object in &mut scene.objects {
+        object.material = Some("preview surface".into());
+    }
+    scene.render_features.push(penumbra_scene::RenderFeature {
+        name: "preview".into(),
+        enabled: true,
+        kind: penumbra_scene::RenderFeatureKind::FullScreenPass(penumbra_scene::FullScreenPass {
+            event: penumbra_scene::RenderPassEvent::BeforeRenderingPostProcessing,
+            material: "preview".into(),
+            pass: None,
+        }),
+        line: 0,
+    });
 }
 
 impl Renderer {
@@ -263,7 +314,13 @@ impl Renderer {
             PreviewModel::Builtin(_) => None,
             PreviewModel::Gltf(path) => std::fs::metadata(path).and_then(|m| m.modified()).ok(),
         };
-        let key = (model.clone(), modified, size, kind);
+        let key = (
+            model.clone(),
+            modified,
+            size,
+            kind,
+            full_screen_only(shader),
+        );
         let mut scene = match self.previews.scenes.iter().position(|s| s.key == key) {
             Some(i) => {
                 let mut scene = self.previews.scenes.remove(i);
@@ -320,7 +377,7 @@ impl Renderer {
         &mut self,
         shader: &LoadedShader,
         model: &PreviewModel,
-        key: (PreviewModel, Option<SystemTime>, u32, OutputKind),
+        key: PreviewKey,
         size: u32,
         kind: OutputKind,
     ) -> Result<PreviewScene, RenderError> {
@@ -336,6 +393,10 @@ impl Renderer {
                 scene
             }
         };
+        let mut scene = scene;
+        if key.4 {
+            preview_over_frame(&mut scene);
+        }
         let options = RenderOptions {
             width: size,
             height: size,

@@ -166,6 +166,7 @@ impl Renderer {
                 environment_entries[0],
                 environment_entries[1],
                 environment_entries[2],
+                passes::full_screen::frame_layout_entries()[0],
             ],
         });
         let objects = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -362,8 +363,13 @@ impl Renderer {
         use penumbra_scene::{QueueFilter, RenderFeatureKind};
         let mut features = Vec::new();
         let mut warnings = Vec::new();
-        for feature in prepared.scene.render_features.iter().filter(|f| f.enabled) {
-            let RenderFeatureKind::RenderObjects(objects) = &feature.kind;
+        for (order, feature) in prepared.scene.render_features.iter().enumerate() {
+            let RenderFeatureKind::RenderObjects(objects) = &feature.kind else {
+                continue;
+            };
+            if !feature.enabled {
+                continue;
+            }
             let override_material = match &objects.override_material {
                 Some(name) => Some(
                     prepared
@@ -436,6 +442,7 @@ impl Renderer {
             features.push(FeatureDraws {
                 name: feature.name.clone(),
                 event: objects.event,
+                order,
                 queue: objects.queue,
                 pipelines,
                 override_material,
@@ -447,6 +454,78 @@ impl Renderer {
             });
         }
         Ok((features, warnings))
+    }
+
+    /// Each enabled Full Screen Pass feature with its material's full-screen pipeline.
+    fn full_screen_draws(
+        &mut self,
+        prepared: &PreparedScene,
+        materials: &[GpuMaterial],
+        targets: TargetFormats,
+        defines: &[&'static str],
+    ) -> Result<Vec<passes::full_screen::FullScreenDraw>, RenderError> {
+        use penumbra_scene::RenderFeatureKind;
+        let mut draws = Vec::new();
+        for (order, feature) in prepared.scene.render_features.iter().enumerate() {
+            let RenderFeatureKind::FullScreenPass(full_screen) = &feature.kind else {
+                continue;
+            };
+            if !feature.enabled {
+                continue;
+            }
+            let missing = |what: String| {
+                RenderError::Invalid(format!(
+                    "{}:{}: full_screen_pass `{}`: {what}",
+                    prepared.scene_file(),
+                    feature.line,
+                    feature.name
+                ))
+            };
+            let material = prepared
+                .materials
+                .iter()
+                .position(|m| m.material.name == full_screen.material)
+                .ok_or_else(|| {
+                    missing(format!(
+                        "the scene has no material `{}`",
+                        full_screen.material
+                    ))
+                })?;
+            let shader = materials[material].shader;
+            let asset = &self.shaders[shader].asset;
+            let pass = match &full_screen.pass {
+                Some(name) => asset.passes.iter().position(|p| &p.name == name),
+                None => asset
+                    .passes
+                    .iter()
+                    .position(|p| p.light_mode == penumbra_shader::LightMode::FullScreen),
+            }
+            .filter(|&p| asset.passes[p].light_mode == penumbra_shader::LightMode::FullScreen)
+            .ok_or_else(|| {
+                missing(format!(
+                    "material `{}` (shader `{}`) has no FullScreen pass",
+                    full_screen.material, asset.name
+                ))
+            })?;
+            let pipeline = self.pass_pipeline(
+                prepared,
+                material,
+                shader,
+                pass,
+                targets,
+                defines,
+                StateOverride::default(),
+            )?;
+            draws.push(passes::full_screen::FullScreenDraw {
+                name: feature.name.clone(),
+                event: full_screen.event,
+                order,
+                material,
+                pipeline: (pass, pipeline),
+                reads_blit: self.pipelines.camera_use[pipeline].blit,
+            });
+        }
+        Ok(draws)
     }
 
     fn forward_targets(
@@ -593,6 +672,8 @@ impl Renderer {
 
         let (features, warnings) =
             self.feature_draws(&prepared, &draws, &materials, forward_targets, &defines)?;
+        let full_screen =
+            self.full_screen_draws(&prepared, &materials, forward_targets, &defines)?;
         let scene = &prepared.scene;
         let device = &self.ctx.device;
         let targets = create_targets(
@@ -630,6 +711,7 @@ impl Renderer {
         let camera_textures = self.camera_textures(
             &draws,
             &features,
+            &full_screen,
             &targets,
             &options,
             scene.settings.opaque_downsampling,
@@ -649,12 +731,18 @@ impl Renderer {
                 options.msaa,
             ));
         }
+        let blit = full_screen
+            .iter()
+            .any(|f| f.reads_blit)
+            .then(|| passes::full_screen::BlitTexture::new(device, &targets.scene_color));
         let frame = self.frame_resources(
             shadow_map.as_ref(),
             &lights,
             &light_shadows,
             &environment,
             camera_textures.as_ref(),
+            blit.as_ref(),
+            !full_screen.is_empty(),
         );
 
         let slice_count = light_shadows.layout.slices.len();
@@ -688,6 +776,7 @@ impl Renderer {
             slice_count,
             &draws,
             &features,
+            &full_screen,
             camera_textures.as_ref().map(|c| c.uses).unwrap_or_default(),
             environment.skybox.is_some(),
             bloom.is_some(),
@@ -737,6 +826,8 @@ impl Renderer {
             bloom,
             plan,
             features,
+            full_screen,
+            blit,
             warnings,
             profiler: None,
             clamp_casters_in_vertex: !self.ctx.unclipped_depth,
@@ -756,6 +847,7 @@ impl Renderer {
         &self,
         draws: &[Draw],
         features: &[FeatureDraws],
+        full_screen: &[passes::full_screen::FullScreenDraw],
     ) -> crate::camera_textures::CameraTextureUse {
         let late_features = features
             .iter()
@@ -766,6 +858,7 @@ impl Renderer {
             .filter(|d| d.queue.is_transparent())
             .filter_map(|d| d.forward.as_ref())
             .chain(late_features)
+            .chain(full_screen.iter().map(|f| &f.pipeline))
             .map(|&(_, pipeline)| self.pipelines.camera_use[pipeline])
             .fold(Default::default(), |a, b| a.union(b))
     }
@@ -836,11 +929,12 @@ impl Renderer {
         &self,
         draws: &[Draw],
         features: &[FeatureDraws],
+        full_screen: &[passes::full_screen::FullScreenDraw],
         targets: &crate::resources::Targets,
         options: &RenderOptions,
         downsampling: penumbra_scene::OpaqueDownsampling,
     ) -> Result<Option<crate::camera_textures::CameraTextures>, RenderError> {
-        let uses = self.camera_texture_use(draws, features);
+        let uses = self.camera_texture_use(draws, features, full_screen);
         if !uses.any() {
             return Ok(None);
         }
@@ -870,6 +964,8 @@ impl Renderer {
         )))
     }
 
+    // Each argument is one group of the frame's bindings: a struct would only rename them.
+    #[allow(clippy::too_many_arguments)]
     fn frame_resources(
         &self,
         shadow_map: Option<&ShadowMap>,
@@ -877,6 +973,8 @@ impl Renderer {
         light_shadows: &crate::light_shadows::LightShadowResources,
         environment: &crate::environment::EnvironmentResources,
         camera: Option<&crate::camera_textures::CameraTextures>,
+        blit: Option<&passes::full_screen::BlitTexture>,
+        full_screen: bool,
     ) -> FrameResources {
         let device = &self.ctx.device;
         // GL infers a view's dimension from the layer count, so array textures there need at
@@ -952,6 +1050,7 @@ impl Renderer {
             "no depth texture",
             crate::camera_textures::DEPTH_COPY_FORMAT,
         );
+        let no_blit = stand_in("no blit texture", crate::camera_textures::OPAQUE_FORMAT);
         let camera_views = |real: bool| {
             let opaque = camera
                 .filter(|_| real)
@@ -971,7 +1070,8 @@ impl Renderer {
         let group = |view: &wgpu::TextureView,
                      atlas: &wgpu::TextureView,
                      label: &str,
-                     real_camera: bool| {
+                     real_camera: bool,
+                     blit: &wgpu::TextureView| {
             let (opaque, depth) = camera_views(real_camera);
             device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some(label),
@@ -1019,13 +1119,44 @@ impl Renderer {
                     environment_entries[0].clone(),
                     environment_entries[1].clone(),
                     environment_entries[2].clone(),
+                    wgpu::BindGroupEntry {
+                        binding: passes::full_screen::BLIT_BINDING,
+                        resource: wgpu::BindingResource::TextureView(blit),
+                    },
                 ],
             })
         };
         FrameResources {
-            forward_bind_group: group(&shadow_view, &atlas_view, "frame (forward)", false),
-            caster_bind_group: group(&dummy_view, &dummy_view, "frame (shadow caster)", false),
-            transparent_bind_group: group(&shadow_view, &atlas_view, "frame (transparent)", true),
+            forward_bind_group: group(
+                &shadow_view,
+                &atlas_view,
+                "frame (forward)",
+                false,
+                &no_blit,
+            ),
+            caster_bind_group: group(
+                &dummy_view,
+                &dummy_view,
+                "frame (shadow caster)",
+                false,
+                &no_blit,
+            ),
+            transparent_bind_group: group(
+                &shadow_view,
+                &atlas_view,
+                "frame (transparent)",
+                true,
+                &no_blit,
+            ),
+            full_screen_bind_group: full_screen.then(|| {
+                group(
+                    &shadow_view,
+                    &atlas_view,
+                    "frame (full screen pass)",
+                    true,
+                    blit.map_or(&no_blit, |b| &b.view),
+                )
+            }),
             buffer,
             slot,
         }
@@ -1191,12 +1322,14 @@ impl Renderer {
             &defines,
         )?;
         res.features = features;
+        res.full_screen =
+            self.full_screen_draws(&res.prepared, &res.materials, forward_targets, &defines)?;
         res.warnings = warnings;
         res.warnings
             .extend(res.light_shadows.layout.warnings.iter().cloned());
         // A material may have moved into or out of the transparent queues, or started or
         // stopped reading the camera textures.
-        let uses = self.camera_texture_use(&res.draws, &res.features);
+        let uses = self.camera_texture_use(&res.draws, &res.features, &res.full_screen);
         if uses
             != res
                 .camera_textures
@@ -1207,16 +1340,22 @@ impl Renderer {
             res.camera_textures = self.camera_textures(
                 &res.draws,
                 &res.features,
+                &res.full_screen,
                 &res.targets,
                 &res.options,
                 res.prepared.scene.settings.opaque_downsampling,
             )?;
+            res.blit = res.full_screen.iter().any(|f| f.reads_blit).then(|| {
+                passes::full_screen::BlitTexture::new(&self.ctx.device, &res.targets.scene_color)
+            });
             res.frame = self.frame_resources(
                 res.shadow_map.as_ref(),
                 &res.lights,
                 &res.light_shadows,
                 &res.environment,
                 res.camera_textures.as_ref(),
+                res.blit.as_ref(),
+                !res.full_screen.is_empty(),
             );
         }
         let plan = frame_plan(
@@ -1226,6 +1365,7 @@ impl Renderer {
             res.light_shadows.layout.slices.len(),
             &res.draws,
             &res.features,
+            &res.full_screen,
             uses,
             res.environment.skybox.is_some(),
             res.bloom.is_some(),
@@ -1312,6 +1452,9 @@ impl Renderer {
             }
             FramePass::Bloom => passes::bloom::encode(res, encoder, recording),
             FramePass::Skybox => passes::skybox::encode(res, encoder, recording),
+            FramePass::FullScreen(i) => {
+                passes::full_screen::encode(res, pipelines, encoder, i, recording)
+            }
         }
     }
 
@@ -1545,6 +1688,7 @@ fn frame_plan(
     shadow_slices: usize,
     draws: &[Draw],
     features: &[FeatureDraws],
+    full_screen: &[passes::full_screen::FullScreenDraw],
     camera: crate::camera_textures::CameraTextureUse,
     skybox: bool,
     bloom: bool,
@@ -1591,7 +1735,13 @@ fn frame_plan(
         features
             .iter()
             .enumerate()
-            .map(|(i, f)| (f.event, 0, i, FramePass::RenderObjects(i as u32))),
+            .map(|(i, f)| (f.event, 0, f.order, FramePass::RenderObjects(i as u32))),
+    );
+    ordered.extend(
+        full_screen
+            .iter()
+            .enumerate()
+            .map(|(i, f)| (f.event, 0, f.order, FramePass::FullScreen(i as u32))),
     );
     ordered.sort_by_key(|&(event, kind, order, _)| (event, kind, order));
     ordered.into_iter().map(|(_, _, _, pass)| pass).collect()
@@ -1602,7 +1752,10 @@ fn first_camera_pass(plan: &[FramePass]) -> Option<FramePass> {
     plan.iter().copied().find(|p| {
         matches!(
             p,
-            FramePass::Forward | FramePass::Transparent | FramePass::RenderObjects(_)
+            FramePass::Forward
+                | FramePass::Transparent
+                | FramePass::RenderObjects(_)
+                | FramePass::FullScreen(_)
         )
     })
 }

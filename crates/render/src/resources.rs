@@ -105,6 +105,9 @@ pub(crate) struct FrameResources {
     pub(crate) transparent_bind_group: wgpu::BindGroup,
     /// The same slots with the dummy shadow map: a texture cannot be sampled and written in one pass.
     pub(crate) caster_bind_group: wgpu::BindGroup,
+    /// The transparent pass's slot with the blit texture, for Full Screen Pass features (only
+    /// when the scene has one).
+    pub(crate) full_screen_bind_group: Option<wgpu::BindGroup>,
 }
 
 impl FrameResources {
@@ -194,6 +197,10 @@ pub struct SceneResources {
     pub(crate) first_camera_pass: Option<FramePass>,
     /// The Render Objects features, in the order of the scene's `[[render_features]]`.
     pub(crate) features: Vec<crate::passes::render_objects::FeatureDraws>,
+    /// The Full Screen Pass features, in file order.
+    pub(crate) full_screen: Vec<crate::passes::full_screen::FullScreenDraw>,
+    /// The blit texture, when a full-screen pass reads the colour before it.
+    pub(crate) blit: Option<crate::passes::full_screen::BlitTexture>,
     pub(crate) warnings: Vec<String>,
     /// The bloom chain, when the scene has bloom.
     pub(crate) bloom: Option<crate::passes::bloom::BloomResources>,
@@ -327,7 +334,7 @@ impl SceneResources {
                 .features
                 .get(i as usize)
                 .map_or(&[][..], |f| &f.list.draws),
-            FramePass::Bloom | FramePass::Skybox => &[],
+            FramePass::Bloom | FramePass::Skybox | FramePass::FullScreen(_) => &[],
         }
     }
 
@@ -342,7 +349,8 @@ impl SceneResources {
             | FramePass::CopyColor
             | FramePass::Tonemap
             | FramePass::Bloom
-            | FramePass::Skybox => return None,
+            | FramePass::Skybox
+            | FramePass::FullScreen(_) => return None,
         };
         Some((source.pipeline(self, d)?, source.material(self, d)))
     }
@@ -352,6 +360,10 @@ impl SceneResources {
         match pass {
             FramePass::RenderObjects(i) => self
                 .features
+                .get(i as usize)
+                .map_or(pass.label(), |f| f.name.as_str()),
+            FramePass::FullScreen(i) => self
+                .full_screen
                 .get(i as usize)
                 .map_or(pass.label(), |f| f.name.as_str()),
             FramePass::AdditionalShadow(i) => self

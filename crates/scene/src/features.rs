@@ -108,6 +108,24 @@ pub struct RenderFeature {
 pub enum RenderFeatureKind {
     /// URP's Render Objects: draw filtered objects again at an event.
     RenderObjects(RenderObjects),
+    /// URP's Full Screen Pass: a full-screen material drawn over the camera colour.
+    FullScreenPass(FullScreenPass),
+}
+
+/// URP's Full Screen Pass Renderer Feature: at `event` (URP's injection points: before the
+/// transparents or before post-processing; Penumbra also allows after the transparents),
+/// `material`'s `FullScreen` pass draws one screen-covering triangle into the camera colour.
+/// The renderer copies the colour first when the pass reads it (URP's Fetch Color Buffer,
+/// the URP Sample Buffer node's BlitSource), and binds the camera textures it reads.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FullScreenPass {
+    /// Where it draws: `BeforeRenderingTransparents` or later.
+    pub event: RenderPassEvent,
+    /// The scene material drawn (its shader a `fullscreen` graph or a `.shader.toml` with a
+    /// `FullScreen` pass).
+    pub material: String,
+    /// Which of its passes, by name (URP's Pass Index); `None`: its `FullScreen` pass.
+    pub pass: Option<String>,
 }
 
 /// Which queues a Render Objects feature draws (URP's `RenderQueueType`), and how it sorts
@@ -215,6 +233,7 @@ impl RenderFeature {
     pub fn event(&self) -> RenderPassEvent {
         match &self.kind {
             RenderFeatureKind::RenderObjects(r) => r.event,
+            RenderFeatureKind::FullScreenPass(f) => f.event,
         }
     }
 
@@ -222,6 +241,7 @@ impl RenderFeature {
     pub fn uses_stencil(&self) -> bool {
         match &self.kind {
             RenderFeatureKind::RenderObjects(r) => r.stencil.is_some(),
+            RenderFeatureKind::FullScreenPass(_) => false,
         }
     }
 }

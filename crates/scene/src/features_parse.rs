@@ -24,6 +24,8 @@ pub(crate) struct RawFeature {
     depth_write: Option<bool>,
     depth_test: Option<S<String>>,
     stencil: Option<S<RawStencil>>,
+    material: Option<S<String>>,
+    pass: Option<S<String>>,
 }
 
 #[derive(Deserialize)]
@@ -50,7 +52,7 @@ pub(crate) struct RawBloom {
 }
 
 /// The feature types, as written in `type`.
-const FEATURE_TYPES: [&str; 1] = ["render_objects"];
+const FEATURE_TYPES: [&str; 2] = ["render_objects", "full_screen_pass"];
 
 const COMPARE_FUNCTIONS: [(&str, CompareFunction); 8] = [
     ("Never", CompareFunction::Never),
@@ -137,6 +139,22 @@ impl Parser<'_> {
             None => format!("render_features[{}]", index + 1),
         };
         let field = |f: &str| format!("{table}.{f}");
+        if raw.kind.get_ref() == "full_screen_pass" {
+            return self.full_screen_pass(raw, name, &table, line, materials);
+        }
+        if let Some(set) = [("material", &raw.material), ("pass", &raw.pass)]
+            .into_iter()
+            .find_map(|(key, value)| value.as_ref().map(|v| (key, v.span())))
+        {
+            return Err(self.error(
+                &set.1,
+                format!(
+                    "`{}` is a field of full_screen_pass features; a render_objects feature draws \
+                     with `override_material` and `override_pass`",
+                    field(set.0)
+                ),
+            ));
+        }
         if raw.kind.get_ref() != "render_objects" {
             return Err(self.error(
                 &raw.kind.span(),
@@ -252,6 +270,107 @@ impl Parser<'_> {
                 depth_write: raw.depth_write,
                 depth_test,
                 stencil,
+            }),
+            line,
+        })
+    }
+
+    /// A `full_screen_pass` feature: its event (before post-processing by default), its
+    /// material (a scene material) and pass; Render Objects' fields are refused.
+    fn full_screen_pass(
+        &self,
+        raw: RawFeature,
+        name: String,
+        table: &str,
+        line: usize,
+        materials: &[MaterialDesc],
+    ) -> Result<RenderFeature, SceneError> {
+        let field = |f: &str| format!("{table}.{f}");
+        let misplaced = [
+            ("queue", raw.queue.as_ref().map(|v| v.span())),
+            ("layers", raw.layers.as_ref().map(|v| v.span())),
+            (
+                "light_modes",
+                raw.light_modes.as_ref().map(|_| raw.kind.span()),
+            ),
+            (
+                "override_material",
+                raw.override_material.as_ref().map(|v| v.span()),
+            ),
+            (
+                "override_pass",
+                raw.override_pass.as_ref().map(|v| v.span()),
+            ),
+            ("depth_write", raw.depth_write.map(|_| raw.kind.span())),
+            ("depth_test", raw.depth_test.as_ref().map(|v| v.span())),
+            ("stencil", raw.stencil.as_ref().map(|v| v.span())),
+        ];
+        if let Some((key, Some(span))) = misplaced.into_iter().find(|(_, s)| s.is_some()) {
+            return Err(self.error(
+                &span,
+                format!(
+                    "`{}` is a field of render_objects features; a full_screen_pass draws its \
+                     `material` over the whole screen (its depth state comes from the material's \
+                     pass), so remove it",
+                    field(key)
+                ),
+            ));
+        }
+        let event = match &raw.event {
+            None => RenderPassEvent::BeforeRenderingPostProcessing,
+            Some(e) => {
+                let event = self.event(e, &field("event"))?;
+                if event < RenderPassEvent::BeforeRenderingTransparents {
+                    return Err(self.error(
+                        &e.span(),
+                        format!(
+                            "`{} = \"{}\"`: a full_screen_pass runs after URP's camera texture \
+                             copies, at BeforeRenderingTransparents, AfterRenderingTransparents \
+                             or BeforeRenderingPostProcessing (the default), as URP's injection \
+                             points; use a render_objects feature to draw earlier",
+                            field("event"),
+                            e.get_ref()
+                        ),
+                    ));
+                }
+                event
+            }
+        };
+        let Some(material) = &raw.material else {
+            return Err(self.error(
+                &raw.kind.span(),
+                format!(
+                    "full_screen_pass `{name}` has no `material`; name a scene material whose \
+                     shader is a `fullscreen` graph or has a FullScreen pass, e.g. \
+                     material = \"edges\""
+                ),
+            ));
+        };
+        if !materials.iter().any(|d| &d.name == material.get_ref()) {
+            let known: Vec<&str> = materials.iter().map(|d| d.name.as_str()).collect();
+            return Err(self.error(
+                &material.span(),
+                format!(
+                    "`{} = \"{}\"` names no material of this scene; the materials are {}; \
+                     declare it under [materials.{}] or fix the name",
+                    field("material"),
+                    material.get_ref(),
+                    if known.is_empty() {
+                        "none".to_string()
+                    } else {
+                        known.join(", ")
+                    },
+                    material.get_ref()
+                ),
+            ));
+        }
+        Ok(RenderFeature {
+            name,
+            enabled: raw.enabled.unwrap_or(true),
+            kind: RenderFeatureKind::FullScreenPass(FullScreenPass {
+                event,
+                material: material.get_ref().clone(),
+                pass: raw.pass.as_ref().map(|p| p.get_ref().clone()),
             }),
             line,
         })
@@ -464,7 +583,9 @@ mod tests {
         let feature = &scene.render_features[0];
         assert_eq!(feature.name, "see through");
         assert!(feature.enabled && feature.uses_stencil());
-        let RenderFeatureKind::RenderObjects(objects) = &feature.kind;
+        let RenderFeatureKind::RenderObjects(objects) = &feature.kind else {
+            panic!("{feature:?}")
+        };
         assert_eq!(objects.event, RenderPassEvent::AfterRenderingTransparents);
         assert_eq!(objects.layer_mask, 0b1010);
         assert_eq!(objects.depth_write, Some(false));
@@ -473,6 +594,61 @@ mod tests {
         assert_eq!(
             (stencil.pass, stencil.fail),
             (StencilOp::IncrementWrap, StencilOp::Keep)
+        );
+    }
+
+    #[test]
+    fn a_full_screen_pass_defaults_to_before_post_processing() {
+        let scene = parse(
+            "[[render_features]]\ntype = \"full_screen_pass\"\nname = \"edges\"\n\
+             material = \"outline\"\n",
+        )
+        .unwrap();
+        let RenderFeatureKind::FullScreenPass(pass) = &scene.render_features[0].kind else {
+            panic!("{:?}", scene.render_features[0])
+        };
+        assert_eq!(pass.event, RenderPassEvent::BeforeRenderingPostProcessing);
+        assert_eq!((pass.material.as_str(), &pass.pass), ("outline", &None));
+    }
+
+    #[test]
+    fn bad_full_screen_passes_are_refused_naming_the_field() {
+        let full_screen = |body: &str| {
+            parse(&format!(
+                "[[render_features]]\ntype = \"full_screen_pass\"\n{body}"
+            ))
+            .unwrap_err()
+        };
+        let no_material = full_screen("");
+        assert!(no_material.contains("has no `material`"), "{no_material}");
+        let unknown = full_screen("material = \"ink\"\n");
+        assert!(
+            unknown.contains("render_features[1].material")
+                && unknown.contains("names no material")
+                && unknown.contains("outline"),
+            "{unknown}"
+        );
+        let early = full_screen("material = \"outline\"\nevent = \"AfterRenderingOpaques\"\n");
+        assert!(
+            early.contains("after URP's camera texture copies")
+                && early.contains("BeforeRenderingTransparents"),
+            "{early}"
+        );
+        let layers = full_screen("material = \"outline\"\nlayers = [1]\n");
+        assert!(
+            layers.contains("render_features[1].layers")
+                && layers.contains("field of render_objects features"),
+            "{layers}"
+        );
+        let misplaced = parse(
+            "[[render_features]]\ntype = \"render_objects\"\nevent = \"AfterRenderingOpaques\"\n\
+             material = \"outline\"\n",
+        )
+        .unwrap_err();
+        assert!(
+            misplaced.contains("field of full_screen_pass features")
+                && misplaced.contains("override_material"),
+            "{misplaced}"
         );
     }
 

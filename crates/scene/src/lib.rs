@@ -35,8 +35,8 @@ pub use camera::{Camera, Projection};
 pub use environment::{EnvironmentDesc, EnvironmentMap, EnvironmentSource};
 pub use error::SceneError;
 pub use features::{
-    BloomSettings, CompareFunction, QueueFilter, RenderFeature, RenderFeatureKind, RenderObjects,
-    RenderPassEvent, StencilOp, StencilSettings,
+    BloomSettings, CompareFunction, FullScreenPass, QueueFilter, RenderFeature, RenderFeatureKind,
+    RenderObjects, RenderPassEvent, StencilOp, StencilSettings,
 };
 pub use gltf_import::{
     load_gltf, load_gltf_scene, load_gltf_slice, GltfMaterial, GltfPrimitive, GltfScene,

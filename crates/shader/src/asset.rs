@@ -224,16 +224,21 @@ pub enum LightMode {
     /// An outline pass: drawn only by a Render Objects feature that lists it (the inverted-hull
     /// recipe of docs/render-features.md), never by the forward passes.
     Outline,
+    /// A full-screen pass: one screen-covering triangle with no vertex buffers (the vertex
+    /// stage builds it from the vertex index, `penumbra::fullscreen`), drawn only by a Full
+    /// Screen Pass render feature, as the passes of Unity's Fullscreen Shader Graph target.
+    FullScreen,
 }
 
 impl LightMode {
     /// Every tag, as written in files.
-    pub const NAMES: [&'static str; 5] = [
+    pub const NAMES: [&'static str; 6] = [
         "ForwardLit",
         "ShadowCaster",
         "DepthOnly",
         "Unlit",
         "Outline",
+        "FullScreen",
     ];
 
     /// The tag as written in files (`ForwardLit`).
@@ -244,6 +249,7 @@ impl LightMode {
             LightMode::DepthOnly => "DepthOnly",
             LightMode::Unlit => "Unlit",
             LightMode::Outline => "Outline",
+            LightMode::FullScreen => "FullScreen",
         }
     }
 
@@ -255,6 +261,7 @@ impl LightMode {
             LightMode::DepthOnly,
             LightMode::Unlit,
             LightMode::Outline,
+            LightMode::FullScreen,
         ]
         .into_iter()
         .find(|m| m.as_str() == name)
@@ -366,6 +373,20 @@ impl Default for RenderState {
             depth_test: DepthTest::LessEqual,
             color_mask: ColorMask::ALL,
             blend: BlendMode::Off,
+        }
+    }
+}
+
+impl RenderState {
+    /// A full-screen pass's defaults, as Unity's Fullscreen target and Blit shaders
+    /// (`Cull Off ZWrite Off ZTest Always`): the triangle covers every pixel whatever the
+    /// depth buffer holds.
+    pub fn full_screen() -> RenderState {
+        RenderState {
+            cull: CullMode::Off,
+            depth_write: false,
+            depth_test: DepthTest::Always,
+            ..RenderState::default()
         }
     }
 }

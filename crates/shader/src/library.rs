@@ -10,6 +10,7 @@
 //! | `penumbra::lights` | additional lights' buffers, URP's distance and angle attenuation, the cluster lookup |
 //! | `penumbra::lighting` | `InputData`, `SurfaceData`, `Light`, Lambert, Blinn-Phong, ambient |
 //! | `penumbra::pbr` | URP's physically based Lit: `BrdfData`, GGX specular, environment BRDF, `fragment_pbr` |
+//! | `penumbra::fullscreen` | full-screen passes: the screen triangle, the blit source, world position from depth |
 
 /// (file name, source) of every library module, in dependency order: a module only imports
 /// modules listed before it (naga_oil requires imports to be registered first).
@@ -22,6 +23,7 @@ pub const MODULES: &[(&str, &str)] = &[
     ("environment.wgsl", include_str!("../wgsl/environment.wgsl")),
     ("lighting.wgsl", include_str!("../wgsl/lighting.wgsl")),
     ("pbr.wgsl", include_str!("../wgsl/pbr.wgsl")),
+    ("fullscreen.wgsl", include_str!("../wgsl/fullscreen.wgsl")),
 ];
 
 /// (file name, source) of the tonemapping post pass: a whole shader, not an importable module.

@@ -640,6 +640,7 @@ fn parse_pass(
             ("DepthOnly", LightMode::DepthOnly),
             ("Unlit", LightMode::Unlit),
             ("Outline", LightMode::Outline),
+            ("FullScreen", LightMode::FullScreen),
         ],
     )?;
     let entry = |value: &Spanned<String>, stage: &str| -> Result<String, ShaderError> {
@@ -665,7 +666,7 @@ fn parse_pass(
     if fragment_entry.is_none()
         && matches!(
             light_mode,
-            LightMode::ForwardLit | LightMode::Unlit | LightMode::Outline
+            LightMode::ForwardLit | LightMode::Unlit | LightMode::Outline | LightMode::FullScreen
         )
     {
         return Err(ctx.err_at(
@@ -678,7 +679,11 @@ fn parse_pass(
         ));
     }
 
-    let mut state = RenderState::default();
+    let mut state = if light_mode == LightMode::FullScreen {
+        RenderState::full_screen()
+    } else {
+        RenderState::default()
+    };
     if let Some(cull) = &p.cull {
         state.cull = choice(
             ctx,

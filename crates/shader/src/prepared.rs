@@ -383,8 +383,91 @@ fn check_render_features(
     file: &str,
 ) -> Result<(), ShaderError> {
     use penumbra_scene::RenderFeatureKind;
+    let full_screen_only = |shader: &ShaderAsset| {
+        !shader.passes.is_empty()
+            && shader
+                .passes
+                .iter()
+                .all(|p| p.light_mode == crate::asset::LightMode::FullScreen)
+    };
+    for draw in &prepared.draws {
+        let Some(entry) = prepared.materials.get(draw.material) else {
+            continue;
+        };
+        if full_screen_only(&entry.material.shader) {
+            return Err(ShaderError::Scene(format!(
+                "{file}: object `{}` has material `{}`, whose shader `{}` is a full-screen shader \
+                 (its only pass is FullScreen); a full-screen material draws over the whole \
+                 screen from a `full_screen_pass` render feature, not on an object; give the \
+                 object a lit or unlit material",
+                draw.name, entry.material.name, entry.material.shader.name
+            )));
+        }
+    }
+    let material_named = |name: &str| prepared.materials.iter().find(|m| m.material.name == name);
     for feature in &scene.render_features {
-        let RenderFeatureKind::RenderObjects(objects) = &feature.kind;
+        let objects = match &feature.kind {
+            RenderFeatureKind::RenderObjects(objects) => objects,
+            RenderFeatureKind::FullScreenPass(pass) => {
+                let Some(entry) = material_named(&pass.material) else {
+                    continue;
+                };
+                let passes = &entry.material.shader.passes;
+                let chosen = match &pass.pass {
+                    Some(name) => passes.iter().find(|p| &p.name == name),
+                    None => passes
+                        .iter()
+                        .find(|p| p.light_mode == crate::asset::LightMode::FullScreen),
+                };
+                let names: Vec<&str> = passes.iter().map(|p| p.name.as_str()).collect();
+                match chosen {
+                    Some(p) if p.light_mode == crate::asset::LightMode::FullScreen => {}
+                    Some(p) => {
+                        return Err(ShaderError::Scene(format!(
+                            "{file}:{}: full_screen_pass `{}` draws pass `{}` of material `{}`, \
+                             whose light mode is {}; a full-screen pass draws one screen \
+                             triangle with no mesh, so choose a pass with light_mode = \
+                             \"FullScreen\" (a `fullscreen` graph has one)",
+                            feature.line,
+                            feature.name,
+                            p.name,
+                            pass.material,
+                            p.light_mode.as_str()
+                        )))
+                    }
+                    None => {
+                        return Err(ShaderError::Scene(format!(
+                            "{file}:{}: full_screen_pass `{}` draws material `{}`, whose shader \
+                             `{}` has {}; its passes are {}. Use a material whose shader is a \
+                             `fullscreen` graph or has a pass with light_mode = \"FullScreen\"",
+                            feature.line,
+                            feature.name,
+                            pass.material,
+                            entry.material.shader.name,
+                            match &pass.pass {
+                                Some(name) => format!("no pass `{name}`"),
+                                None => "no FullScreen pass".to_string(),
+                            },
+                            names.join(", ")
+                        )))
+                    }
+                }
+                continue;
+            }
+        };
+        if let Some(entry) = objects
+            .override_material
+            .as_deref()
+            .and_then(material_named)
+            .filter(|e| full_screen_only(&e.material.shader))
+        {
+            return Err(ShaderError::Scene(format!(
+                "{file}:{}: render feature `{}` draws objects with material `{}`, a full-screen \
+                 material (its only pass is FullScreen); draw it with a `full_screen_pass` \
+                 feature instead",
+                feature.line, feature.name, entry.material.name
+            )));
+        }
         for tag in &objects.light_modes {
             if crate::asset::LightMode::parse(tag).is_none() {
                 return Err(ShaderError::Scene(format!(
@@ -393,6 +476,14 @@ fn check_render_features(
                     feature.line,
                     feature.name,
                     crate::asset::LightMode::NAMES.join(", ")
+                )));
+            }
+            if crate::asset::LightMode::parse(tag) == Some(crate::asset::LightMode::FullScreen) {
+                return Err(ShaderError::Scene(format!(
+                    "{file}:{}: render feature `{}` lists light mode `FullScreen`, but a \
+                     full-screen pass draws one screen triangle, not objects; draw it with a \
+                     `full_screen_pass` feature",
+                    feature.line, feature.name
                 )));
             }
         }

@@ -1,5 +1,5 @@
-//! Unity's Input/Scene nodes that read URP's camera textures: Scene Depth, Scene Color and
-//! Scene Depth Difference. They read what the opaques left (the renderer copies depth and
+//! Unity's Input/Scene nodes that read URP's camera textures: Scene Depth, Scene Color,
+//! Scene Depth Difference and (in full-screen graphs) URP Sample Buffer. They read what the opaques left (the renderer copies depth and
 //! colour after the opaque pass when a transparent draw reads them), so they work in
 //! transparent graphs; an opaque draw and a node preview see no scene: raw depth 0 (the far
 //! plane) and black.
@@ -11,7 +11,12 @@ use crate::types::Value;
 pub(super) static CHOICES: &[(&str, &str, &[&str])] = &[
     ("SceneDepth", "mode", DEPTH_MODES),
     ("SceneDepthDifference", "mode", DEPTH_MODES),
+    ("URPSampleBuffer", "source_buffer", SOURCE_BUFFERS),
 ];
+
+/// URP Sample Buffer's Source Buffer choices (MotionVectors left out: Penumbra renders no
+/// motion vectors).
+const SOURCE_BUFFERS: &[&str] = &["blit_source"];
 
 /// Unity's Depth Sampling modes, in its order (Linear 01 is the default).
 const DEPTH_MODES: &[&str] = &["linear01", "raw", "eye"];
@@ -114,6 +119,19 @@ pub(super) static NODES: &[NodeDef] = &[
     )
     .fragment_only("reads the camera opaque texture")
     .eval(|_| Ok(vec![Value::Vector3([0.0; 3])])))),
+    // URP Sample Buffer (Input/Scene, full-screen graphs only): BlitSource is the camera
+    // colour just before the Full Screen Pass (URP's _BlitTexture), point sampled. A node
+    // preview has no pass, so it reads the black stand-in.
+    node!("URPSampleBuffer", Input, ["source_buffer"], |s| {
+        let _source = s.choice("source_buffer", SOURCE_BUFFERS, "blit_source")?;
+        Ok(NodeSpec::new(
+            vec![bound("UV", Binding::ScreenPosition)],
+            vec![out("Output", V4)],
+            Code::expr("fullscreen::sample_blit_source({UV}.xy)"),
+        )
+        .fragment_only("reads the Full Screen Pass's buffers")
+        .eval(|_| Ok(vec![Value::Vector4([0.0; 4])])))
+    }),
     node!("SceneDepthDifference", Input, ["mode"], |s| {
         let mode = s.choice("mode", DEPTH_MODES, "linear01")?;
         // The scene's depth at Scene UV minus the position's own in the mode's space, negative

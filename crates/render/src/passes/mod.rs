@@ -4,6 +4,7 @@
 
 pub mod bloom;
 pub mod forward;
+pub mod full_screen;
 pub mod render_objects;
 pub mod shadow_caster;
 pub mod skybox;
@@ -42,6 +43,9 @@ pub enum FramePass {
     /// URP's DrawSkyboxPass: the environment behind the opaques (`skybox = true` in
     /// `[environment]`), before the copies and the transparents.
     Skybox,
+    /// A Full Screen Pass feature's triangle (index into `SceneResources::full_screen`), at
+    /// its event, after the blit copy when it reads one.
+    FullScreen(u32),
 }
 
 const SHADOW_PASS_LABELS: [&str; MAX_CASCADES] = [
@@ -65,6 +69,7 @@ impl FramePass {
             FramePass::RenderObjects(_) => "render objects",
             FramePass::Bloom => "bloom",
             FramePass::Skybox => "skybox",
+            FramePass::FullScreen(_) => "full screen pass",
         }
     }
 }

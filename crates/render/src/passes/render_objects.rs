@@ -14,6 +14,8 @@ pub struct FeatureDraws {
     pub name: String,
     /// Where in the frame it draws.
     pub event: RenderPassEvent,
+    /// The feature's index among the scene's render features (file order at one event).
+    pub order: usize,
     /// Opaque (front to back) or transparent (back to front) queues.
     pub queue: QueueFilter,
     /// Per scene draw: (pass index, pipeline index) when the feature draws it.
