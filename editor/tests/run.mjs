@@ -460,6 +460,37 @@ try {
   await page.reload();
   await page.waitForSelector(".react-flow__node-graph");
   assert.equal(askedAgain, false, "a saved graph reloads without asking");
+
+  log("a full-screen graph: the kind keeps only its settings and blocks; its main preview draws");
+  await waitForPreviews(page);
+  // The reload reopened the sub graph opened last: back to the cel graph.
+  const graphSelect = page.locator("select").first();
+  const celOption = await graphSelect.locator("option", { hasText: "cel.graph.json" }).first().getAttribute("value");
+  await graphSelect.selectOption(celOption);
+  await page.waitForSelector('.react-flow__node[data-id="float"]');
+  await page.waitForSelector("img.main-img", { timeout: 60000 });
+  await page.evaluate(() => window.penumbra.useEditor.setState({ selection: [] }));
+  const previewBefore = await page.locator("img.main-img").getAttribute("src");
+  await page
+    .locator("label.row")
+    .filter({ has: page.locator("span.row-label", { hasText: /^kind$/ }) })
+    .locator("select")
+    .selectOption("fullscreen", { force: true });
+  await page.waitForSelector('label.row:has-text("blend mode")');
+  const fullScreen = await store(() => window.penumbra.useEditor.getState().doc);
+  assert.equal(fullScreen.kind, "fullscreen");
+  for (const key of Object.keys(fullScreen.outputs)) assert.ok(["BaseColor", "Alpha"].includes(key), `block ${key} dropped`);
+  for (const key of Object.keys(fullScreen.settings ?? {})) assert.ok(["blend", "depth_test", "depth_write"].includes(key), `setting ${key} dropped`);
+  // It compiles (the cel graph's Use Fresnel keyword, no longer reached, is only a warning).
+  await page.waitForFunction(() => {
+    const check = window.penumbra.useEditor.getState().check;
+    return check && check.errors.length === 0 && JSON.stringify(check.warnings).includes("FRESNEL_ON");
+  });
+  await page.waitForFunction((k) => {
+    const img = document.querySelector("img.main-img");
+    return img && img.getAttribute("src") !== k && img.complete && img.naturalWidth > 0;
+  }, previewBefore);
+  assert.deepEqual(consoleErrors.filter((m) => !expected(m)), [], "no console errors");
   console.log("browser tests: ok");
 } catch (e) {
   console.error(`browser test failed at step "${step}"`);
