@@ -27,18 +27,18 @@ fn cache_info_clear_and_no_cache() {
     assert!(run(&["cache", "info"]).contains("entries: 0"));
 
     let t = run(&["shader", "variants", "lit", "--compile"]);
-    assert!(t.contains("25 variants"), "{t}");
+    assert!(t.contains("50 variants"), "{t}");
     let t = run(&["cache", "info"]);
-    assert!(t.contains("entries: 25"), "{t}");
-    assert!(t.contains("MyLit: 25 entries"), "{t}");
+    assert!(t.contains("entries: 50"), "{t}");
+    assert!(t.contains("MyLit: 50 entries"), "{t}");
 
     // A second run loads them (same output, still 25 entries).
     let t = run(&["shader", "variants", "lit", "--compile"]);
-    assert!(t.contains("25 variants"), "{t}");
-    assert!(run(&["cache", "info"]).contains("entries: 25"));
+    assert!(t.contains("50 variants"), "{t}");
+    assert!(run(&["cache", "info"]).contains("entries: 50"));
 
     let t = run(&["cache", "clear"]);
-    assert!(t.contains("removed 25 entries"), "{t}");
+    assert!(t.contains("removed 50 entries"), "{t}");
     assert!(run(&["cache", "info"]).contains("entries: 0"));
 
     // With the cache disabled there is nothing to inspect, and the message says how to choose.

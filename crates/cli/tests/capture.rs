@@ -197,6 +197,64 @@ fn capture_shows_the_transparent_queue_after_the_opaques() {
     assert!(objects(&passes[opaque]).contains(&"cel sphere".to_string()));
 }
 
+/// The SSAO example's capture: the DepthNormals prepass with every opaque object's draw and
+/// its normals texture, then the three SSAO passes with their targets, all before the opaques;
+/// the opaques' variants carry `_SCREEN_SPACE_OCCLUSION`.
+#[test]
+fn capture_shows_the_depth_normals_prepass_and_ssao_passes() {
+    let dir = temp_dir("capture", "ssao");
+    let scene = repo().join("examples/scenes/ssao.scene.toml");
+    let events = capture(&dir, Some(&scene), &[]);
+    let passes = passes(&events);
+    let names: Vec<&str> = passes.iter().map(|p| p["name"].as_str().unwrap()).collect();
+    let at = |name: &str| {
+        names
+            .iter()
+            .position(|n| *n == name)
+            .unwrap_or_else(|| panic!("no pass `{name}` in {names:?}"))
+    };
+    let prepass = at("depth normals prepass");
+    let chain = [
+        at("SSAO"),
+        at("SSAO: blur horizontal"),
+        at("SSAO: blur vertical"),
+    ];
+    let opaque = at("forward opaque");
+    assert!(prepass < chain[0] && chain[0] < chain[1] && chain[1] < chain[2] && chain[2] < opaque);
+    let prepass = &passes[prepass];
+    assert_eq!(
+        prepass["draws"].as_array().unwrap().len(),
+        6,
+        "every opaque object"
+    );
+    for d in prepass["draws"].as_array().unwrap() {
+        assert_eq!(d["light_mode"], "DepthNormals");
+    }
+    assert_eq!(prepass["targets"][0]["name"], "camera normals texture");
+    assert_eq!(prepass["targets"][0]["format"], "Rgba16Float");
+    for (i, target) in [
+        "ssao occlusion (raw)",
+        "ssao occlusion (horizontal blur)",
+        "screen space occlusion texture",
+    ]
+    .iter()
+    .enumerate()
+    {
+        let pass = &passes[chain[i]];
+        assert_eq!(pass["targets"][0]["name"], *target);
+        let png = pass["targets"][0]["images"]["png"].as_str().unwrap();
+        assert!(dir.join("capture").join(png).is_file(), "{png}");
+    }
+    for d in passes[opaque]["draws"].as_array().unwrap() {
+        assert!(
+            keywords(d).contains(&"_SCREEN_SPACE_OCCLUSION"),
+            "{}",
+            d["object"]
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 fn write_scene(dir: &Path, shadows: bool, casters: bool) -> PathBuf {
     let path = dir.join("cubes.scene.toml");
     let mut text = format!(

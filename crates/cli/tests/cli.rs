@@ -44,9 +44,9 @@ fn my_lit_variants_listed() {
     assert!(out.status.success(), "{}", text(&out));
     let stdout = String::from_utf8_lossy(&out.stdout);
     let lines: Vec<&str> = stdout.lines().collect();
-    // 3 main-light shadow modes x soft x the cluster loop x additional-light shadows.
-    assert_eq!(lines.last(), Some(&"24 variants"), "{stdout}");
-    assert_eq!(lines.len(), 25);
+    // 3 main-light shadow modes x soft x the cluster loop x additional-light shadows x SSAO.
+    assert_eq!(lines.last(), Some(&"48 variants"), "{stdout}");
+    assert_eq!(lines.len(), 49);
     for expected in [
         "ForwardLit <no keywords>",
         "ForwardLit _MAIN_LIGHT_SHADOWS",
@@ -69,7 +69,7 @@ fn my_lit_variants_listed() {
     assert!(
         String::from_utf8_lossy(&out.stdout)
             .trim_end()
-            .ends_with("25 variants"),
+            .ends_with("50 variants"),
         "{}",
         text(&out)
     );

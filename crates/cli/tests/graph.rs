@@ -19,7 +19,7 @@ fn cel_graph_checks_lists_its_variants_and_exports_glsl() {
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", text(&out));
-    assert!(text(&out).contains("48 variants"), "{}", text(&out));
+    assert!(text(&out).contains("96 variants"), "{}", text(&out));
 
     let out = penumbra()
         .args(["shader", "variants"])
@@ -29,7 +29,7 @@ fn cel_graph_checks_lists_its_variants_and_exports_glsl() {
         .unwrap();
     assert!(out.status.success(), "{}", text(&out));
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(stdout.lines().last(), Some("48 variants"), "{stdout}");
+    assert_eq!(stdout.lines().last(), Some("96 variants"), "{stdout}");
     assert!(
         stdout
             .lines()

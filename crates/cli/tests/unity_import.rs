@@ -84,7 +84,7 @@ fn the_seed_graph_imports_with_a_report_and_passes_graph_check() {
         .unwrap();
     let t = text(&check);
     assert!(check.status.success(), "{t}");
-    assert!(t.contains("ForwardLit: 48 variants"), "{t}");
+    assert!(t.contains("ForwardLit: 96 variants"), "{t}");
     assert!(t.contains("keywords on by default: FRESNEL_ON"), "{t}");
 
     // Again without --force: refused, nothing changed.

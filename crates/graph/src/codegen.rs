@@ -13,6 +13,7 @@ use std::sync::Arc;
 
 use crate::custom::CustomFunction;
 use crate::error::{ErrorKind, GraphError};
+use crate::format::GraphKind;
 use crate::master::{Stage, Workflow};
 use crate::nodes::{substitute, Binding, Code, Field, SubCall};
 use crate::preview::{uniform_expr, unique_reference, FoundConstant};
@@ -283,6 +284,9 @@ pub enum PassKind {
     ShadowCaster,
     /// Unlit colour.
     Unlit,
+    /// URP's DepthNormals prepass: depth and the world-space normal (the Lit stack's fragment
+    /// Normal block in its space, else the mesh normal), with alpha clipping.
+    DepthNormals,
     /// A node preview (Unlit, the node's value as colour).
     Preview,
     /// A full-screen graph's pass: the screen triangle, BaseColor and Alpha.
@@ -1046,6 +1050,12 @@ pub(crate) fn generate_pass(
             fragment_normal_space(g, &is_set, errors)?,
             lit_workflow(g, &is_set, errors)?,
         )
+    } else if kind == PassKind::DepthNormals && g.doc.kind == GraphKind::Lit {
+        // The forward pass reports a bad setting; this pass only follows it.
+        (
+            fragment_normal_space(g, &is_set, &mut Vec::new())?,
+            Workflow::Simple,
+        )
     } else {
         (NormalSpace::Tangent, Workflow::Simple)
     };
@@ -1090,6 +1100,21 @@ pub(crate) fn generate_pass(
         }
         (PassKind::ShadowCaster, _) if alpha_clip => vec!["Alpha", "AlphaClipThreshold"],
         (PassKind::FullScreen, _) => vec!["BaseColor", "Alpha"],
+        (PassKind::DepthNormals, kind) => {
+            let mut v = Vec::new();
+            if kind == GraphKind::Lit {
+                match normal_space {
+                    NormalSpace::Tangent if is_set("NormalTS") => v.push("NormalTS"),
+                    NormalSpace::Object if is_set("NormalOS") => v.push("NormalOS"),
+                    NormalSpace::World if is_set("NormalWS") => v.push("NormalWS"),
+                    _ => {}
+                }
+            }
+            if alpha_clip {
+                v.extend(["Alpha", "AlphaClipThreshold"]);
+            }
+            v
+        }
         _ => Vec::new(),
     };
     let fragment_slots: Vec<usize> = fragment_names
@@ -1191,18 +1216,24 @@ pub(crate) fn generate_pass(
     let mut vertex_fields = requirements(g, &vertex_nodes);
     let mut fragment_fields = requirements(g, &fragment_nodes);
     let lit_lighting = kind == PassKind::ForwardLit;
-    let normal_ts = lit_lighting && normal_space == NormalSpace::Tangent && is_set("NormalTS");
-    let normal_os = lit_lighting && normal_space == NormalSpace::Object && is_set("NormalOS");
-    let normal_ws = lit_lighting && normal_space == NormalSpace::World && is_set("NormalWS");
+    // The fragment Normal block is honoured by the lit forward pass and the Lit DepthNormals.
+    let lit_normals =
+        lit_lighting || (kind == PassKind::DepthNormals && g.doc.kind == GraphKind::Lit);
+    let normal_ts = lit_normals && normal_space == NormalSpace::Tangent && is_set("NormalTS");
+    let normal_os = lit_normals && normal_space == NormalSpace::Object && is_set("NormalOS");
+    let normal_ws = lit_normals && normal_space == NormalSpace::World && is_set("NormalWS");
     if kind == PassKind::Unlit {
         // URP's Unlit forward pass fogs too (MixFog at the fragment's world position).
         fragment_fields.insert(Field::PositionWS);
     }
     if lit_lighting {
         fragment_fields.extend([Field::PositionWS, Field::NormalWS, Field::ViewDirWS]);
-        if normal_ts {
-            fragment_fields.extend([Field::TangentWS, Field::BitangentWS]);
-        }
+    }
+    if kind == PassKind::DepthNormals {
+        fragment_fields.insert(Field::NormalWS);
+    }
+    if normal_ts {
+        fragment_fields.extend([Field::TangentWS, Field::BitangentWS]);
     }
     if let Some(p) = &preview {
         let texture = p
@@ -1325,6 +1356,7 @@ pub(crate) fn generate_pass(
         PassKind::ForwardLit => "ForwardLit",
         PassKind::ShadowCaster => "ShadowCaster",
         PassKind::Unlit => "Unlit",
+        PassKind::DepthNormals => "DepthNormals",
         PassKind::Preview => "Preview",
         PassKind::FullScreen => "FullScreen",
     };
@@ -1580,6 +1612,22 @@ pub(crate) fn generate_pass(
                     }
                 }
                 PassKind::Preview => entries.push_str("    return surface.preview;\n"),
+                PassKind::DepthNormals => {
+                    // The normal the lit forward pass shades with (URP's DepthNormalsOnlyPass).
+                    let normal = if normal_ts {
+                        "surface.normal_ts.x * IN.tangent_ws + surface.normal_ts.y * IN.bitangent_ws + surface.normal_ts.z * IN.normal_ws"
+                    } else if normal_os {
+                        "transforms::object_to_world_normal(surface.normal_os_block)"
+                    } else if normal_ws {
+                        "surface.normal_ws_block"
+                    } else {
+                        "IN.normal_ws"
+                    };
+                    let _ = writeln!(
+                        entries,
+                        "    return globals::encode_scene_normal({normal});"
+                    );
+                }
                 PassKind::ShadowCaster | PassKind::FullScreen => {}
             }
             entries.push_str("}\n");

@@ -113,13 +113,19 @@ fn keyword_decls(
 /// shaders do: `multi_compile _ _CLUSTER_LIGHT_LOOP` (fragment_blinn_phong's clustered loop) and
 /// `multi_compile_fragment _ _ADDITIONAL_LIGHT_SHADOWS`.
 fn add_light_keywords(decls: &mut KeywordDecls) {
-    use penumbra_shader::keywords::{ADDITIONAL_LIGHT_SHADOWS, CLUSTER_LIGHT_LOOP};
+    use penumbra_shader::keywords::{
+        ADDITIONAL_LIGHT_SHADOWS, CLUSTER_LIGHT_LOOP, SCREEN_SPACE_OCCLUSION,
+    };
     decls
         .multi_compile
         .push(vec!["_".into(), CLUSTER_LIGHT_LOOP.into()]);
     decls
         .multi_compile_fragment
         .push(vec!["_".into(), ADDITIONAL_LIGHT_SHADOWS.into()]);
+    // URP's Lit: `multi_compile_fragment _ _SCREEN_SPACE_OCCLUSION`.
+    decls
+        .multi_compile_fragment
+        .push(vec!["_".into(), SCREEN_SPACE_OCCLUSION.into()]);
 }
 
 /// Unity's Blending Mode of a transparent surface.
@@ -503,6 +509,33 @@ fn compile_passes(
                 LightMode::ShadowCaster,
                 p,
                 caster_state,
+                decls,
+            ));
+        }
+    }
+    // URP's DepthNormals prepass, for every opaque surface (transparents are not in it);
+    // previews draw no prepass.
+    if surface.blend.is_none() && !options.preview {
+        let seed = options
+            .uniform_constants
+            .then(|| found.take().unwrap_or_default());
+        if let Some(mut p) = generate_pass(g, PassKind::DepthNormals, None, seed, &mut errors) {
+            if options.uniform_constants {
+                found = Some(std::mem::take(&mut p.constants));
+            }
+            used_anywhere.extend(p.keywords_used.iter().cloned());
+            let decls = keyword_decls(g, false, &p.keywords_used, Vec::new());
+            let normals_state = RenderState {
+                color_mask: ColorMask::ALL,
+                depth_write: true,
+                blend: BlendMode::Off,
+                ..state
+            };
+            passes.push(pass_desc(
+                "DepthNormals",
+                LightMode::DepthNormals,
+                p,
+                normals_state,
                 decls,
             ));
         }

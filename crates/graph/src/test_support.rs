@@ -303,6 +303,10 @@ pub const GPU_NOT_GENERATED: &[(&str, &str)] = &[
         "reads the camera opaque texture: checked in a real scene (crates/assets/tests/transparency.rs)",
     ),
     (
+        "SceneNormals",
+        "reads the camera normals texture: checked in a real scene (crates/assets/tests/depth_normals.rs)",
+    ),
+    (
         "SampleTexture2D",
         "samples a texture: the white default is checked",
     ),

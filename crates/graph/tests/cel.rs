@@ -30,8 +30,8 @@ fn cel_graph_checks_and_every_variant_validates() {
     assert!(report.warnings.is_empty(), "{:?}", report.warnings);
     let forward = compiled.asset.pass(LightMode::ForwardLit).unwrap();
     let variants = forward.declared_variants();
-    // Shadows (3 x 2), the cluster loop, additional-light shadows, FRESNEL_ON.
-    assert_eq!(variants.len(), 48, "{variants:?}");
+    // Shadows (3 x 2), the cluster loop, additional-light shadows, SSAO, FRESNEL_ON.
+    assert_eq!(variants.len(), 96, "{variants:?}");
     assert!(variants.contains(&VariantKey::new([
         "FRESNEL_ON",
         "_MAIN_LIGHT_SHADOWS_CASCADE",
@@ -40,8 +40,9 @@ fn cel_graph_checks_and_every_variant_validates() {
     assert_eq!(
         report.passes,
         vec![
-            ("ForwardLit".to_string(), 48),
-            ("ShadowCaster".to_string(), 1)
+            ("ForwardLit".to_string(), 96),
+            ("ShadowCaster".to_string(), 1),
+            ("DepthNormals".to_string(), 1)
         ]
     );
     assert_eq!(compiled.default_keywords, vec!["FRESNEL_ON".to_string()]);

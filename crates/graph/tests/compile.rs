@@ -62,7 +62,13 @@ fn unlit_uv_graph_passes_uv_and_the_fog_position() {
     );
     check_all(&c);
     let names: Vec<&str> = c.asset.passes.iter().map(|p| p.name.as_str()).collect();
-    assert_eq!(names, ["Unlit", "ShadowCaster"]);
+    assert_eq!(names, ["Unlit", "ShadowCaster", "DepthNormals"]);
+    // The prepass interpolates only the normal (nothing in it reads the uv).
+    let normals = c.asset.pass(LightMode::DepthNormals).unwrap();
+    assert_eq!(varyings(&normals.source), ["normal_ws"]);
+    assert!(normals
+        .source
+        .contains("return globals::encode_scene_normal(IN.normal_ws);"));
     let unlit = c.asset.pass(LightMode::Unlit).unwrap();
     // uv for the node, the world position for URP's MixFog (the fog every forward pass applies).
     assert_eq!(
@@ -92,8 +98,9 @@ fn lit_graph_interpolators_follow_the_nodes() {
     check_all(&c);
     let forward = c.asset.pass(LightMode::ForwardLit).unwrap();
     assert_eq!(varyings(&forward.source), ["position_ws", "normal_ws"]);
-    // Main-light shadows (3 x 2) x _CLUSTER_LIGHT_LOOP x _ADDITIONAL_LIGHT_SHADOWS.
-    assert_eq!(forward.declared_variants().len(), 24);
+    // Main-light shadows (3 x 2) x _CLUSTER_LIGHT_LOOP x _ADDITIONAL_LIGHT_SHADOWS x
+    // _SCREEN_SPACE_OCCLUSION.
+    assert_eq!(forward.declared_variants().len(), 48);
     assert!(
         forward.keywords.defines.is_empty(),
         "no specular: no _SPECULAR_COLOR"
@@ -204,7 +211,9 @@ fn unlit_shadow_options_and_keyword_definitions() {
         &[],
     );
     check_all(&c);
-    assert_eq!(c.asset.passes.len(), 1, "no ShadowCaster");
+    // No ShadowCaster; the opaque surface's DepthNormals prepass.
+    assert_eq!(c.asset.passes.len(), 2, "no ShadowCaster");
+    assert_eq!(c.asset.passes[1].light_mode, LightMode::DepthNormals);
     let unlit = &c.asset.passes[0];
     assert_eq!(unlit.light_mode, LightMode::Unlit);
     assert_eq!(unlit.state.cull, CullMode::Front);

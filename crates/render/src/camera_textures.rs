@@ -13,6 +13,12 @@ use penumbra_scene::OpaqueDownsampling;
 pub(crate) const OPAQUE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 /// The depth texture's format: the raw reversed-Z depth, read with `textureLoad`.
 pub(crate) const DEPTH_COPY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
+/// The camera normals texture's format (the DepthNormals prepass): xyz the world-space normal,
+/// w 1 where covered. Four 16-bit floats rather than an octahedral two-channel encoding: no
+/// decode in every reader, about 1e-3 precision per component, and a covered flag for free.
+pub(crate) const NORMALS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+/// The DepthNormals prepass's own depth target (single-sampled, so SSAO reads it directly).
+pub(crate) const PREPASS_DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// Which camera textures the frame's draws read.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -24,12 +30,14 @@ pub struct CameraTextureUse {
     /// The blit texture (URP Sample Buffer's BlitSource): not a camera texture but a Full
     /// Screen Pass's own copy of the colour, made before the pass that reads it.
     pub blit: bool,
+    /// The camera normals texture (Scene Normals, SSAO): the DepthNormals prepass runs.
+    pub normals: bool,
 }
 
 impl CameraTextureUse {
     /// Whether either is read.
     pub fn any(self) -> bool {
-        self.opaque || self.depth
+        self.opaque || self.depth || self.normals
     }
 
     /// Both uses together.
@@ -38,6 +46,7 @@ impl CameraTextureUse {
             opaque: self.opaque || other.opaque,
             depth: self.depth || other.depth,
             blit: self.blit || other.blit,
+            normals: self.normals || other.normals,
         }
     }
 }
@@ -46,6 +55,8 @@ impl CameraTextureUse {
 pub(crate) const OPAQUE_BINDING: u32 = 6;
 pub(crate) const SAMPLER_BINDING: u32 = 7;
 pub(crate) const DEPTH_BINDING: u32 = 8;
+/// The group 0 binding of the camera normals texture (`globals::camera_normals_texture`).
+pub(crate) const NORMALS_BINDING: u32 = 14;
 
 /// Whether any function of a composed module reads the group 0 global at `binding`.
 pub(crate) fn module_reads_frame_binding(module: &naga::Module, binding: u32) -> bool {
@@ -66,18 +77,19 @@ pub(crate) fn module_reads_frame_binding(module: &naga::Module, binding: u32) ->
         || module.entry_points.iter().any(|e| uses(&e.function))
 }
 
-/// What a composed module reads of the camera textures (group 0, bindings 6 and 8) and the
+/// What a composed module reads of the camera textures (group 0, bindings 6, 8 and 14) and the
 /// blit texture (15).
 pub fn module_camera_texture_use(module: &naga::Module) -> CameraTextureUse {
     CameraTextureUse {
         opaque: module_reads_frame_binding(module, OPAQUE_BINDING),
         depth: module_reads_frame_binding(module, DEPTH_BINDING),
         blit: crate::passes::full_screen::module_reads_blit(module),
+        normals: module_reads_frame_binding(module, NORMALS_BINDING),
     }
 }
 
 /// The layout entries of the camera textures in the frame layout (group 0).
-pub(crate) fn frame_layout_entries() -> [wgpu::BindGroupLayoutEntry; 3] {
+pub(crate) fn frame_layout_entries() -> [wgpu::BindGroupLayoutEntry; 4] {
     let texture = |binding, filterable| wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::FRAGMENT,
@@ -97,6 +109,7 @@ pub(crate) fn frame_layout_entries() -> [wgpu::BindGroupLayoutEntry; 3] {
             count: None,
         },
         texture(DEPTH_BINDING, false),
+        texture(NORMALS_BINDING, false),
     ]
 }
 
@@ -282,10 +295,20 @@ impl CopyPipelines {
     }
 }
 
+/// The DepthNormals prepass's targets: the camera normals texture and the prepass's depth.
+pub(crate) struct DepthNormalsTargets {
+    pub(crate) normals: wgpu::Texture,
+    pub(crate) normals_view: wgpu::TextureView,
+    pub(crate) depth: wgpu::Texture,
+    pub(crate) depth_view: wgpu::TextureView,
+}
+
 /// A scene's camera textures and the bind groups that copy into them.
 pub(crate) struct CameraTextures {
     /// What they were made for.
     pub(crate) uses: CameraTextureUse,
+    /// The DepthNormals prepass's targets, when something reads the normals.
+    pub(crate) depth_normals: Option<DepthNormalsTargets>,
     pub(crate) opaque: Option<(wgpu::Texture, wgpu::TextureView, wgpu::BindGroup, usize)>,
     pub(crate) depth: Option<(wgpu::Texture, wgpu::TextureView, wgpu::BindGroup, usize)>,
 }
@@ -367,11 +390,31 @@ impl CameraTextures {
             });
             (texture, view, bind_group, multisampled as usize)
         });
+        let depth_normals = uses.normals.then(|| {
+            let (normals, normals_view) =
+                texture("camera normals texture", (width, height), NORMALS_FORMAT);
+            let (depth, depth_view) =
+                texture("depth normals depth", (width, height), PREPASS_DEPTH_FORMAT);
+            DepthNormalsTargets {
+                normals,
+                normals_view,
+                depth,
+                depth_view,
+            }
+        });
         CameraTextures {
             uses,
             opaque,
             depth,
+            depth_normals,
         }
+    }
+
+    /// The camera normals texture's view (group 0, binding 14), when the frame has the
+    /// DepthNormals prepass; full-screen passes bind it too (URP Sample Buffer's
+    /// NormalWorldSpace).
+    pub(crate) fn normals_view(&self) -> Option<&wgpu::TextureView> {
+        self.depth_normals.as_ref().map(|d| &d.normals_view)
     }
 }
 

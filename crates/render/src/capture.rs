@@ -70,6 +70,7 @@ fn light_mode_of(pass: FramePass) -> &'static str {
             LightMode::ShadowCaster.as_str()
         }
         FramePass::Forward | FramePass::Transparent => LightMode::ForwardLit.as_str(),
+        FramePass::DepthNormals => LightMode::DepthNormals.as_str(),
         FramePass::CopyDepth => "CopyDepth",
         FramePass::CopyColor => "CopyColor",
         FramePass::Tonemap => "Tonemap",
@@ -77,6 +78,7 @@ fn light_mode_of(pass: FramePass) -> &'static str {
         FramePass::Bloom => "Bloom",
         FramePass::Skybox => "Skybox",
         FramePass::FullScreen(_) => LightMode::FullScreen.as_str(),
+        FramePass::Ssao(_) => "ScreenSpaceAmbientOcclusion",
     }
 }
 
@@ -85,11 +87,13 @@ fn group_of(pass: FramePass) -> &'static str {
         FramePass::ShadowCascade(_) => "shadow passes",
         FramePass::AdditionalShadow(_) => "additional light shadows",
         FramePass::Forward | FramePass::Transparent => "forward rendering pass",
+        FramePass::DepthNormals => "prepasses",
         FramePass::CopyDepth | FramePass::CopyColor => "forward rendering pass",
         FramePass::Tonemap => "tonemap",
         FramePass::RenderObjects(_) | FramePass::FullScreen(_) => "render features",
         FramePass::Bloom => "post-processing",
         FramePass::Skybox => "forward rendering pass",
+        FramePass::Ssao(_) => "render features",
     }
 }
 
@@ -621,6 +625,51 @@ fn record(
                     .into_iter()
                     .collect()
                 }
+                FramePass::DepthNormals => {
+                    let targets = res
+                        .camera_textures
+                        .as_ref()
+                        .and_then(|c| c.depth_normals.as_ref())
+                        .ok_or_else(|| {
+                            RenderError::Invalid("a DepthNormals pass without its targets".into())
+                        })?;
+                    vec![
+                        (
+                            "camera normals texture".to_string(),
+                            targets.normals.clone(),
+                            0,
+                            json!({ "color": [0.0, 0.0, 0.0, 0.0] }),
+                        ),
+                        (
+                            "depth normals depth".to_string(),
+                            targets.depth.clone(),
+                            0,
+                            json!({ "depth": 0.0 }),
+                        ),
+                    ]
+                }
+                FramePass::Ssao(stage) => {
+                    let ssao = res.ssao.as_ref().ok_or_else(|| {
+                        RenderError::Invalid("an SSAO pass without its textures".into())
+                    })?;
+                    let name = match stage {
+                        0 => "ssao occlusion (raw)",
+                        1 => "ssao occlusion (horizontal blur)",
+                        _ => "screen space occlusion texture",
+                    };
+                    ssao.textures
+                        .get(stage as usize)
+                        .map(|t| {
+                            (
+                                name.to_string(),
+                                t.clone(),
+                                0,
+                                json!({ "color": [0.0, 0.0, 0.0, 1.0] }),
+                            )
+                        })
+                        .into_iter()
+                        .collect()
+                }
                 FramePass::Bloom => vec![(
                     "scene colour".to_string(),
                     res.targets.scene_color.clone(),
@@ -719,6 +768,7 @@ fn record(
                         "additional light shadow atlas, tile {:?}",
                         res.shadow_atlas_layout().slices.get(i as usize).map(|s| s.rect)
                     ),
+                    FramePass::DepthNormals => "camera normals texture + depth normals depth".into(),
                     _ => "scene colour + camera depth".into(),
                 },
             }));

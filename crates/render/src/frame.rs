@@ -31,6 +31,13 @@ impl SceneResources {
         if !self.prepared.lights.is_empty() {
             self.lights.write(queue);
         }
+        if let (Some(ssao), Some(forward)) = (&self.ssao, self.frame_uniforms.first()) {
+            ssao.write(
+                queue,
+                glam::Mat4::from_cols_array_2d(&forward.view),
+                glam::Mat4::from_cols_array_2d(&forward.projection),
+            );
+        }
         if let (Some(sky), Some(forward)) = (&self.environment.skybox, self.frame_uniforms.first())
         {
             let matrix = crate::environment::clip_to_direction(

@@ -112,6 +112,7 @@ pub struct Renderer {
     pub(crate) tonemap: TonemapPipelines,
     pub(crate) copies: crate::camera_textures::CopyPipelines,
     pub(crate) bloom: passes::bloom::BloomPipelines,
+    pub(crate) ssao: passes::ssao::SsaoPipelines,
     counters: RendererCounters,
     pub(crate) previews: crate::preview::PreviewCache,
 }
@@ -161,6 +162,17 @@ impl Renderer {
                 camera_entries[0],
                 camera_entries[1],
                 camera_entries[2],
+                camera_entries[3],
+                wgpu::BindGroupLayoutEntry {
+                    binding: passes::ssao::AO_BINDING,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
                 light_shadow_entries[0],
                 light_shadow_entries[1],
                 environment_entries[0],
@@ -196,6 +208,7 @@ impl Renderer {
             tonemap,
             copies,
             bloom: passes::bloom::BloomPipelines::new(device),
+            ssao: passes::ssao::SsaoPipelines::new(device),
             counters: RendererCounters::default(),
             previews: Default::default(),
             ctx,
@@ -663,6 +676,7 @@ impl Renderer {
                 material: d.material,
                 forward,
                 caster,
+                depth_normals: None,
                 center,
                 radius,
                 queue,
@@ -708,14 +722,13 @@ impl Renderer {
         );
         let mut warnings = warnings;
         warnings.extend(light_shadows.layout.warnings.iter().cloned());
-        let camera_textures = self.camera_textures(
-            &draws,
-            &features,
-            &full_screen,
-            &targets,
-            &options,
-            scene.settings.opaque_downsampling,
-        )?;
+        let camera_textures =
+            self.camera_textures(scene, &draws, &features, &full_screen, &targets, &options)?;
+        let needs_normals = camera_textures.as_ref().is_some_and(|c| c.uses.normals);
+        self.depth_normals_pipelines(&prepared, &mut draws, &materials, needs_normals, &defines)?;
+        let ssao = self.ssao_resources(&prepared.scene, camera_textures.as_ref(), &options);
+        let scene = &prepared.scene;
+        let device = &self.ctx.device;
         let mut environment = crate::environment::EnvironmentResources::new(
             device,
             &self.ctx.queue,
@@ -743,6 +756,7 @@ impl Renderer {
             camera_textures.as_ref(),
             blit.as_ref(),
             !full_screen.is_empty(),
+            ssao.as_ref(),
         );
 
         let slice_count = light_shadows.layout.slices.len();
@@ -778,6 +792,7 @@ impl Renderer {
             &features,
             &full_screen,
             camera_textures.as_ref().map(|c| c.uses).unwrap_or_default(),
+            ssao.is_some(),
             environment.skybox.is_some(),
             bloom.is_some(),
             tonemap.is_some(),
@@ -824,6 +839,7 @@ impl Renderer {
             smooth_delta_started: false,
             first_camera_pass: first_camera_pass(&plan),
             bloom,
+            ssao,
             plan,
             features,
             full_screen,
@@ -845,6 +861,7 @@ impl Renderer {
     /// render features from `BeforeRenderingTransparents` on) read of the camera textures.
     fn camera_texture_use(
         &self,
+        scene: &penumbra_scene::Scene,
         draws: &[Draw],
         features: &[FeatureDraws],
         full_screen: &[passes::full_screen::FullScreenDraw],
@@ -853,14 +870,88 @@ impl Renderer {
             .iter()
             .filter(|f| f.event >= penumbra_scene::RenderPassEvent::BeforeRenderingTransparents)
             .flat_map(|f| f.pipelines.iter().flatten());
-        draws
+        let copies = draws
             .iter()
             .filter(|d| d.queue.is_transparent())
             .filter_map(|d| d.forward.as_ref())
             .chain(late_features)
             .chain(full_screen.iter().map(|f| &f.pipeline))
             .map(|&(_, pipeline)| self.pipelines.camera_use[pipeline])
-            .fold(Default::default(), |a, b| a.union(b))
+            .fold(
+                crate::camera_textures::CameraTextureUse::default(),
+                |a, b| a.union(b),
+            );
+        // The normals are read by anything drawn after the prepass: every forward draw and
+        // the features from AfterRenderingPrePasses on.
+        let after_prepass = features
+            .iter()
+            .filter(|f| f.event > penumbra_scene::RenderPassEvent::BeforeRenderingPrePasses)
+            .flat_map(|f| f.pipelines.iter().flatten());
+        let normals = draws
+            .iter()
+            .filter_map(|d| d.forward.as_ref())
+            .chain(after_prepass)
+            .any(|&(_, pipeline)| self.pipelines.camera_use[pipeline].normals);
+        // SSAO reads the prepass's depth and normals.
+        let ssao = ssao_feature(scene).is_some();
+        crate::camera_textures::CameraTextureUse {
+            normals: copies.normals || normals || ssao,
+            ..copies
+        }
+    }
+
+    /// Selects each opaque draw's DepthNormals pipeline when the frame has the prepass
+    /// (`needed`), and none otherwise.
+    fn depth_normals_pipelines(
+        &mut self,
+        prepared: &PreparedScene,
+        draws: &mut [Draw],
+        materials: &[GpuMaterial],
+        needed: bool,
+        defines: &[&'static str],
+    ) -> Result<(), RenderError> {
+        let targets = TargetFormats {
+            color: Some(crate::camera_textures::NORMALS_FORMAT),
+            depth: crate::camera_textures::PREPASS_DEPTH_FORMAT,
+            samples: 1,
+            unclipped_depth: false,
+        };
+        for draw in draws.iter_mut() {
+            draw.depth_normals = if needed && !draw.queue.is_transparent() && draw.forward.is_some()
+            {
+                self.draw_pipeline(
+                    prepared,
+                    draw.material,
+                    materials[draw.material].shader,
+                    &[penumbra_shader::LightMode::DepthNormals],
+                    targets,
+                    defines,
+                )?
+            } else {
+                None
+            };
+        }
+        Ok(())
+    }
+
+    /// The scene's SSAO chain when it has an enabled SSAO feature, over the prepass's targets.
+    fn ssao_resources(
+        &mut self,
+        scene: &penumbra_scene::Scene,
+        camera: Option<&crate::camera_textures::CameraTextures>,
+        options: &RenderOptions,
+    ) -> Option<passes::ssao::SsaoResources> {
+        let (feature, settings) = ssao_feature(scene)?;
+        let targets = camera?.depth_normals.as_ref()?;
+        Some(passes::ssao::SsaoResources::new(
+            &self.ctx.device,
+            &mut self.ssao,
+            &feature.name,
+            *settings,
+            &targets.depth_view,
+            &targets.normals_view,
+            (options.width, options.height),
+        ))
     }
 
     /// The scene's bloom chain when `[bloom]` is on, over the resolved scene colour.
@@ -927,14 +1018,15 @@ impl Renderer {
     /// The camera textures the scene's transparent draws read, or `None`.
     fn camera_textures(
         &self,
+        scene: &penumbra_scene::Scene,
         draws: &[Draw],
         features: &[FeatureDraws],
         full_screen: &[passes::full_screen::FullScreenDraw],
         targets: &crate::resources::Targets,
         options: &RenderOptions,
-        downsampling: penumbra_scene::OpaqueDownsampling,
     ) -> Result<Option<crate::camera_textures::CameraTextures>, RenderError> {
-        let uses = self.camera_texture_use(draws, features, full_screen);
+        let downsampling = scene.settings.opaque_downsampling;
+        let uses = self.camera_texture_use(scene, draws, features, full_screen);
         if !uses.any() {
             return Ok(None);
         }
@@ -975,6 +1067,7 @@ impl Renderer {
         camera: Option<&crate::camera_textures::CameraTextures>,
         blit: Option<&passes::full_screen::BlitTexture>,
         full_screen: bool,
+        ssao: Option<&passes::ssao::SsaoResources>,
     ) -> FrameResources {
         let device = &self.ctx.device;
         // GL infers a view's dimension from the layer count, so array textures there need at
@@ -1051,6 +1144,48 @@ impl Renderer {
             crate::camera_textures::DEPTH_COPY_FORMAT,
         );
         let no_blit = stand_in("no blit texture", crate::camera_textures::OPAQUE_FORMAT);
+        let no_normals = stand_in(
+            "no camera normals texture",
+            crate::camera_textures::NORMALS_FORMAT,
+        );
+        // Full visibility where SSAO is not applied.
+        let no_occlusion = {
+            use wgpu::util::DeviceExt;
+            // (1, 1, 1, 1) in half floats (0x3c00).
+            let one = [0x00u8, 0x3c, 0x00, 0x3c, 0x00, 0x3c, 0x00, 0x3c];
+            device
+                .create_texture_with_data(
+                    &self.ctx.queue,
+                    &wgpu::TextureDescriptor {
+                        label: Some("no screen space occlusion"),
+                        size: wgpu::Extent3d {
+                            width: 1,
+                            height: 1,
+                            depth_or_array_layers: 1,
+                        },
+                        mip_level_count: 1,
+                        sample_count: 1,
+                        dimension: wgpu::TextureDimension::D2,
+                        format: passes::ssao::AO_FORMAT,
+                        usage: wgpu::TextureUsages::TEXTURE_BINDING,
+                        view_formats: &[],
+                    },
+                    wgpu::util::TextureDataOrder::LayerMajor,
+                    &one,
+                )
+                .create_view(&Default::default())
+        };
+        let occlusion_view = |real: bool| {
+            ssao.filter(|_| real)
+                .map(|s| s.occlusion_view())
+                .unwrap_or(&no_occlusion)
+        };
+        let normals_view = |real: bool| {
+            camera
+                .filter(|_| real)
+                .and_then(|c| c.normals_view())
+                .unwrap_or(&no_normals)
+        };
         let camera_views = |real: bool| {
             let opaque = camera
                 .filter(|_| real)
@@ -1071,8 +1206,13 @@ impl Renderer {
                      atlas: &wgpu::TextureView,
                      label: &str,
                      real_camera: bool,
-                     blit: &wgpu::TextureView| {
+                     blit: &wgpu::TextureView,
+                     real_normals: bool| {
             let (opaque, depth) = camera_views(real_camera);
+            let normals = normals_view(real_normals);
+            // Only the opaques are shaded with SSAO (the forward group binds the real normals
+            // and, as the only one, the occlusion).
+            let occlusion = occlusion_view(real_normals && !real_camera);
             device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some(label),
                 layout: &self.layouts.frame,
@@ -1109,6 +1249,14 @@ impl Renderer {
                         resource: wgpu::BindingResource::TextureView(depth),
                     },
                     wgpu::BindGroupEntry {
+                        binding: crate::camera_textures::NORMALS_BINDING,
+                        resource: wgpu::BindingResource::TextureView(normals),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: passes::ssao::AO_BINDING,
+                        resource: wgpu::BindingResource::TextureView(occlusion),
+                    },
+                    wgpu::BindGroupEntry {
                         binding: crate::light_shadows::ATLAS_BINDING,
                         resource: wgpu::BindingResource::TextureView(atlas),
                     },
@@ -1133,6 +1281,7 @@ impl Renderer {
                 "frame (forward)",
                 false,
                 &no_blit,
+                true,
             ),
             caster_bind_group: group(
                 &dummy_view,
@@ -1140,6 +1289,7 @@ impl Renderer {
                 "frame (shadow caster)",
                 false,
                 &no_blit,
+                false,
             ),
             transparent_bind_group: group(
                 &shadow_view,
@@ -1147,6 +1297,7 @@ impl Renderer {
                 "frame (transparent)",
                 true,
                 &no_blit,
+                true,
             ),
             full_screen_bind_group: full_screen.then(|| {
                 group(
@@ -1155,6 +1306,7 @@ impl Renderer {
                     "frame (full screen pass)",
                     true,
                     blit.map_or(&no_blit, |b| &b.view),
+                    true,
                 )
             }),
             buffer,
@@ -1329,7 +1481,12 @@ impl Renderer {
             .extend(res.light_shadows.layout.warnings.iter().cloned());
         // A material may have moved into or out of the transparent queues, or started or
         // stopped reading the camera textures.
-        let uses = self.camera_texture_use(&res.draws, &res.features, &res.full_screen);
+        let uses = self.camera_texture_use(
+            &res.prepared.scene,
+            &res.draws,
+            &res.features,
+            &res.full_screen,
+        );
         if uses
             != res
                 .camera_textures
@@ -1338,16 +1495,22 @@ impl Renderer {
                 .unwrap_or_default()
         {
             res.camera_textures = self.camera_textures(
+                &res.prepared.scene,
                 &res.draws,
                 &res.features,
                 &res.full_screen,
                 &res.targets,
                 &res.options,
-                res.prepared.scene.settings.opaque_downsampling,
             )?;
             res.blit = res.full_screen.iter().any(|f| f.reads_blit).then(|| {
                 passes::full_screen::BlitTexture::new(&self.ctx.device, &res.targets.scene_color)
             });
+            // SSAO reads the prepass's new targets; the bind groups hold the textures' views.
+            res.ssao = self.ssao_resources(
+                &res.prepared.scene,
+                res.camera_textures.as_ref(),
+                &res.options,
+            );
             res.frame = self.frame_resources(
                 res.shadow_map.as_ref(),
                 &res.lights,
@@ -1356,8 +1519,16 @@ impl Renderer {
                 res.camera_textures.as_ref(),
                 res.blit.as_ref(),
                 !res.full_screen.is_empty(),
+                res.ssao.as_ref(),
             );
         }
+        self.depth_normals_pipelines(
+            &res.prepared,
+            &mut res.draws,
+            &res.materials,
+            uses.normals,
+            &defines,
+        )?;
         let plan = frame_plan(
             res.shadow_map
                 .as_ref()
@@ -1367,6 +1538,7 @@ impl Renderer {
             &res.features,
             &res.full_screen,
             uses,
+            res.ssao.is_some(),
             res.environment.skybox.is_some(),
             res.bloom.is_some(),
             res.tonemap.is_some(),
@@ -1430,6 +1602,9 @@ impl Renderer {
                 passes::shadow_caster::encode_additional(res, pipelines, encoder, i, recording)
             }
             FramePass::Forward => passes::forward::encode(res, pipelines, encoder, recording),
+            FramePass::DepthNormals => {
+                passes::depth_normals::encode(res, pipelines, encoder, recording)
+            }
             FramePass::Transparent => {
                 passes::transparent::encode(res, pipelines, encoder, recording)
             }
@@ -1455,6 +1630,7 @@ impl Renderer {
             FramePass::FullScreen(i) => {
                 passes::full_screen::encode(res, pipelines, encoder, i, recording)
             }
+            FramePass::Ssao(i) => passes::ssao::encode(res, encoder, i, recording),
         }
     }
 
@@ -1544,6 +1720,19 @@ impl Renderer {
             },
         })
     }
+}
+
+/// The scene's first enabled Screen Space Ambient Occlusion feature, with its settings.
+fn ssao_feature(
+    scene: &penumbra_scene::Scene,
+) -> Option<(
+    &penumbra_scene::RenderFeature,
+    &penumbra_scene::SsaoSettings,
+)> {
+    scene
+        .render_features
+        .iter()
+        .find_map(|f| f.ssao().map(|s| (f, s)))
 }
 
 fn min_shadow_layers(ctx: &GpuContext) -> u32 {
@@ -1690,6 +1879,7 @@ fn frame_plan(
     features: &[FeatureDraws],
     full_screen: &[passes::full_screen::FullScreenDraw],
     camera: crate::camera_textures::CameraTextureUse,
+    ssao: bool,
     skybox: bool,
     bloom: bool,
     tonemap: bool,
@@ -1702,6 +1892,14 @@ fn frame_plan(
                 .map(|i| (E::BeforeRenderingShadows, FramePass::AdditionalShadow(i))),
         )
         .collect();
+    if camera.normals {
+        // URP enqueues its DepthNormals prepass at BeforeRenderingPrePasses.
+        own.push((E::BeforeRenderingPrePasses, FramePass::DepthNormals));
+    }
+    if ssao && camera.normals {
+        // URP's SSAO pass: after the prepasses, before the opaques that read it.
+        own.extend((0..3).map(|i| (E::AfterRenderingPrePasses, FramePass::Ssao(i))));
+    }
     own.push((E::BeforeRenderingOpaques, FramePass::Forward));
     if skybox {
         // URP's DrawSkyboxPass runs at BeforeRenderingSkybox, after the features there.

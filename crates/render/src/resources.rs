@@ -85,6 +85,9 @@ pub struct Draw {
     /// (pass index, pipeline index) of the ShadowCaster pipeline, if the draw casts shadows, the
     /// main light has them and the shader has the pass.
     pub caster: Option<(usize, usize)>,
+    /// (pass index, pipeline index) of the DepthNormals pipeline: an opaque draw whose shader
+    /// has the pass, in a frame that has the prepass.
+    pub depth_normals: Option<(usize, usize)>,
     /// World-space bounding sphere centre.
     pub center: Vec3,
     /// World-space bounding sphere radius.
@@ -204,6 +207,8 @@ pub struct SceneResources {
     pub(crate) warnings: Vec<String>,
     /// The bloom chain, when the scene has bloom.
     pub(crate) bloom: Option<crate::passes::bloom::BloomResources>,
+    /// The Screen Space Ambient Occlusion chain, when the scene has the feature enabled.
+    pub(crate) ssao: Option<crate::passes::ssao::SsaoResources>,
     pub(crate) profiler: Option<Profiler>,
     /// Without unclipped depth (DEPTH_CLIP_CONTROL) casters are clamped onto the near plane per
     /// vertex instead.
@@ -326,7 +331,7 @@ impl SceneResources {
                 .lists
                 .get(i as usize)
                 .map_or(&[][..], |l| &l.draws),
-            FramePass::Forward => &self.forward_list.draws,
+            FramePass::Forward | FramePass::DepthNormals => &self.forward_list.draws,
             FramePass::Transparent => &self.transparent_list.draws,
             FramePass::CopyDepth | FramePass::CopyColor => &[],
             FramePass::Tonemap => &[],
@@ -334,7 +339,10 @@ impl SceneResources {
                 .features
                 .get(i as usize)
                 .map_or(&[][..], |f| &f.list.draws),
-            FramePass::Bloom | FramePass::Skybox | FramePass::FullScreen(_) => &[],
+            FramePass::Bloom
+            | FramePass::Skybox
+            | FramePass::FullScreen(_)
+            | FramePass::Ssao(_) => &[],
         }
     }
 
@@ -344,12 +352,14 @@ impl SceneResources {
         let source = match pass {
             FramePass::ShadowCascade(_) | FramePass::AdditionalShadow(_) => DrawSource::Caster,
             FramePass::Forward | FramePass::Transparent => DrawSource::Forward,
+            FramePass::DepthNormals => DrawSource::DepthNormals,
             FramePass::RenderObjects(i) => DrawSource::Feature(self.features.get(i as usize)?),
             FramePass::CopyDepth
             | FramePass::CopyColor
             | FramePass::Tonemap
             | FramePass::Bloom
             | FramePass::Skybox
+            | FramePass::Ssao(_)
             | FramePass::FullScreen(_) => return None,
         };
         Some((source.pipeline(self, d)?, source.material(self, d)))
@@ -358,6 +368,11 @@ impl SceneResources {
     /// A pass's label: a render feature's is its name.
     pub fn pass_label(&self, pass: FramePass) -> &str {
         match pass {
+            FramePass::Ssao(i) => self
+                .ssao
+                .as_ref()
+                .and_then(|s| s.labels.get(i as usize))
+                .map_or(pass.label(), String::as_str),
             FramePass::RenderObjects(i) => self
                 .features
                 .get(i as usize)

@@ -110,6 +110,53 @@ pub enum RenderFeatureKind {
     RenderObjects(RenderObjects),
     /// URP's Full Screen Pass: a full-screen material drawn over the camera colour.
     FullScreenPass(FullScreenPass),
+    /// URP's Screen Space Ambient Occlusion, from the DepthNormals textures.
+    ScreenSpaceAmbientOcclusion(SsaoSettings),
+}
+
+/// URP's SSAO Blur Quality: how the raw occlusion is smoothed before the lit shaders read it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SsaoBlur {
+    /// URP's High: a separable 9-tap Gaussian whose taps are weighted down across depth and
+    /// normal edges (bilateral), so occlusion does not bleed across silhouettes.
+    Bilateral,
+    /// URP's Medium: the same separable Gaussian, without the edge weights.
+    Gaussian,
+}
+
+/// URP's Screen Space Ambient Occlusion settings (its renderer feature's inspector; URP 14's
+/// defaults). The source is always DepthNormals: the renderer adds the prepass.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SsaoSettings {
+    /// How dark the occlusion gets (URP's Intensity, default 3; 0 leaves the frame unchanged).
+    pub intensity: f32,
+    /// The sampling radius in world units (URP's Radius, default 0.035).
+    pub radius: f32,
+    /// Samples per pixel: 4, 8 or 12 (URP 14's Samples Low, Medium, High; default 8).
+    pub sample_count: u32,
+    /// How much of the occlusion darkens the direct light too (URP's Direct Lighting
+    /// Strength, 0 to 1, default 0.25): direct light is multiplied by `lerp(1, ao, strength)`.
+    pub direct_lighting_strength: f32,
+    /// Eye depth beyond which no occlusion is computed (URP's Falloff Distance, default 100).
+    pub falloff_distance: f32,
+    /// The blur (URP's Blur Quality).
+    pub blur: SsaoBlur,
+    /// Compute at half resolution (URP's Downsample).
+    pub downsample: bool,
+}
+
+impl Default for SsaoSettings {
+    fn default() -> Self {
+        SsaoSettings {
+            intensity: 3.0,
+            radius: 0.035,
+            sample_count: 8,
+            direct_lighting_strength: 0.25,
+            falloff_distance: 100.0,
+            blur: SsaoBlur::Bilateral,
+            downsample: false,
+        }
+    }
 }
 
 /// URP's Full Screen Pass Renderer Feature: at `event` (URP's injection points: before the
@@ -234,6 +281,10 @@ impl RenderFeature {
         match &self.kind {
             RenderFeatureKind::RenderObjects(r) => r.event,
             RenderFeatureKind::FullScreenPass(f) => f.event,
+            // URP enqueues its SSAO pass after the prepasses, before the opaques read it.
+            RenderFeatureKind::ScreenSpaceAmbientOcclusion(_) => {
+                RenderPassEvent::AfterRenderingPrePasses
+            }
         }
     }
 
@@ -242,6 +293,15 @@ impl RenderFeature {
         match &self.kind {
             RenderFeatureKind::RenderObjects(r) => r.stencil.is_some(),
             RenderFeatureKind::FullScreenPass(_) => false,
+            RenderFeatureKind::ScreenSpaceAmbientOcclusion(_) => false,
+        }
+    }
+
+    /// The SSAO settings of an enabled Screen Space Ambient Occlusion feature.
+    pub fn ssao(&self) -> Option<&SsaoSettings> {
+        match &self.kind {
+            RenderFeatureKind::ScreenSpaceAmbientOcclusion(s) if self.enabled => Some(s),
+            _ => None,
         }
     }
 }

@@ -26,6 +26,15 @@ pub(crate) struct RawFeature {
     stencil: Option<S<RawStencil>>,
     material: Option<S<String>>,
     pass: Option<S<String>>,
+    // Screen Space Ambient Occlusion.
+    intensity: Option<S<f32>>,
+    radius: Option<S<f32>>,
+    sample_count: Option<S<u32>>,
+    direct_lighting_strength: Option<S<f32>>,
+    falloff_distance: Option<S<f32>>,
+    blur: Option<S<String>>,
+    downsample: Option<bool>,
+    source: Option<S<String>>,
 }
 
 #[derive(Deserialize)]
@@ -52,7 +61,7 @@ pub(crate) struct RawBloom {
 }
 
 /// The feature types, as written in `type`.
-const FEATURE_TYPES: [&str; 2] = ["render_objects", "full_screen_pass"];
+const FEATURE_TYPES: [&str; 3] = ["render_objects", "full_screen_pass", "ssao"];
 
 const COMPARE_FUNCTIONS: [(&str, CompareFunction); 8] = [
     ("Never", CompareFunction::Never),
@@ -139,6 +148,43 @@ impl Parser<'_> {
             None => format!("render_features[{}]", index + 1),
         };
         let field = |f: &str| format!("{table}.{f}");
+        if raw.kind.get_ref() == "ssao" {
+            return Ok(RenderFeature {
+                name,
+                enabled: raw.enabled.unwrap_or(true),
+                kind: RenderFeatureKind::ScreenSpaceAmbientOcclusion(self.ssao(&raw, &field)?),
+                line,
+            });
+        }
+        let ssao_fields = [
+            ("intensity", raw.intensity.as_ref().map(|v| v.span())),
+            ("radius", raw.radius.as_ref().map(|v| v.span())),
+            ("sample_count", raw.sample_count.as_ref().map(|v| v.span())),
+            (
+                "direct_lighting_strength",
+                raw.direct_lighting_strength.as_ref().map(|v| v.span()),
+            ),
+            (
+                "falloff_distance",
+                raw.falloff_distance.as_ref().map(|v| v.span()),
+            ),
+            ("blur", raw.blur.as_ref().map(|v| v.span())),
+            ("source", raw.source.as_ref().map(|v| v.span())),
+        ];
+        if let Some((name, span)) = ssao_fields
+            .iter()
+            .find_map(|(n, s)| s.clone().map(|s| (n, s)))
+            .or_else(|| raw.downsample.map(|_| (&"downsample", raw.kind.span())))
+        {
+            return Err(self.error(
+                &span,
+                format!(
+                    "`{}` is a setting of the ssao feature, not of `type = \"{}\"`; remove it",
+                    field(name),
+                    raw.kind.get_ref()
+                ),
+            ));
+        }
         if raw.kind.get_ref() == "full_screen_pass" {
             return self.full_screen_pass(raw, name, &table, line, materials);
         }
@@ -272,6 +318,127 @@ impl Parser<'_> {
                 stencil,
             }),
             line,
+        })
+    }
+
+    /// A Screen Space Ambient Occlusion feature's settings, checked (URP's ranges).
+    fn ssao(
+        &self,
+        raw: &RawFeature,
+        field: &dyn Fn(&str) -> String,
+    ) -> Result<SsaoSettings, SceneError> {
+        // Render Objects settings have no meaning here.
+        let objects_fields = [
+            ("event", raw.event.as_ref().map(|v| v.span())),
+            ("queue", raw.queue.as_ref().map(|v| v.span())),
+            ("layers", raw.layers.as_ref().map(|v| v.span())),
+            (
+                "override_material",
+                raw.override_material.as_ref().map(|v| v.span()),
+            ),
+            (
+                "override_pass",
+                raw.override_pass.as_ref().map(|v| v.span()),
+            ),
+            ("depth_test", raw.depth_test.as_ref().map(|v| v.span())),
+            ("stencil", raw.stencil.as_ref().map(|v| v.span())),
+            ("material", raw.material.as_ref().map(|v| v.span())),
+            ("pass", raw.pass.as_ref().map(|v| v.span())),
+            (
+                "light_modes",
+                raw.light_modes
+                    .as_ref()
+                    .and_then(|m| m.first())
+                    .map(|v| v.span()),
+            ),
+        ];
+        if let Some((name, span)) = objects_fields
+            .iter()
+            .find_map(|(n, s)| s.clone().map(|s| (n, s)))
+            .or_else(|| raw.depth_write.map(|_| (&"depth_write", raw.kind.span())))
+        {
+            let why = if *name == "event" {
+                "SSAO runs after the DepthNormals prepass (AfterRenderingPrePasses), as URP's"
+            } else {
+                "it is a setting of the other feature types"
+            };
+            return Err(self.error(
+                &span,
+                format!(
+                    "`{}` is not a setting of an ssao feature ({why}); remove it. The ssao \
+                     settings are intensity, radius, sample_count, direct_lighting_strength, \
+                     falloff_distance, blur, downsample and source",
+                    field(name)
+                ),
+            ));
+        }
+        let defaults = SsaoSettings::default();
+        if let Some(source) = &raw.source {
+            if source.get_ref() != "depth_normals" {
+                return Err(self.bad_value(
+                    &source.span(),
+                    &field("source"),
+                    "\"depth_normals\" (URP's DepthNormals source; Penumbra does not rebuild \
+                     normals from depth)",
+                    "write source = \"depth_normals\" or leave it out",
+                ));
+            }
+        }
+        let blur = match &raw.blur {
+            None => defaults.blur,
+            Some(b) => match b.get_ref().as_str() {
+                "bilateral" => SsaoBlur::Bilateral,
+                "gaussian" => SsaoBlur::Gaussian,
+                _ => {
+                    return Err(self.bad_value(
+                        &b.span(),
+                        &field("blur"),
+                        "\"bilateral\" (URP's High) or \"gaussian\" (URP's Medium; URP's Low, \
+                         Kawase, is not built)",
+                        "write one of those",
+                    ))
+                }
+            },
+        };
+        Ok(SsaoSettings {
+            intensity: self.number(
+                &raw.intensity,
+                &field("intensity"),
+                defaults.intensity,
+                |x| (0.0..=10.0).contains(&x),
+                "0 to 10 (URP's range)",
+            )?,
+            radius: self.number(
+                &raw.radius,
+                &field("radius"),
+                defaults.radius,
+                |x| x > 0.0 && x <= 10.0,
+                "a radius in world units above 0, up to 10",
+            )?,
+            sample_count: self.integer(
+                &raw.sample_count,
+                &field("sample_count"),
+                defaults.sample_count,
+                |n| matches!(n, 4 | 8 | 12),
+                "4, 8 or 12 samples (URP's Low, Medium, High)",
+                "write one of those",
+            )?,
+            direct_lighting_strength: self.number(
+                &raw.direct_lighting_strength,
+                &field("direct_lighting_strength"),
+                defaults.direct_lighting_strength,
+                |x| (0.0..=1.0).contains(&x),
+                "0 to 1",
+            )?,
+            falloff_distance: self.number(
+                &raw.falloff_distance,
+                &field("falloff_distance"),
+                defaults.falloff_distance,
+                |x| x > 0.0,
+                "an eye depth above 0",
+            )?,
+            blur,
+            downsample: raw.downsample.unwrap_or(defaults.downsample),
         })
     }
 

@@ -36,7 +36,7 @@ pub use environment::{EnvironmentDesc, EnvironmentMap, EnvironmentSource};
 pub use error::SceneError;
 pub use features::{
     BloomSettings, CompareFunction, FullScreenPass, QueueFilter, RenderFeature, RenderFeatureKind,
-    RenderObjects, RenderPassEvent, StencilOp, StencilSettings,
+    RenderObjects, RenderPassEvent, SsaoBlur, SsaoSettings, StencilOp, StencilSettings,
 };
 pub use gltf_import::{
     load_gltf, load_gltf_scene, load_gltf_slice, GltfMaterial, GltfPrimitive, GltfScene,

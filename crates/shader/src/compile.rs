@@ -793,8 +793,8 @@ mod tests {
         let mut compiler = compiler();
         let forward = asset.pass(LightMode::ForwardLit).unwrap();
         let variants = forward.declared_variants();
-        // 3 shadow modes x soft x the cluster loop x additional-light shadows.
-        assert_eq!(variants.len(), 24);
+        // 3 shadow modes x soft x the cluster loop x additional-light shadows x SSAO.
+        assert_eq!(variants.len(), 48);
         for key in &variants {
             let compiled = compiler
                 .compile(&asset, forward, key, &[])
@@ -820,7 +820,8 @@ mod tests {
             .entry_points
             .iter()
             .all(|e| e.stage == naga::ShaderStage::Vertex));
-        assert_eq!(compiler.compile_all(&asset, &[]).unwrap().len(), 25);
+        // 48 ForwardLit, the ShadowCaster and the generated DepthNormals.
+        assert_eq!(compiler.compile_all(&asset, &[]).unwrap().len(), 50);
     }
 
     #[test]

@@ -18,6 +18,9 @@ pub const CLUSTER_LIGHT_LOOP: &str = "_CLUSTER_LIGHT_LOOP";
 /// A point or spot light casts shadows (URP's `_ADDITIONAL_LIGHT_SHADOWS`): the library's
 /// additional-light loop samples the shadow atlas.
 pub const ADDITIONAL_LIGHT_SHADOWS: &str = "_ADDITIONAL_LIGHT_SHADOWS";
+/// The scene has an enabled Screen Space Ambient Occlusion feature (URP's
+/// `_SCREEN_SPACE_OCCLUSION`): the lit shaders read the occlusion texture.
+pub const SCREEN_SPACE_OCCLUSION: &str = "_SCREEN_SPACE_OCCLUSION";
 
 /// The reference of Unity's built-in Material Quality enum keyword (Shader Graph's Material
 /// Quality Keyword node): its entries' keywords are `MATERIAL_QUALITY_HIGH`, `_MEDIUM`, `_LOW`.
@@ -37,12 +40,13 @@ pub const MATERIAL_QUALITY_KEYWORDS: [&str; 3] = [
 ];
 
 /// Every keyword the pipeline sets; materials cannot set them.
-pub const PIPELINE_KEYWORDS: [&str; 8] = [
+pub const PIPELINE_KEYWORDS: [&str; 9] = [
     MAIN_LIGHT_SHADOWS,
     MAIN_LIGHT_SHADOWS_CASCADE,
     SHADOWS_SOFT,
     CLUSTER_LIGHT_LOOP,
     ADDITIONAL_LIGHT_SHADOWS,
+    SCREEN_SPACE_OCCLUSION,
     MATERIAL_QUALITY_HIGH,
     MATERIAL_QUALITY_MEDIUM,
     MATERIAL_QUALITY_LOW,
@@ -63,9 +67,13 @@ pub fn material_quality_keyword(quality: MaterialQuality) -> &'static str {
 /// filter is soft, when the main light casts shadows; `_CLUSTER_LIGHT_LOOP` when there are
 /// additional lights, `_ADDITIONAL_LIGHT_SHADOWS` when one of them has `shadows = true` (with
 /// `_SHADOWS_SOFT` when the filter is soft, the main light shadowed or not); and
-/// the `MATERIAL_QUALITY_*` keyword of the scene's `material_quality`.
+/// the `MATERIAL_QUALITY_*` keyword of the scene's `material_quality`; and
+/// `_SCREEN_SPACE_OCCLUSION` when an SSAO render feature is enabled.
 pub fn pipeline_keywords(scene: &Scene, lights: &[LightDesc]) -> BTreeSet<String> {
     let mut keywords = BTreeSet::new();
+    if scene.render_features.iter().any(|f| f.ssao().is_some()) {
+        keywords.insert(SCREEN_SPACE_OCCLUSION.to_string());
+    }
     keywords.insert(material_quality_keyword(scene.settings.material_quality).to_string());
     if !lights.is_empty() {
         keywords.insert(CLUSTER_LIGHT_LOOP.to_string());

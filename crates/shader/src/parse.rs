@@ -187,6 +187,16 @@ pub(crate) fn parse_shader(
         pass_spans.push((name_span, mode_span));
         passes.push(pass);
     }
+    // Every opaque object writes the DepthNormals prepass (docs/shader-format.md).
+    if let Some(pass) = crate::asset::generated_depth_normals_pass(&passes) {
+        if passes.iter().any(|p| p.name == pass.name) {
+            return Err(ctx.err(
+                None,
+                "a pass is named `DepthNormals` but its light_mode is not DepthNormals; Penumbra                  generates a pass of that name for the prepass, so rename the pass or give it                  light_mode = \"DepthNormals\"",
+            ));
+        }
+        passes.push(pass);
+    }
 
     let queue = match &raw.queue {
         None => RenderQueue::default(),
@@ -638,6 +648,7 @@ fn parse_pass(
             ("ForwardLit", LightMode::ForwardLit),
             ("ShadowCaster", LightMode::ShadowCaster),
             ("DepthOnly", LightMode::DepthOnly),
+            ("DepthNormals", LightMode::DepthNormals),
             ("Unlit", LightMode::Unlit),
             ("Outline", LightMode::Outline),
             ("FullScreen", LightMode::FullScreen),
@@ -666,7 +677,11 @@ fn parse_pass(
     if fragment_entry.is_none()
         && matches!(
             light_mode,
-            LightMode::ForwardLit | LightMode::Unlit | LightMode::Outline | LightMode::FullScreen
+            LightMode::ForwardLit
+                | LightMode::Unlit
+                | LightMode::Outline
+                | LightMode::FullScreen
+                | LightMode::DepthNormals
         )
     {
         return Err(ctx.err_at(

@@ -408,6 +408,7 @@ fn check_render_features(
     for feature in &scene.render_features {
         let objects = match &feature.kind {
             RenderFeatureKind::RenderObjects(objects) => objects,
+            RenderFeatureKind::ScreenSpaceAmbientOcclusion(_) => continue,
             RenderFeatureKind::FullScreenPass(pass) => {
                 let Some(entry) = material_named(&pass.material) else {
                     continue;

@@ -73,14 +73,14 @@ fn a_warm_compiler_loads_the_cold_modules_without_the_library() {
     let mut cold = compiler(&root);
     let composed = all_variants(&mut cold);
     let s = cold.cache_stats();
-    assert_eq!((s.hits, s.misses, s.writes, s.rejected), (0, 25, 25, 0));
+    assert_eq!((s.hits, s.misses, s.writes, s.rejected), (0, 50, 50, 0));
     assert!(cold.library_loaded());
-    assert_eq!(entries(&root).len(), 25);
+    assert_eq!(entries(&root).len(), 50);
 
     let mut warm = compiler(&root);
     let loaded = all_variants(&mut warm);
     let s = warm.cache_stats();
-    assert_eq!((s.hits, s.misses, s.writes), (25, 0, 0));
+    assert_eq!((s.hits, s.misses, s.writes), (50, 0, 0));
     assert!(
         !warm.library_loaded(),
         "every variant was cached: the composer must not be built"
@@ -313,7 +313,7 @@ fn concurrent_writers_leave_a_valid_cache() {
     let root = folder("concurrent");
     let asset = lit();
     let reference = all_variants(&mut ShaderCompiler::with_cache(CacheMode::Disabled));
-    // Eight compilers compose and write the same 25 entries at the same time.
+    // Eight compilers compose and write the same 50 entries at the same time.
     let results: Vec<Vec<Vec<u32>>> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..8)
             .map(|_| s.spawn(|| all_variants(&mut compiler(&root))))
@@ -326,7 +326,7 @@ fn concurrent_writers_leave_a_valid_cache() {
     let mut warm = compiler(&root);
     assert_eq!(all_variants(&mut warm), reference);
     let s = warm.cache_stats();
-    assert_eq!((s.hits, s.rejected), (25, 0), "{s:?}");
+    assert_eq!((s.hits, s.rejected), (50, 0), "{s:?}");
     // No temporary file is left behind.
     let folder = entries(&root)[0].parent().unwrap().to_path_buf();
     let leftovers: Vec<_> = fs::read_dir(folder)

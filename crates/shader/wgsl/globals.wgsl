@@ -71,6 +71,15 @@ struct FrameUniforms {
 @group(0) @binding(6) var camera_opaque_texture: texture_2d<f32>;
 @group(0) @binding(7) var camera_texture_sampler: sampler;
 @group(0) @binding(8) var camera_depth_texture: texture_2d<f32>;
+// The DepthNormals prepass's normals (URP's _CameraNormalsTexture): xyz the world-space normal
+// normalized per pixel, w 1 where an opaque object was drawn, 0 elsewhere (Rgba16Float). Real
+// in the passes after the prepass when the frame has one; elsewhere a 1x1 stand-in (0, 0, 0, 0).
+@group(0) @binding(14) var camera_normals_texture: texture_2d<f32>;
+// The Screen Space Ambient Occlusion feature's result (URP's _ScreenSpaceOcclusionTexture),
+// blurred, Rg16Float: x the ambient visibility (1 unoccluded), y what the direct light is
+// multiplied by, lerp(1, x, direct_lighting_strength). Real in the forward opaque pass of a
+// scene with the feature; elsewhere a 1x1 stand-in (1, 1).
+@group(0) @binding(16) var screen_space_occlusion_texture: texture_2d<f32>;
 // One layer per cascade, reversed-Z depth. A 1x1 dummy while the shadow map itself is rendered.
 @group(0) @binding(1) var main_light_shadow_map: texture_depth_2d_array;
 // Comparison sampler (GreaterEqual: reversed Z), linear filtering for the 2x2 hardware tap.
@@ -148,6 +157,34 @@ fn sample_scene_depth(uv: vec2<f32>) -> f32 {
     let size = vec2<i32>(textureDimensions(camera_depth_texture));
     let texel = clamp(vec2<i32>(floor(uv * vec2<f32>(size))), vec2<i32>(0), size - 1);
     return textureLoad(camera_depth_texture, texel, 0).r;
+}
+
+/// The value a DepthNormals pass writes for world-space normal n: n normalized per pixel
+/// (URP's NormalizeNormalPerPixel) in xyz, 1 in w (covered).
+fn encode_scene_normal(normal_ws: vec3<f32>) -> vec4<f32> {
+    return vec4<f32>(normalize(normal_ws), 1.0);
+}
+
+/// The camera normals texture (the DepthNormals prepass) at normalized screen position uv
+/// ((0, 0) top-left): the world-space normal of the opaque surface under the texel, point
+/// sampled and clamped to the edge; (0, 0, 0) where no opaque object was drawn.
+fn sample_scene_normal(uv: vec2<f32>) -> vec3<f32> {
+    let size = vec2<i32>(textureDimensions(camera_normals_texture));
+    let texel = clamp(vec2<i32>(floor(uv * vec2<f32>(size))), vec2<i32>(0), size - 1);
+    return textureLoad(camera_normals_texture, texel, 0).xyz;
+}
+
+/// The normalized screen position ((0, 0) top-left) of a world position seen by the camera.
+fn world_to_screen_uv(position_ws: vec3<f32>) -> vec2<f32> {
+    let clip = frame.view_projection * vec4<f32>(position_ws, 1.0);
+    let ndc = clip.xy / clip.w;
+    return vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5);
+}
+
+/// URP SampleAmbientOcclusion: the SSAO texture at normalized screen position uv, bilinear:
+/// x the indirect (ambient) occlusion factor, y the direct one.
+fn sample_screen_space_occlusion(uv: vec2<f32>) -> vec2<f32> {
+    return textureSampleLevel(screen_space_occlusion_texture, camera_texture_sampler, uv, 0.0).xy;
 }
 
 /// URP LinearEyeDepth for Penumbra's reversed-Z projections: the view-space distance along

@@ -13,7 +13,7 @@
 // fragment_blinn_phong adds them), _ADDITIONAL_LIGHT_SHADOWS (a point or spot light casts
 // shadows: get_additional_light and fragment_blinn_phong sample them), DEBUG_VIEW_LIGHT_CLUSTERS (--debug-view light-clusters).
 
-#import penumbra::globals::frame
+#import penumbra::globals::{frame, sample_screen_space_occlusion, world_to_screen_uv}
 #import penumbra::shadows::{main_light_realtime_shadow, main_light_shadow, cascade_debug_color, additional_light_shadow}
 // Imported as a module: `distance_attenuation` is also a field of `Light`, and imported names
 // are substituted as words.
@@ -264,6 +264,29 @@ fn calculate_blinn_phong(light: Light, input: InputData, surface: SurfaceData) -
 /// Preserve Specular Lighting) multiplies it by alpha, so specular and emission keep full
 /// strength.
 /// The pipeline's debug views apply last (apply_debug_views).
+/// URP's AmbientOcclusionFactor: what the ambient (indirect) light and the direct lights are
+/// multiplied by at a pixel.
+struct AmbientOcclusionFactor {
+    indirect_ambient_occlusion: f32,
+    direct_ambient_occlusion: f32,
+}
+
+/// URP's CreateAmbientOcclusionFactor with GetScreenSpaceAmbientOcclusion: with
+/// `_SCREEN_SPACE_OCCLUSION` (an SSAO feature in the scene) the SSAO texture at the pixel,
+/// indirect = min(ssao, occlusion) and direct = lerp(1, ssao, direct_lighting_strength) (baked
+/// into the texture's y); without it, (occlusion, 1).
+fn create_ambient_occlusion_factor(position_ws: vec3<f32>, occlusion: f32) -> AmbientOcclusionFactor {
+    var factor: AmbientOcclusionFactor;
+    factor.indirect_ambient_occlusion = occlusion;
+    factor.direct_ambient_occlusion = 1.0;
+#ifdef _SCREEN_SPACE_OCCLUSION
+    let ssao = sample_screen_space_occlusion(world_to_screen_uv(position_ws));
+    factor.indirect_ambient_occlusion = min(ssao.x, occlusion);
+    factor.direct_ambient_occlusion = ssao.y;
+#endif
+    return factor;
+}
+
 fn fragment_blinn_phong(input: InputData, surface_in: SurfaceData) -> vec4<f32> {
     var surface = surface_in;
 #ifdef _ALPHAMODULATE_ON
@@ -272,8 +295,16 @@ fn fragment_blinn_phong(input: InputData, surface_in: SurfaceData) -> vec4<f32> 
 #ifdef _ALPHAPREMULTIPLY_ON
     surface.albedo *= surface.alpha;
 #endif
+#ifdef _SCREEN_SPACE_OCCLUSION
+    // URP multiplies the ambient by the indirect factor and every light's colour by the direct.
+    let ao = create_ambient_occlusion_factor(input.position_ws, surface.occlusion);
+    var light = get_main_light_at(input.shadow_coord, input.position_ws);
+    light.color *= ao.direct_ambient_occlusion;
+    let ambient = environment::sample_sh(input.normal_ws) * surface.albedo * ao.indirect_ambient_occlusion;
+#else
     let light = get_main_light_at(input.shadow_coord, input.position_ws);
     let ambient = environment::sample_sh(input.normal_ws) * surface.albedo * surface.occlusion;
+#endif
     var color = ambient + calculate_blinn_phong(light, input, surface) + surface.emission;
 #ifdef _CLUSTER_LIGHT_LOOP
     // The cluster once per pixel, then URP's loop over the lights that reach it.
@@ -282,7 +313,10 @@ fn fragment_blinn_phong(input: InputData, surface_in: SurfaceData) -> vec4<f32> 
     for (var i = 0u; i < count; i++) {
         let index = lights::light_cluster_light_index(cluster, i);
         if (additional_light_reaches(index, input.position_ws)) {
-            let additional = get_additional_light_by_index(index, input.position_ws);
+            var additional = get_additional_light_by_index(index, input.position_ws);
+#ifdef _SCREEN_SPACE_OCCLUSION
+            additional.color *= ao.direct_ambient_occlusion;
+#endif
             color += calculate_blinn_phong(additional, input, surface);
         }
     }

@@ -179,11 +179,20 @@ fn fragment_pbr(input: lighting::InputData, surface_in: lighting::SurfaceData) -
     surface.albedo = mix(vec3<f32>(1.0), surface.albedo, surface.alpha);
 #endif
     let brdf = initialize_brdf_data(surface);
+#ifdef _SCREEN_SPACE_OCCLUSION
+    // URP's SSAO: the indirect term by min(ssao, occlusion), each light's colour by the direct.
+    let ao = lighting::create_ambient_occlusion_factor(input.position_ws, surface.occlusion);
+    var main_light = lighting::get_main_light_at(input.shadow_coord, input.position_ws);
+    main_light.color *= ao.direct_ambient_occlusion;
+    let occlusion = ao.indirect_ambient_occlusion;
+#else
     let main_light = lighting::get_main_light_at(input.shadow_coord, input.position_ws);
+    let occlusion = surface.occlusion;
+#endif
     var color = global_illumination(
         brdf,
         sample_indirect_diffuse(input.normal_ws),
-        surface.occlusion,
+        occlusion,
         input.position_ws,
         input.normal_ws,
         input.view_direction_ws,
@@ -195,7 +204,10 @@ fn fragment_pbr(input: lighting::InputData, surface_in: lighting::SurfaceData) -
     for (var i = 0u; i < count; i++) {
         let index = lights::light_cluster_light_index(cluster, i);
         if (lighting::additional_light_reaches(index, input.position_ws)) {
-            let light = lighting::get_additional_light_by_index(index, input.position_ws);
+            var light = lighting::get_additional_light_by_index(index, input.position_ws);
+#ifdef _SCREEN_SPACE_OCCLUSION
+            light.color *= ao.direct_ambient_occlusion;
+#endif
             color += lighting_physically_based(brdf, light, input.normal_ws, input.view_direction_ws);
         }
     }

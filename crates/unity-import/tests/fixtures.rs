@@ -190,8 +190,8 @@ fn the_seed_cel_graph_imports_and_passes_graph_check_with_the_lighting_wgsl() {
         .find(|p| p.name == "ForwardLit")
         .unwrap();
     // Use Fresnel x 3 shadow states x soft x the clustered light loop x additional-light
-    // shadows, as the hand-made cel.graph.json.
-    assert_eq!(forward.declared_variants().len(), 48);
+    // shadows x SSAO, as the hand-made cel.graph.json.
+    assert_eq!(forward.declared_variants().len(), 96);
     let _ = report;
 
     let doc: serde_json::Value =

@@ -1,5 +1,6 @@
 //! Unity's Input/Scene nodes that read URP's camera textures: Scene Depth, Scene Color,
-//! Scene Depth Difference and (in full-screen graphs) URP Sample Buffer. They read what the opaques left (the renderer copies depth and
+//! Scene Depth Difference and (in full-screen graphs) URP Sample Buffer, and Penumbra's Scene
+//! Normals (the DepthNormals prepass). They read what the opaques left (the renderer copies depth and
 //! colour after the opaque pass when a transparent draw reads them), so they work in
 //! transparent graphs; an opaque draw and a node preview see no scene: raw depth 0 (the far
 //! plane) and black.
@@ -132,6 +133,17 @@ pub(super) static NODES: &[NodeDef] = &[
         .fragment_only("reads the Full Screen Pass's buffers")
         .eval(|_| Ok(vec![Value::Vector4([0.0; 4])])))
     }),
+    // Penumbra's own (Unity has none for material graphs): the world-space normal of the opaque
+    // surface under the pixel, from the DepthNormals prepass's camera normals texture (which
+    // the renderer then draws for the frame); (0, 0, 0) where no opaque object was drawn and in
+    // a node preview.
+    node!("SceneNormals", Input, [], |_| Ok(NodeSpec::new(
+        vec![bound("UV", Binding::ScreenPosition)],
+        vec![out("Out", V3)],
+        Code::expr("globals::sample_scene_normal({UV}.xy)")
+    )
+    .fragment_only("reads the camera normals texture")
+    .eval(|_| Ok(vec![Value::Vector3([0.0; 3])])))),
     node!("SceneDepthDifference", Input, ["mode"], |s| {
         let mode = s.choice("mode", DEPTH_MODES, "linear01")?;
         // The scene's depth at Scene UV minus the position's own in the mode's space, negative

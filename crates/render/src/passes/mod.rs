@@ -3,11 +3,13 @@
 //! [`FramePass`]es the renderer runs; docs/renderer.md says how to add one.
 
 pub mod bloom;
+pub mod depth_normals;
 pub mod forward;
 pub mod full_screen;
 pub mod render_objects;
 pub mod shadow_caster;
 pub mod skybox;
+pub mod ssao;
 pub mod tonemap;
 pub mod transparent;
 
@@ -22,6 +24,10 @@ pub enum FramePass {
     /// The ShadowCaster pass into one slice (a spot light's tile, or one cube face of a point
     /// light) of the additional lights' shadow atlas (index into the atlas's slices).
     AdditionalShadow(u32),
+    /// URP's DepthNormals prepass: the opaque draws' DepthNormals pass into the camera normals
+    /// texture and the prepass depth, front to back; in the plan only when something reads the
+    /// normals (a Scene Normals node, `globals::sample_scene_normal`, SSAO).
+    DepthNormals,
     /// The ForwardLit (and Unlit) pass of the opaque queues (up to 2500) into the camera
     /// targets, front to back.
     Forward,
@@ -40,6 +46,9 @@ pub enum FramePass {
     RenderObjects(u32),
     /// URP's Bloom over the HDR scene colour (`[bloom]`), before tonemapping.
     Bloom,
+    /// URP's Screen Space Ambient Occlusion feature, after the DepthNormals prepass: 0 the
+    /// occlusion, 1 its horizontal blur, 2 the vertical blur into the texture the opaques read.
+    Ssao(u32),
     /// URP's DrawSkyboxPass: the environment behind the opaques (`skybox = true` in
     /// `[environment]`), before the copies and the transparents.
     Skybox,
@@ -62,6 +71,7 @@ impl FramePass {
             FramePass::ShadowCascade(i) => SHADOW_PASS_LABELS[i as usize],
             FramePass::AdditionalShadow(_) => "additional light shadow",
             FramePass::Forward => "forward opaque",
+            FramePass::DepthNormals => "depth normals prepass",
             FramePass::Transparent => "forward transparent",
             FramePass::CopyDepth => "copy depth",
             FramePass::CopyColor => "copy color",
@@ -70,6 +80,9 @@ impl FramePass {
             FramePass::Bloom => "bloom",
             FramePass::Skybox => "skybox",
             FramePass::FullScreen(_) => "full screen pass",
+            FramePass::Ssao(0) => "ssao",
+            FramePass::Ssao(1) => "ssao blur horizontal",
+            FramePass::Ssao(_) => "ssao blur vertical",
         }
     }
 }
@@ -81,6 +94,8 @@ pub(crate) enum DrawSource<'a> {
     Forward,
     /// Each draw's shadow-caster pipeline and material.
     Caster,
+    /// Each draw's DepthNormals pipeline and material.
+    DepthNormals,
     /// A render feature's pipeline per draw, and its override material if it has one.
     Feature(&'a render_objects::FeatureDraws),
 }
@@ -91,6 +106,7 @@ impl DrawSource<'_> {
         match self {
             DrawSource::Forward => res.draws[d as usize].forward,
             DrawSource::Caster => res.draws[d as usize].caster,
+            DrawSource::DepthNormals => res.draws[d as usize].depth_normals,
             DrawSource::Feature(feature) => feature.pipelines[d as usize],
         }
     }
