@@ -2765,3 +2765,171 @@ material = "m"
         contrast[1]
     );
 }
+
+/// Texture 2D Asset and Split Texture Transform. Preview: a Texture 2D Asset of a 2 x 2 linear
+/// image, point sampled, gives each texel in its quarter of the 8 x 8 quad, and Texture Size
+/// reads its `_TexelSize` (the renderer fills it from the bound image); Split Texture Transform
+/// of a texture property with tiling (2, 3) and offset (0.25, −0.5) gives those, of its
+/// TextureOnly (and of a Texture 2D Asset) the identity (1, 1), (0, 0), and TextureOnly samples
+/// the same texels (Sample Texture 2D never applies `_ST`, as Unity's). Scene: a material's
+/// `_Tex_ST = [4, 5, 0.5, 0.75]` reaches Tiling and Offset, and `_Tex_TexelSize` the bound
+/// image's width; `_Tex_ST` with 2 numbers is refused naming the material.
+#[test]
+fn texture_2d_asset_and_split_texture_transform() {
+    let ctx = gpu();
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("texture_asset");
+    std::fs::create_dir_all(&dir).unwrap();
+    let raw = [
+        [10u8, 20, 30, 255],
+        [200, 40, 60, 255],
+        [70, 180, 90, 255],
+        [110, 120, 250, 255],
+    ];
+    let mut img = image::RgbaImage::new(2, 2);
+    for (i, t) in raw.iter().enumerate() {
+        img.put_pixel(i as u32 % 2, i as u32 / 2, image::Rgba(*t));
+    }
+    img.save(dir.join("known.png")).unwrap();
+    let text = json!({
+        "format": 1, "kind": "unlit", "name": "texture asset",
+        "properties": [{"name": "Tex", "reference": "_Tex", "type": "texture2d",
+            "default": "known.png", "srgb": false, "tiling": [2.0, 3.0], "offset": [0.25, -0.5]}],
+        "nodes": [
+            {"id": "asset", "type": "Texture2DAsset", "texture": "known.png", "srgb": false},
+            {"id": "point", "type": "SamplerState", "filter": "Point", "wrap": "Clamp"},
+            {"id": "sample", "type": "SampleTexture2D"},
+            {"id": "size", "type": "TextureSize"},
+            {"id": "tex", "type": "Property", "property": "_Tex"},
+            {"id": "split", "type": "SplitTextureTransform"},
+            {"id": "split_only", "type": "SplitTextureTransform"},
+            {"id": "split_asset", "type": "SplitTextureTransform"},
+            {"id": "sample_only", "type": "SampleTexture2D"}
+        ],
+        "edges": [
+            {"from": "asset.Out", "to": "sample.Texture"},
+            {"from": "point.Out", "to": "sample.Sampler"},
+            {"from": "asset.Out", "to": "size.Texture"},
+            {"from": "tex.Out", "to": "split.In"},
+            {"from": "split.TextureOnly", "to": "split_only.In"},
+            {"from": "asset.Out", "to": "split_asset.In"},
+            {"from": "split.TextureOnly", "to": "sample_only.Texture"},
+            {"from": "point.Out", "to": "sample_only.Sampler"}
+        ]
+    })
+    .to_string();
+    let path = dir.join("asset.graph.json");
+    std::fs::write(&path, &text).unwrap();
+    let graph = penumbra_graph::parse(&text, &path, &penumbra_graph::FsFiles)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let preview = |node: &str, port: &str| {
+        let compiled = compile_preview_with(
+            &graph,
+            PreviewOptions {
+                node,
+                port: Some(port),
+                keep_alpha: true,
+            },
+        )
+        .unwrap_or_else(|e| panic!("{node}: {e}"));
+        render(&ctx, compiled, PreviewMesh::Quad, SIZE)
+    };
+    for node in ["sample", "sample_only"] {
+        let rgba = preview(node, "RGBA");
+        for py in 0..SIZE {
+            for px in 0..SIZE {
+                let t = raw[((py / 4) * 2 + px / 4) as usize];
+                let want = t.map(|b| b as f32 / 255.0);
+                let got = pixel(&rgba, SIZE, px, py);
+                assert!(
+                    (0..4).all(|c| (got[c] - want[c]).abs() <= 1e-6),
+                    "{node} at ({px}, {py}): got {got:?}, want {want:?}"
+                );
+            }
+        }
+    }
+    let cases: [(&str, &str, [f32; 2]); 8] = [
+        ("size", "Width", [2.0, 2.0]),
+        ("size", "TexelHeight", [0.5, 0.5]),
+        ("split", "Tiling", [2.0, 3.0]),
+        ("split", "Offset", [0.25, -0.5]),
+        ("split_only", "Tiling", [1.0, 1.0]),
+        ("split_only", "Offset", [0.0, 0.0]),
+        ("split_asset", "Tiling", [1.0, 1.0]),
+        ("split_asset", "Offset", [0.0, 0.0]),
+    ];
+    for (node, port, want) in cases {
+        let rgba = preview(node, port);
+        let got = pixel(&rgba, SIZE, 3, 5);
+        let got = if port.starts_with("Texel") || port == "Width" {
+            [got[0], got[0]]
+        } else {
+            [got[0], got[1]]
+        };
+        assert_eq!(got, want, "{node}.{port}");
+    }
+
+    // A scene material's tiling and offset, and the bound image's _TexelSize.
+    let scene_graph = json!({
+        "format": 1, "kind": "unlit", "name": "st",
+        "properties": [{"name": "Tex", "reference": "_Tex", "type": "texture2d", "default": "white"}],
+        "nodes": [
+            {"id": "tex", "type": "Property", "property": "_Tex"},
+            {"id": "split", "type": "SplitTextureTransform"},
+            {"id": "size", "type": "TextureSize"},
+            {"id": "ten", "type": "Multiply", "inputs": {"B": 10.0}},
+            {"id": "sum", "type": "Add"},
+            {"id": "out", "type": "Vector3"},
+            {"id": "xy", "type": "Split"}
+        ],
+        "edges": [
+            {"from": "tex.Out", "to": "split.In"},
+            {"from": "tex.Out", "to": "size.Texture"},
+            {"from": "split.Offset", "to": "ten.A"},
+            {"from": "split.Tiling", "to": "sum.A"},
+            {"from": "ten.Out", "to": "sum.B"},
+            {"from": "sum.Out", "to": "xy.In"},
+            {"from": "xy.R", "to": "out.X"},
+            {"from": "xy.G", "to": "out.Y"},
+            {"from": "size.Width", "to": "out.Z"}
+        ],
+        "outputs": {"Color": "out.Out"}
+    });
+    std::fs::write(dir.join("st.graph.json"), scene_graph.to_string()).unwrap();
+    let scene = |st: &str| {
+        format!(
+            r#"
+[camera]
+projection = "orthographic"
+size = 0.5
+position = [0.0, 0.0, 3.0]
+target = [0.0, 0.0, 0.0]
+
+[settings]
+clear_color = [0.0, 0.0, 0.0, 1.0]
+tonemapping = "none"
+msaa = 1
+width = 8
+height = 8
+
+[materials.m]
+graph = "st.graph.json"
+properties = {{ _Tex = "known.png", _Tex_ST = {st} }}
+
+[[objects]]
+name = "quad"
+mesh = "quad"
+material = "m"
+"#
+        )
+    };
+    let rgba = render_scene_text(&ctx, &dir, &scene("[4.0, 5.0, 0.5, 0.75]"));
+    let got = pixel(&rgba, SIZE, 4, 4);
+    assert_eq!([got[0], got[1], got[2]], [9.0, 12.5, 2.0]);
+    let text = scene("[4.0, 5.0]");
+    let parsed = penumbra_scene::Scene::parse(&text, Some(&dir.join("bad.scene.toml"))).unwrap();
+    let e = penumbra_assets::prepare(parsed).err().expect("a 2-number _ST").to_string();
+    assert!(
+        e.contains("material `m`") && e.contains("_Tex_ST") && e.contains("4 numbers"),
+        "{e}"
+    );
+}

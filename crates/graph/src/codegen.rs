@@ -453,7 +453,39 @@ impl Gen {
         match &spec.code {
             Code::Handle { expr, sampler } => (expr.clone(), sampler.clone()),
             Code::PassThrough if node.output_types[0].is_handle() => Self::input_expr(g, n, 0),
+            // A texture output of a node that computes values too (Split Texture Transform's
+            // TextureOnly) is its texture input, passed on.
+            _ if node.output_types.get(p).is_some_and(|t| t.is_handle()) => {
+                Self::input_expr(g, n, 0)
+            }
             _ => (Self::port_var(g, n, &spec.outputs[p].name, false), None),
+        }
+    }
+
+    /// Unity's per-texture `_ST` (`what` = `ST`) or `_TexelSize` (`TexelSize`) of texture input
+    /// `i` of node `n`: `material.<reference>_ST` for a texture property, the `<param>_ST`
+    /// parameter inside a sub graph, and the identity `_ST` for Split Texture Transform's
+    /// TextureOnly (Unity resets its scaleTranslate).
+    fn texture_transform(g: &ResolvedGraph, n: usize, i: usize, what: &str) -> String {
+        if let Some(Source::Edge { node: m, port }) = g.nodes[n].inputs.get(i) {
+            let from = &g.nodes[*m];
+            let through = from.output_types.get(*port).is_some_and(|t| t.is_handle())
+                && from
+                    .spec
+                    .as_ref()
+                    .is_some_and(|s| !matches!(s.code, Code::Handle { .. }));
+            if through {
+                if from.type_name == "SplitTextureTransform" && what == "ST" {
+                    return "vec4<f32>(1.0, 1.0, 0.0, 0.0)".into();
+                }
+                return Self::texture_transform(g, *m, 0, what);
+            }
+        }
+        let (expr, sampler) = Self::input_expr(g, n, i);
+        if sampler.as_deref() == Some(penumbra_shader::MaterialLayout::texture_sampler_name(&expr).as_str()) {
+            format!("material.{expr}_{what}")
+        } else {
+            format!("{expr}_{what}")
         }
     }
 
@@ -529,7 +561,13 @@ impl Gen {
             let _ = writeln!(out, "    let {var} = {value};");
             return;
         }
-        let inputs = |name: &str| spec.input(name).map(|i| Self::input_expr(g, n, i).0);
+        // `{Port#ST}` / `{Port#TexelSize}`: a texture input's Unity transform values.
+        let inputs = |name: &str| match name.split_once('#') {
+            Some((port, what)) => spec
+                .input(port)
+                .map(|i| Self::texture_transform(g, n, i, what)),
+            None => spec.input(name).map(|i| Self::input_expr(g, n, i).0),
+        };
         let outputs = |name: &str| spec.output(name).map(|_| Self::port_var(g, n, name, false));
         let prefix = format!("{}__", node.var);
         let fail = |this: &mut Self, m: String| {
@@ -646,6 +684,8 @@ impl Gen {
                     args.push(e);
                     if node.input_types[i] == ValueType::Texture2D {
                         args.push(sampler.unwrap_or_else(|| "/* no sampler */".into()));
+                        args.push(Self::texture_transform(g, n, i, "ST"));
+                        args.push(Self::texture_transform(g, n, i, "TexelSize"));
                     }
                 }
                 args.push("IN".into());
@@ -853,7 +893,10 @@ impl Gen {
             for input in &sg.sub_inputs {
                 params.push(format!("{}: {}", input.param, input.ty.wgsl()));
                 if input.ty == ValueType::Texture2D {
+                    // The texture's sampler and Unity's `_ST` / `_TexelSize` travel with it.
                     params.push(format!("{}_sampler: sampler", input.param));
+                    params.push(format!("{}_ST: vec4<f32>", input.param));
+                    params.push(format!("{}_TexelSize: vec4<f32>", input.param));
                 }
             }
             params.push("IN: GraphInputs".into());

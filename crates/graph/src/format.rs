@@ -98,6 +98,10 @@ pub struct RawProperty {
     pub max: Option<f32>,
     /// Texture: sRGB-decode (default true, false for `bump`).
     pub srgb: Option<bool>,
+    /// Texture: Unity's material Tiling, `[x, y]` (`[1, 1]`): the xy of `<reference>_ST`.
+    pub tiling: Option<[f32; 2]>,
+    /// Texture: Unity's material Offset, `[x, y]` (`[0, 0]`): the zw of `<reference>_ST`.
+    pub offset: Option<[f32; 2]>,
     /// Sampler filter: `point` or `linear`.
     pub filter: Option<String>,
     /// Sampler wrap: `repeat`, `clamp` or `mirror`.

@@ -270,7 +270,22 @@ impl PreviewConstants {
 /// Writes the graph properties' defaults (the fields the constants do not own).
 fn write_properties(layout: &MaterialLayout, properties: &[PropertyDesc], bytes: &mut [u8]) {
     for field in &layout.fields {
+        // A texture's Unity `_ST` (tiling, offset) default; `_TexelSize` is the renderer's.
+        let st = field.reference.strip_suffix("_ST").and_then(|t| {
+            properties.iter().find_map(|p| match &p.kind {
+                PropertyKind::Texture2D { tiling_offset, .. } if p.reference == t => {
+                    Some(*tiling_offset)
+                }
+                _ => None,
+            })
+        });
         let Some(p) = properties.iter().find(|p| p.reference == field.reference) else {
+            if let Some(values) = st {
+                for (i, v) in values.iter().enumerate() {
+                    let at = field.offset as usize + 4 * i;
+                    bytes[at..at + 4].copy_from_slice(&v.to_le_bytes());
+                }
+            }
             continue;
         };
         let values: [f32; 4] = match &p.kind {

@@ -416,6 +416,9 @@ fn property_desc(
             )))
         }
     };
+    if p.ty != "texture2d" {
+        not_for("tiling", p.tiling.is_none() && p.offset.is_none())?;
+    }
     let kind = match p.ty.as_str() {
         "color" => {
             not_for("mode", p.mode.is_none())?;
@@ -543,7 +546,19 @@ fn property_desc(
                 path => TextureDefault::File(crate::normalize_path(&doc.dir().join(path))),
             };
             let srgb = p.srgb.unwrap_or(default != TextureDefault::Bump);
-            PropertyKind::Texture2D { default, srgb }
+            let [tx, ty] = p.tiling.unwrap_or([1.0, 1.0]);
+            let [ox, oy] = p.offset.unwrap_or([0.0, 0.0]);
+            if ![tx, ty, ox, oy].iter().all(|v| v.is_finite()) {
+                return Err(err(format!(
+                    "texture property `{}` has a tiling or offset that is not a finite number",
+                    p.reference
+                )));
+            }
+            PropertyKind::Texture2D {
+                default,
+                srgb,
+                tiling_offset: [tx, ty, ox, oy],
+            }
         }
         "sampler" => {
             not_for("default", p.default.is_none())?;
@@ -687,12 +702,16 @@ pub fn resolve(doc: GraphDocument, loader: &mut Loader<'_>) -> (ResolvedGraph, V
         }
         match property_desc(p, &doc) {
             Ok(desc) => {
+                let generates = |t: &PropertyDesc, name: &str| {
+                    t.kind.is_texture()
+                        && penumbra_shader::MaterialLayout::generated_names(&t.reference)
+                            .iter()
+                            .any(|g| g == name)
+                };
                 let clash = properties.iter().any(|q| {
                     q.reference == desc.reference
-                        || (matches!(q.kind, PropertyKind::Texture2D { .. })
-                            && format!("sampler{}", q.reference) == desc.reference)
-                        || (matches!(desc.kind, PropertyKind::Texture2D { .. })
-                            && format!("sampler{}", desc.reference) == q.reference)
+                        || generates(q, &desc.reference)
+                        || generates(&desc, &q.reference)
                 });
                 if clash {
                     b.errors.push(
@@ -700,7 +719,7 @@ pub fn resolve(doc: GraphDocument, loader: &mut Loader<'_>) -> (ResolvedGraph, V
                             ErrorKind::Duplicate,
                             &doc.path,
                             format!(
-                                "property reference `{}` is used twice (a texture `_X` also takes `sampler_X`); give each property its own reference",
+                                "property reference `{}` is used twice (a texture `_X` also takes `sampler_X`, `_X_ST` and `_X_TexelSize`); give each property its own reference",
                                 desc.reference
                             ),
                         )
@@ -1552,6 +1571,20 @@ pub fn resolve(doc: GraphDocument, loader: &mut Loader<'_>) -> (ResolvedGraph, V
     }
     properties.extend(auto_samplers);
 
+    // ---- texture constants that Texture2DAsset nodes (here and in sub graphs) need
+    let mut assets: Vec<PropertyDesc> = nodes
+        .iter()
+        .filter_map(|n| n.spec.as_ref()?.texture_asset.clone())
+        .collect();
+    for sub in &subgraphs {
+        assets.extend(sub.texture_assets.iter().cloned());
+    }
+    for asset in assets {
+        if !properties.iter().any(|p| p.reference == asset.reference) {
+            properties.push(asset);
+        }
+    }
+
     let errors = b.errors;
     (
         ResolvedGraph {
@@ -2349,13 +2382,63 @@ fn build_node(
             ))
         }
         _ => match (def.build)(&settings).and_then(|spec| uv_channel(spec, def.name, &settings)) {
-            Ok(spec) => Some(spec),
+            Ok(mut spec) => {
+                if let Some(asset) = spec.texture_asset.take() {
+                    match texture_asset(asset, doc, loader) {
+                        Ok(asset) => {
+                            spec.code = Code::Handle {
+                                expr: asset.reference.clone(),
+                                sampler: Some(penumbra_shader::MaterialLayout::texture_sampler_name(
+                                    &asset.reference,
+                                )),
+                            };
+                            spec.texture_asset = Some(asset);
+                        }
+                        Err(m) => {
+                            errors.push(err(ErrorKind::Io, Some("texture"), m));
+                            return None;
+                        }
+                    }
+                }
+                Some(spec)
+            }
             Err(m) => {
                 errors.push(err(ErrorKind::Invalid, None, m));
                 None
             }
         },
     }
+}
+
+/// A Texture 2D Asset node's hidden property: its file resolved against the graph's folder
+/// (it must exist) and a reference named after the file and colour space, so nodes naming the
+/// same texture share one binding.
+fn texture_asset(
+    mut asset: PropertyDesc,
+    doc: &GraphDocument,
+    loader: &Loader<'_>,
+) -> Result<PropertyDesc, String> {
+    let PropertyKind::Texture2D { default, srgb, .. } = &mut asset.kind else {
+        return Ok(asset);
+    };
+    if let TextureDefault::File(path) = default {
+        let written = path.display().to_string();
+        let resolved = crate::normalize_path(&doc.dir().join(&*path));
+        if !loader.files.exists(&resolved) {
+            return Err(format!(
+                "setting `texture` names `{written}`, which does not exist at {}; the path is relative to the graph file",
+                resolved.display()
+            ));
+        }
+        *path = resolved;
+    }
+    let key = format!("{default:?} {srgb}");
+    // FNV-1a: a stable name for the same file in every compile.
+    let hash = key.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    });
+    asset.reference = format!("_Texture2DAsset_{hash:016x}");
+    Ok(asset)
 }
 
 /// A SubGraph node's `dropdowns` setting (`{"Mode": "B"}`) as the option of each of the sub

@@ -26,6 +26,8 @@ pub struct SubGraphFunction {
     pub keywords_used: BTreeSet<String>,
     /// Sampler states its SamplerState nodes (including nested) need.
     pub sampler_states: Vec<(String, String)>,
+    /// Hidden texture properties its Texture2DAsset nodes (including nested) need.
+    pub texture_assets: Vec<penumbra_shader::PropertyDesc>,
 }
 
 impl SubGraphFunction {
@@ -41,6 +43,7 @@ impl SubGraphFunction {
         let mut fragment_only = None;
         let mut keywords_used = BTreeSet::new();
         let mut sampler_states = Vec::new();
+        let mut texture_assets = Vec::new();
         for &n in &nodes {
             let node = &graph.nodes[n];
             let Some(spec) = &node.spec else { continue };
@@ -61,11 +64,15 @@ impl SubGraphFunction {
                 Code::SubGraph(s) => {
                     keywords_used.extend(s.keywords_used.iter().cloned());
                     sampler_states.extend(s.sampler_states.iter().cloned());
+                    texture_assets.extend(s.texture_assets.iter().cloned());
                 }
                 _ => {}
             }
             if let Some(state) = &spec.sampler_state {
                 sampler_states.push(state.clone());
+            }
+            if let Some(asset) = &spec.texture_asset {
+                texture_assets.push(asset.clone());
             }
         }
         let name = crate::resolve::sanitize(&graph.doc.name);
@@ -77,6 +84,7 @@ impl SubGraphFunction {
             fragment_only,
             keywords_used,
             sampler_states,
+            texture_assets,
         }
     }
 

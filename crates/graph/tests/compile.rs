@@ -334,6 +334,7 @@ fn cel_ramp_rows_and_fresnel_branch() {
         penumbra_shader::PropertyKind::Texture2D {
             default: penumbra_shader::TextureDefault::File(p),
             srgb,
+            ..
         } => {
             assert!(p.ends_with("lighting_ramp.png") && p.exists() && *srgb);
             assert!(p.with_file_name("LICENSE").exists());
@@ -345,7 +346,8 @@ fn cel_ramp_rows_and_fresnel_branch() {
         normal.kind,
         penumbra_shader::PropertyKind::Texture2D {
             default: penumbra_shader::TextureDefault::Bump,
-            srgb: false
+            srgb: false,
+            tiling_offset: penumbra_shader::IDENTITY_TILING_OFFSET
         }
     );
 }

@@ -21,6 +21,8 @@ pub struct GpuMaterial {
     pub uniform_buffer: wgpu::Buffer,
     /// Names of the bound textures in binding order, for captures.
     pub texture_names: Vec<(String, String)>,
+    /// (reference, width, height) of each bound texture, for its `_TexelSize`.
+    pub texel_sizes: Vec<(String, u32, u32)>,
     /// The material's shader in the renderer's shader registry.
     pub shader: usize,
 }
@@ -86,23 +88,16 @@ impl GpuMaterial {
         textures: &mut TextureCache,
         images: &BTreeMap<PathBuf, Arc<ImageData>>,
     ) -> Result<GpuMaterial, RenderError> {
-        let uniform_bytes = material.uniform_bytes(layout);
-        let uniform_buffer = wgpu::util::DeviceExt::create_buffer_init(
-            device,
-            &wgpu::util::BufferInitDescriptor {
-                label: Some(&material.name),
-                contents: &uniform_bytes,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            },
-        );
         let mut views = Vec::new();
+        let mut texel_sizes = Vec::new();
         let mut texture_names = Vec::new();
         for t in &layout.textures {
             let srgb = match material.shader.property(&t.reference).map(|p| &p.kind) {
                 Some(PropertyKind::Texture2D { srgb, .. }) => *srgb,
                 _ => true,
             };
-            let (view, name) = match material.value(&t.reference) {
+            // The built-in defaults are 1 x 1.
+            let (view, name, size) = match material.value(&t.reference) {
                 Some(MaterialValue::Texture(TextureSource::File(path))) => {
                     let image = images.get(&path).ok_or_else(|| {
                         RenderError::Invalid(format!(
@@ -114,24 +109,38 @@ impl GpuMaterial {
                     (
                         textures.file(device, queue, &path, image, srgb),
                         path.display().to_string(),
+                        (image.width, image.height),
                     )
                 }
                 Some(MaterialValue::Texture(TextureSource::Image(image))) => (
                     textures.image(device, queue, &image, srgb, &t.reference),
                     format!("{} (embedded)", material.name),
+                    (image.width, image.height),
                 ),
                 Some(MaterialValue::Texture(TextureSource::Default(kind))) => (
                     textures.default_texture(device, queue, kind, srgb),
                     format!("{kind:?}").to_lowercase(),
+                    (1, 1),
                 ),
                 _ => (
                     textures.default_texture(device, queue, DefaultTexture::White, srgb),
                     "white".into(),
+                    (1, 1),
                 ),
             };
+            texel_sizes.push((t.reference.clone(), size.0, size.1));
             texture_names.push((t.reference.clone(), name));
             views.push(view);
         }
+        let uniform_bytes = uniform_bytes(material, layout, &texel_sizes);
+        let uniform_buffer = wgpu::util::DeviceExt::create_buffer_init(
+            device,
+            &wgpu::util::BufferInitDescriptor {
+                label: Some(&material.name),
+                contents: &uniform_bytes,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            },
+        );
         let texture_sampler = textures.sampler(
             device,
             penumbra_shader::SamplerFilter::Linear,
@@ -177,7 +186,27 @@ impl GpuMaterial {
             bind_group,
             uniform_buffer,
             texture_names,
+            texel_sizes,
             shader,
         })
     }
+
+    /// The material's uniform bytes with this GPU material's bound texture sizes in each
+    /// `_TexelSize`: what to upload after a value changes.
+    pub fn uniform_bytes(&self, material: &Material, layout: &MaterialLayout) -> Vec<u8> {
+        uniform_bytes(material, layout, &self.texel_sizes)
+    }
+}
+
+/// `material`'s uniform block with Unity's `_TexelSize` of each bound texture filled in.
+fn uniform_bytes(
+    material: &Material,
+    layout: &MaterialLayout,
+    texel_sizes: &[(String, u32, u32)],
+) -> Vec<u8> {
+    let mut bytes = material.uniform_bytes(layout);
+    for (reference, width, height) in texel_sizes {
+        layout.write_texel_size(&mut bytes, reference, *width, *height);
+    }
+    bytes
 }

@@ -1340,9 +1340,10 @@ impl Renderer {
             res.materials[material] = self.gpu_material(&res.prepared, material)?;
         } else {
             let shader = res.materials[material].shader;
-            let bytes = res.prepared.materials[material]
-                .material
-                .uniform_bytes(&self.shaders[shader].layout);
+            let bytes = res.materials[material].uniform_bytes(
+                &res.prepared.materials[material].material,
+                &self.shaders[shader].layout,
+            );
             self.ctx
                 .queue
                 .write_buffer(&res.materials[material].uniform_buffer, 0, &bytes);

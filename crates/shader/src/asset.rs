@@ -162,6 +162,9 @@ pub enum PropertyKind {
         default: TextureDefault,
         /// Whether a file assigned to it is sRGB-decoded (colour) or read linearly (data, normals).
         srgb: bool,
+        /// Unity's `_ST` default: tiling (x, y) then offset (z, w), `[1, 1, 0, 0]`. Shaders read it
+        /// as `material.<reference>_ST`; nothing applies it to UVs by itself (as in Unity).
+        tiling_offset: [f32; 4],
     },
     /// A sampler state.
     Sampler {
@@ -170,6 +173,16 @@ pub enum PropertyKind {
         /// Address mode.
         wrap: SamplerWrap,
     },
+}
+
+/// Unity's default `_ST`: tiling (1, 1), offset (0, 0).
+pub const IDENTITY_TILING_OFFSET: [f32; 4] = [1.0, 1.0, 0.0, 0.0];
+
+impl PropertyKind {
+    /// Whether this is a texture (it takes a sampler, `_ST` and `_TexelSize` beside it).
+    pub fn is_texture(&self) -> bool {
+        matches!(self, PropertyKind::Texture2D { .. })
+    }
 }
 
 /// A texture property's default.
@@ -756,7 +769,8 @@ mod tests {
             builtin.property("_ColorMap").unwrap().kind,
             PropertyKind::Texture2D {
                 default: TextureDefault::White,
-                srgb: true
+                srgb: true,
+                tiling_offset: IDENTITY_TILING_OFFSET
             }
         );
     }

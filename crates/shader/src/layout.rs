@@ -24,6 +24,12 @@ pub struct TextureBinding {
     /// Binding of its own sampler, named as Unity's `sampler_ColorMap` for `_ColorMap`
     /// (`sampler` + reference), linear filtering with repeat wrap.
     pub sampler_binding: u32,
+    /// Byte offset of its `vec4` `<reference>_ST` (Unity's tiling xy, offset zw) in the
+    /// uniform block.
+    pub st_offset: u32,
+    /// Byte offset of its `vec4` `<reference>_TexelSize` (1 / width, 1 / height, width,
+    /// height of the bound texture; the renderer writes it).
+    pub texel_size_offset: u32,
 }
 
 /// The bind group 2 layout for a shader's properties.
@@ -79,7 +85,9 @@ impl MaterialLayout {
     ///
     /// Offsets follow WGSL's uniform address-space rules: `f32` aligns to 4, `vec2` to 8, `vec3`
     /// to 16 (size 12, so a following `f32` packs into its last 4 bytes), `vec4` and colours to
-    /// 16. The size is rounded up to a multiple of 16 and is at least 16.
+    /// 16. Each texture then adds two `vec4` members, Unity's `<reference>_ST` and
+    /// `<reference>_TexelSize`, in texture order. The size is rounded up to a multiple of 16
+    /// and is at least 16.
     pub fn of(asset: &ShaderAsset) -> MaterialLayout {
         let mut fields = Vec::new();
         let mut cursor = 0u32;
@@ -94,20 +102,32 @@ impl MaterialLayout {
                 cursor = offset + size;
             }
         }
-        let uniform_size = round_up(cursor, 16).max(16);
 
         let mut binding = 1;
         let mut textures = Vec::new();
         for property in &asset.properties {
-            if let PropertyKind::Texture2D { .. } = property.kind {
+            if property.kind.is_texture() {
+                let st_offset = round_up(cursor, 16);
+                let texel_size_offset = st_offset + 16;
+                cursor = texel_size_offset + 16;
+                for (suffix, offset) in [("_ST", st_offset), ("_TexelSize", texel_size_offset)] {
+                    fields.push(UniformField {
+                        reference: format!("{}{suffix}", property.reference),
+                        offset,
+                        components: 4,
+                    });
+                }
                 textures.push(TextureBinding {
                     reference: property.reference.clone(),
                     texture_binding: binding,
                     sampler_binding: binding + 1,
+                    st_offset,
+                    texel_size_offset,
                 });
                 binding += 2;
             }
         }
+        let uniform_size = round_up(cursor, 16).max(16);
         let mut samplers = Vec::new();
         for property in &asset.properties {
             if let PropertyKind::Sampler { .. } = property.kind {
@@ -120,6 +140,32 @@ impl MaterialLayout {
             fields,
             textures,
             samplers,
+        }
+    }
+
+    /// The names a texture property `reference` generates beside itself: its sampler,
+    /// `<reference>_ST` and `<reference>_TexelSize` (Unity's names). No property may take one.
+    pub fn generated_names(reference: &str) -> [String; 3] {
+        [
+            Self::texture_sampler_name(reference),
+            format!("{reference}_ST"),
+            format!("{reference}_TexelSize"),
+        ]
+    }
+
+    /// Writes Unity's `_TexelSize` (1 / w, 1 / h, w, h) of texture `reference`, bound at size
+    /// `width` x `height`, into a uniform block laid out by this layout. Other textures and
+    /// blocks shorter than the layout are left alone.
+    pub fn write_texel_size(&self, bytes: &mut [u8], reference: &str, width: u32, height: u32) {
+        let Some(t) = self.textures.iter().find(|t| t.reference == reference) else {
+            return;
+        };
+        let (w, h) = (width.max(1) as f32, height.max(1) as f32);
+        let start = t.texel_size_offset as usize;
+        for (i, v) in [1.0 / w, 1.0 / h, w, h].iter().enumerate() {
+            if let Some(slot) = bytes.get_mut(start + 4 * i..start + 4 * i + 4) {
+                slot.copy_from_slice(&v.to_le_bytes());
+            }
         }
     }
 
@@ -300,6 +346,7 @@ mod tests {
         let texture = PropertyKind::Texture2D {
             default: TextureDefault::White,
             srgb: true,
+            tiling_offset: crate::asset::IDENTITY_TILING_OFFSET,
         };
         let sampler = PropertyKind::Sampler {
             filter: SamplerFilter::Point,
@@ -317,7 +364,9 @@ mod tests {
             TextureBinding {
                 reference: "_ColorMap".into(),
                 texture_binding: 1,
-                sampler_binding: 2
+                sampler_binding: 2,
+                st_offset: 16,
+                texel_size_offset: 32,
             }
         );
         assert_eq!(
@@ -325,10 +374,32 @@ mod tests {
             TextureBinding {
                 reference: "_NormalMap".into(),
                 texture_binding: 3,
-                sampler_binding: 4
+                sampler_binding: 4,
+                st_offset: 48,
+                texel_size_offset: 64,
             }
         );
         assert_eq!(layout.samplers, vec![("_PointClamp".to_string(), 5)]);
+        // _Tint, then each texture's _ST and _TexelSize (Unity's names).
+        let names: Vec<&str> = layout.fields.iter().map(|f| f.reference.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "_Tint",
+                "_ColorMap_ST",
+                "_ColorMap_TexelSize",
+                "_NormalMap_ST",
+                "_NormalMap_TexelSize"
+            ]
+        );
+        assert_eq!(layout.uniform_size, 80);
+        let mut bytes = vec![0u8; 80];
+        layout.write_texel_size(&mut bytes, "_NormalMap", 4, 2);
+        let texel: Vec<f32> = bytes[64..80]
+            .chunks(4)
+            .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+            .collect();
+        assert_eq!(texel, [0.25, 0.5, 4.0, 2.0]);
         let wgsl = layout.wgsl(&a);
         assert!(
             wgsl.contains("@group(2) @binding(1) var _ColorMap: texture_2d<f32>;"),

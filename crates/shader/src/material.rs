@@ -137,8 +137,34 @@ impl Material {
             .join(", ")
     }
 
-    /// Sets a property from a scene value, checking its name and type.
+    /// The texture property whose Unity `_ST` (tiling, offset) `reference` names
+    /// (`_ColorMap_ST` for `_ColorMap`), with its default.
+    fn tiling_offset_of(&self, reference: &str) -> Option<[f32; 4]> {
+        let texture = reference.strip_suffix("_ST")?;
+        match self.shader.property(texture).map(|p| &p.kind) {
+            Some(PropertyKind::Texture2D { tiling_offset, .. }) => Some(*tiling_offset),
+            _ => None,
+        }
+    }
+
+    /// Sets a property from a scene value, checking its name and type. `<texture>_ST` sets a
+    /// texture property's tiling (x, y) and offset (z, w), as Unity's material does.
     pub fn set_from_scene(&mut self, reference: &str, value: &PropertyValue) -> Result<(), String> {
+        if self.tiling_offset_of(reference).is_some() {
+            return match value {
+                PropertyValue::Vector(v) if v.len() == 4 => {
+                    self.values.insert(
+                        reference.to_string(),
+                        MaterialValue::Vector([v[0], v[1], v[2], v[3]]),
+                    );
+                    Ok(())
+                }
+                _ => Err(format!(
+                    "`{reference}` is the tiling and offset of texture `{}`, so its value must be 4 numbers: [tiling x, tiling y, offset x, offset y], e.g. [2.0, 2.0, 0.5, 0.0]",
+                    reference.trim_end_matches("_ST")
+                )),
+            };
+        }
         let Some(property) = self.shader.property(reference) else {
             return Err(format!(
                 "shader `{}` has no property `{reference}`; its properties are: {}",
@@ -177,7 +203,8 @@ impl Material {
 
     /// Sets a property value directly (no type conversion; the value's shape must match).
     pub fn set(&mut self, reference: &str, value: MaterialValue) -> Result<(), String> {
-        if self.shader.property(reference).is_none() {
+        if self.shader.property(reference).is_none() && self.tiling_offset_of(reference).is_none()
+        {
             return Err(format!(
                 "shader `{}` has no property `{reference}`; its properties are: {}",
                 self.shader.name,
@@ -263,6 +290,9 @@ impl Material {
         if let Some(v) = self.values.get(reference) {
             return Some(v.clone());
         }
+        if let Some(default) = self.tiling_offset_of(reference) {
+            return Some(MaterialValue::Vector(default));
+        }
         let property = self.shader.property(reference)?;
         Some(match &property.kind {
             PropertyKind::Float { default, .. } => MaterialValue::Float(*default),
@@ -311,7 +341,9 @@ fn expected_value(kind: &PropertyKind) -> String {
 
 impl Material {
     /// The material's uniform block (binding 0 of its group) as bytes, laid out by `layout`:
-    /// what the renderer uploads, and rewrites when a value changes.
+    /// what the renderer uploads, and rewrites when a value changes. Each texture's
+    /// `_TexelSize` is left 0 here: only the renderer knows the bound texture's size
+    /// ([`MaterialLayout::write_texel_size`]).
     pub fn uniform_bytes(&self, layout: &MaterialLayout) -> Vec<u8> {
         let mut bytes = vec![0u8; layout.uniform_size as usize];
         for field in &layout.fields {

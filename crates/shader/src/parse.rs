@@ -564,7 +564,13 @@ fn parse_property(
                 .as_ref()
                 .map(|s| *s.get_ref())
                 .unwrap_or(default != TextureDefault::Bump);
-            PropertyKind::Texture2D { default, srgb }
+            // `.shader.toml` textures start at Unity's identity `_ST`; scene materials set
+            // `<reference>_ST`.
+            PropertyKind::Texture2D {
+                default,
+                srgb,
+                tiling_offset: crate::asset::IDENTITY_TILING_OFFSET,
+            }
         }
         _ => {
             let filter = match &p.filter {
@@ -609,17 +615,19 @@ fn check_sampler_names(
     first_use: &HashMap<String, Range<usize>>,
 ) -> Result<(), ShaderError> {
     for p in properties {
-        if let PropertyKind::Texture2D { .. } = p.kind {
-            let sampler = format!("sampler{}", p.reference);
-            if let Some(span) = first_use.get(&sampler) {
-                return Err(ctx.err(
-                    Some(span.clone()),
-                    format!(
-                        "property `{sampler}` clashes with the sampler generated for texture `{}` \
-                         (Unity naming: sampler + reference); rename the property",
-                        p.reference
-                    ),
-                ));
+        if p.kind.is_texture() {
+            for generated in crate::MaterialLayout::generated_names(&p.reference) {
+                if let Some(span) = first_use.get(&generated) {
+                    return Err(ctx.err(
+                        Some(span.clone()),
+                        format!(
+                            "property `{generated}` clashes with a name generated for texture `{}` \
+                             (Unity naming: sampler + reference, reference + _ST, reference + \
+                             _TexelSize); rename the property",
+                            p.reference
+                        ),
+                    ));
+                }
             }
         }
     }
@@ -1085,7 +1093,8 @@ mod tests {
             asset.properties[2].kind,
             PropertyKind::Texture2D {
                 default: TextureDefault::Bump,
-                srgb: false
+                srgb: false,
+                tiling_offset: crate::asset::IDENTITY_TILING_OFFSET
             }
         );
         assert_eq!(

@@ -2025,7 +2025,21 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
             );
             return Ok(());
         };
-        let settings = mapping::node_settings(n, ty);
+        let mut settings = mapping::node_settings(n, ty);
+        let mut texture_outcome = Outcome::Imported;
+        if ty == "Texture2DAsset" {
+            // Unity's `m_Texture` is the same serialized reference a texture property's
+            // default is: the file by its .meta GUID, its sRGB flag from the import settings.
+            let value = n.fields.get("m_Texture").cloned().unwrap_or(Value::Null);
+            let what = format!("node `{}` (Texture 2D Asset)", n.id);
+            let (default, srgb, more, outcome) = self.texture_default(&value, 0, &what, None)?;
+            notes.extend(more);
+            texture_outcome = outcome;
+            settings.fields.insert("texture".into(), default);
+            if let Some(srgb) = srgb {
+                settings.fields.insert("srgb".into(), Value::Bool(srgb));
+            }
+        }
         let spec = match (def.build)(&penumbra_graph::nodes::Settings::new(&settings.fields)) {
             Ok(s) => s,
             Err(m) => {
@@ -2078,7 +2092,8 @@ impl<'i, 'a, 'g> Conv<'i, 'a, 'g> {
             Outcome::Approximated
         } else {
             Outcome::Imported
-        };
+        }
+        .max(texture_outcome);
         if ty == "ViewDirection" && self.g.serialisation == unity::Serialisation::Old {
             // Before Shader Graph 11 View Direction was not normalised; Penumbra's is.
             let only_normalised = n.slots.iter().filter(|s| !s.input).all(|s| {

@@ -198,6 +198,7 @@ pub static NODES: &[Mapping] = &[
     seen("SampleTexture2DLODNode", "SampleTexture2DLOD"),
     seen("SamplerStateNode", "SamplerState"),
     n("Texture2DAssetNode", "Texture2DAsset"),
+    n("SplitTextureTransformNode", "SplitTextureTransform"),
     n("TexelSizeNode", "TextureSize"),
     n("GatherTexture2DNode", "GatherTexture2D"),
     n(

@@ -13,6 +13,7 @@ use crate::eval::{
     srgb_to_linear, step, v3, val3,
 };
 use crate::types::{Value, ValueType};
+use penumbra_shader::{PropertyDesc, PropertyKind, TextureDefault, IDENTITY_TILING_OFFSET};
 
 /// A node type of the library.
 #[derive(Clone, Copy)]
@@ -1158,13 +1159,63 @@ static LIBRARY: &[NodeDef] = &[
             out("TexelWidth", F),
             out("TexelHeight", F)
         ],
-        // Unity's `_TexelSize` (1/w, 1/h, w, h), read from the texture itself.
+        // Unity's: the texture's `_TexelSize` (1/w, 1/h, w, h), which the renderer fills from
+        // the bound texture.
         Code::lines(
-            "let {$}size = vec2<f32>(textureDimensions({Texture}));
-             let {@Width} = {$}size.x;
-             let {@Height} = {$}size.y;
-             let {@TexelWidth} = 1.0 / {$}size.x;
-             let {@TexelHeight} = 1.0 / {$}size.y;"
+            "let {@Width} = {Texture#TexelSize}.z;
+             let {@Height} = {Texture#TexelSize}.w;
+             let {@TexelWidth} = {Texture#TexelSize}.x;
+             let {@TexelHeight} = {Texture#TexelSize}.y;"
+        ),
+    ))),
+    node!("Texture2DAsset", Input, ["texture", "srgb"], |s| {
+        // Unity's Texture 2D Asset: a texture the graph names, not a material property.
+        let text = s.string("texture")?.unwrap_or("white");
+        if text.trim().is_empty() {
+            return Err(
+                "setting `texture` is empty; give an image path relative to the graph, or white, black, grey or bump".into(),
+            );
+        }
+        let default = match text {
+            "white" => TextureDefault::White,
+            "black" => TextureDefault::Black,
+            "grey" | "gray" => TextureDefault::Grey,
+            "bump" => TextureDefault::Bump,
+            path => TextureDefault::File(path.into()),
+        };
+        let srgb = s.boolean("srgb", default != TextureDefault::Bump)?;
+        let mut spec = NodeSpec::new(
+            vec![],
+            vec![out("Out", ValueType::Texture2D)],
+            // The compiler names the hidden property and sets this handle to it.
+            Code::Handle {
+                expr: String::new(),
+                sampler: None,
+            },
+        );
+        spec.texture_asset = Some(PropertyDesc {
+            display_name: format!("Texture 2D Asset {text}"),
+            reference: String::new(),
+            kind: PropertyKind::Texture2D {
+                default,
+                srgb,
+                tiling_offset: IDENTITY_TILING_OFFSET,
+            },
+        });
+        Ok(spec)
+    }),
+    node!("SplitTextureTransform", Input, [], |_| Ok(NodeSpec::new(
+        vec![required("In", ValueType::Texture2D)],
+        vec![
+            out("Tiling", V2),
+            out("Offset", V2),
+            out("TextureOnly", ValueType::Texture2D)
+        ],
+        // Unity's: Tiling = In.scaleTranslate.xy, Offset = .zw (the material's `_ST`);
+        // TextureOnly is In with the identity transform (the compiler passes the texture on).
+        Code::lines(
+            "let {@Tiling} = {In#ST}.xy;
+             let {@Offset} = {In#ST}.zw;"
         ),
     ))),
     node!("CalculateLevelOfDetailTexture2D", Input, ["clamp"], |s| {

@@ -464,6 +464,10 @@ pub struct NodeSpec {
     pub helpers: Vec<&'static str>,
     /// A sampler state the node needs declared (SamplerState node): (filter, wrap) names.
     pub sampler_state: Option<(String, String)>,
+    /// A texture constant the node needs declared as a hidden texture property (Texture 2D
+    /// Asset): the library gives the file as written (relative to the graph); the compiler
+    /// resolves it, names the property and points the node's handle at it.
+    pub texture_asset: Option<penumbra_shader::PropertyDesc>,
     /// The node's `value` setting when its one output is that constant (Color, Boolean,
     /// Matrix3x3, Matrix4x4): uniform-constant previews read it from the material block.
     pub value_setting: Option<Value>,
@@ -497,6 +501,7 @@ impl NodeSpec {
             requires: Vec::new(),
             helpers: Vec::new(),
             sampler_state: None,
+            texture_asset: None,
             value_setting: None,
             dropdowns: Vec::new(),
             per_light: false,
