@@ -272,6 +272,8 @@ function PropertyFields(props: { p: Property; i: number; set: (i: number, key: s
             />
           </Row>
           <Row label="sRGB"><input type="checkbox" checked={p.srgb ?? p.default !== "bump"} onChange={(e) => set(i, "srgb", e.target.checked)} /></Row>
+          <Row label="Tiling"><ValueFields value={p.tiling ?? [1, 1]} onCommit={(v) => set(i, "tiling", v)} /></Row>
+          <Row label="Offset"><ValueFields value={p.offset ?? [0, 0]} onCommit={(v) => set(i, "offset", v)} /></Row>
         </>
       )}
       {p.type === "sampler" && (

@@ -47,6 +47,8 @@ export interface Property {
   min?: number;
   max?: number;
   srgb?: boolean;
+  tiling?: number[];
+  offset?: number[];
   filter?: string;
   wrap?: string;
   [key: string]: Json | undefined;

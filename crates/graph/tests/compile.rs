@@ -448,11 +448,13 @@ fn textures_pass_into_sub_graphs_with_their_samplers() {
     check_all(&c);
     let src = &c.asset.pass(LightMode::Unlit).unwrap().source;
     assert!(
-        src.contains("SG_Tinted(_Tex, sampler_Tex, sg_Tint, IN)"),
+        src.contains(
+            "SG_Tinted(_Tex, sampler_Tex, material._Tex_ST, material._Tex_TexelSize, sg_Tint, IN)"
+        ),
         "{src}"
     );
     assert!(
-        src.contains("in__Tex: texture_2d<f32>, in__Tex_sampler: sampler"),
+        src.contains("in__Tex: texture_2d<f32>, in__Tex_sampler: sampler, in__Tex_ST: vec4<f32>, in__Tex_TexelSize: vec4<f32>"),
         "{src}"
     );
     assert!(

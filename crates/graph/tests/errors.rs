@@ -600,3 +600,54 @@ fn bad_texture_node_settings_name_the_node_and_the_choices() {
         assert!(err.message.contains(want), "{node}: {err}");
     }
 }
+
+/// Texture 2D Asset naming a missing file names the node, the setting and the resolved path;
+/// a colour into Split Texture Transform's texture input is a type error at that port; a
+/// property `_Tex_ST` beside texture `_Tex` clashes with the name Unity's `_ST` takes; a
+/// tiling on a float property is refused.
+#[test]
+fn texture_asset_and_texture_transform_errors() {
+    let e = errors(&graph(
+        r#"{"id": "asset", "type": "Texture2DAsset", "texture": "missing.png"}"#,
+        "",
+        "",
+    ));
+    let err = one(&e, ErrorKind::Io);
+    assert_eq!(
+        (err.node.as_deref(), err.port.as_deref()),
+        (Some("asset"), Some("texture"))
+    );
+    assert!(
+        err.message.contains("missing.png") && err.message.contains("g/missing.png"),
+        "{err}"
+    );
+    let e = errors(&graph(
+        r#"{"id": "tint", "type": "Property", "property": "_Tint"}, {"id": "split", "type": "SplitTextureTransform"}"#,
+        r#"{"from": "tint.Out", "to": "split.In"}"#,
+        "",
+    ));
+    let err = one(&e, ErrorKind::TypeMismatch);
+    assert_eq!(
+        (err.node.as_deref(), err.port.as_deref()),
+        (Some("split"), Some("In"))
+    );
+    let e = errors(
+        r#"{"format": 1, "kind": "unlit",
+        "properties": [{"name": "Tex", "reference": "_Tex", "type": "texture2d"},
+                       {"name": "ST", "reference": "_Tex_ST", "type": "vector4"},
+                       {"name": "F", "reference": "_F", "type": "float", "tiling": [2, 2]}],
+        "nodes": [], "edges": []}"#,
+    );
+    assert!(
+        e.errors()
+            .iter()
+            .any(|x| x.kind == ErrorKind::Duplicate && x.message.contains("`_Tex_ST`")),
+        "{e}"
+    );
+    assert!(
+        e.errors()
+            .iter()
+            .any(|x| x.message.contains("`_F`") && x.message.contains("no `tiling`")),
+        "{e}"
+    );
+}
