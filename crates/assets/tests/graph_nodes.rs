@@ -2927,9 +2927,61 @@ material = "m"
     assert_eq!([got[0], got[1], got[2]], [9.0, 12.5, 2.0]);
     let text = scene("[4.0, 5.0]");
     let parsed = penumbra_scene::Scene::parse(&text, Some(&dir.join("bad.scene.toml"))).unwrap();
-    let e = penumbra_assets::prepare(parsed).err().expect("a 2-number _ST").to_string();
+    let Err(e) = penumbra_assets::prepare(parsed) else {
+        panic!("a 2-number _ST was accepted")
+    };
+    let e = e.to_string();
     assert!(
         e.contains("material `m`") && e.contains("_Tex_ST") && e.contains("4 numbers"),
         "{e}"
     );
+}
+
+/// The tiling example (examples/scenes/tiling.scene.toml): each pixel of the left quad is the
+/// point-sampled tile at UV × the graph's default tiling (2, 2); of the right quad at
+/// UV × (4, 1) + (0.125, 0), its material's `_BaseMap_ST` (no UV lands on a texel edge).
+#[test]
+fn tiling_example_applies_each_materials_st() {
+    let ctx = gpu();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    let img = image::open(root.join("graphs/triplanar/tiles.png"))
+        .unwrap()
+        .to_rgba8();
+    let texels: Vec<glam::Vec4> = img
+        .pixels()
+        .map(|p| glam::Vec4::from_array(p.0.map(|c| c as f32 / 255.0)))
+        .collect();
+    assert_eq!(texels.len(), 16);
+    let scene = penumbra_scene::Scene::load(&root.join("scenes/tiling.scene.toml"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let prepared = penumbra_assets::prepare(scene).unwrap_or_else(|e| panic!("{e}"));
+    let options = penumbra_render::RenderOptions::from_scene(&prepared.scene, OutputKind::Exr);
+    assert_eq!((options.width, options.height), (128, 64));
+    let mut renderer = penumbra_render::Renderer::new(ctx);
+    let mut res = renderer
+        .prepare(prepared, options)
+        .unwrap_or_else(|e| panic!("{e}"));
+    renderer.render(&mut res);
+    let rgba = match renderer.read_output(&res).unwrap() {
+        OutputImage::Float { rgba, .. } => rgba,
+        OutputImage::Srgb8 { .. } => panic!("EXR output is float"),
+    };
+    for py in 0..64u32 {
+        for px in 0..128u32 {
+            let st = if px < 64 {
+                [2.0, 2.0, 0.0, 0.0]
+            } else {
+                [4.0, 1.0, 0.125, 0.0]
+            };
+            let u = ((px % 64) as f32 + 0.5) / 64.0 * st[0] + st[2];
+            let v = (py as f32 + 0.5) / 64.0 * st[1] + st[3];
+            let i = (u.fract() * 4.0).floor() as usize + 4 * (v.fract() * 4.0).floor() as usize;
+            let want = texels[i];
+            let got = pixel(&rgba, 128, px, py);
+            assert!(
+                (0..3).all(|c| (got[c] - want[c]).abs() <= 1e-4),
+                "pixel ({px}, {py}): got {got:?}, want {want}"
+            );
+        }
+    }
 }

@@ -482,7 +482,9 @@ impl Gen {
             }
         }
         let (expr, sampler) = Self::input_expr(g, n, i);
-        if sampler.as_deref() == Some(penumbra_shader::MaterialLayout::texture_sampler_name(&expr).as_str()) {
+        if sampler.as_deref()
+            == Some(penumbra_shader::MaterialLayout::texture_sampler_name(&expr).as_str())
+        {
             format!("material.{expr}_{what}")
         } else {
             format!("{expr}_{what}")

@@ -2388,9 +2388,11 @@ fn build_node(
                         Ok(asset) => {
                             spec.code = Code::Handle {
                                 expr: asset.reference.clone(),
-                                sampler: Some(penumbra_shader::MaterialLayout::texture_sampler_name(
-                                    &asset.reference,
-                                )),
+                                sampler: Some(
+                                    penumbra_shader::MaterialLayout::texture_sampler_name(
+                                        &asset.reference,
+                                    ),
+                                ),
                             };
                             spec.texture_asset = Some(asset);
                         }

@@ -327,6 +327,14 @@ pub const GPU_NOT_GENERATED: &[(&str, &str)] = &[
         "reads a texture's size: checked on a 4 x 2 image and the 1 x 1 default",
     ),
     (
+        "Texture2DAsset",
+        "a texture constant: checked texel by texel through Sample Texture 2D (graph_nodes.rs)",
+    ),
+    (
+        "SplitTextureTransform",
+        "reads a texture's _ST: checked against graph and scene tilings (graph_nodes.rs)",
+    ),
+    (
         "CalculateLevelOfDetailTexture2D",
         "derivatives of UV: checked analytically on the preview quad",
     ),

@@ -203,8 +203,7 @@ impl Material {
 
     /// Sets a property value directly (no type conversion; the value's shape must match).
     pub fn set(&mut self, reference: &str, value: MaterialValue) -> Result<(), String> {
-        if self.shader.property(reference).is_none() && self.tiling_offset_of(reference).is_none()
-        {
+        if self.shader.property(reference).is_none() && self.tiling_offset_of(reference).is_none() {
             return Err(format!(
                 "shader `{}` has no property `{reference}`; its properties are: {}",
                 self.shader.name,
