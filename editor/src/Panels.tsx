@@ -8,7 +8,7 @@ import { ColorField, NumberField, ValueFields } from "./GraphNode";
 import { DEFAULT_VIEW, edit, findNode, joinPath, MainView, relativePath, toast, useEditor } from "./store";
 import { mainPreviewNow, previewsNow } from "./sync";
 
-const PROPERTY_TYPES = ["float", "color", "vector2", "vector3", "vector4", "texture2d", "sampler"];
+const PROPERTY_TYPES = ["float", "color", "vector2", "vector3", "vector4", "texture2d", "cubemap", "sampler"];
 
 function defaultFor(type: string): Json {
   switch (type) {
@@ -23,6 +23,7 @@ function defaultFor(type: string): Json {
     case "vector4":
       return [0, 0, 0, 0];
     case "texture2d":
+    case "cubemap":
       return "white";
     default:
       return null;
@@ -275,6 +276,20 @@ function PropertyFields(props: { p: Property; i: number; set: (i: number, key: s
           <Row label="Tiling"><ValueFields value={p.tiling ?? [1, 1]} onCommit={(v) => set(i, "tiling", v)} /></Row>
           <Row label="Offset"><ValueFields value={p.offset ?? [0, 0]} onCommit={(v) => set(i, "offset", v)} /></Row>
         </>
+      )}
+      {p.type === "cubemap" && (
+        <Row label="Default">
+          {Array.isArray(p.default) ? (
+            // Six faces (+X, -X, +Y, -Y, +Z, -Z): edited in the file; shown here.
+            <span title={p.default.join("\n")}>six faces</span>
+          ) : (
+            <Select
+              value={String(p.default ?? "white")}
+              options={["white", "black", "grey", ...(project?.textures ?? []).map((t) => (path ? relativePath(path, t) : t))]}
+              onChange={(v) => set(i, "default", v)}
+            />
+          )}
+        </Row>
       )}
       {p.type === "sampler" && (
         <>

@@ -2985,3 +2985,174 @@ fn tiling_example_applies_each_materials_st() {
         }
     }
 }
+
+/// Cubemaps: a Cubemap property of six 2 x 2 single-colour faces (+X red, −X green, +Y blue,
+/// −Y yellow, +Z magenta, −Z cyan: 0 or 1 per channel, exact after sRGB decoding and the
+/// half-float upload) sampled by Sample Cubemap along each axis gives that face's colour, and
+/// Sample Reflected Cubemap gives the face reflect(−ViewDir, Normal) hits (ViewDir +Z, Normal
+/// +X: −Z; Normal (1, 0, 1) / √2: +X); a Cubemap Asset of a constant equirectangular EXR
+/// gives its colour at LOD 0 and 1 (any direction). A scene material's six faces reach the
+/// same node; faces of two sizes are refused naming the file.
+#[test]
+fn cubemaps_sample_their_faces() {
+    let ctx = gpu();
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cubemaps");
+    std::fs::create_dir_all(&dir).unwrap();
+    let colours: [[u8; 3]; 6] = [
+        [255, 0, 0],
+        [0, 255, 0],
+        [0, 0, 255],
+        [255, 255, 0],
+        [255, 0, 255],
+        [0, 255, 255],
+    ];
+    let names = ["px", "nx", "py", "ny", "pz", "nz"];
+    for (name, c) in names.iter().zip(colours) {
+        image::RgbaImage::from_pixel(2, 2, image::Rgba([c[0], c[1], c[2], 255]))
+            .save(dir.join(format!("{name}.png")))
+            .unwrap();
+    }
+    image::RgbaImage::from_pixel(4, 4, image::Rgba([9, 9, 9, 255]))
+        .save(dir.join("big.png"))
+        .unwrap();
+    image::Rgb32FImage::from_pixel(8, 4, image::Rgb([0.25, 0.5, 2.0]))
+        .save_with_format(dir.join("sky.exr"), image::ImageFormat::OpenExr)
+        .unwrap();
+    let faces: Vec<String> = names.iter().map(|n| format!("{n}.png")).collect();
+    let axes: [[f32; 3]; 6] = [
+        [1.0, 0.0, 0.0],
+        [-1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, -1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [0.0, 0.0, -1.0],
+    ];
+    let h = std::f32::consts::FRAC_1_SQRT_2;
+    let mut nodes = vec![
+        json!({"id": "cube", "type": "Property", "property": "_Cube"}),
+        json!({"id": "sky", "type": "CubemapAsset", "cubemap": "sky.exr"}),
+        json!({"id": "sky0", "type": "SampleCubemap", "inputs": {"Dir": [0.3, 0.8, -0.2]}}),
+        json!({"id": "sky1", "type": "SampleCubemap", "inputs": {"Dir": [-0.5, -0.1, 0.4], "LOD": 1.0}}),
+        json!({"id": "refl_nz", "type": "SampleReflectedCubemap",
+            "inputs": {"ViewDir": [0.0, 0.0, 1.0], "Normal": [1.0, 0.0, 0.0]}}),
+        json!({"id": "refl_px", "type": "SampleReflectedCubemap",
+            "inputs": {"ViewDir": [0.0, 0.0, 1.0], "Normal": [h, 0.0, h]}}),
+    ];
+    let mut edges = vec![
+        json!({"from": "sky.Out", "to": "sky0.Cube"}),
+        json!({"from": "sky.Out", "to": "sky1.Cube"}),
+        json!({"from": "cube.Out", "to": "refl_nz.Cube"}),
+        json!({"from": "cube.Out", "to": "refl_px.Cube"}),
+    ];
+    for (i, axis) in axes.iter().enumerate() {
+        nodes.push(
+            json!({"id": format!("axis{i}"), "type": "SampleCubemap", "inputs": {"Dir": axis}}),
+        );
+        edges.push(json!({"from": "cube.Out", "to": format!("axis{i}.Cube")}));
+    }
+    let text = json!({
+        "format": 1, "kind": "unlit", "name": "cubemaps",
+        "properties": [{"name": "Cube", "reference": "_Cube", "type": "cubemap", "default": faces}],
+        "nodes": nodes,
+        "edges": edges
+    })
+    .to_string();
+    let path = dir.join("cube.graph.json");
+    std::fs::write(&path, &text).unwrap();
+    let graph = penumbra_graph::parse(&text, &path, &penumbra_graph::FsFiles)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let unit = |c: [u8; 3]| {
+        [
+            c[0] as f32 / 255.0,
+            c[1] as f32 / 255.0,
+            c[2] as f32 / 255.0,
+        ]
+    };
+    let mut cases: Vec<(String, [f32; 3])> = (0..6)
+        .map(|i| (format!("axis{i}"), unit(colours[i])))
+        .collect();
+    cases.push(("refl_nz".into(), unit(colours[5])));
+    cases.push(("refl_px".into(), unit(colours[0])));
+    cases.push(("sky0".into(), [0.25, 0.5, 2.0]));
+    cases.push(("sky1".into(), [0.25, 0.5, 2.0]));
+    for (node, want) in cases {
+        let compiled = compile_preview_with(
+            &graph,
+            PreviewOptions {
+                node: &node,
+                port: None,
+                keep_alpha: true,
+            },
+        )
+        .unwrap_or_else(|e| panic!("{node}: {e}"));
+        let rgba = render(&ctx, compiled, PreviewMesh::Quad, SIZE);
+        for (px, py) in [(0, 0), (3, 4), (7, 7)] {
+            let got = pixel(&rgba, SIZE, px, py);
+            assert!(
+                (0..3).all(|c| (got[c] - want[c]).abs() <= 1e-6),
+                "{node} at ({px}, {py}): got {got:?}, want {want:?}"
+            );
+        }
+    }
+
+    // A scene material's faces, and faces of two sizes refused naming the file.
+    let scene_graph = json!({
+        "format": 1, "kind": "unlit", "name": "cube scene",
+        "properties": [{"name": "Cube", "reference": "_Cube", "type": "cubemap"}],
+        "nodes": [
+            {"id": "cube", "type": "Property", "property": "_Cube"},
+            {"id": "s", "type": "SampleCubemap", "inputs": {"Dir": [0.0, -1.0, 0.0]}}
+        ],
+        "edges": [{"from": "cube.Out", "to": "s.Cube"}],
+        "outputs": {"Color": "s.Out"}
+    });
+    std::fs::write(dir.join("scene_cube.graph.json"), scene_graph.to_string()).unwrap();
+    let scene = |faces: &[&str]| {
+        let list = faces
+            .iter()
+            .map(|f| format!("\"{f}\""))
+            .collect::<Vec<_>>()
+            .join(", ");
+        format!(
+            r#"
+[camera]
+projection = "orthographic"
+size = 0.5
+position = [0.0, 0.0, 3.0]
+target = [0.0, 0.0, 0.0]
+
+[settings]
+clear_color = [0.0, 0.0, 0.0, 1.0]
+tonemapping = "none"
+msaa = 1
+width = 8
+height = 8
+
+[materials.m]
+graph = "scene_cube.graph.json"
+properties = {{ _Cube = [{list}] }}
+
+[[objects]]
+name = "quad"
+mesh = "quad"
+material = "m"
+"#
+        )
+    };
+    let files = ["px.png", "nx.png", "py.png", "ny.png", "pz.png", "nz.png"];
+    let rgba = render_scene_text(&ctx, &dir, &scene(&files));
+    let got = pixel(&rgba, SIZE, 4, 4);
+    assert_eq!([got[0], got[1], got[2]], [1.0, 1.0, 0.0], "-Y is yellow");
+    let mut bad = files;
+    bad[3] = "big.png";
+    let text = scene(&bad);
+    let parsed = penumbra_scene::Scene::parse(&text, Some(&dir.join("bad.scene.toml"))).unwrap();
+    let Err(e) = penumbra_assets::prepare(parsed) else {
+        panic!("faces of two sizes were accepted")
+    };
+    let e = e.to_string();
+    assert!(
+        e.contains("material `m`") && e.contains("big.png") && e.contains("same size"),
+        "{e}"
+    );
+}

@@ -197,6 +197,7 @@ const TYPE_COLORS: &[(ValueType, &str)] = &[
     (ValueType::Boolean, "#9481e6"),
     (ValueType::Gradient, "#c8c8c8"),
     (ValueType::Texture2D, "#ff8b8b"),
+    (ValueType::Cubemap, "#ff8b8b"),
     (ValueType::Sampler, "#9c9c9c"),
 ];
 

@@ -139,7 +139,9 @@ fn split_values(compiled: &mut CompiledGraph) -> Vec<(String, MaterialValue)> {
                 values.push((p.reference.clone(), MaterialValue::Vector(*default)));
                 *default = [0.0; 4];
             }
-            PropertyKind::Texture2D { .. } | PropertyKind::Sampler { .. } => {}
+            PropertyKind::Texture2D { .. }
+            | PropertyKind::Cubemap { .. }
+            | PropertyKind::Sampler { .. } => {}
         }
     }
     values

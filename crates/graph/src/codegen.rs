@@ -518,7 +518,9 @@ impl Gen {
                 let t = spec
                     .inputs
                     .iter()
-                    .position(|p| p.ty == crate::nodes::PortType::Fixed(ValueType::Texture2D))
+                    .position(
+                        |p| matches!(p.ty, crate::nodes::PortType::Fixed(t) if t.is_texture()),
+                    )
                     .unwrap_or(0);
                 let (_, s) = Self::input_expr(g, n, t);
                 (
@@ -684,7 +686,7 @@ impl Gen {
                     }
                     let (e, sampler) = Self::input_expr(g, n, i);
                     args.push(e);
-                    if node.input_types[i] == ValueType::Texture2D {
+                    if node.input_types[i].is_texture() {
                         args.push(sampler.unwrap_or_else(|| "/* no sampler */".into()));
                         args.push(Self::texture_transform(g, n, i, "ST"));
                         args.push(Self::texture_transform(g, n, i, "TexelSize"));
@@ -894,7 +896,7 @@ impl Gen {
             let mut params: Vec<String> = Vec::new();
             for input in &sg.sub_inputs {
                 params.push(format!("{}: {}", input.param, input.ty.wgsl()));
-                if input.ty == ValueType::Texture2D {
+                if input.ty.is_texture() {
                     // The texture's sampler and Unity's `_ST` / `_TexelSize` travel with it.
                     params.push(format!("{}_sampler: sampler", input.param));
                     params.push(format!("{}_ST: vec4<f32>", input.param));

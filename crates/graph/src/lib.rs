@@ -291,17 +291,21 @@ pub fn single_node_graph(
     inputs: &[(&str, Value)],
 ) -> Result<Arc<ResolvedGraph>, GraphErrors> {
     // A node with a required texture input gets the white texture property.
-    let needs_texture = nodes::node_def(node_type)
-        .and_then(|d| (d.build)(&nodes::Settings::new(&settings)).ok())
-        .and_then(|spec| {
+    let spec =
+        nodes::node_def(node_type).and_then(|d| (d.build)(&nodes::Settings::new(&settings)).ok());
+    let required = |ty: ValueType| {
+        spec.as_ref().and_then(|spec| {
             spec.inputs
                 .iter()
                 .find(|p| {
-                    p.ty == nodes::PortType::Fixed(ValueType::Texture2D)
-                        && p.default == nodes::PortDefault::Required
+                    p.ty == nodes::PortType::Fixed(ty) && p.default == nodes::PortDefault::Required
                 })
                 .map(|p| p.name.clone())
-        });
+        })
+    };
+    let needs_texture = required(ValueType::Texture2D);
+    // A node with a required cubemap input gets the white cubemap property.
+    let needs_cube = required(ValueType::Cubemap);
     let mut node = settings;
     node.insert("id".into(), "node".into());
     node.insert("type".into(), node_type.into());
@@ -317,11 +321,18 @@ pub fn single_node_graph(
             .push(serde_json::json!({"id": "texture", "type": "Property", "property": "_Texture"}));
         edges.push(serde_json::json!({"from": "texture.Out", "to": format!("node.{port}")}));
     }
+    if let Some(port) = needs_cube {
+        nodes.push(serde_json::json!({"id": "cube", "type": "Property", "property": "_Cube"}));
+        edges.push(serde_json::json!({"from": "cube.Out", "to": format!("node.{port}")}));
+    }
     let doc = serde_json::json!({
         "format": 1,
         "kind": "unlit",
         "name": format!("{node_type} test"),
-        "properties": [{"name": "Texture", "reference": "_Texture", "type": "texture2d", "default": "white"}],
+        "properties": [
+            {"name": "Texture", "reference": "_Texture", "type": "texture2d", "default": "white"},
+            {"name": "Cube", "reference": "_Cube", "type": "cubemap", "default": "white"}
+        ],
         "nodes": nodes,
         "edges": edges,
     });

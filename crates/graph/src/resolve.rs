@@ -560,6 +560,16 @@ fn property_desc(
                 tiling_offset: [tx, ty, ox, oy],
             }
         }
+        "cubemap" => {
+            not_for("mode", p.mode.is_none() && p.hdr.is_none())?;
+            not_for("min", p.min.is_none() && p.max.is_none())?;
+            not_for("filter", p.filter.is_none() && p.wrap.is_none())?;
+            not_for("srgb", p.srgb.is_none())?;
+            let mut default = crate::nodes::cubemap_source(p.default.as_ref())
+                .map_err(|m| err(format!("cubemap property `{}`'s `default` {m}", p.reference)))?;
+            resolve_texture_paths(&mut default, doc);
+            PropertyKind::Cubemap { default }
+        }
         "sampler" => {
             not_for("default", p.default.is_none())?;
             not_for("mode", p.mode.is_none() && p.hdr.is_none() && p.srgb.is_none())?;
@@ -617,6 +627,7 @@ pub(crate) fn property_type(kind: &PropertyKind) -> ValueType {
         PropertyKind::Float { .. } => ValueType::Float,
         PropertyKind::Vector { components, .. } => ValueType::vector(*components as usize),
         PropertyKind::Texture2D { .. } => ValueType::Texture2D,
+        PropertyKind::Cubemap { .. } => ValueType::Cubemap,
         PropertyKind::Sampler { .. } => ValueType::Sampler,
     }
 }
@@ -734,11 +745,7 @@ pub fn resolve(doc: GraphDocument, loader: &mut Loader<'_>) -> (ResolvedGraph, V
         }
     }
     for desc in &properties {
-        if let PropertyKind::Texture2D {
-            default: TextureDefault::File(path),
-            ..
-        } = &desc.kind
-        {
+        for path in texture_files(&desc.kind) {
             if !loader.files.exists(path) {
                 b.errors.push(
                     GraphError::new(
@@ -2161,7 +2168,9 @@ fn build_node(
                 let code = if input.ty.is_handle() {
                     Code::Handle {
                         expr: input.param.clone(),
-                        sampler: (input.ty == ValueType::Texture2D)
+                        sampler: input
+                            .ty
+                            .is_texture()
                             .then(|| format!("{}_sampler", input.param)),
                     }
                 } else {
@@ -2204,7 +2213,7 @@ fn build_node(
             let out =
                 crate::nodes::PortSpec::new("Out", PortType::Fixed(ty), PortDefault::Required);
             let code = match ty {
-                ValueType::Texture2D => Code::Handle {
+                ValueType::Texture2D | ValueType::Cubemap => Code::Handle {
                     expr: p.reference.clone(),
                     sampler: Some(penumbra_shader::MaterialLayout::texture_sampler_name(
                         &p.reference,
@@ -2384,6 +2393,10 @@ fn build_node(
         _ => match (def.build)(&settings).and_then(|spec| uv_channel(spec, def.name, &settings)) {
             Ok(mut spec) => {
                 if let Some(asset) = spec.texture_asset.take() {
+                    let setting = match asset.kind {
+                        PropertyKind::Cubemap { .. } => "cubemap",
+                        _ => "texture",
+                    };
                     match texture_asset(asset, doc, loader) {
                         Ok(asset) => {
                             spec.code = Code::Handle {
@@ -2397,7 +2410,7 @@ fn build_node(
                             spec.texture_asset = Some(asset);
                         }
                         Err(m) => {
-                            errors.push(err(ErrorKind::Io, Some("texture"), m));
+                            errors.push(err(ErrorKind::Io, Some(setting), m));
                             return None;
                         }
                     }
@@ -2420,27 +2433,62 @@ fn texture_asset(
     doc: &GraphDocument,
     loader: &Loader<'_>,
 ) -> Result<PropertyDesc, String> {
-    let PropertyKind::Texture2D { default, srgb, .. } = &mut asset.kind else {
-        return Ok(asset);
+    let (setting, prefix) = match asset.kind {
+        PropertyKind::Cubemap { .. } => ("cubemap", "_CubemapAsset"),
+        _ => ("texture", "_Texture2DAsset"),
     };
-    if let TextureDefault::File(path) = default {
-        let written = path.display().to_string();
-        let resolved = crate::normalize_path(&doc.dir().join(&*path));
-        if !loader.files.exists(&resolved) {
+    let written: Vec<String> = texture_files(&asset.kind)
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect();
+    match &mut asset.kind {
+        PropertyKind::Texture2D { default, .. } | PropertyKind::Cubemap { default } => {
+            resolve_texture_paths(default, doc)
+        }
+        _ => {}
+    }
+    for (path, written) in texture_files(&asset.kind).iter().zip(&written) {
+        if !loader.files.exists(path) {
             return Err(format!(
-                "setting `texture` names `{written}`, which does not exist at {}; the path is relative to the graph file",
-                resolved.display()
+                "setting `{setting}` names `{written}`, which does not exist at {}; the path is relative to the graph file",
+                path.display()
             ));
         }
-        *path = resolved;
     }
-    let key = format!("{default:?} {srgb}");
+    let key = format!("{:?}", asset.kind);
     // FNV-1a: a stable name for the same file in every compile.
     let hash = key.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
         (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
     });
-    asset.reference = format!("_Texture2DAsset_{hash:016x}");
+    asset.reference = format!("{prefix}_{hash:016x}");
     Ok(asset)
+}
+
+/// The image files a texture or cubemap property's default names.
+fn texture_files(kind: &PropertyKind) -> Vec<&PathBuf> {
+    match kind {
+        PropertyKind::Texture2D { default, .. } | PropertyKind::Cubemap { default } => {
+            match default {
+                TextureDefault::File(path) => vec![path],
+                TextureDefault::Faces(paths) => paths.iter().collect(),
+                _ => Vec::new(),
+            }
+        }
+        _ => Vec::new(),
+    }
+}
+
+/// Resolves a texture default's paths against the graph's folder.
+fn resolve_texture_paths(default: &mut TextureDefault, doc: &GraphDocument) {
+    match default {
+        TextureDefault::File(path) => *path = crate::normalize_path(&doc.dir().join(&*path)),
+        TextureDefault::Faces(paths) => {
+            for path in paths.iter_mut() {
+                *path = crate::normalize_path(&doc.dir().join(&*path));
+            }
+        }
+        _ => {}
+    }
 }
 
 /// A SubGraph node's `dropdowns` setting (`{"Mode": "B"}`) as the option of each of the sub

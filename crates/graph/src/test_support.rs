@@ -335,6 +335,18 @@ pub const GPU_NOT_GENERATED: &[(&str, &str)] = &[
         "reads a texture's _ST: checked against graph and scene tilings (graph_nodes.rs)",
     ),
     (
+        "CubemapAsset",
+        "a cubemap constant: checked through Sample Cubemap on an equirectangular image",
+    ),
+    (
+        "SampleCubemap",
+        "samples a cubemap: checked along each axis on six single-colour faces",
+    ),
+    (
+        "SampleReflectedCubemap",
+        "samples a cubemap: checked on reflections that hit known faces",
+    ),
+    (
         "CalculateLevelOfDetailTexture2D",
         "derivatives of UV: checked analytically on the preview quad",
     ),

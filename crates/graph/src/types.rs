@@ -41,13 +41,15 @@ pub enum ValueType {
     Gradient,
     /// `texture_2d<f32>` (carries its own sampler, `sampler` + reference, as a default).
     Texture2D,
+    /// `texture_cube<f32>` (Unity's Cubemap; carries its own sampler, as Texture2D).
+    Cubemap,
     /// `sampler`.
     Sampler,
 }
 
 impl ValueType {
     /// Every type, in file-name order.
-    pub const ALL: [ValueType; 11] = [
+    pub const ALL: [ValueType; 12] = [
         ValueType::Float,
         ValueType::Vector2,
         ValueType::Vector3,
@@ -58,6 +60,7 @@ impl ValueType {
         ValueType::Boolean,
         ValueType::Gradient,
         ValueType::Texture2D,
+        ValueType::Cubemap,
         ValueType::Sampler,
     ];
 
@@ -74,6 +77,7 @@ impl ValueType {
             ValueType::Boolean => "boolean",
             ValueType::Gradient => "gradient",
             ValueType::Texture2D => "texture2d",
+            ValueType::Cubemap => "cubemap",
             ValueType::Sampler => "sampler",
         }
     }
@@ -91,6 +95,7 @@ impl ValueType {
             "boolean" | "bool" => ValueType::Boolean,
             "gradient" => ValueType::Gradient,
             "texture2d" => ValueType::Texture2D,
+            "cubemap" => ValueType::Cubemap,
             "sampler" => ValueType::Sampler,
             _ => return None,
         })
@@ -109,6 +114,7 @@ impl ValueType {
             ValueType::Boolean => "bool",
             ValueType::Gradient => "sg_gradient",
             ValueType::Texture2D => "texture_2d<f32>",
+            ValueType::Cubemap => "texture_cube<f32>",
             ValueType::Sampler => "sampler",
         }
     }
@@ -168,7 +174,16 @@ impl ValueType {
 
     /// Texture or sampler: handle types, which WGSL cannot store in `let`s.
     pub fn is_handle(self) -> bool {
-        matches!(self, ValueType::Texture2D | ValueType::Sampler)
+        matches!(
+            self,
+            ValueType::Texture2D | ValueType::Cubemap | ValueType::Sampler
+        )
+    }
+
+    /// A texture type (2D or cube): a handle that carries its own sampler, `_ST` and
+    /// `_TexelSize`.
+    pub fn is_texture(self) -> bool {
+        matches!(self, ValueType::Texture2D | ValueType::Cubemap)
     }
 
     /// Whether a value of type `self` may connect to a port of type `to`.
@@ -743,6 +758,7 @@ pub(crate) fn example(ty: ValueType) -> &'static str {
             "a gradient `{\"mode\": \"blend\", \"colors\": [[r, g, b, time], ...], \"alphas\": [[alpha, time], ...]}`"
         }
         ValueType::Texture2D => "an edge from a texture Property node",
+        ValueType::Cubemap => "an edge from a cubemap Property or CubemapAsset node",
         ValueType::Sampler => "an edge from a sampler Property or SamplerState node",
     }
 }

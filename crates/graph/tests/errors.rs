@@ -601,6 +601,51 @@ fn bad_texture_node_settings_name_the_node_and_the_choices() {
     }
 }
 
+/// Cubemaps: a texture2d into Sample Cubemap's Cube is a type error at that port; a Cubemap
+/// Asset naming a missing face names the node, the setting and the file; a cubemap property
+/// with five faces or the `bump` default is refused naming the property.
+#[test]
+fn cubemap_errors() {
+    let e = errors(&graph(
+        r#"{"id": "tex", "type": "Property", "property": "_Tex"}, {"id": "s", "type": "SampleCubemap"}"#,
+        r#"{"from": "tex.Out", "to": "s.Cube"}"#,
+        "",
+    ));
+    let err = one(&e, ErrorKind::TypeMismatch);
+    assert_eq!(
+        (err.node.as_deref(), err.port.as_deref()),
+        (Some("s"), Some("Cube"))
+    );
+    let e = errors_with(
+        &graph(
+            r#"{"id": "sky", "type": "CubemapAsset", "cubemap": ["a.png", "a.png", "a.png", "a.png", "a.png", "gone.png"]}"#,
+            "",
+            "",
+        ),
+        &[("g/a.png", "")],
+    );
+    let err = one(&e, ErrorKind::Io);
+    assert_eq!(
+        (err.node.as_deref(), err.port.as_deref()),
+        (Some("sky"), Some("cubemap"))
+    );
+    assert!(err.message.contains("gone.png"), "{err}");
+    let e = errors(
+        r#"{"format": 1, "kind": "unlit",
+        "properties": [{"name": "A", "reference": "_A", "type": "cubemap", "default": ["a", "b", "c", "d", "e"]},
+                       {"name": "B", "reference": "_B", "type": "cubemap", "default": "bump"}],
+        "nodes": [], "edges": []}"#,
+    );
+    for (reference, what) in [("`_A`", "lists 5 faces"), ("`_B`", "`bump`")] {
+        assert!(
+            e.errors()
+                .iter()
+                .any(|x| x.message.contains(reference) && x.message.contains(what)),
+            "{reference}: {e}"
+        );
+    }
+}
+
 /// Texture 2D Asset naming a missing file names the node, the setting and the resolved path;
 /// a colour into Split Texture Transform's texture input is a type error at that port; a
 /// property `_Tex_ST` beside texture `_Tex` clashes with the name Unity's `_ST` takes; a

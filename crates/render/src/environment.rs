@@ -111,6 +111,58 @@ fn half_texels(texels: &[Vec3]) -> Vec<u8> {
     bytes
 }
 
+/// Uploads a cube's mips (mip 0 first; faces +X, -X, +Y, -Y, +Z, -Z as layers 0 to 5) as an
+/// Rgba16Float cube texture: the environment's and materials' Cubemap properties'.
+pub(crate) fn upload_cube(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    levels: &[penumbra_scene::environment::CubeLevel],
+    label: &str,
+) -> (wgpu::Texture, wgpu::TextureView) {
+    let size = levels.first().map_or(1, |l| l.size);
+    let cube = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width: size,
+            height: size,
+            depth_or_array_layers: 6,
+        },
+        mip_level_count: levels.len().max(1) as u32,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: CUBE_FORMAT,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    for (mip, level) in levels.iter().enumerate() {
+        queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &cube,
+                mip_level: mip as u32,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            &half_texels(&level.texels),
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(level.size * 8),
+                rows_per_image: Some(level.size),
+            },
+            wgpu::Extent3d {
+                width: level.size,
+                height: level.size,
+                depth_or_array_layers: 6,
+            },
+        );
+    }
+    let view = cube.create_view(&wgpu::TextureViewDescriptor {
+        label: Some(label),
+        dimension: Some(wgpu::TextureViewDimension::Cube),
+        ..Default::default()
+    });
+    (cube, view)
+}
+
 impl EnvironmentResources {
     /// Uploads the cube (all mips) and the uniforms; without an environment a black 1x1 cube.
     pub(crate) fn new(
@@ -132,47 +184,7 @@ impl EnvironmentResources {
             texels: vec![Vec3::ZERO; 6],
         }];
         let levels = map.map_or(&black[..], |m| &m.levels[..]);
-        let size = levels.first().map_or(1, |l| l.size);
-        let cube = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("environment cube"),
-            size: wgpu::Extent3d {
-                width: size,
-                height: size,
-                depth_or_array_layers: 6,
-            },
-            mip_level_count: levels.len().max(1) as u32,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: CUBE_FORMAT,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        });
-        for (mip, level) in levels.iter().enumerate() {
-            queue.write_texture(
-                wgpu::TexelCopyTextureInfo {
-                    texture: &cube,
-                    mip_level: mip as u32,
-                    origin: wgpu::Origin3d::ZERO,
-                    aspect: wgpu::TextureAspect::All,
-                },
-                &half_texels(&level.texels),
-                wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(level.size * 8),
-                    rows_per_image: Some(level.size),
-                },
-                wgpu::Extent3d {
-                    width: level.size,
-                    height: level.size,
-                    depth_or_array_layers: 6,
-                },
-            );
-        }
-        let view = cube.create_view(&wgpu::TextureViewDescriptor {
-            label: Some("environment cube"),
-            dimension: Some(wgpu::TextureViewDimension::Cube),
-            ..Default::default()
-        });
+        let (cube, view) = upload_cube(device, queue, levels, "environment cube");
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("environment"),
             address_mode_u: wgpu::AddressMode::ClampToEdge,

@@ -5,6 +5,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::Arc;
 
+use penumbra_scene::environment::CubeLevel;
 use penumbra_scene::ImageData;
 use penumbra_shader::{
     DefaultTexture, Material, MaterialLayout, MaterialValue, PropertyKind, TextureSource,
@@ -49,7 +50,11 @@ pub fn material_bind_group_layout(
             visibility,
             ty: wgpu::BindingType::Texture {
                 sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                view_dimension: wgpu::TextureViewDimension::D2,
+                view_dimension: if t.cube {
+                    wgpu::TextureViewDimension::Cube
+                } else {
+                    wgpu::TextureViewDimension::D2
+                },
                 multisampled: false,
             },
             count: None,
@@ -87,11 +92,54 @@ impl GpuMaterial {
         bind_group_layout: &wgpu::BindGroupLayout,
         textures: &mut TextureCache,
         images: &BTreeMap<PathBuf, Arc<ImageData>>,
+        cubes: &BTreeMap<Vec<PathBuf>, Arc<Vec<CubeLevel>>>,
     ) -> Result<GpuMaterial, RenderError> {
         let mut views = Vec::new();
         let mut texel_sizes = Vec::new();
         let mut texture_names = Vec::new();
         for t in &layout.textures {
+            if t.cube {
+                let key = match material.value(&t.reference) {
+                    Some(MaterialValue::Texture(TextureSource::File(path))) => Some(vec![path]),
+                    Some(MaterialValue::Texture(TextureSource::Faces(paths))) => {
+                        Some(paths.to_vec())
+                    }
+                    _ => None,
+                };
+                let (view, name, size) = match key {
+                    Some(key) => {
+                        let mips = cubes.get(&key).ok_or_else(|| {
+                            RenderError::Invalid(format!(
+                                "{}: material `{}` uses this cubemap, which was not loaded with the scene; call PreparedScene::load_material_images after changing a texture",
+                                key.first().map(|p| p.display().to_string()).unwrap_or_default(),
+                                material.name
+                            ))
+                        })?;
+                        let size = mips.first().map_or(1, |l| l.size);
+                        let name = key
+                            .iter()
+                            .map(|p| p.display().to_string())
+                            .collect::<Vec<_>>()
+                            .join(", ");
+                        (textures.cube(device, queue, &key, mips), name, size)
+                    }
+                    None => {
+                        let kind = match material.value(&t.reference) {
+                            Some(MaterialValue::Texture(TextureSource::Default(kind))) => kind,
+                            _ => DefaultTexture::White,
+                        };
+                        (
+                            textures.default_cube(device, queue, kind),
+                            format!("{kind:?} cube").to_lowercase(),
+                            1,
+                        )
+                    }
+                };
+                texel_sizes.push((t.reference.clone(), size, size));
+                texture_names.push((t.reference.clone(), name));
+                views.push(view);
+                continue;
+            }
             let srgb = match material.shader.property(&t.reference).map(|p| &p.kind) {
                 Some(PropertyKind::Texture2D { srgb, .. }) => *srgb,
                 _ => true,

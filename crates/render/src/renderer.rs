@@ -279,6 +279,7 @@ impl Renderer {
             &registered.bind_group_layout,
             &mut self.textures,
             &prepared.images,
+            &prepared.cubes,
         )
     }
 

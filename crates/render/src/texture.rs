@@ -4,6 +4,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use penumbra_scene::environment::CubeLevel;
 use penumbra_scene::ImageData;
 use penumbra_shader::{DefaultTexture, SamplerFilter, SamplerWrap};
 
@@ -24,6 +25,9 @@ pub struct TextureCache {
     files: HashMap<(PathBuf, bool), (Arc<ImageData>, wgpu::TextureView)>,
     defaults: HashMap<(DefaultTexture, bool), wgpu::TextureView>,
     embedded: Vec<wgpu::TextureView>,
+    /// Cubemaps by source (see `PreparedScene::cubes`), with the mips uploaded.
+    cubes: HashMap<Vec<PathBuf>, (Arc<Vec<CubeLevel>>, wgpu::TextureView)>,
+    default_cubes: HashMap<DefaultTexture, wgpu::TextureView>,
     samplers: HashMap<(SamplerFilter, SamplerWrap), wgpu::Sampler>,
 }
 
@@ -86,6 +90,54 @@ impl TextureCache {
         let view = upload(device, queue, image, srgb, label);
         self.embedded.push(view.clone());
         view
+    }
+
+    /// A cubemap's mips, uploaded again only when they changed.
+    pub fn cube(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        key: &[PathBuf],
+        mips: &Arc<Vec<CubeLevel>>,
+    ) -> wgpu::TextureView {
+        if let Some((cached, view)) = self.cubes.get(key) {
+            if Arc::ptr_eq(cached, mips) || **cached == **mips {
+                return view.clone();
+            }
+        }
+        let label = key
+            .first()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default();
+        let (_, view) = crate::environment::upload_cube(device, queue, mips, &label);
+        self.cubes
+            .insert(key.to_vec(), (mips.clone(), view.clone()));
+        view
+    }
+
+    /// A 1 x 1 cube of a default texture's linear value on every face (white 1, black 0,
+    /// grey 0.5 sRGB-decoded, as the 2D defaults read).
+    pub fn default_cube(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        kind: DefaultTexture,
+    ) -> wgpu::TextureView {
+        self.default_cubes
+            .entry(kind)
+            .or_insert_with(|| {
+                let value = match kind {
+                    DefaultTexture::White => 1.0,
+                    DefaultTexture::Grey => 0.214_041_14,
+                    DefaultTexture::Black | DefaultTexture::Bump => 0.0,
+                };
+                let level = CubeLevel {
+                    size: 1,
+                    texels: vec![glam::Vec3::splat(value); 6],
+                };
+                crate::environment::upload_cube(device, queue, &[level], "default cube").1
+            })
+            .clone()
     }
 
     /// A sampler with this filter and wrap (trilinear when linear; anisotropic when asked).

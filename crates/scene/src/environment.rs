@@ -513,6 +513,56 @@ fn fill_level_texels(size: u32, f: &(dyn Fn(usize, u32, u32) -> Vec3 + Sync)) ->
     CubeLevel { size, texels }
 }
 
+/// The source resampled to a cube of `resolution` (supersampled when the source is finer), each
+/// world direction reading the source at `to_source` of it, scaled by `scale`.
+fn resample(
+    source: &RadianceSource,
+    resolution: u32,
+    to_source: &(dyn Fn(Vec3) -> Vec3 + Sync),
+    scale: f32,
+) -> CubeLevel {
+    let source_texels_per_face = match source {
+        RadianceSource::Equirect(image) => image.width / 4,
+        RadianceSource::Cubemap(level) => level.size,
+    };
+    let samples = (source_texels_per_face / resolution).clamp(1, 4);
+    let step = 2.0 / resolution as f32;
+    let sub = step / samples as f32;
+    fill_level_texels(resolution, &|face, x, y| {
+        let mut sum = Vec3::ZERO;
+        for sy in 0..samples {
+            for sx in 0..samples {
+                let u = x as f32 * step - 1.0 + (sx as f32 + 0.5) * sub;
+                let v = y as f32 * step - 1.0 + (sy as f32 + 0.5) * sub;
+                sum += source.sample(to_source(cube_face_direction(face, u, v).normalize()));
+            }
+        }
+        sum * (scale / (samples * samples) as f32)
+    })
+}
+
+/// A cubemap texture (a material's Cubemap property) from a radiance source, mip 0 to 1 x 1:
+/// six faces as they are, or an equirectangular image resampled to faces of a quarter of its
+/// width (at least 1); each further mip the box-filtered half of the one before, as the
+/// renderer's 2D textures. No rotation, intensity or prefiltering (that is the environment's).
+pub fn cube_mips(source: &RadianceSource) -> Vec<CubeLevel> {
+    let level0 = match source {
+        RadianceSource::Cubemap(level) => level.clone(),
+        RadianceSource::Equirect(image) => {
+            resample(source, (image.width / 4).max(1), &|d: Vec3| d, 1.0)
+        }
+    };
+    let mut chain = vec![level0];
+    while let Some(next) = chain
+        .last()
+        .filter(|l| l.size > 1)
+        .map(CubeLevel::downsample)
+    {
+        chain.push(next);
+    }
+    chain
+}
+
 /// Bakes a radiance source: mip 0 resampled to `resolution` (supersampled when the source is
 /// finer), rotated by `rotation` degrees about +Y and scaled by `intensity`; the prefiltered
 /// mips; the SH.
@@ -528,24 +578,7 @@ pub fn bake(
     // direction reads the source turned back by it.
     let to_source = move |d: Vec3| Vec3::new(cos * d.x - sin * d.z, d.y, sin * d.x + cos * d.z);
     let to_world = move |d: Vec3| Vec3::new(cos * d.x + sin * d.z, d.y, -sin * d.x + cos * d.z);
-    let source_texels_per_face = match source {
-        RadianceSource::Equirect(image) => image.width / 4,
-        RadianceSource::Cubemap(level) => level.size,
-    };
-    let samples = (source_texels_per_face / resolution).clamp(1, 4);
-    let step = 2.0 / resolution as f32;
-    let sub = step / samples as f32;
-    let level0 = fill_level_texels(resolution, &|face, x, y| {
-        let mut sum = Vec3::ZERO;
-        for sy in 0..samples {
-            for sx in 0..samples {
-                let u = x as f32 * step - 1.0 + (sx as f32 + 0.5) * sub;
-                let v = y as f32 * step - 1.0 + (sy as f32 + 0.5) * sub;
-                sum += source.sample(to_source(cube_face_direction(face, u, v).normalize()));
-            }
-        }
-        sum * (intensity / (samples * samples) as f32)
-    });
+    let level0 = resample(source, resolution, &to_source, intensity);
     // The box-filtered chain the prefilter's samples read.
     let mut chain = vec![level0];
     while chain.last().is_some_and(|l| l.size > 1) {
@@ -589,16 +622,36 @@ impl EnvironmentDesc {
         let what = |message: String| {
             SceneError::invalid(scene_file, *location, format!("`{field}`: {message}"))
         };
-        let source = match &self.source {
+        let source = self.source.load_radiance(&what)?;
+        Ok(bake(
+            &source,
+            self.resolution,
+            self.rotation,
+            self.intensity,
+            self.skybox,
+        ))
+    }
+}
+
+impl EnvironmentSource {
+    /// Loads the image or the six faces as linear radiance (float images as they are, 8-bit
+    /// ones sRGB-decoded): what `[environment]` and a material's Cubemap property share.
+    /// `what` wraps messages with the place (scene file and field, or graph and property);
+    /// every message names the image file.
+    pub fn load_radiance(
+        &self,
+        what: &dyn Fn(String) -> SceneError,
+    ) -> Result<RadianceSource, SceneError> {
+        Ok(match self {
             EnvironmentSource::Equirect(path) => {
                 let image = load_linear_image(path, &what)?;
                 if image.width < 2 || image.height < 1 {
                     return Err(what(format!(
-                        "`{}` is {}x{} pixels; an equirectangular image needs at least 2x1 (usually 2:1)",
-                        path.display(),
-                        image.width,
-                        image.height
-                    )));
+                    "`{}` is {}x{} pixels; an equirectangular image needs at least 2x1 (usually 2:1)",
+                    path.display(),
+                    image.width,
+                    image.height
+                )));
                 }
                 RadianceSource::Equirect(image)
             }
@@ -610,22 +663,22 @@ impl EnvironmentDesc {
                     let name = FACE_NAMES.get(face).copied().unwrap_or("?");
                     if image.width != image.height {
                         return Err(what(format!(
-                            "face {face} ({name}), `{}`, is {}x{} pixels; cube faces must be square",
-                            path.display(),
-                            image.width,
-                            image.height
-                        )));
+                        "face {face} ({name}), `{}`, is {}x{} pixels; cube faces must be square",
+                        path.display(),
+                        image.width,
+                        image.height
+                    )));
                     }
                     match size {
                         None => size = Some(image.width),
                         Some(s) if s != image.width => {
                             return Err(what(format!(
-                            "face {face} ({name}), `{}`, is {}x{} pixels but face 0 is {s}x{s}; \
-                                 all six faces must be the same size",
-                            path.display(),
-                            image.width,
-                            image.height
-                        )))
+                        "face {face} ({name}), `{}`, is {}x{} pixels but face 0 is {s}x{s}; \
+                             all six faces must be the same size",
+                        path.display(),
+                        image.width,
+                        image.height
+                    )))
                         }
                         Some(_) => {}
                     }
@@ -636,14 +689,7 @@ impl EnvironmentDesc {
                     texels,
                 })
             }
-        };
-        Ok(bake(
-            &source,
-            self.resolution,
-            self.rotation,
-            self.intensity,
-            self.skybox,
-        ))
+        })
     }
 }
 

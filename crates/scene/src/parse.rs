@@ -1151,6 +1151,26 @@ impl Parser<'_> {
                 }
                 path => PropertyValue::Texture(TextureRef::File(self.resolve(path))),
             },
+            // Six paths: a cubemap's faces.
+            Value::Array(items) if !items.is_empty() && items.iter().all(Value::is_str) => {
+                let paths: Vec<PathBuf> = items
+                    .iter()
+                    .filter_map(Value::as_str)
+                    .map(|p| self.resolve(p))
+                    .collect();
+                let faces: Box<[PathBuf; 6]> = paths.try_into().map_err(|p: Vec<PathBuf>| {
+                    self.bad_value(
+                        &value.span(),
+                        &field,
+                        "six cubemap face paths (+X, -X, +Y, -Y, +Z, -Z)",
+                        &format!(
+                            "the list has {}; give all six faces, or one equirectangular image",
+                            p.len()
+                        ),
+                    )
+                })?;
+                PropertyValue::Texture(TextureRef::Faces(faces))
+            }
             Value::Array(_) | Value::Table(_) => {
                 let expected =
                     "2 to 4 numbers, or a colour written { srgb = [r, g, b(, a)] }, a number, or a texture path";

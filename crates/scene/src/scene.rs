@@ -160,8 +160,11 @@ pub enum PropertyValue {
 pub enum TextureRef {
     /// One of Unity's default textures: `white`, `black`, `grey`, `bump`.
     Default(String),
-    /// An image file (resolved path).
+    /// An image file (resolved path); for a cubemap property an equirectangular image.
     File(PathBuf),
+    /// Six square images of one size (resolved paths), a cubemap's faces in the order +X, -X,
+    /// +Y, -Y, +Z, -Z (as `[environment]`'s `cubemap`).
+    Faces(Box<[PathBuf; 6]>),
 }
 
 /// A material: a shader, property values and enabled keywords.

@@ -166,6 +166,13 @@ pub enum PropertyKind {
         /// as `material.<reference>_ST`; nothing applies it to UVs by itself (as in Unity).
         tiling_offset: [f32; 4],
     },
+    /// A cubemap (Unity's Cubemap property): `default` is white, black or grey (constant
+    /// cubes), an equirectangular image (`File`) or six faces (`Faces`). Images are read as
+    /// linear radiance: float `.hdr` / `.exr` as they are, 8-bit images sRGB-decoded.
+    Cubemap {
+        /// Default cube.
+        default: TextureDefault,
+    },
     /// A sampler state.
     Sampler {
         /// Filtering.
@@ -181,7 +188,10 @@ pub const IDENTITY_TILING_OFFSET: [f32; 4] = [1.0, 1.0, 0.0, 0.0];
 impl PropertyKind {
     /// Whether this is a texture (it takes a sampler, `_ST` and `_TexelSize` beside it).
     pub fn is_texture(&self) -> bool {
-        matches!(self, PropertyKind::Texture2D { .. })
+        matches!(
+            self,
+            PropertyKind::Texture2D { .. } | PropertyKind::Cubemap { .. }
+        )
     }
 }
 
@@ -196,8 +206,10 @@ pub enum TextureDefault {
     Grey,
     /// A flat tangent-space normal (0.5, 0.5, 1, 1), linear.
     Bump,
-    /// An image file (resolved path).
+    /// An image file (resolved path); for a cubemap an equirectangular image.
     File(PathBuf),
+    /// A cubemap's six face images (resolved paths: +X, -X, +Y, -Y, +Z, -Z).
+    Faces(Box<[PathBuf; 6]>),
 }
 
 /// Sampler filtering.

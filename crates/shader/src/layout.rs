@@ -30,6 +30,8 @@ pub struct TextureBinding {
     /// Byte offset of its `vec4` `<reference>_TexelSize` (1 / width, 1 / height, width,
     /// height of the bound texture; the renderer writes it).
     pub texel_size_offset: u32,
+    /// A cubemap (`texture_cube<f32>`, a face's size in `_TexelSize`) rather than a 2D texture.
+    pub cube: bool,
 }
 
 /// The bind group 2 layout for a shader's properties.
@@ -61,7 +63,9 @@ fn value_layout(kind: &PropertyKind) -> Option<(u32, u32, u32)> {
         PropertyKind::Vector { components: 2, .. } => Some((2, 8, 8)),
         PropertyKind::Vector { components: 3, .. } => Some((3, 16, 12)),
         PropertyKind::Vector { .. } => Some((4, 16, 16)),
-        PropertyKind::Texture2D { .. } | PropertyKind::Sampler { .. } => None,
+        PropertyKind::Texture2D { .. }
+        | PropertyKind::Cubemap { .. }
+        | PropertyKind::Sampler { .. } => None,
     }
 }
 
@@ -123,6 +127,7 @@ impl MaterialLayout {
                     sampler_binding: binding + 1,
                     st_offset,
                     texel_size_offset,
+                    cube: matches!(property.kind, PropertyKind::Cubemap { .. }),
                 });
                 binding += 2;
             }
@@ -212,8 +217,14 @@ impl MaterialLayout {
         for t in &self.textures {
             let _ = writeln!(
                 out,
-                "@group(2) @binding({}) var {}: texture_2d<f32>;",
-                t.texture_binding, t.reference
+                "@group(2) @binding({}) var {}: {};",
+                t.texture_binding,
+                t.reference,
+                if t.cube {
+                    "texture_cube<f32>"
+                } else {
+                    "texture_2d<f32>"
+                }
             );
             let _ = writeln!(
                 out,
@@ -367,6 +378,7 @@ mod tests {
                 sampler_binding: 2,
                 st_offset: 16,
                 texel_size_offset: 32,
+                cube: false,
             }
         );
         assert_eq!(
@@ -377,6 +389,7 @@ mod tests {
                 sampler_binding: 4,
                 st_offset: 48,
                 texel_size_offset: 64,
+                cube: false,
             }
         );
         assert_eq!(layout.samplers, vec![("_PointClamp".to_string(), 5)]);

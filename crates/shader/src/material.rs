@@ -59,6 +59,9 @@ pub enum TextureSource {
     File(PathBuf),
     /// An image in memory (from a glTF file).
     Image(Arc<ImageData>),
+    /// A cubemap's six face images (+X, -X, +Y, -Y, +Z, -Z); `File` is an equirectangular
+    /// image for a cubemap.
+    Faces(Box<[PathBuf; 6]>),
 }
 
 /// A shader plus property values and enabled keywords.
@@ -188,6 +191,22 @@ impl Material {
                     format!("`{reference}`: unknown default texture `{name}`; use white, black, grey or bump, or a file path")
                 })?),
                 TextureRef::File(path) => TextureSource::File(path.clone()),
+                TextureRef::Faces(_) => {
+                    return Err(format!(
+                        "`{reference}` is a 2D texture, so give one image path, not a list of six cubemap faces"
+                    ))
+                }
+            }),
+            (PropertyKind::Cubemap { .. }, PropertyValue::Texture(t)) => MaterialValue::Texture(match t {
+                TextureRef::Default(name) => TextureSource::Default(
+                    DefaultTexture::from_name(name)
+                        .filter(|d| *d != DefaultTexture::Bump)
+                        .ok_or_else(|| {
+                            format!("`{reference}`: `{name}` is no default cubemap; use white, black or grey, an equirectangular image or six face images")
+                        })?,
+                ),
+                TextureRef::File(path) => TextureSource::File(path.clone()),
+                TextureRef::Faces(paths) => TextureSource::Faces(paths.clone()),
             }),
             (kind, _) => {
                 return Err(format!(
@@ -298,13 +317,16 @@ impl Material {
             PropertyKind::Color { default, .. } | PropertyKind::Vector { default, .. } => {
                 MaterialValue::Vector(*default)
             }
-            PropertyKind::Texture2D { default, .. } => MaterialValue::Texture(match default {
-                TextureDefault::White => TextureSource::Default(DefaultTexture::White),
-                TextureDefault::Black => TextureSource::Default(DefaultTexture::Black),
-                TextureDefault::Grey => TextureSource::Default(DefaultTexture::Grey),
-                TextureDefault::Bump => TextureSource::Default(DefaultTexture::Bump),
-                TextureDefault::File(path) => TextureSource::File(path.clone()),
-            }),
+            PropertyKind::Texture2D { default, .. } | PropertyKind::Cubemap { default } => {
+                MaterialValue::Texture(match default {
+                    TextureDefault::White => TextureSource::Default(DefaultTexture::White),
+                    TextureDefault::Black => TextureSource::Default(DefaultTexture::Black),
+                    TextureDefault::Grey => TextureSource::Default(DefaultTexture::Grey),
+                    TextureDefault::Bump => TextureSource::Default(DefaultTexture::Bump),
+                    TextureDefault::File(path) => TextureSource::File(path.clone()),
+                    TextureDefault::Faces(paths) => TextureSource::Faces(paths.clone()),
+                })
+            }
             PropertyKind::Sampler { .. } => return None,
         })
     }
@@ -318,6 +340,7 @@ fn kind_name(kind: &PropertyKind) -> &'static str {
         PropertyKind::Vector { components: 3, .. } => "vector3",
         PropertyKind::Vector { .. } => "vector4",
         PropertyKind::Texture2D { .. } => "texture2d",
+        PropertyKind::Cubemap { .. } => "cubemap",
         PropertyKind::Sampler { .. } => "sampler",
     }
 }
@@ -332,6 +355,7 @@ fn expected_value(kind: &PropertyKind) -> String {
         PropertyKind::Texture2D { .. } => {
             "a texture path (relative to the scene file) or white, black, grey, bump".into()
         }
+        PropertyKind::Cubemap { .. } => "an equirectangular image path, a list of six face image paths (+X, -X, +Y, -Y, +Z, -Z; relative to the scene file) or white, black, grey".into(),
         PropertyKind::Sampler { .. } => {
             "set in the shader file; a scene cannot override a sampler state".into()
         }

@@ -117,6 +117,9 @@ pub struct PreparedScene {
     pub meshes: Vec<PreparedMesh>,
     /// Decoded image files that materials reference, by path.
     pub images: BTreeMap<PathBuf, Arc<ImageData>>,
+    /// Cubemaps that materials' Cubemap properties reference, each its mip chain (mip 0 to
+    /// 1 x 1), by source: one equirectangular image's path or the six face paths.
+    pub cubes: BTreeMap<Vec<PathBuf>, Arc<Vec<penumbra_scene::environment::CubeLevel>>>,
     /// Draws in scene order.
     pub draws: Vec<PreparedDraw>,
     /// Keywords the pipeline enables from the scene (shadow state, additional lights).
@@ -156,9 +159,39 @@ impl PreparedScene {
     /// Loads any image file a material value names that is not loaded yet (after a value
     /// changed), so the renderer never reads files.
     pub fn load_material_images(&mut self) -> Result<(), ShaderError> {
+        let scene_path = scene_file(&self.scene);
         for entry in &self.materials {
             let material = &entry.material;
             for property in &material.shader.properties {
+                if let crate::asset::PropertyKind::Cubemap { .. } = property.kind {
+                    let source = match material.value(&property.reference) {
+                        Some(MaterialValue::Texture(TextureSource::File(path))) => {
+                            penumbra_scene::EnvironmentSource::Equirect(path)
+                        }
+                        Some(MaterialValue::Texture(TextureSource::Faces(paths))) => {
+                            penumbra_scene::EnvironmentSource::Cubemap(paths)
+                        }
+                        _ => continue,
+                    };
+                    if let std::collections::btree_map::Entry::Vacant(slot) =
+                        self.cubes.entry(cube_key(&source))
+                    {
+                        let what = |message: String| {
+                            ShaderError::Scene(format!(
+                                "{scene_path}: material `{}`, cubemap `{}`: {message}",
+                                material.name, property.reference
+                            ))
+                        };
+                        let radiance = source
+                            .load_radiance(&|m| {
+                                penumbra_scene::SceneError::invalid(Path::new(""), None, m)
+                            })
+                            .map_err(|e| what(cube_error_message(e)))?;
+                        let mips = penumbra_scene::environment::cube_mips(&radiance);
+                        slot.insert(Arc::new(mips));
+                    }
+                    continue;
+                }
                 if let Some(MaterialValue::Texture(TextureSource::File(path))) =
                     material.value(&property.reference)
                 {
@@ -178,6 +211,22 @@ impl PreparedScene {
             }
         }
         Ok(())
+    }
+}
+
+/// The key a cubemap source is found by in [`PreparedScene::cubes`].
+pub fn cube_key(source: &penumbra_scene::EnvironmentSource) -> Vec<PathBuf> {
+    match source {
+        penumbra_scene::EnvironmentSource::Equirect(path) => vec![path.clone()],
+        penumbra_scene::EnvironmentSource::Cubemap(paths) => paths.to_vec(),
+    }
+}
+
+/// The message of a cubemap loading error, without the place its `what` left empty.
+fn cube_error_message(e: penumbra_scene::SceneError) -> String {
+    match e {
+        penumbra_scene::SceneError::Invalid { message, .. } => message,
+        other => other.to_string(),
     }
 }
 
@@ -232,6 +281,7 @@ pub fn prepare_scene(
         materials: Vec::new(),
         meshes: Vec::new(),
         images: BTreeMap::new(),
+        cubes: BTreeMap::new(),
         draws: Vec::new(),
         pipeline_keywords: BTreeSet::new(),
         lights: scene.lights.clone(),
@@ -688,6 +738,7 @@ mod gltf_material_tests {
             materials: Vec::new(),
             meshes: Vec::new(),
             images: BTreeMap::new(),
+            cubes: BTreeMap::new(),
             draws: Vec::new(),
             pipeline_keywords: BTreeSet::new(),
             lights: Vec::new(),

@@ -1204,6 +1204,61 @@ static LIBRARY: &[NodeDef] = &[
         });
         Ok(spec)
     }),
+    node!("CubemapAsset", Input, ["cubemap"], |s| {
+        // Unity's Cubemap Asset: a cube the graph names, not a material property.
+        let default =
+            cubemap_source(s.get("cubemap")).map_err(|m| format!("setting `cubemap` {m}"))?;
+        let mut spec = NodeSpec::new(
+            vec![],
+            vec![out("Out", ValueType::Cubemap)],
+            // The compiler names the hidden property and sets this handle to it.
+            Code::Handle {
+                expr: String::new(),
+                sampler: None,
+            },
+        );
+        spec.texture_asset = Some(PropertyDesc {
+            display_name: "Cubemap Asset".into(),
+            reference: String::new(),
+            kind: PropertyKind::Cubemap { default },
+        });
+        Ok(spec)
+    }),
+    node!("SampleCubemap", Input, [], |_| Ok(NodeSpec::new(
+        vec![
+            required("Cube", ValueType::Cubemap),
+            bound("Dir", Binding::NormalOS),
+            PortSpec::new(
+                "Sampler",
+                PortType::Fixed(ValueType::Sampler),
+                PortDefault::TextureSampler,
+            ),
+            float("LOD", 0.0),
+        ],
+        vec![out("Out", V4)],
+        // Unity's SAMPLE_TEXTURECUBE_LOD(Cube, Sampler, Dir, LOD).
+        Code::lines("let {@Out} = textureSampleLevel({Cube}, {Sampler}, {Dir}, {LOD});"),
+    ))),
+    node!("SampleReflectedCubemap", Input, [], |_| {
+        Ok(NodeSpec::new(
+        vec![
+            required("Cube", ValueType::Cubemap),
+            bound("ViewDir", Binding::ViewDirOS),
+            bound("Normal", Binding::NormalOS),
+            PortSpec::new(
+                "Sampler",
+                PortType::Fixed(ValueType::Sampler),
+                PortDefault::TextureSampler,
+            ),
+            float("LOD", 0.0),
+        ],
+        vec![out("Out", V4)],
+        // Unity's SAMPLE_TEXTURECUBE_LOD(Cube, Sampler, reflect(-ViewDir, Normal), LOD).
+        Code::lines(
+            "let {@Out} = textureSampleLevel({Cube}, {Sampler}, reflect(-{ViewDir}, {Normal}), {LOD});"
+        ),
+    ))
+    }),
     node!("SplitTextureTransform", Input, [], |_| Ok(NodeSpec::new(
         vec![required("In", ValueType::Texture2D)],
         vec![
@@ -1837,6 +1892,46 @@ static LIBRARY: &[NodeDef] = &[
 pub fn unpack_normal_rg(r: f32, g: f32) -> Vec3 {
     let (x, y) = (r * 2.0 - 1.0, g * 2.0 - 1.0);
     Vec3::new(x, y, (1.0 - saturate(x * x + y * y)).sqrt().max(1e-16))
+}
+
+/// A cubemap source from JSON (a Cubemap property's `default`, a Cubemap Asset's `cubemap`),
+/// paths as written: `white` (also when absent), `black`, `grey`, an equirectangular image
+/// path, or a list of six face image paths (+X, -X, +Y, -Y, +Z, -Z). `Err` completes
+/// "setting `cubemap` ..." or "property `_X` ...".
+pub(crate) fn cubemap_source(value: Option<&serde_json::Value>) -> Result<TextureDefault, String> {
+    const WANT: &str = "white, black, grey, an equirectangular image path (.hdr, .exr or .png) or a list of six face image paths (+X, -X, +Y, -Y, +Z, -Z), relative to the graph file";
+    Ok(match value {
+        None => TextureDefault::White,
+        Some(serde_json::Value::String(s)) => match s.as_str() {
+            "white" => TextureDefault::White,
+            "black" => TextureDefault::Black,
+            "grey" | "gray" => TextureDefault::Grey,
+            "bump" | "" => return Err(format!("is `{s}`; a cubemap is {WANT}")),
+            path => TextureDefault::File(path.into()),
+        },
+        Some(serde_json::Value::Array(items)) => {
+            let paths: Vec<std::path::PathBuf> = items
+                .iter()
+                .filter_map(|v| v.as_str().filter(|s| !s.is_empty()).map(Into::into))
+                .collect();
+            if paths.len() != items.len() {
+                return Err(format!(
+                    "lists something that is no image path; a cubemap is {WANT}"
+                ));
+            }
+            let n = paths.len();
+            let faces: Box<[std::path::PathBuf; 6]> = paths
+                .try_into()
+                .map_err(|_| format!("lists {n} faces; a cubemap is {WANT}"))?;
+            TextureDefault::Faces(faces)
+        }
+        Some(other) => {
+            return Err(format!(
+                "is {}; a cubemap is {WANT}",
+                crate::types::json_kind(other)
+            ))
+        }
+    })
 }
 
 fn texture_node(sample: &str, normal: bool, object: bool, extra: Vec<PortSpec>) -> NodeSpec {

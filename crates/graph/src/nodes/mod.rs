@@ -32,6 +32,7 @@ use crate::eval::EvalContext;
 use crate::types::{Value, ValueType};
 
 pub use keywords::SWITCH_MAX_CONDITIONS;
+pub(crate) use library::cubemap_source;
 pub use library::{choices, library, node_def, unpack_normal_rg, NodeDef, UV_CHANNELS};
 pub use uv::{
     parallax_occlusion_mapping, parallax_offset, triplanar_blend, triplanar_normal, triplanar_uvs,
