@@ -186,10 +186,10 @@ async fn list_load_metadata() {
             .contains(&json!("tangent")),
         "{from}"
     );
-    // Every type has a colour (matrix2 and gradient included).
+    // Every type has a colour (matrix2, gradient and cubemap included).
     let types = lib["types"].as_array().unwrap();
-    assert_eq!(types.len(), 11, "{types:?}");
-    for name in ["matrix2", "gradient", "texture2d", "sampler"] {
+    assert_eq!(types.len(), 12, "{types:?}");
+    for name in ["matrix2", "gradient", "texture2d", "cubemap", "sampler"] {
         assert!(
             types
                 .iter()
