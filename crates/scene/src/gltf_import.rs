@@ -1573,6 +1573,29 @@ mod tests {
         }
     }
 
+    /// Fuzzing finding (gltf target, session 8): a primitive whose every triangle has two
+    /// corners at one position made the mikktspace crate underflow its triangle count and read
+    /// out of bounds (a segfault in release builds). The input is the fuzzer's (a 792-byte GLB).
+    /// It now loads, with the fallback tangents: unit length, orthogonal to the normal.
+    #[test]
+    fn all_degenerate_triangles_skip_mikktspace() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/data/fuzz/all_triangles_degenerate_mikktspace.glb");
+        let bytes = std::fs::read(&path).unwrap();
+        let scene = load_gltf_slice(&bytes, &path, &GltfSelection::default())
+            .unwrap_or_else(|e| panic!("{e}"));
+        let mesh = &scene[0].mesh;
+        assert!(!mesh.tangents.is_empty());
+        for (t, n) in mesh.tangents.iter().zip(&mesh.normals) {
+            let t3 = glam::Vec3::new(t[0], t[1], t[2]);
+            assert!((t3.length() - 1.0).abs() < 1e-4, "{t:?}");
+            assert!(
+                t3.dot(glam::Vec3::from(*n)).abs() < 1e-4,
+                "{t:?} against {n:?}"
+            );
+        }
+    }
+
     /// Fuzzing finding (gltf target): a NaN position made MikkTSpace's vertex merge loop
     /// forever. The input is the fuzzer's (a 784-byte GLB, one float of a seed turned NaN).
     #[test]

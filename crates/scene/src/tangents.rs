@@ -100,12 +100,20 @@ impl mikktspace::Geometry for MikkInput<'_> {
 /// (at a UV mirror seam), the vertex is split so each keeps its own, instead of letting the last
 /// write win.
 pub(crate) fn generate_mikktspace_tangents(mesh: &mut MeshData) {
+    // The mikktspace crate (0.3) underflows `triangles - 1` when every triangle is degenerate
+    // (two corners at the same position, its own test), then reads out of bounds: a panic
+    // with overflow checks, a segfault without (fuzzing finding, gltf target). Such a mesh
+    // draws nothing; it gets the fallback tangents below without calling it.
+    let any_face = mesh.indices.chunks_exact(3).any(|corners| {
+        let at = |k: usize| corners.get(k).and_then(|&i| mesh.positions.get(i as usize));
+        at(0) != at(1) && at(0) != at(2) && at(1) != at(2)
+    });
     let mut input = MikkInput {
         mesh,
         corner_tangents: vec![[0.0; 4]; mesh.indices.len()],
     };
     // Failure only means degenerate input (no faces); the fallback below covers it.
-    let generated = mikktspace::generate_tangents(&mut input);
+    let generated = any_face && mikktspace::generate_tangents(&mut input);
     let corner_tangents = input.corner_tangents;
     let vertex_count = mesh.positions.len();
     let mut tangents: Vec<Option<[f32; 4]>> = vec![None; vertex_count];
