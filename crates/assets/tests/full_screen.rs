@@ -205,7 +205,7 @@ fn screen_edges_mark_a_depth_step_and_leave_a_flat_wall_alone() {
         .canonicalize()
         .unwrap();
     // Orthographic, looking down -Z: the wall at z = -5 and the box's front face at z = -2.
-    let scene = |features: &str| {
+    let scene_turned = |features: &str, yaw: f32| {
         format!(
             r#"
 [camera]
@@ -233,7 +233,7 @@ properties = {{ _ColorTint = [0.5, 0.5, 0.5] }}
 
 [materials.edges]
 graph = "{}"
-properties = {{ _OutlineColor = [1.0, 0.0, 0.0, 1.0], _DepthThreshold = 0.05, _Width = 1.0 }}
+properties = {{ _OutlineColor = [1.0, 0.0, 0.0, 1.0], _DepthThreshold = 0.05, _NormalThreshold = 0.5, _Width = 1.0 }}
 
 [[objects]]
 name = "wall"
@@ -247,6 +247,7 @@ material = "grey"
 name = "box"
 mesh = "cube"
 position = [0.0, 0.0, -2.5]
+rotation = [0.0, {yaw}, 0.0]
 scale = 2.0
 material = "grey"
 
@@ -255,6 +256,7 @@ material = "grey"
             graph.display()
         )
     };
+    let scene = |features: &str| scene_turned(features, 0.0);
     let (plain, _) = render_scene_text(&ctx, &scene(""), &dir.join("plain.scene.toml"));
     let (edged, _) = render_scene_text(
         &ctx,
@@ -275,6 +277,58 @@ material = "grey"
     }
     // The box's face interior is untouched too.
     assert_eq!(at(&edged, 32, 32), at(&plain, 32, 32));
+    // Turned 45 degrees, the box shows two faces meeting in a vertical crease at x = 0, where
+    // depth is continuous: the normals (URP Sample Buffer's NormalWorldSpace) find it.
+    let (turned, _) = render_scene_text(
+        &ctx,
+        &scene_turned(&full_screen_feature("edges"), 45.0),
+        &dir.join("turned.scene.toml"),
+    );
+    for y in 28..36 {
+        let crease = (30..34).any(|x| (at(&turned, x, y) - red).length() < 1e-4);
+        assert!(crease, "row {y}: the crease is outlined");
+        for x in [26, 37] {
+            assert!(
+                (at(&turned, x, y) - red).length() > 0.5,
+                "({x}, {y}) is a face"
+            );
+        }
+    }
+}
+
+/// URP Sample Buffer's NormalWorldSpace reads the DepthNormals prepass: the ground's normal
+/// (0, 1, 0) under every ground pixel, (0, 0, 0) in the sky.
+#[test]
+fn normal_world_space_reads_the_depth_normals_prepass() {
+    let ctx = gpu();
+    let dir = scratch("normals");
+    write_graph(
+        &dir,
+        "normals.graph.json",
+        json!({
+            "format": 1, "kind": "fullscreen", "name": "normals",
+            "nodes": [{"id": "n", "type": "URPSampleBuffer"}],
+            "outputs": {"BaseColor": "n.Output"}
+        }),
+    );
+    let text = scene_text(&format!(
+        "[materials.normals]\ngraph = \"normals.graph.json\"\n\n{}",
+        full_screen_feature("normals")
+    ));
+    let (rgba, camera) = render_scene_text(&ctx, &text, &dir.join("normals.scene.toml"));
+    let forward = camera.rotation * Vec3::NEG_Z;
+    let mut ground = 0;
+    for (i, point) in ground_points(&camera, SIZE).iter().enumerate() {
+        let depth = point.map_or(f32::INFINITY, |p| (p - camera.position).dot(forward));
+        let got = pixel(&rgba, i);
+        if depth < 99.0 {
+            assert!((got - Vec3::Y).length() < 2e-3, "pixel {i}: {got}");
+            ground += 1;
+        } else if depth > 101.0 {
+            assert_eq!(got, Vec3::ZERO, "pixel {i}: the sky has no normal");
+        }
+    }
+    assert!(ground > 100, "{ground} ground pixels");
 }
 
 #[test]

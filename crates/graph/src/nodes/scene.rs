@@ -17,7 +17,7 @@ pub(super) static CHOICES: &[(&str, &str, &[&str])] = &[
 
 /// URP Sample Buffer's Source Buffer choices (MotionVectors left out: Penumbra renders no
 /// motion vectors).
-const SOURCE_BUFFERS: &[&str] = &["blit_source"];
+const SOURCE_BUFFERS: &[&str] = &["normal_world_space", "blit_source"];
 
 /// Unity's Depth Sampling modes, in its order (Linear 01 is the default).
 const DEPTH_MODES: &[&str] = &["linear01", "raw", "eye"];
@@ -120,18 +120,35 @@ pub(super) static NODES: &[NodeDef] = &[
     )
     .fragment_only("reads the camera opaque texture")
     .eval(|_| Ok(vec![Value::Vector3([0.0; 3])])))),
-    // URP Sample Buffer (Input/Scene, full-screen graphs only): BlitSource is the camera
-    // colour just before the Full Screen Pass (URP's _BlitTexture), point sampled. A node
-    // preview has no pass, so it reads the black stand-in.
+    // URP Sample Buffer (Input/Scene, full-screen graphs only): NormalWorldSpace is the
+    // DepthNormals prepass's camera normals texture, BlitSource the camera colour just before
+    // the Full Screen Pass (URP's _BlitTexture), both point sampled. A node preview has no
+    // pass, so it reads the stand-ins (zero).
     node!("URPSampleBuffer", Input, ["source_buffer"], |s| {
-        let _source = s.choice("source_buffer", SOURCE_BUFFERS, "blit_source")?;
+        // Unity's default is its first buffer, NormalWorldSpace; the output's type follows
+        // the buffer, as Unity's (vector3 normals, vector4 colour).
+        let normals = s.choice("source_buffer", SOURCE_BUFFERS, "normal_world_space")?
+            == "normal_world_space";
+        let (ty, code, none) = if normals {
+            (
+                V3,
+                "globals::sample_scene_normal({UV}.xy)",
+                Value::Vector3([0.0; 3]),
+            )
+        } else {
+            (
+                V4,
+                "fullscreen::sample_blit_source({UV}.xy)",
+                Value::Vector4([0.0; 4]),
+            )
+        };
         Ok(NodeSpec::new(
             vec![bound("UV", Binding::ScreenPosition)],
-            vec![out("Output", V4)],
-            Code::expr("fullscreen::sample_blit_source({UV}.xy)"),
+            vec![out("Output", ty)],
+            Code::expr(code),
         )
         .fragment_only("reads the Full Screen Pass's buffers")
-        .eval(|_| Ok(vec![Value::Vector4([0.0; 4])])))
+        .eval(move |_| Ok(vec![none])))
     }),
     // Penumbra's own (Unity has none for material graphs): the world-space normal of the opaque
     // surface under the pixel, from the DepthNormals prepass's camera normals texture (which
