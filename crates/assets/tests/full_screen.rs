@@ -537,3 +537,48 @@ fn a_capture_shows_the_full_screen_pass_and_its_blit_texture() {
         .collect();
     assert_eq!(targets, ["scene colour", "camera depth", "blit texture"]);
 }
+
+/// A hand-written `.shader.toml` full-screen pass (examples/shaders/vignette): its multiply
+/// blend scales every pixel of the frame by 1 − smoothstep(inner, outer, r) × strength, r the
+/// pixel centre's distance from the screen centre in screen heights.
+#[test]
+fn the_vignette_shader_darkens_by_its_formula() {
+    let ctx = gpu();
+    let dir = scratch("vignette");
+    let shader = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples/shaders/vignette/vignette.shader.toml")
+        .canonicalize()
+        .unwrap();
+    let (plain, _) = render_scene_text(&ctx, &scene_text(""), &dir.join("plain.scene.toml"));
+    let text = scene_text(&format!(
+        "[materials.vignette]\nshader = \"{}\"\nproperties = {{ _Strength = 0.8, _Inner = 0.2, _Outer = 0.7 }}\n\n{}",
+        shader.display(),
+        full_screen_feature("vignette")
+    ));
+    let (darkened, _) = render_scene_text(&ctx, &text, &dir.join("vignette.scene.toml"));
+    let smoothstep = |e0: f32, e1: f32, x: f32| {
+        let t = ((x - e0) / (e1 - e0)).clamp(0.0, 1.0);
+        t * t * (3.0 - 2.0 * t)
+    };
+    let (mut untouched, mut darkest) = (0, 1.0f32);
+    for i in 0..(SIZE * SIZE) as usize {
+        let (x, y) = (
+            (i as u32 % SIZE) as f32 + 0.5,
+            (i as u32 / SIZE) as f32 + 0.5,
+        );
+        let r = ((x / SIZE as f32 - 0.5).powi(2) + (y / SIZE as f32 - 0.5).powi(2)).sqrt();
+        let factor = 1.0 - smoothstep(0.2, 0.7, r) * 0.8;
+        untouched += (factor == 1.0) as usize;
+        darkest = darkest.min(factor);
+        let want = pixel(&plain, i) * factor;
+        let got = pixel(&darkened, i);
+        assert!(
+            (got - want).abs().max_element() < 1e-4,
+            "pixel {i} (r = {r}): {got}, want {want}"
+        );
+    }
+    assert!(
+        untouched > 10 && darkest < 0.5,
+        "{untouched} untouched, darkest {darkest}"
+    );
+}
