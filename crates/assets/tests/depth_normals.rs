@@ -300,6 +300,44 @@ fn ssao_darkens_a_crease_and_not_open_floor() {
     }
 }
 
+/// URP's Low blur quality (Kawase) is one pass after the occlusion, not two, and the crease
+/// still darkens while open floor stays as it was.
+#[test]
+fn kawase_blur_is_one_pass_and_still_darkens_the_crease() {
+    let (plain, camera, _) = render_crease(None, false);
+    let (occluded, _, plan) = render_crease(Some(&format!("{SSAO}\nblur = \"kawase\"")), false);
+    let ssao: Vec<&FramePass> = plan
+        .iter()
+        .filter(|p| matches!(p, FramePass::Ssao(_)))
+        .collect();
+    assert_eq!(ssao, [&FramePass::Ssao(0), &FramePass::Ssao(1)], "{plan:?}");
+    let ground = common::ground_points(&camera, 48);
+    let (mut near, mut far) = (Vec::new(), Vec::new());
+    for (i, point) in ground.iter().enumerate() {
+        let Some(p) = point else { continue };
+        let (x, y) = (i as u32 % 48, i as u32 / 48);
+        if !(4..44).contains(&x) || !(4..44).contains(&y) || p.x.abs() > 1.0 {
+            continue;
+        }
+        let ratio = at48(&occluded, i)[1] / at48(&plain, i)[1];
+        let to_wall = p.z + 2.0;
+        if (0.03..0.25).contains(&to_wall) {
+            near.push(ratio);
+        } else if to_wall > 3.0 {
+            far.push(ratio);
+        }
+    }
+    let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len() as f32;
+    assert!(
+        !near.is_empty() && mean(&near) < 0.85,
+        "near the crease: {near:?}"
+    );
+    assert!(
+        !far.is_empty() && far.iter().all(|r| (r - 1.0).abs() < 0.01),
+        "open floor changed: {far:?}"
+    );
+}
+
 fn at48(rgba: &[f32], i: usize) -> [f32; 3] {
     [rgba[4 * i], rgba[4 * i + 1], rgba[4 * i + 2]]
 }
@@ -352,9 +390,11 @@ fn bad_ssao_settings_are_refused_with_the_field() {
         unknown.contains("bad_ssao.scene.toml") && unknown.contains("strength"),
         "{unknown}"
     );
-    let blur = parse("blur = \"kawase\"");
+    let blur = parse("blur = \"box\"");
     assert!(
-        blur.contains("render_features.AO.blur") && blur.contains("bilateral"),
+        blur.contains("render_features.AO.blur")
+            && blur.contains("bilateral")
+            && blur.contains("kawase"),
         "{blur}"
     );
     let event = parse("event = \"AfterRenderingOpaques\"");

@@ -652,14 +652,8 @@ fn record(
                     let ssao = res.ssao.as_ref().ok_or_else(|| {
                         RenderError::Invalid("an SSAO pass without its textures".into())
                     })?;
-                    let name = match stage {
-                        0 => "ssao occlusion (raw)",
-                        1 => "ssao occlusion (horizontal blur)",
-                        _ => "screen space occlusion texture",
-                    };
-                    ssao.textures
-                        .get(stage as usize)
-                        .map(|t| {
+                    ssao.pass_target(stage)
+                        .map(|(name, t)| {
                             (
                                 name.to_string(),
                                 t.clone(),

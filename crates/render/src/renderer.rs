@@ -793,7 +793,7 @@ impl Renderer {
             &features,
             &full_screen,
             camera_textures.as_ref().map(|c| c.uses).unwrap_or_default(),
-            ssao.is_some(),
+            ssao.as_ref().map_or(0, |s| s.pass_count()),
             environment.skybox.is_some(),
             bloom.is_some(),
             tonemap.is_some(),
@@ -1540,7 +1540,7 @@ impl Renderer {
             &res.features,
             &res.full_screen,
             uses,
-            res.ssao.is_some(),
+            res.ssao.as_ref().map_or(0, |s| s.pass_count()),
             res.environment.skybox.is_some(),
             res.bloom.is_some(),
             res.tonemap.is_some(),
@@ -1881,7 +1881,7 @@ fn frame_plan(
     features: &[FeatureDraws],
     full_screen: &[passes::full_screen::FullScreenDraw],
     camera: crate::camera_textures::CameraTextureUse,
-    ssao: bool,
+    ssao_passes: u32,
     skybox: bool,
     bloom: bool,
     tonemap: bool,
@@ -1898,9 +1898,9 @@ fn frame_plan(
         // URP enqueues its DepthNormals prepass at BeforeRenderingPrePasses.
         own.push((E::BeforeRenderingPrePasses, FramePass::DepthNormals));
     }
-    if ssao && camera.normals {
-        // URP's SSAO pass: after the prepasses, before the opaques that read it.
-        own.extend((0..3).map(|i| (E::AfterRenderingPrePasses, FramePass::Ssao(i))));
+    if ssao_passes > 0 && camera.normals {
+        // URP's SSAO pass and its blurs: after the prepasses, before the opaques that read it.
+        own.extend((0..ssao_passes).map(|i| (E::AfterRenderingPrePasses, FramePass::Ssao(i))));
     }
     own.push((E::BeforeRenderingOpaques, FramePass::Forward));
     if skybox {

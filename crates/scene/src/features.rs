@@ -122,6 +122,9 @@ pub enum SsaoBlur {
     Bilateral,
     /// URP's Medium: the same separable Gaussian, without the edge weights.
     Gaussian,
+    /// URP's Low: one Kawase pass (iteration 0), four bilinear taps half a texel off the pixel
+    /// diagonally, that is the 3 x 3 tent [1 2 1] x [1 2 1] / 16.
+    Kawase,
 }
 
 /// URP's Screen Space Ambient Occlusion settings (its renderer feature's inspector; URP 14's

@@ -384,22 +384,22 @@ impl Parser<'_> {
                 ));
             }
         }
-        let blur = match &raw.blur {
-            None => defaults.blur,
-            Some(b) => match b.get_ref().as_str() {
-                "bilateral" => SsaoBlur::Bilateral,
-                "gaussian" => SsaoBlur::Gaussian,
-                _ => {
-                    return Err(self.bad_value(
+        let blur =
+            match &raw.blur {
+                None => defaults.blur,
+                Some(b) => match b.get_ref().as_str() {
+                    "bilateral" => SsaoBlur::Bilateral,
+                    "gaussian" => SsaoBlur::Gaussian,
+                    "kawase" => SsaoBlur::Kawase,
+                    _ => return Err(self.bad_value(
                         &b.span(),
                         &field("blur"),
-                        "\"bilateral\" (URP's High) or \"gaussian\" (URP's Medium; URP's Low, \
-                         Kawase, is not built)",
+                        "\"bilateral\" (URP's High), \"gaussian\" (URP's Medium) or \"kawase\" \
+                         (URP's Low)",
                         "write one of those",
-                    ))
-                }
-            },
-        };
+                    )),
+                },
+            };
         Ok(SsaoSettings {
             intensity: self.number(
                 &raw.intensity,

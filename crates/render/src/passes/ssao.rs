@@ -34,7 +34,12 @@ struct SsaoUniforms {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 enum Stage {
     Ssao(u32),
-    Blur { vertical: bool, bilateral: bool },
+    Blur {
+        vertical: bool,
+        bilateral: bool,
+    },
+    /// URP's Low blur quality: one Kawase pass into the final texture.
+    Kawase,
 }
 
 /// The SSAO layout and module, with the pipelines built on first use (one per sample count and
@@ -127,6 +132,15 @@ impl SsaoPipelines {
                     AO_FORMAT,
                     &[("bilateral", if bilateral { 1.0 } else { 0.0 })],
                 ),
+                Stage::Kawase => crate::fullscreen::pipeline(
+                    device,
+                    "ssao kawase blur",
+                    module,
+                    "kawase",
+                    Some(layout),
+                    AO_FORMAT,
+                    &[],
+                ),
             })
             .clone()
     }
@@ -136,13 +150,14 @@ impl SsaoPipelines {
 /// occlusion textures, and a pipeline and bind group per pass.
 pub(crate) struct SsaoResources {
     /// The passes' labels in captures and debug groups: the feature's name, then its blurs.
-    pub(crate) labels: [String; 3],
+    pub(crate) labels: Vec<String>,
     settings: SsaoSettings,
     buffer: wgpu::Buffer,
     /// raw, horizontal, final (visibility, direct factor).
     pub(crate) textures: [wgpu::Texture; 3],
     views: [wgpu::TextureView; 3],
-    passes: [(wgpu::RenderPipeline, wgpu::BindGroup); 3],
+    /// Per pass: its pipeline, bind group and target (index into `textures`).
+    passes: Vec<(wgpu::RenderPipeline, wgpu::BindGroup, usize)>,
     size: (u32, u32),
     full_size: (u32, u32),
 }
@@ -202,8 +217,14 @@ impl SsaoResources {
             vertical,
             bilateral,
         };
-        let horizontal = pipelines.pipeline(device, blur(false));
-        let vertical = pipelines.pipeline(device, blur(true));
+        let blurs = if settings.blur == SsaoBlur::Kawase {
+            vec![pipelines.pipeline(device, Stage::Kawase)]
+        } else {
+            vec![
+                pipelines.pipeline(device, blur(false)),
+                pipelines.pipeline(device, blur(true)),
+            ]
+        };
         let group = |source: &wgpu::TextureView| {
             device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("ssao"),
@@ -229,17 +250,25 @@ impl SsaoResources {
             })
         };
         // The SSAO pass reads no source: the final texture stands in (it is not its target).
-        let passes = [
-            (ssao_pipeline, group(&done_view)),
-            (horizontal, group(&raw_view)),
-            (vertical, group(&half_view)),
-        ];
+        let mut passes = vec![(ssao_pipeline, group(&done_view), 0)];
+        let mut labels = vec![name.to_string()];
+        let mut blurs = blurs.into_iter();
+        match (blurs.next(), blurs.next()) {
+            (Some(horizontal), Some(vertical)) => {
+                passes.push((horizontal, group(&raw_view), 1));
+                passes.push((vertical, group(&half_view), 2));
+                labels.push(format!("{name}: blur horizontal"));
+                labels.push(format!("{name}: blur vertical"));
+            }
+            // URP's Low quality: one pass from the raw occlusion to the final texture.
+            (Some(kawase), None) => {
+                passes.push((kawase, group(&raw_view), 2));
+                labels.push(format!("{name}: kawase blur"));
+            }
+            _ => {}
+        }
         SsaoResources {
-            labels: [
-                name.to_string(),
-                format!("{name}: blur horizontal"),
-                format!("{name}: blur vertical"),
-            ],
+            labels,
             settings,
             buffer,
             textures: [raw, half, done],
@@ -248,6 +277,23 @@ impl SsaoResources {
             size,
             full_size,
         }
+    }
+
+    /// How many passes the chain has: the occlusion, then two blurs (bilateral, Gaussian) or
+    /// one (Kawase).
+    pub(crate) fn pass_count(&self) -> u32 {
+        self.passes.len() as u32
+    }
+
+    /// The texture pass `stage` draws into, with its name in captures.
+    pub(crate) fn pass_target(&self, stage: u32) -> Option<(&'static str, &wgpu::Texture)> {
+        let (_, _, target) = self.passes.get(stage as usize)?;
+        let name = match target {
+            0 => "ssao occlusion (raw)",
+            1 => "ssao occlusion (horizontal blur)",
+            _ => "screen space occlusion texture",
+        };
+        Some((name, self.textures.get(*target)?))
     }
 
     /// The occlusion texture the forward pass reads (group 0, binding 16).
@@ -279,7 +325,8 @@ impl SsaoResources {
     }
 }
 
-/// Records one pass of the chain: 0 the occlusion, 1 the horizontal blur, 2 the vertical blur.
+/// Records one pass of the chain: 0 the occlusion, then the horizontal and vertical blurs (or
+/// the one Kawase pass).
 pub fn encode(
     res: &SceneResources,
     encoder: &mut wgpu::CommandEncoder,
@@ -289,10 +336,10 @@ pub fn encode(
     let Some(ssao) = res.ssao.as_ref() else {
         return;
     };
-    let (Some((pipeline, bind_group)), Some(target)) = (
-        ssao.passes.get(stage as usize),
-        ssao.views.get(stage as usize),
-    ) else {
+    let Some((pipeline, bind_group, target)) = ssao.passes.get(stage as usize) else {
+        return;
+    };
+    let Some(target) = ssao.views.get(*target) else {
         return;
     };
     let label = res.pass_label(FramePass::Ssao(stage));

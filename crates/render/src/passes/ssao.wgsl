@@ -156,3 +156,22 @@ fn blur(p: vec4<f32>, direction: vec2<i32>) -> f32 {
     let visibility = clamp(1.0 - blur(p, vec2<i32>(0, 1)), 0.0, 1.0);
     return vec4<f32>(visibility, mix(1.0, visibility, u.params.w), 0.0, 1.0);
 }
+
+// URP's Low blur quality, KawaseBlurFilter at iteration 0: four bilinear taps half a texel off
+// the pixel centre diagonally, each the mean of a 2 x 2 block, so together the 3 x 3 tent
+// [1 2 1] x [1 2 1] / 16 (computed here with loads, clamped to the edge as URP's clamped
+// bilinear taps are). One pass: it writes the final visibility and direct factor.
+@fragment fn kawase(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
+    let texel = vec2<i32>(p.xy);
+    let last = vec2<i32>(u.size.zw) - 1;
+    var sum = 0.0;
+    for (var y = -1; y <= 1; y++) {
+        for (var x = -1; x <= 1; x++) {
+            let t = clamp(texel + vec2<i32>(x, y), vec2<i32>(0), last);
+            let w = f32((2 - abs(x)) * (2 - abs(y)));
+            sum += textureLoad(source, t, 0).r * w;
+        }
+    }
+    let visibility = clamp(1.0 - sum / 16.0, 0.0, 1.0);
+    return vec4<f32>(visibility, mix(1.0, visibility, u.params.w), 0.0, 1.0);
+}
