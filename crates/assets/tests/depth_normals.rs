@@ -270,23 +270,7 @@ fn ssao_darkens_a_crease_and_not_open_floor() {
             "{pass:?} before the opaques: {plan:?}"
         );
     }
-    let ground = common::ground_points(&camera, 48);
-    let (mut near, mut far) = (Vec::new(), Vec::new());
-    for (i, point) in ground.iter().enumerate() {
-        let Some(p) = point else { continue };
-        let (x, y) = (i as u32 % 48, i as u32 / 48);
-        // Stay off the image border, where the blur and the samples clamp.
-        if !(4..44).contains(&x) || !(4..44).contains(&y) || p.x.abs() > 1.0 {
-            continue;
-        }
-        let ratio = at48(&occluded, i)[1] / at48(&plain, i)[1];
-        let to_wall = p.z + 2.0;
-        if (0.03..0.25).contains(&to_wall) {
-            near.push(ratio);
-        } else if to_wall > 3.0 {
-            far.push(ratio);
-        }
-    }
+    let (near, far) = crease_ratios(&plain, &occluded, &camera);
     assert!(
         near.len() >= 4 && far.len() >= 4,
         "{} near, {} far",
@@ -311,22 +295,7 @@ fn kawase_blur_is_one_pass_and_still_darkens_the_crease() {
         .filter(|p| matches!(p, FramePass::Ssao(_)))
         .collect();
     assert_eq!(ssao, [&FramePass::Ssao(0), &FramePass::Ssao(1)], "{plan:?}");
-    let ground = common::ground_points(&camera, 48);
-    let (mut near, mut far) = (Vec::new(), Vec::new());
-    for (i, point) in ground.iter().enumerate() {
-        let Some(p) = point else { continue };
-        let (x, y) = (i as u32 % 48, i as u32 / 48);
-        if !(4..44).contains(&x) || !(4..44).contains(&y) || p.x.abs() > 1.0 {
-            continue;
-        }
-        let ratio = at48(&occluded, i)[1] / at48(&plain, i)[1];
-        let to_wall = p.z + 2.0;
-        if (0.03..0.25).contains(&to_wall) {
-            near.push(ratio);
-        } else if to_wall > 3.0 {
-            far.push(ratio);
-        }
-    }
+    let (near, far) = crease_ratios(&plain, &occluded, &camera);
     let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len() as f32;
     assert!(
         !near.is_empty() && mean(&near) < 0.85,
@@ -336,6 +305,31 @@ fn kawase_blur_is_one_pass_and_still_darkens_the_crease() {
         !far.is_empty() && far.iter().all(|r| (r - 1.0).abs() < 0.01),
         "open floor changed: {far:?}"
     );
+}
+
+/// The occluded / plain ratios of the floor's pixels within 0.03 to 0.25 m of the wall (near)
+/// and beyond 3 m (far), away from the image border (where the blur and the samples clamp).
+fn crease_ratios(
+    plain: &[f32],
+    occluded: &[f32],
+    camera: &penumbra_scene::Camera,
+) -> (Vec<f32>, Vec<f32>) {
+    let (mut near, mut far) = (Vec::new(), Vec::new());
+    for (i, point) in common::ground_points(camera, 48).iter().enumerate() {
+        let Some(p) = point else { continue };
+        let (x, y) = (i as u32 % 48, i as u32 / 48);
+        if !(4..44).contains(&x) || !(4..44).contains(&y) || p.x.abs() > 1.0 {
+            continue;
+        }
+        let ratio = at48(occluded, i)[1] / at48(plain, i)[1];
+        let to_wall = p.z + 2.0;
+        if (0.03..0.25).contains(&to_wall) {
+            near.push(ratio);
+        } else if to_wall > 3.0 {
+            far.push(ratio);
+        }
+    }
+    (near, far)
 }
 
 fn at48(rgba: &[f32], i: usize) -> [f32; 3] {

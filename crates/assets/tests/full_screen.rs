@@ -75,6 +75,19 @@ fn full_screen_feature(material: &str) -> String {
     )
 }
 
+/// A full-screen graph giving 1 − the frame before its pass (URP Sample Buffer's BlitSource).
+fn invert_graph() -> serde_json::Value {
+    json!({
+        "format": 1, "kind": "fullscreen", "name": "invert",
+        "nodes": [
+            {"id": "frame", "type": "URPSampleBuffer", "source_buffer": "blit_source"},
+            {"id": "invert", "type": "OneMinus"}
+        ],
+        "edges": [{"from": "frame.Output", "to": "invert.In"}],
+        "outputs": {"BaseColor": "invert.Out"}
+    })
+}
+
 fn pixel(rgba: &[f32], i: usize) -> Vec3 {
     Vec3::from_slice(&rgba[i * 4..i * 4 + 3])
 }
@@ -83,19 +96,7 @@ fn pixel(rgba: &[f32], i: usize) -> Vec3 {
 fn blit_source_is_the_frame_before_the_pass() {
     let ctx = gpu();
     let dir = scratch("invert");
-    write_graph(
-        &dir,
-        "invert.graph.json",
-        json!({
-            "format": 1, "kind": "fullscreen", "name": "invert",
-            "nodes": [
-                {"id": "frame", "type": "URPSampleBuffer", "source_buffer": "blit_source"},
-                {"id": "invert", "type": "OneMinus"}
-            ],
-            "edges": [{"from": "frame.Output", "to": "invert.In"}],
-            "outputs": {"BaseColor": "invert.Out"}
-        }),
-    );
+    write_graph(&dir, "invert.graph.json", invert_graph());
     let (plain, _) = render_scene_text(&ctx, &scene_text(""), &dir.join("plain.scene.toml"));
     let text = scene_text(&format!(
         "[materials.invert]\ngraph = \"invert.graph.json\"\n\n{}",
@@ -417,19 +418,7 @@ fn a_full_screen_graph_previews_over_the_lit_sphere() {
     use penumbra_render::{OutputImage, OutputKind, PreviewMesh, Renderer};
     let ctx = gpu();
     let dir = scratch("preview");
-    write_graph(
-        &dir,
-        "invert.graph.json",
-        json!({
-            "format": 1, "kind": "fullscreen", "name": "invert",
-            "nodes": [
-                {"id": "frame", "type": "URPSampleBuffer", "source_buffer": "blit_source"},
-                {"id": "invert", "type": "OneMinus"}
-            ],
-            "edges": [{"from": "frame.Output", "to": "invert.In"}],
-            "outputs": {"BaseColor": "invert.Out"}
-        }),
-    );
+    write_graph(&dir, "invert.graph.json", invert_graph());
     let mut renderer = Renderer::new(ctx.clone());
     let mut preview = |shader: &penumbra_assets::LoadedShader| match renderer
         .preview(shader, &[], PreviewMesh::Sphere, 16, OutputKind::Exr)
