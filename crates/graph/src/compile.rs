@@ -286,6 +286,16 @@ fn surface_queue(g: &ResolvedGraph, surface: Surface) -> RenderQueue {
     }
 }
 
+/// Unity's Depth Test choices, in the `.shader.toml` spelling.
+const DEPTH_TESTS: &[(&str, DepthTest)] = &[
+    ("less_equal", DepthTest::LessEqual),
+    ("less", DepthTest::Less),
+    ("equal", DepthTest::Equal),
+    ("always", DepthTest::Always),
+    ("greater_equal", DepthTest::GreaterEqual),
+    ("greater", DepthTest::Greater),
+];
+
 fn render_state(g: &ResolvedGraph, surface: Surface, errors: &mut Vec<GraphError>) -> RenderState {
     let s = &g.doc.settings;
     let cull = if s.two_sided.unwrap_or(false) {
@@ -326,14 +336,7 @@ fn render_state(g: &ResolvedGraph, surface: Surface, errors: &mut Vec<GraphError
         errors,
         "depth_test",
         s.depth_test.as_deref(),
-        &[
-            ("less_equal", DepthTest::LessEqual),
-            ("less", DepthTest::Less),
-            ("equal", DepthTest::Equal),
-            ("always", DepthTest::Always),
-            ("greater_equal", DepthTest::GreaterEqual),
-            ("greater", DepthTest::Greater),
-        ],
+        DEPTH_TESTS,
         DepthTest::LessEqual,
     );
     RenderState {
@@ -639,14 +642,7 @@ fn compile_full_screen(
         &mut errors,
         "depth_test",
         s.depth_test.as_deref(),
-        &[
-            ("always", DepthTest::Always),
-            ("less_equal", DepthTest::LessEqual),
-            ("less", DepthTest::Less),
-            ("equal", DepthTest::Equal),
-            ("greater_equal", DepthTest::GreaterEqual),
-            ("greater", DepthTest::Greater),
-        ],
+        DEPTH_TESTS,
         DepthTest::Always,
     );
     let state = RenderState {
